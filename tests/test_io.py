@@ -1,0 +1,58 @@
+"""Atomic result files and provenance."""
+
+from __future__ import annotations
+
+import json
+import os
+
+import pytest
+
+from vgpl_edu.utils.io import atomic_write_json, atomic_write_text, provenance
+from vgpl_edu.utils.seeding import seed_everything
+
+
+def test_atomic_json_round_trip(tmp_path):
+    path = tmp_path / "results" / "table.json"  # parent created on demand
+    obj = {"SR": 0.5, "seeds": [0, 1, 2], "method": "HIEM"}
+    atomic_write_json(path, obj)
+    assert json.loads(path.read_text()) == obj
+    atomic_write_json(path, {"SR": 1.0})  # overwrite
+    assert json.loads(path.read_text()) == {"SR": 1.0}
+    assert os.listdir(path.parent) == ["table.json"]  # no temp files left behind
+
+
+def test_interrupted_write_keeps_old_file(tmp_path, monkeypatch):
+    path = tmp_path / "notes.txt"
+    atomic_write_text(path, "old")
+
+    def broken_replace(src, dst):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(os, "replace", broken_replace)
+    with pytest.raises(KeyboardInterrupt):
+        atomic_write_text(path, "new")
+    assert path.read_text() == "old"
+    assert os.listdir(tmp_path) == ["notes.txt"]
+
+
+def test_provenance_keys():
+    info = provenance("smoke", [0, 1], 1.5)
+    assert set(info) == {
+        "budget", "seeds", "version", "commit", "dirty", "python", "platform", "wall_time_s", "date",
+    }
+    assert info["budget"] == "smoke" and info["seeds"] == [0, 1] and info["wall_time_s"] == 1.5
+    assert isinstance(info["dirty"], bool) and info["date"].endswith("+00:00")
+    json.dumps(info)  # serialisable as it is
+
+
+def test_seed_everything_repeats():
+    import random
+
+    import numpy as np
+    import torch
+
+    def draw():
+        rng = seed_everything(7)
+        return random.random(), np.random.rand(), torch.rand(1).item(), rng.random()
+
+    assert draw() == draw()

@@ -1,0 +1,281 @@
+"""Evaluation of a navigation policy: the metrics and the loop of section 3.4.3.
+
+Over N test episodes, with S_i = 1 if episode i reached its target, p_i its number of
+actions and l_i the shortest path length from its start pose:
+
+- SR, success rate: 1/N sum S_i.
+- AS, average steps, and MS, average minimal steps: means of p_i and l_i over the successful
+  episodes (AS close to MS means short paths).
+- SPL, success weighted by path length (Anderson et al. 2018): 1/N sum S_i l_i / max(l_i, p_i).
+- AR, average discounted extrinsic reward (Eq. 3.7): 1/N sum S_i gamma^p_i.
+- success within k x minimal steps (chapter 4): the fraction with S_i = 1 and p_i <= k l_i.
+"""
+
+from __future__ import annotations
+
+import html
+import math
+import numbers
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Protocol
+
+from vgpl_edu import budget as _budget
+
+if TYPE_CHECKING:
+    import gymnasium as gym
+
+
+class Policy(Protocol):
+    """Maps an observation and the env's info dict to an action; may have ``reset(obs, info)``."""
+
+    def __call__(self, obs: Any, info: dict[str, Any]) -> int: ...
+
+
+@dataclass
+class EpisodeRecord:
+    """What one test episode did."""
+
+    episode: int
+    """Index of the episode in the evaluation, from 0."""
+    seed: int
+    """Seed the env was reset with."""
+    target: str
+    """Category of the target object."""
+    success: bool
+    """Whether the episode ended at the target (S_i)."""
+    steps: int
+    """Number of actions taken (p_i)."""
+    min_steps: int
+    """Shortest path length from the start pose to a goal pose (l_i)."""
+    total_reward: float
+    """Undiscounted sum of the env's rewards."""
+    discounted_reward: float
+    """Extrinsic value of Eq. 3.7: gamma**steps if success else 0."""
+    path: list[int] = field(default_factory=list)
+    """Pose ids visited, start included."""
+
+
+# ---------------------------------------------------------------------------- metrics
+
+
+def _check(records: Sequence[EpisodeRecord]) -> None:
+    if len(records) == 0:
+        raise ValueError("records must hold at least one EpisodeRecord; got none")
+
+
+def _check_gamma(gamma: float) -> None:
+    if not 0.0 < gamma <= 1.0:
+        raise ValueError(f"gamma must be in (0, 1]; got {gamma!r}")
+
+
+def _mean(values: list[float]) -> float:
+    return sum(values) / len(values) if values else math.nan
+
+
+def success_rate(records: Sequence[EpisodeRecord]) -> float:
+    """SR = 1/N sum S_i."""
+    _check(records)
+    return _mean([float(r.success) for r in records])
+
+
+def average_steps(records: Sequence[EpisodeRecord]) -> float:
+    """AS: mean number of actions over the successful episodes (nan if none succeeded)."""
+    _check(records)
+    return _mean([r.steps for r in records if r.success])
+
+
+def average_minimal_steps(records: Sequence[EpisodeRecord]) -> float:
+    """MS: mean shortest path length over the successful episodes (nan if none succeeded)."""
+    _check(records)
+    return _mean([r.min_steps for r in records if r.success])
+
+
+def spl(records: Sequence[EpisodeRecord]) -> float:
+    """SPL = 1/N sum S_i l_i / max(l_i, p_i) (Anderson et al. 2018); a 0/0 term counts S_i."""
+    _check(records)
+    terms = []
+    for r in records:
+        longest = max(r.min_steps, r.steps)
+        terms.append(float(r.success) * (r.min_steps / longest if longest > 0 else 1.0))
+    return _mean(terms)
+
+
+def average_discounted_reward(records: Sequence[EpisodeRecord], gamma: float = 0.99) -> float:
+    """AR = 1/N sum 1(success_i) gamma^steps_i (Eq. 3.7)."""
+    _check(records)
+    _check_gamma(gamma)
+    return _mean([gamma**r.steps if r.success else 0.0 for r in records])
+
+
+def success_within(records: Sequence[EpisodeRecord], k: float) -> float:
+    """Fraction of episodes that succeed in at most k times their minimal steps (chapter 4)."""
+    _check(records)
+    if not k > 0:
+        raise ValueError(f"k must be positive; got {k!r}")
+    return _mean([float(r.success and r.steps <= k * r.min_steps) for r in records])
+
+
+# ---------------------------------------------------------------------------- tables
+
+
+def _format(value: Any) -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "-"
+    if isinstance(value, numbers.Real) and not isinstance(value, numbers.Integral):
+        return f"{value:.2f}"
+    return str(value)
+
+
+@dataclass(repr=False)
+class SummaryTable:
+    """Rows of metrics, one per method, shown as text (``print``) or HTML (Jupyter)."""
+
+    rows: list[dict[str, Any]]
+    """One dict per method: ``{"method": ..., "SR": ..., ...}``."""
+    columns: list[str] | None = None
+    """Column order; by default every key of the rows, in order of first appearance."""
+
+    def __post_init__(self) -> None:
+        if self.columns is None:
+            keys = dict.fromkeys(k for row in self.rows for k in row)
+            self.columns = list(keys)
+
+    @classmethod
+    def from_results(cls, results: Mapping[str, EvaluationResult]) -> SummaryTable:
+        """One row per ``{method name: result}``."""
+        rows = [{"method": name, **result.summary()} for name, result in results.items()]
+        return cls(rows, columns=["method", "SR", "AS", "MS", "SPL", "AR", "episodes"])
+
+    def with_column(self, name: str, values: Mapping[str, Any]) -> SummaryTable:
+        """A copy with column ``name`` filled from ``{method: value}`` (e.g. the dissertation's)."""
+        rows = [{**row, name: values.get(row.get("method"))} for row in self.rows]
+        return SummaryTable(rows, columns=[*self.columns, name])
+
+    def to_rows(self) -> list[dict[str, Any]]:
+        """The rows as plain dicts, in column order."""
+        return [{c: row.get(c) for c in self.columns} for row in self.rows]
+
+    def _cells(self) -> list[list[str]]:
+        return [[_format(row.get(c)) for c in self.columns] for row in self.rows]
+
+    def __str__(self) -> str:
+        cells = [list(self.columns), *self._cells()]
+        widths = [max(len(line[j]) for line in cells) for j in range(len(self.columns))]
+
+        def line(values: list[str]) -> str:
+            # the first column (method names) left-aligned, numbers right-aligned
+            parts = [
+                v.ljust(w) if j == 0 else v.rjust(w)
+                for j, (v, w) in enumerate(zip(values, widths, strict=True))
+            ]
+            return "  ".join(parts).rstrip()
+
+        rule = "  ".join("-" * w for w in widths)
+        return "\n".join([line(cells[0]), rule, *(line(c) for c in cells[1:])])
+
+    __repr__ = __str__
+
+    def _repr_html_(self) -> str:
+        head = "".join(f"<th>{html.escape(c)}</th>" for c in self.columns)
+        body = "".join(
+            "<tr>" + "".join(f"<td>{html.escape(v)}</td>" for v in cells) + "</tr>"
+            for cells in self._cells()
+        )
+        return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+
+
+# ---------------------------------------------------------------------------- evaluation
+
+
+@dataclass
+class EvaluationResult:
+    """The records of one evaluation and their summary metrics."""
+
+    records: list[EpisodeRecord]
+    """One record per test episode."""
+    method: str = ""
+    """Name shown in tables."""
+    gamma: float = 0.99
+    """Discount of the AR metric (Eq. 3.7)."""
+
+    def summary(self) -> dict[str, float | int]:
+        """SR, AS, MS, SPL, AR and the number of episodes."""
+        return {
+            "SR": success_rate(self.records),
+            "AS": average_steps(self.records),
+            "MS": average_minimal_steps(self.records),
+            "SPL": spl(self.records),
+            "AR": average_discounted_reward(self.records, self.gamma),
+            "episodes": len(self.records),
+        }
+
+    def table(self) -> SummaryTable:
+        """The summary as a one-row table."""
+        return SummaryTable.from_results({self.method: self})
+
+
+def run_episode(
+    policy: Policy, env: gym.Env, episode: int, seed: int, gamma: float, target: str | None
+) -> EpisodeRecord:
+    """Reset ``env`` with ``seed`` and run ``policy`` until the episode terminates or truncates."""
+    obs, info = env.reset(seed=seed, options={"target": target} if target else None)
+    if callable(getattr(policy, "reset", None)):
+        policy.reset(obs, info)  # type: ignore[attr-defined]
+    start_info = info
+    path = [int(info["pose_id"])]
+    steps, total_reward = 0, 0.0
+    terminated = truncated = False
+    while not (terminated or truncated):
+        obs, reward, terminated, truncated, info = env.step(policy(obs, info))
+        steps += 1
+        total_reward += float(reward)
+        path.append(int(info["pose_id"]))
+    success = bool(terminated and info.get("is_success", False))
+    return EpisodeRecord(
+        episode=episode,
+        seed=seed,
+        target=str(start_info.get("target", target or "")),
+        success=success,
+        steps=steps,
+        min_steps=int(start_info["min_steps"]),
+        total_reward=total_reward,
+        discounted_reward=gamma**steps if success else 0.0,  # Eq. 3.7
+        path=path,
+    )
+
+
+def evaluate(
+    policy: Policy,
+    env: gym.Env,
+    episodes: int,
+    seed: int,
+    gamma: float = 0.99,
+    target: str | None = None,
+    progress: bool | None = None,
+    method: str = "",
+) -> EvaluationResult:
+    """Run ``episodes`` test episodes; episode i resets with seed ``seed + i`` (section 3.4.3).
+
+    ``target`` fixes the target category (else the env picks one per episode); ``progress``
+    shows a progress bar (default: shown unless the budget is smoke).
+    """
+    if not isinstance(episodes, numbers.Integral) or isinstance(episodes, bool) or episodes < 1:
+        raise ValueError(f"episodes must be a positive int; got {episodes!r}")
+    _check_gamma(gamma)
+    disable = _budget.is_quiet() if progress is None else not progress
+    episode_ids = range(int(episodes))
+    bar = _budget.progress(episode_ids, desc=method or "evaluate", unit="ep", disable=disable)
+    records = [run_episode(policy, env, i, int(seed) + i, gamma, target) for i in bar]
+    return EvaluationResult(records, method=method, gamma=gamma)
+
+
+def compare(
+    policies: Mapping[str, Policy], env: gym.Env, episodes: int, seed: int, **kwargs: Any
+) -> SummaryTable:
+    """Evaluate each ``{name: policy}`` on the same seeds; one table row per policy."""
+    results = {
+        name: evaluate(policy, env, episodes, seed, method=name, **kwargs)
+        for name, policy in policies.items()
+    }
+    return SummaryTable.from_results(results)

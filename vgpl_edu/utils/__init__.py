@@ -1,0 +1,1 @@
+"""Small shared machinery: seeding (``seeding``) and safe result files and provenance (``io``)."""

@@ -1,0 +1,83 @@
+"""Result files that are never half written, and the provenance stored next to each result."""
+
+from __future__ import annotations
+
+import datetime
+import json
+import os
+import platform
+import subprocess
+import tempfile
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+_REPO_DIR = Path(__file__).resolve().parents[2]  # the checkout holding vgpl_edu/
+
+
+def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
+    """Write ``text`` to ``path`` via a temporary file in the same directory and a rename.
+
+    An interrupted run leaves either the old file or the new one, never half of one.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def atomic_write_json(path: str | os.PathLike[str], obj: Any, indent: int = 2) -> Path:
+    """``atomic_write_text`` of ``obj`` as JSON (with a final newline)."""
+    return atomic_write_text(path, json.dumps(obj, indent=indent) + "\n")
+
+
+def _version() -> str:
+    try:
+        from vgpl_edu import __version__  # type: ignore[attr-defined]
+
+        return str(__version__)
+    except ImportError:
+        pass
+    try:
+        return metadata.version("vgpl_edu")
+    except metadata.PackageNotFoundError:
+        return "0.1.0"
+
+
+def _git(*args: str) -> str | None:
+    """Output of ``git args`` in the package's repository, or None outside a git checkout."""
+    if not (_REPO_DIR / ".git").exists():  # an installed copy, not a checkout
+        return None
+    try:
+        out = subprocess.run(
+            ["git", *args], cwd=_REPO_DIR, capture_output=True, text=True, timeout=10, check=True
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip()
+
+
+def provenance(budget: str, seeds: list[int] | int, wall_time_s: float) -> dict[str, Any]:
+    """Where a result came from: budget, seeds, package version, git commit, machine, date."""
+    commit = _git("rev-parse", "HEAD")
+    status = _git("status", "--porcelain")
+    return {
+        "budget": budget,
+        "seeds": seeds,
+        "version": _version(),
+        "commit": commit or "unknown",
+        "dirty": bool(status),
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+        "wall_time_s": round(float(wall_time_s), 3),
+        "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+    }
