@@ -1,0 +1,46 @@
+"""The two reference policies of every table: Random and Oracle (section 3.4.2).
+
+Random ignores the observation and draws an action uniformly. Oracle ignores it too and takes
+an optimal action: one step along a shortest path on the lattice to the nearest goal pose
+(ties broken at random), so its SPL is 1 by construction.
+"""
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+
+
+class RandomPolicy:
+    """Uniformly random actions from a seeded generator."""
+
+    def __init__(self, num_actions: int, seed: int = 0) -> None:
+        if num_actions < 1:
+            raise ValueError(f"num_actions must be positive; got {num_actions}")
+        self.num_actions = int(num_actions)
+        self.rng = np.random.default_rng(seed)
+
+    @classmethod
+    def for_env(cls, env: gym.Env, seed: int = 0) -> "RandomPolicy":
+        return cls(env.action_space.n, seed)
+
+    def __call__(self, obs, info) -> int:
+        return int(self.rng.integers(self.num_actions))
+
+
+class OraclePolicy:
+    """Shortest-path actions on the env's lattice (needs `info["pose_id"]` and `info["target"]`)."""
+
+    def __init__(self, env: gym.Env, seed: int = 0) -> None:
+        base = env.unwrapped
+        if not hasattr(base, "ctx"):
+            raise ValueError("OraclePolicy needs a vgpl house env (ObjectSearch / ObjectApproach)")
+        self.ctx = base.ctx
+        self.next_pose = base.lattice.next_pose
+        self.rng = np.random.default_rng(seed)
+
+    def __call__(self, obs, info) -> int:
+        dist = self.ctx.goals(info["target"])[2]
+        after = dist[self.next_pose[info["pose_id"]]]  # minimal steps after each action
+        after = np.where(after < 0, np.iinfo(np.int32).max, after)
+        best = np.flatnonzero(after == after.min())
+        return int(best[self.rng.integers(best.size)])

@@ -1,0 +1,342 @@
+"""Object search and object approach in the house world (chapters 2-5).
+
+Both envs share one class: `ObjectApproachEnv` only changes where an episode starts (where
+the target is already visible, chapter 4) and its defaults.
+"""
+from __future__ import annotations
+
+from typing import Any, Callable
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from ..world.camera import CameraConfig, category_areas, render, visible_categories
+from ..world.catalog import CATEGORY_NAMES, category, label_of
+from ..world.draw import colorize_depth, colorize_semantic, panels, side_by_side, top_down
+from ..world.lattice import all_bounding_boxes
+from ..world.physics import MotionConfig, action_names
+from .context import WorldContext, resolve_house
+from .observations import check_observation, image_space, resize_area, resize_labels, target_space
+
+BACKENDS = ("live", "tabulated")
+STARTS = ("random", "visible", "house")
+TARGET_INSTANCE = 9999  # default instance of the target image: never one of the house's own
+
+
+class SparseGoalReward:
+    """The default reward: 1 on reaching a goal pose, else 0."""
+
+    def reset(self, env: "ObjectSearchEnv", info: dict) -> None:  # noqa: D102 - nothing to reset
+        pass
+
+    def __call__(self, env: "ObjectSearchEnv", info: dict) -> float:
+        return 1.0 if info["is_success"] else 0.0
+
+
+class ObjectSearchEnv(gym.Env):
+    """
+    ## Description
+    A robot in a house of rooms looks for a target object with its first-person camera
+    (chapter 1's task, chapters 2, 3 and 5). Its pose lives on a 0.2 m x 90 degree lattice
+    (times the camera pitches with the `search8` actions); an episode succeeds when the robot
+    reaches a goal pose of the target: a pose whose target area in the view is at least the
+    5th largest over the house.
+
+    ## Action Space
+    `Discrete(6)` (`action_set="nav6"`) or `Discrete(8)` (`"search8"`):
+
+    | Num | Action        | Effect                                  |
+    |-----|---------------|-----------------------------------------|
+    | 0   | move_forward  | 0.2 m along the heading                 |
+    | 1   | move_backward | 0.2 m against the heading               |
+    | 2   | move_left     | 0.2 m to the left (strafe)              |
+    | 3   | move_right    | 0.2 m to the right                      |
+    | 4   | rotate_left   | turn 90 degrees counter-clockwise       |
+    | 5   | rotate_right  | turn 90 degrees clockwise               |
+    | 6   | tilt_up       | camera pitch one level up (search8)     |
+    | 7   | tilt_down     | camera pitch one level down (search8)   |
+
+    A move that would collide leaves the robot where it was.
+
+    ## Observation Space
+    A `Dict` with the keys named by `observation`: "rgb" (H, W, 3) uint8, "semantic" (H, W)
+    uint8 labels (`vgpl_edu.world.SEMANTIC_CLASSES`), "depth" (H, W) float32 metres, "mask"
+    (H, W) float32 target attention mask, and their 10x10 versions "semantic10", "depth10",
+    "mask10". Plus the goal description: "target", a one-hot float32 vector over the catalog
+    (`target_as="label"`), or "target_image", the target alone on a plain background
+    (`target_as="image"`, a different instance than the house's).
+
+    ## Rewards
+    Sparse: 1 on reaching a goal pose, 0 otherwise. `reward_fn` replaces it: a callable
+    `reward_fn(env, info) -> float`, with an optional `reset(env, info)` called at reset
+    (chapter 2's shaped rewards plug in here).
+
+    ## Termination
+    Terminated on reaching a goal pose (`info["is_success"]`); truncated after `max_steps`.
+
+    ## Arguments
+    - `house`: a `House`, an int seed (a generated multi-room house) or a layout .json path.
+    - `target`: a category name, a sequence of names (one drawn per episode) or None (any
+      searchable category of the house); `reset(options={"target": name})` overrides it.
+    - `target_as`: "label" or "image"; `target_instance`: the target image's instance.
+    - `action_set`: "nav6" or "search8".
+    - `backend`: "live" (pymunk moves and a camera render per new pose) or "tabulated"
+      (transition and image tables precomputed over the lattice); same observations.
+    - `observation`: a tuple of observation keys (above).
+    - `max_steps`: episode cap (500 by default, chapter 3).
+    - `start`: "random" (any non-goal pose), "visible" (target in view) or "house" (the
+      layout's robot start); `reset(options={"start": pose_id})` overrides it.
+    - `reward_fn`, `render_mode` ("rgb_array"), `camera`, `motion`, `goal_k` (the 5 of the goal
+      rule), `cache_frames` (live backend: keep rendered frames per pose).
+
+    ## Info
+    pose (x, y, heading deg, pitch deg), pose_id, target, visible (categories in view),
+    target_area (pixels), target_box (x, y, w, h), phi (target share of the image),
+    min_steps (to the nearest goal pose), is_success, collided, steps.
+
+    ## Registered Configurations
+    - `vgpl/ObjectSearch-v0`: this class with its defaults.
+    - `vgpl/ObjectApproach-v0`: `ObjectApproachEnv`, starting where the target is visible.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
+
+    def __init__(
+        self,
+        house: Any = 0,
+        target: str | tuple[str, ...] | list[str] | None = None,
+        target_as: str = "label",
+        action_set: str = "nav6",
+        backend: str = "live",
+        observation: tuple[str, ...] | str = ("rgb", "semantic", "depth"),
+        max_steps: int = 500,
+        start: str = "random",
+        reward_fn: Callable[["ObjectSearchEnv", dict], float] | None = None,
+        render_mode: str | None = None,
+        camera: CameraConfig | None = None,
+        motion: MotionConfig | None = None,
+        goal_k: int = 5,
+        target_instance: int = TARGET_INSTANCE,
+        cache_frames: bool = True,
+    ) -> None:
+        if backend not in BACKENDS:
+            raise ValueError(f"backend must be one of {', '.join(map(repr, BACKENDS))}; got {backend!r}")
+        if start not in STARTS:
+            raise ValueError(f"start must be one of {', '.join(map(repr, STARTS))}; got {start!r}")
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"render_mode must be None or 'rgb_array'; got {render_mode!r}")
+        if not isinstance(max_steps, (int, np.integer)) or max_steps < 1:
+            raise ValueError(f"max_steps must be a positive int; got {max_steps!r}")
+        self.actions = action_names(action_set)
+        self.keys = check_observation(observation)
+        self.target_key, target_box_space = target_space(target_as, camera or CameraConfig())
+        self.house = resolve_house(house)
+        self.camera = camera or CameraConfig()
+        self.motion = motion or MotionConfig()
+        self.ctx = WorldContext.get(self.house, action_set, self.motion, self.camera, goal_k)
+        self.lattice = self.ctx.lattice
+        self.targets = self._check_targets(target)
+        self.action_set, self.backend, self.target_as = action_set, backend, target_as
+        self.max_steps, self.start_mode, self.render_mode = int(max_steps), start, render_mode
+        self.target_instance, self.cache_frames = target_instance, cache_frames
+        self.reward_fn = reward_fn if reward_fn is not None else SparseGoalReward()
+        self.action_space = spaces.Discrete(len(self.actions))
+        self.observation_space = spaces.Dict(
+            {**{k: image_space(k, self.camera) for k in self.keys}, self.target_key: target_box_space})
+        m = self.motion
+        self._pose_info = [(p.x, p.y, p.heading * m.turn_deg, m.pitch_levels_deg[p.pitch]) for p in self.lattice.poses]
+        self._next = self.lattice.next_pose.tolist()  # python lists: the fastest lookups per step
+        self._target: str | None = None
+        self._pid = self.lattice.start
+        self._path: list[int] = []
+
+    # ------------------------------------------------------------------ set-up helpers
+    def _check_targets(self, target) -> tuple[str, ...]:
+        searchable = self.ctx.searchable
+        if target is None:
+            if not searchable:
+                raise ValueError("this house has no searchable category")
+            return searchable
+        names = (target,) if isinstance(target, str) else tuple(target)
+        if not names:
+            raise ValueError("target: an empty sequence; give a category name, a sequence of names or None")
+        for name in names:
+            self._check_target(name)
+        return names
+
+    def _check_target(self, name: str) -> str:
+        category(name)  # unknown category -> ValueError listing the catalog
+        if name not in self.house.categories:
+            raise ValueError(f"target {name!r} is not in this house; allowed: {', '.join(self.house.categories)}")
+        if name not in self.ctx.searchable:
+            raise ValueError(f"target {name!r} has no reachable goal pose in this house; allowed: {', '.join(self.ctx.searchable)}")
+        return name
+
+    def _set_target(self, name: str) -> None:
+        """Per-target lookups for the hot path, as python lists."""
+        self._target = name
+        self._label = label_of(name)
+        ids, flags, dist = self.ctx.goals(name)
+        self._goal_ids = ids
+        self._is_goal = flags.tolist()
+        self._min_steps = dist.tolist()
+        if self.target_key == "target":
+            vec = np.zeros(len(CATEGORY_NAMES), dtype=np.float32)
+            vec[CATEGORY_NAMES.index(name)] = 1.0
+        else:
+            vec = self.ctx.target_image(name, self.target_instance)
+        vec.flags.writeable = False
+        self._goal_obs = vec
+        if self.backend == "tabulated":
+            self._tables = [(k, self.ctx.image_table(k, name)) for k in self.keys]
+            t = self.ctx.table
+            self._areas = t.areas[:, self._label].tolist()
+            self._boxes = [tuple(b) for b in t.boxes[:, self._label].tolist()]
+
+    def _start_pose(self, mode: str) -> int:
+        if mode == "house":
+            return self.lattice.start
+        _, is_goal, dist = self.ctx.goals(self._target)
+        ok = ~is_goal & (dist > 0)
+        ok &= self.lattice.pitch == self.motion.level_pitch
+        if mode == "visible":
+            ok &= self.ctx.table.areas[:, self._label] > 0
+        candidates = np.flatnonzero(ok)
+        if candidates.size == 0:
+            raise ValueError(f"no start pose with start={mode!r} for target {self._target!r}")
+        return int(candidates[self.np_random.integers(candidates.size)])
+
+    # ------------------------------------------------------------------ observations
+    def _frame(self, pid: int, need_rgb: bool = False) -> dict[str, np.ndarray]:
+        """Live backend: render the camera at a pose (kept per pose if cache_frames)."""
+        need_rgb = need_rgb or "rgb" in self.keys
+        frame = self.ctx.frame_cache.get(pid) if self.cache_frames else None
+        if frame is None or (need_rgb and "rgb" not in frame):
+            lat = self.lattice
+            out = render(self.ctx.scene, self.camera, lat.xy[pid, 0], lat.xy[pid, 1], lat.theta[pid],
+                         lat.pitch_rad[pid], rgb=need_rgb)
+            frame = {k: v[0] for k, v in out.items()}
+            # the camera's measurements, taken from this frame (not from the pose table)
+            frame["areas"] = category_areas(frame["semantic"]).tolist()
+            frame["boxes"] = [tuple(b) for b in all_bounding_boxes(frame["semantic"][None])[0].tolist()]
+            frame["visible"] = visible_categories(frame["semantic"])
+            if self.cache_frames:
+                self.ctx.frame_cache[pid] = frame
+        return frame
+
+    def _observe(self, pid: int, collided: bool) -> tuple[dict, dict]:
+        if self.backend == "tabulated":
+            obs = {k: table[pid].copy() for k, table in self._tables}  # fresh arrays, never views
+            area, box = self._areas[pid], self._boxes[pid]
+            visible = self.ctx.visible[pid]
+        else:
+            frame = self._frame(pid)
+            sem = frame["semantic"]
+            obs = {}
+            for k in self.keys:
+                if k in ("rgb", "semantic", "depth"):
+                    obs[k] = frame[k].copy()
+                elif k == "semantic10":
+                    obs[k] = resize_labels(sem)
+                elif k == "depth10":
+                    obs[k] = resize_area(frame["depth"])
+                else:
+                    mask = (sem == self._label).astype(np.float32)
+                    obs[k] = mask if k == "mask" else resize_area(mask)
+            area, box, visible = frame["areas"][self._label], frame["boxes"][self._label], frame["visible"]
+        obs[self.target_key] = self._goal_obs.copy()
+        info = {
+            "pose": self._pose_info[pid],
+            "pose_id": pid,
+            "target": self._target,
+            "visible": visible,
+            "target_area": area,
+            "target_box": box,
+            "phi": area / (self.camera.width * self.camera.height),
+            "min_steps": self._min_steps[pid],
+            "is_success": self._is_goal[pid],
+            "collided": collided,
+            "steps": self._steps,
+        }
+        return obs, info
+
+    # ------------------------------------------------------------------ gymnasium API
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        options = options or {}
+        target = options.get("target")
+        if target is None:
+            target = self.targets[int(self.np_random.integers(len(self.targets)))]
+        self._set_target(self._check_target(target))
+        if "start" in options:
+            pid = int(options["start"])
+            if not 0 <= pid < len(self.lattice):
+                raise ValueError(f"options['start'] must be a pose id in [0, {len(self.lattice)}); got {pid}")
+        else:
+            pid = self._start_pose(self.start_mode)
+        self._pid, self._steps, self._path = pid, 0, [pid]
+        if self.backend == "live":
+            self.lattice.world.place(self.lattice.poses[pid])
+        obs, info = self._observe(pid, False)
+        if hasattr(self.reward_fn, "reset"):
+            self.reward_fn.reset(self, info)
+        return obs, info
+
+    def step(self, action):
+        if self._target is None:
+            raise RuntimeError("call reset() before step()")
+        try:
+            a = int(action)
+        except (TypeError, ValueError):
+            a = -1
+        if a != action or not 0 <= a < len(self.actions):
+            raise ValueError(
+                f"action must be an int in [0, {len(self.actions)}) for action_set {self.action_set!r} "
+                f"({', '.join(self.actions)}); got {action!r}")
+        prev = self._pid
+        if self.backend == "tabulated":
+            pid = self._next[prev][a]
+        else:
+            world = self.lattice.world
+            world.step(self.actions[a])  # pymunk swept-circle collision check
+            pid = self.lattice.index[world.pose]
+        self._pid = pid
+        self._steps += 1
+        self._path.append(pid)
+        obs, info = self._observe(pid, pid == prev)
+        reward = float(self.reward_fn(self, info))
+        terminated = info["is_success"]
+        truncated = (not terminated) and self._steps >= self.max_steps
+        return obs, reward, terminated, truncated, info
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        pid, lat = self._pid, self.lattice
+        house = self.house
+        path = [tuple(lat.xy[i]) for i in self._path]
+        goals = [tuple(lat.xy[i]) for i in getattr(self, "_goal_ids", [])]
+        pose = lat.poses[pid]
+        top = top_down(house, (pose.x, pose.y, pose.heading), path, self.camera.fov_deg, self.motion.turn_deg,
+                       goals=goals, highlight=self._target)
+        if self.backend == "tabulated" and "rgb" in self.keys:
+            t = self.ctx.table
+            frame = {"rgb": self.ctx.image_table("rgb")[pid], "semantic": t.semantic[pid], "depth": t.depth[pid]}
+        elif self.backend == "tabulated":
+            out = render(self.ctx.scene, self.camera, lat.xy[pid, 0], lat.xy[pid, 1], lat.theta[pid], lat.pitch_rad[pid])
+            frame = {k: v[0] for k, v in out.items()}
+        else:
+            frame = self._frame(pid, need_rgb=True)
+        views = [frame["rgb"], colorize_semantic(frame["semantic"]), colorize_depth(frame["depth"], self.camera.max_depth)]
+        return side_by_side(top, panels(views, max(top.shape[0], 3 * self.camera.height * 2)))
+
+
+class ObjectApproachEnv(ObjectSearchEnv):
+    """Approach a visible target (chapter 4): `ObjectSearchEnv` starting only where the target
+    is in view, with chapter 4's defaults (attention mask + depth at 10x10, a 1000-step cap).
+    See `ObjectSearchEnv` for every section of the documentation."""
+
+    def __init__(self, house: Any = 0, target=None, observation=("mask10", "depth10"), max_steps: int = 1000,
+                 start: str = "visible", **kwargs) -> None:
+        super().__init__(house=house, target=target, observation=observation, max_steps=max_steps, start=start, **kwargs)

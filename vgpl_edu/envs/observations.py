@@ -1,0 +1,94 @@
+"""Observation images and their 10x10 versions, shared by the envs and the wrappers.
+
+Chapters 3-5 feed policies semantic and depth images (and chapter 4 a target attention mask)
+resized to 10x10. Depth and the mask are area-averaged (each output cell is the mean of the
+input pixels it covers, like cv2.INTER_AREA); semantic labels are sampled at the cell centres
+(labels cannot be averaged). Written as two small matrix products so that a batch of poses
+and a single frame give bit-identical results.
+"""
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+from gymnasium import spaces
+
+from ..world.camera import CameraConfig
+from ..world.catalog import CATEGORY_NAMES, NUM_CLASSES
+
+SMALL = 10  # side of the resized images
+IMAGE_KEYS = ("rgb", "semantic", "depth", "mask")
+SMALL_KEYS = ("semantic10", "depth10", "mask10")
+OBSERVATION_KEYS = IMAGE_KEYS + SMALL_KEYS
+
+
+@lru_cache(maxsize=16)
+def area_weights(n_in: int, n_out: int = SMALL) -> np.ndarray:
+    """(n_out, n_in) matrix: row i averages the input pixels covered by output cell i."""
+    w = np.zeros((n_out, n_in), dtype=np.float64)
+    scale = n_in / n_out
+    for i in range(n_out):
+        lo, hi = i * scale, (i + 1) * scale
+        for j in range(int(np.floor(lo)), min(int(np.ceil(hi)), n_in)):
+            w[i, j] = (min(hi, j + 1) - max(lo, j)) / scale
+    w = w.astype(np.float32)
+    w.flags.writeable = False
+    return w
+
+
+def resize_area(images: np.ndarray, n: int = SMALL) -> np.ndarray:
+    """Area-average (..., H, W) float images to (..., n, n) float32."""
+    H, W = images.shape[-2:]
+    return (area_weights(H, n) @ images.astype(np.float32) @ area_weights(W, n).T).astype(np.float32)
+
+
+def resize_labels(labels: np.ndarray, n: int = SMALL) -> np.ndarray:
+    """Sample (..., H, W) label images at the centres of an n x n grid."""
+    H, W = labels.shape[-2:]
+    rows = ((np.arange(n) + 0.5) * H / n).astype(np.int64)
+    cols = ((np.arange(n) + 0.5) * W / n).astype(np.int64)
+    return labels[..., rows[:, None], cols[None, :]]
+
+
+def check_observation(observation) -> tuple[str, ...]:
+    """Validate the `observation` argument: a tuple of known keys."""
+    if isinstance(observation, str):
+        observation = (observation,)
+    keys = tuple(observation)
+    if not keys:
+        raise ValueError(f"observation must name at least one of {', '.join(OBSERVATION_KEYS)}")
+    for k in keys:
+        if k not in OBSERVATION_KEYS:
+            raise ValueError(f"observation: unknown key {k!r}; allowed: {', '.join(OBSERVATION_KEYS)}")
+    if len(set(keys)) != len(keys):
+        raise ValueError(f"observation: keys repeat in {keys}")
+    return keys
+
+
+def image_space(key: str, cam: CameraConfig) -> spaces.Box:
+    """The gymnasium space of one observation key."""
+    H, W = cam.height, cam.width
+    if key == "rgb":
+        return spaces.Box(0, 255, (H, W, 3), np.uint8)
+    if key == "semantic":
+        return spaces.Box(0, NUM_CLASSES - 1, (H, W), np.uint8)
+    if key == "depth":
+        return spaces.Box(0.0, cam.max_depth, (H, W), np.float32)
+    if key == "mask":
+        return spaces.Box(0.0, 1.0, (H, W), np.float32)
+    if key == "semantic10":
+        return spaces.Box(0, NUM_CLASSES - 1, (SMALL, SMALL), np.uint8)
+    if key == "depth10":
+        return spaces.Box(0.0, cam.max_depth, (SMALL, SMALL), np.float32)
+    if key == "mask10":
+        return spaces.Box(0.0, 1.0, (SMALL, SMALL), np.float32)
+    raise ValueError(f"observation: unknown key {key!r}; allowed: {', '.join(OBSERVATION_KEYS)}")
+
+
+def target_space(target_as: str, cam: CameraConfig) -> tuple[str, spaces.Box]:
+    """The goal description's key and space: a one-hot label or a target image."""
+    if target_as == "label":
+        return "target", spaces.Box(0.0, 1.0, (len(CATEGORY_NAMES),), np.float32)
+    if target_as == "image":
+        return "target_image", spaces.Box(0, 255, (cam.height, cam.width, 3), np.uint8)
+    raise ValueError(f"target_as must be one of 'label', 'image'; got {target_as!r}")
