@@ -76,6 +76,19 @@ class WorldContext:
         """Categories of the house with at least one reachable goal pose."""
         return tuple(c for c in self.house.categories if len(self.goals(c)[0]) > 0)
 
+    @cached_property
+    def _position_groups(self) -> tuple[np.ndarray, list[np.ndarray]]:
+        _, inverse = np.unique(self.lattice.xy, axis=0, return_inverse=True)
+        inverse = inverse.ravel()
+        order = np.argsort(inverse, kind="stable")
+        groups = np.split(order, np.flatnonzero(np.diff(inverse[order])) + 1)
+        return inverse, groups
+
+    def same_position(self, pid: int) -> np.ndarray:
+        """Ids of every pose at the position of `pid` (its headings and pitches)."""
+        inverse, groups = self._position_groups
+        return groups[inverse[pid]]
+
     def goals(self, target: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(goal pose ids, is-goal flags per pose, minimal steps per pose) of a target."""
         if target not in self._goals:

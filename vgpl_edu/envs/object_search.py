@@ -209,20 +209,31 @@ class ObjectSearchEnv(gym.Env):
 
     # ------------------------------------------------------------------ observations
     def _frame(self, pid: int, need_rgb: bool = False) -> dict[str, np.ndarray]:
-        """Live backend: render the camera at a pose (kept per pose if cache_frames)."""
+        """Live backend: render the camera at a pose.
+
+        With `cache_frames`, a miss renders every pose at the same position (all headings and
+        pitches) in one batched call and keeps them: the world is static, so a frame is a pure
+        function of the pose, and the batch costs little more than one frame.
+        """
         need_rgb = need_rgb or "rgb" in self.keys
-        frame = self.ctx.frame_cache.get(pid) if self.cache_frames else None
+        cache = self.ctx.frame_cache
+        frame = cache.get(pid) if self.cache_frames else None
         if frame is None or (need_rgb and "rgb" not in frame):
             lat = self.lattice
-            out = render(self.ctx.scene, self.camera, lat.xy[pid, 0], lat.xy[pid, 1], lat.theta[pid],
-                         lat.pitch_rad[pid], rgb=need_rgb)
-            frame = {k: v[0] for k, v in out.items()}
-            # the camera's measurements, taken from this frame (not from the pose table)
-            frame["areas"] = category_areas(frame["semantic"]).tolist()
-            frame["boxes"] = [tuple(b) for b in all_bounding_boxes(frame["semantic"][None])[0].tolist()]
-            frame["visible"] = visible_categories(frame["semantic"])
-            if self.cache_frames:
-                self.ctx.frame_cache[pid] = frame
+            ids = self.ctx.same_position(pid) if self.cache_frames else np.array([pid])
+            out = render(self.ctx.scene, self.camera, lat.xy[ids, 0], lat.xy[ids, 1], lat.theta[ids],
+                         lat.pitch_rad[ids], rgb=need_rgb)
+            # the camera's measurements, taken from these frames (not from the pose table)
+            areas = category_areas(out["semantic"]).tolist()
+            boxes = all_bounding_boxes(out["semantic"]).tolist()
+            for n, i in enumerate(ids.tolist()):
+                f = {k: v[n] for k, v in out.items()}
+                f["areas"], f["boxes"] = areas[n], [tuple(b) for b in boxes[n]]
+                f["visible"] = visible_categories(f["semantic"])
+                if self.cache_frames:
+                    cache[i] = f
+                if i == pid:
+                    frame = f
         return frame
 
     def _observe(self, pid: int, collided: bool) -> tuple[dict, dict]:

@@ -1,0 +1,64 @@
+"""Command line: `python -m vgpl_edu tour | bench | reproduce <table>`."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m vgpl_edu", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    p_tour = sub.add_parser("tour", help="write pictures of a house, its camera views and a Random-vs-Oracle table")
+    p_tour.add_argument("--out", required=True, help="folder for the tour's files")
+    p_tour.add_argument("--house", type=int, default=0, help="house seed")
+    p_tour.add_argument("--target", default="tv", help="target category for the goal poses")
+    p_tour.add_argument("--budget", default=None, help="smoke | lesson | paper (default: VGPL_BUDGET or lesson)")
+    p_bench = sub.add_parser("bench", help="env steps/s and camera rays/s beside CartPole-v1")
+    p_bench.add_argument("--steps", type=int, default=50_000, help="steps per env measurement")
+    p_bench.add_argument("--json", default=None, help="also write the rows to this JSON file")
+    p_rep = sub.add_parser("reproduce", help="re-run one of the dissertation's tables")
+    p_rep.add_argument("table", help="table name (see `reproduce list`)")
+    p_rep.add_argument("--budget", default=None, help="smoke | lesson | paper (default: VGPL_BUDGET or lesson)")
+    p_rep.add_argument("--out", default=None, help="folder for <table>.json (default: data/results)")
+    args = parser.parse_args(argv)
+
+    try:
+        if args.command == "tour":
+            from .tour import tour
+
+            result = tour(args.out, house_seed=args.house, target=args.target, budget=args.budget)
+            for name, path in result["files"].items():
+                print(f"{name:>13}: {path}")
+            print(f"\n{result['poses']} lattice poses; shortest path to the {result['target']}: "
+                  f"{result['shortest_path_steps']} steps\n")
+            print(result["table"])
+        elif args.command == "bench":
+            from .bench import format_rows, run
+
+            rows = run(steps=args.steps)
+            print(format_rows(rows))
+            if args.json:
+                from .utils.io import atomic_write_json
+
+                atomic_write_json(args.json, rows)
+        else:
+            from .experiments import EXPERIMENTS, load, reproduce, side_by_side
+
+            if args.table == "list":
+                for name, module in sorted(EXPERIMENTS.items()):
+                    print(f"{name:<24} {load(name).DESCRIPTION}")
+                return 0
+            result = reproduce(args.table, args.budget, args.out)
+            metrics = [k for k in result["rows"][0] if k not in ("method", "split", "scenario", "episodes")]
+            print(side_by_side(result, tuple(metrics)))
+            print(f"\nwritten: {result['path']}")
+            print(json.dumps(result["provenance"], indent=1))
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
