@@ -44,7 +44,7 @@ class CameraConfig:
     camera_height: float = 0.6  # metres above the floor (a small robot: lower than a sofa)
     max_depth: float = 10.0  # depth of the ceiling / floor at the horizon is clipped here
     ceiling_height: float = WALL_HEIGHT
-    objects_per_ray: int = 4  # nearest objects drawn per column (enough for every house here)
+    objects_per_ray: int = 6  # nearest objects drawn per column (houses here have at most 5 on a ray)
 
     def __post_init__(self) -> None:
         if not 0 < self.fov_deg < 180:

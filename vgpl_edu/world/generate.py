@@ -63,6 +63,7 @@ def generate_house(
     room_types: tuple[str, ...] | None = None,
     relation_prob: float = 0.8,
     name: str | None = None,
+    exclude: tuple[str, ...] = (),
 ) -> House:
     """Generate a validated house, the same one for the same arguments.
 
@@ -70,11 +71,14 @@ def generate_house(
     tree of the room grid plus one extra door) or "single_room" (one room, 5-6 m a side).
     room_types: the rooms' types (default: living room, kitchen, bedroom, bathroom for a
     multi-room house; one random type for a single room).
+    exclude: categories never placed (e.g. objects held out as unseen, chapter 4).
     """
     if preset not in ("multi_room", "single_room"):
         raise ValueError(f"preset must be one of 'multi_room', 'single_room'; got {preset!r}")
     if not 0.0 <= relation_prob <= 1.0:
         raise ValueError(f"relation_prob must lie in [0, 1]; got {relation_prob}")
+    for name_ in exclude:
+        category(name_)  # unknown category -> ValueError
     rng = np.random.default_rng(seed)
     if room_types is None:
         room_types = ("living_room", "kitchen", "bedroom", "bathroom") if preset == "multi_room" else (
@@ -88,7 +92,7 @@ def generate_house(
         raise ValueError(f"room_types: between 1 and 6 rooms; got {len(room_types)}")
 
     for attempt in range(50):  # a rare unlucky draw (no room for the start) is simply redrawn
-        house = _try_generate(rng, preset, tuple(room_types), relation_prob)
+        house = _try_generate(rng, preset, tuple(room_types), relation_prob, frozenset(exclude))
         if house is not None:
             house.name = name or f"{preset}-{seed}"
             return house.validate()
@@ -96,7 +100,7 @@ def generate_house(
 
 
 def _try_generate(rng: np.random.Generator, preset: str, room_types: tuple[str, ...],
-                  relation_prob: float) -> House | None:
+                  relation_prob: float, exclude: frozenset[str]) -> House | None:
     order = list(room_types)
     rng.shuffle(order)
     n = len(order)
@@ -123,7 +127,7 @@ def _try_generate(rng: np.random.Generator, preset: str, room_types: tuple[str, 
         keep_clear = [Box(d.x0 - 0.6, d.y0 - 0.6, d.x1 + 0.6, d.y1 + 0.6) for d in keep_clear]
         placed_here: dict[str, PlacedObject] = {}
         for name, chance in ROOM_PLANS[room.type]:
-            if rng.random() >= chance:
+            if rng.random() >= chance or name in exclude:
                 continue
             rel = RELATIONS.get(name)
             use_relation = rel is not None and rel[0] in placed_here and rng.random() < relation_prob

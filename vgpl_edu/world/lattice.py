@@ -191,7 +191,7 @@ def render_poses(lattice: Lattice, scene: Scene, camera: CameraConfig, ids, rgb:
 
 
 def build_pose_table(lattice: Lattice, camera: CameraConfig | None = None, keep_images: bool = True,
-                     rgb: bool = False, chunk: int = 256) -> PoseTable:
+                     rgb: bool = False, chunk: int = 64) -> PoseTable:
     """Render every lattice pose in chunks; keep areas and boxes, and the images if asked."""
     camera = camera or CameraConfig()
     scene = Scene.from_house(lattice.house)
