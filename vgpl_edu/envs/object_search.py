@@ -15,7 +15,7 @@ from ..world.camera import CameraConfig, category_areas, render, visible_categor
 from ..world.catalog import CATEGORY_NAMES, category, label_of
 from ..world.draw import colorize_depth, colorize_semantic, panels, side_by_side, top_down
 from ..world.lattice import all_bounding_boxes
-from ..world.physics import MotionConfig, action_names
+from ..world.physics import MotionConfig, RobotWorld, action_names
 from .context import WorldContext, resolve_house
 from .observations import check_observation, image_space, resize_area, resize_labels, target_space
 
@@ -136,6 +136,8 @@ class ObjectSearchEnv(gym.Env):
         self.motion = motion or MotionConfig()
         self.ctx = WorldContext.get(self.house, action_set, self.motion, self.camera, goal_k)
         self.lattice = self.ctx.lattice
+        # the live backend's own pymunk space and robot (the lattice's world is shared by every env)
+        self.world = RobotWorld(self.house, self.motion) if backend == "live" else None
         self.targets = self._check_targets(target)
         self.action_set, self.backend, self.target_as = action_set, backend, target_as
         self.max_steps, self.start_mode, self.render_mode = int(max_steps), start, render_mode
@@ -288,7 +290,7 @@ class ObjectSearchEnv(gym.Env):
             pid = self._start_pose(self.start_mode)
         self._pid, self._steps, self._path = pid, 0, [pid]
         if self.backend == "live":
-            self.lattice.world.place(self.lattice.poses[pid])
+            self.world.place(self.lattice.poses[pid])
         obs, info = self._observe(pid, False)
         if hasattr(self.reward_fn, "reset"):
             self.reward_fn.reset(self, info)
@@ -309,9 +311,8 @@ class ObjectSearchEnv(gym.Env):
         if self.backend == "tabulated":
             pid = self._next[prev][a]
         else:
-            world = self.lattice.world
-            world.step(self.actions[a])  # pymunk swept-circle collision check
-            pid = self.lattice.index[world.pose]
+            self.world.step(self.actions[a])  # pymunk swept-circle collision check
+            pid = self.lattice.index[self.world.pose]
         self._pid = pid
         self._steps += 1
         self._path.append(pid)

@@ -192,7 +192,7 @@ def render(scene: Scene, cfg: CameraConfig, x, y, theta, pitch, *, camera_height
         visible = t_in < t_wall[..., None]
         D_in, D_out = t_in * cos_col[None, :, None], t_out * cos_col[None, :, None]
         heights = scene.obj_heights[order]
-        vh = v_horizon[:, None, None] - 0.5
+        vh = v_horizon[:, None, None]  # rows are compared at their centres (row = v + 0.5)
         for k in range(K - 1, -1, -1):
             ok = visible[..., k]
             if not ok.any():

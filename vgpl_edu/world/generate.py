@@ -131,8 +131,8 @@ def _try_generate(rng: np.random.Generator, preset: str, room_types: tuple[str, 
                 continue
             rel = RELATIONS.get(name)
             use_relation = rel is not None and rel[0] in placed_here and rng.random() < relation_prob
-            for _ in range(60):
-                if use_relation:
+            for attempt in range(80):
+                if use_relation and attempt < 50:  # then fall back to anywhere in the room
                     obj = _place_related(rng, name, placed_here[rel[0]], rel[1], instance)
                 else:
                     obj = _place_free(rng, name, inner, instance)

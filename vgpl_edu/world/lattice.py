@@ -152,7 +152,7 @@ def goal_poses(areas: np.ndarray, k: int = 5) -> np.ndarray:
     if areas.size == 0 or areas.max() <= 0:
         return np.zeros(0, dtype=np.int64)
     threshold = np.sort(areas)[-min(k, areas.size)]
-    return np.flatnonzero((areas >= max(threshold, 1)))
+    return np.flatnonzero((areas >= threshold) & (areas > 0))
 
 
 def all_bounding_boxes(semantic: np.ndarray) -> np.ndarray:

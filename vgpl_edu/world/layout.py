@@ -234,7 +234,7 @@ class House:
                 doors=[box(d) for d in data.get("doors", [])],
                 name=str(data.get("name", "house")),
             )
-        except (KeyError, TypeError, AttributeError) as err:
+        except (KeyError, TypeError, AttributeError, ValueError) as err:
             missing = f"missing field {err}" if isinstance(err, KeyError) else str(err)
             raise ValueError(f"malformed layout JSON: {missing}") from None
         return house.validate()

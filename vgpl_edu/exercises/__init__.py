@@ -1,0 +1,5 @@
+"""Homework checkers used by the notebooks: each `check_*` runs a student's function on
+hand-made and random cases against the library, prints what it found and returns True/False."""
+from .world_tour import check_goal_poses, check_spl
+
+__all__ = ["check_goal_poses", "check_spl"]
