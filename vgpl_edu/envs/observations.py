@@ -66,23 +66,17 @@ def check_observation(observation) -> tuple[str, ...]:
 
 
 def image_space(key: str, cam: CameraConfig) -> spaces.Box:
-    """The gymnasium space of one observation key."""
-    H, W = cam.height, cam.width
+    """The gymnasium space of one observation key ("...10" keys are 10x10)."""
+    if key not in OBSERVATION_KEYS:
+        raise ValueError(f"observation: unknown key {key!r}; allowed: {', '.join(OBSERVATION_KEYS)}")
     if key == "rgb":
-        return spaces.Box(0, 255, (H, W, 3), np.uint8)
-    if key == "semantic":
-        return spaces.Box(0, NUM_CLASSES - 1, (H, W), np.uint8)
-    if key == "depth":
-        return spaces.Box(0.0, cam.max_depth, (H, W), np.float32)
-    if key == "mask":
-        return spaces.Box(0.0, 1.0, (H, W), np.float32)
-    if key == "semantic10":
-        return spaces.Box(0, NUM_CLASSES - 1, (SMALL, SMALL), np.uint8)
-    if key == "depth10":
-        return spaces.Box(0.0, cam.max_depth, (SMALL, SMALL), np.float32)
-    if key == "mask10":
-        return spaces.Box(0.0, 1.0, (SMALL, SMALL), np.float32)
-    raise ValueError(f"observation: unknown key {key!r}; allowed: {', '.join(OBSERVATION_KEYS)}")
+        return spaces.Box(0, 255, (cam.height, cam.width, 3), np.uint8)
+    shape = (SMALL, SMALL) if key.endswith("10") else (cam.height, cam.width)
+    base = key.removesuffix("10")
+    if base == "semantic":
+        return spaces.Box(0, NUM_CLASSES - 1, shape, np.uint8)
+    high = cam.max_depth if base == "depth" else 1.0  # depth in metres, mask in [0, 1]
+    return spaces.Box(0.0, high, shape, np.float32)
 
 
 def target_space(target_as: str, cam: CameraConfig) -> tuple[str, spaces.Box]:
