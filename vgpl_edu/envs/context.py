@@ -47,6 +47,7 @@ class WorldContext:
         self.goal_k = goal_k
         self._goals: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._images: dict[str, np.ndarray] = {}
+        self._lookups: dict[str, tuple[list, list, list, list]] = {}
         self._targets: dict[tuple[str, int], np.ndarray] = {}
         self.frame_cache: dict[int, dict[str, np.ndarray]] = {}  # live backend's rendered frames
 
@@ -100,6 +101,15 @@ class WorldContext:
                 a.flags.writeable = False
             self._goals[target] = (ids, flags, dist)
         return self._goals[target]
+
+    def target_lookups(self, target: str) -> tuple[list, list, list, list]:
+        """Python lists per pose for an env's hot path: is-goal, minimal steps, target area, box."""
+        if target not in self._lookups:
+            _, flags, dist = self.goals(target)
+            label = label_of(target)
+            boxes = [tuple(b) for b in self.table.boxes[:, label].tolist()]
+            self._lookups[target] = (flags.tolist(), dist.tolist(), self.table.areas[:, label].tolist(), boxes)
+        return self._lookups[target]
 
     def image_table(self, key: str, target: str | None = None) -> np.ndarray:
         """The tabulated backend's image of `key` at every pose (built on first use)."""

@@ -179,10 +179,8 @@ class ObjectSearchEnv(gym.Env):
         """Per-target lookups for the hot path, as python lists."""
         self._target = name
         self._label = label_of(name)
-        ids, flags, dist = self.ctx.goals(name)
-        self._goal_ids = ids
-        self._is_goal = flags.tolist()
-        self._min_steps = dist.tolist()
+        self._goal_ids = self.ctx.goals(name)[0]
+        self._is_goal, self._min_steps, self._areas, self._boxes = self.ctx.target_lookups(name)
         if self.target_key == "target":
             vec = np.zeros(len(CATEGORY_NAMES), dtype=np.float32)
             vec[CATEGORY_NAMES.index(name)] = 1.0
@@ -192,9 +190,6 @@ class ObjectSearchEnv(gym.Env):
         self._goal_obs = vec
         if self.backend == "tabulated":
             self._tables = [(k, self.ctx.image_table(k, name)) for k in self.keys]
-            t = self.ctx.table
-            self._areas = t.areas[:, self._label].tolist()
-            self._boxes = [tuple(b) for b in t.boxes[:, self._label].tolist()]
 
     def _start_pose(self, mode: str) -> int:
         if mode == "house":
