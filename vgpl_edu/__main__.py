@@ -50,7 +50,8 @@ def main(argv: list[str] | None = None) -> int:
                     print(f"{name:<24} {load(name).DESCRIPTION}")
                 return 0
             result = reproduce(args.table, args.budget, args.out)
-            metrics = [k for k in result["rows"][0] if k not in ("method", "split", "scenario", "episodes")]
+            metrics = [k for k, v in result["rows"][0].items()
+                       if k not in ("method", "split", "scenario", "episodes") and isinstance(v, (int, float))]
             print(side_by_side(result, tuple(metrics)))
             print(f"\nwritten: {result['path']}")
             print(json.dumps(result["provenance"], indent=1))

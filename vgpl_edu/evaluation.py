@@ -216,10 +216,15 @@ class EvaluationResult:
 
 
 def run_episode(
-    policy: Policy, env: gym.Env, episode: int, seed: int, gamma: float, target: str | None
+    policy: Policy, env: gym.Env, episode: int, seed: int, gamma: float, target: str | None,
+    options: dict | None = None,
 ) -> EpisodeRecord:
-    """Reset ``env`` with ``seed`` and run ``policy`` until the episode terminates or truncates."""
-    obs, info = env.reset(seed=seed, options={"target": target} if target else None)
+    """Reset ``env`` with ``seed`` (and ``options``, e.g. a fixed task) and run ``policy`` until
+    the episode terminates or truncates."""
+    options = dict(options or {})
+    if target:
+        options["target"] = target
+    obs, info = env.reset(seed=seed, options=options or None)
     if callable(getattr(policy, "reset", None)):
         policy.reset(obs, info)  # type: ignore[attr-defined]
     start_info = info
@@ -254,11 +259,14 @@ def evaluate(
     target: str | None = None,
     progress: bool | None = None,
     method: str = "",
+    tasks: Sequence[dict] | None = None,
 ) -> EvaluationResult:
     """Run ``episodes`` test episodes; episode i resets with seed ``seed + i`` (section 3.4.3).
 
-    ``target`` fixes the target category (else the env picks one per episode); ``progress``
-    shows a progress bar (default: shown unless the budget is smoke).
+    ``target`` fixes the target category (else the env picks one per episode); ``tasks``, a
+    list of reset options (e.g. map, goal and start of chapter 5's fixed test tasks), gives
+    episode i the options ``tasks[i % len(tasks)]``; ``progress`` shows a progress bar
+    (default: shown unless the budget is smoke).
     """
     if not isinstance(episodes, numbers.Integral) or isinstance(episodes, bool) or episodes < 1:
         raise ValueError(f"episodes must be a positive int; got {episodes!r}")
@@ -266,7 +274,10 @@ def evaluate(
     disable = _budget.is_quiet() if progress is None else not progress
     episode_ids = range(int(episodes))
     bar = _budget.progress(episode_ids, desc=method or "evaluate", unit="ep", disable=disable)
-    records = [run_episode(policy, env, i, int(seed) + i, gamma, target) for i in bar]
+    if tasks is not None and len(tasks) == 0:
+        raise ValueError("tasks must hold at least one set of reset options")
+    records = [run_episode(policy, env, i, int(seed) + i, gamma, target, tasks[i % len(tasks)] if tasks else None)
+               for i in bar]
     return EvaluationResult(records, method=method, gamma=gamma)
 
 

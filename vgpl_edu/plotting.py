@@ -239,3 +239,55 @@ def plot_goal_poses(house: House, lattice, goal_ids, target: str | None = None, 
             vax.set_yticks([])
             view_axes.append(vax)
     return fig, [ax, *view_axes]
+
+
+def plot_grg(grg, ax=None, labels=None, threshold: float = 0.05, top_k: int = 2, random_node: int | None = None,
+             edge_labels: bool = False, figsize=(6, 6)):
+    """Figure 5.3: a learned Goals Relational Graph (`vgpl_edu.graphs.GoalsRelationalGraph`).
+
+    Nodes on a circle in id order (0 at the top, clockwise). For each node, its `top_k`
+    strongest outgoing edges with w_ij > `threshold` are drawn as arrows, wider and darker the
+    larger the weight. labels: node names (a sequence or {id: name}; default the ids, "rand"
+    for `random_node`). random_node: the "random/explore" node, drawn as a grey square.
+    edge_labels: print w_ij on the drawn edges.
+    """
+    import networkx as nx
+
+    fig, ax = _axes(ax, figsize)
+    n = grg.num_goals
+    w = grg.weights()
+    edges = []
+    for i in range(n):
+        out = [(w[i, j], j) for j in range(n) if j != i and w[i, j] > threshold]
+        out.sort(key=lambda t: (-t[0], t[1]))  # strongest first, lower id on ties
+        edges += [(i, j, float(wij)) for wij, j in out[:max(top_k, 0)]]
+    g = nx.DiGraph()
+    g.add_nodes_from(range(n))
+    g.add_weighted_edges_from(edges)
+    angle = np.pi / 2 - 2 * np.pi * np.arange(n) / n
+    pos = {i: (float(np.cos(a)), float(np.sin(a))) for i, a in enumerate(angle)}
+    names = {i: str(i) for i in range(n)}
+    if random_node is not None:
+        names[random_node] = "rand"
+    if labels is not None:
+        names.update(labels.items() if isinstance(labels, Mapping) else enumerate(labels))
+    goals = [i for i in range(n) if i != random_node]
+    nx.draw_networkx_nodes(g, pos, nodelist=goals, node_color="#9ecae1", edgecolors="#3182bd", ax=ax)
+    if random_node is not None:
+        nx.draw_networkx_nodes(g, pos, nodelist=[random_node], node_shape="s", node_size=450, node_color="#d9d9d9",
+                               edgecolors="#636363", ax=ax)
+    nx.draw_networkx_labels(g, pos, labels={i: names[i] for i in range(n)}, font_size=8, ax=ax)
+    if edges:
+        top = max(e[2] for e in edges)
+        strength = [e[2] / top for e in edges]
+        colors = [(0.1, 0.1, 0.4, 0.25 + 0.75 * s) for s in strength]
+        style = "arc3,rad=0.12"  # curved, so i -> j and j -> i do not overlap
+        nx.draw_networkx_edges(g, pos, edgelist=[e[:2] for e in edges], width=[0.5 + 3.0 * s for s in strength],
+                               edge_color=colors, arrows=True, arrowsize=12, connectionstyle=style, ax=ax)
+        if edge_labels:
+            nx.draw_networkx_edge_labels(g, pos, edge_labels={e[:2]: f"{e[2]:.2f}" for e in edges},
+                                         font_size=6, connectionstyle=style, ax=ax)
+    ax.set_title(f"GRG: top {top_k} outgoing edges per node (w > {threshold:g})", fontsize=9)
+    ax.set_aspect("equal")
+    ax.set_axis_off()
+    return fig, ax

@@ -2,7 +2,8 @@
 
 Random ignores the observation and draws an action uniformly. Oracle ignores it too and takes
 an optimal action: one step along a shortest path on the lattice to the nearest goal pose
-(ties broken at random), so its SPL is 1 by construction.
+(ties broken at random), so its SPL is 1 by construction. In the goal grid of chapter 5 the
+env itself lists the optimal actions (`GoalGridEnv.optimal_actions()`, BFS on the map).
 """
 from __future__ import annotations
 
@@ -28,17 +29,25 @@ class RandomPolicy:
 
 
 class OraclePolicy:
-    """Shortest-path actions on the env's lattice (needs `info["pose_id"]` and `info["target"]`)."""
+    """Shortest-path actions: on the env's lattice (house envs; needs `info["pose_id"]` and
+    `info["target"]`), or among the env's own `optimal_actions()` (the goal grid)."""
 
     def __init__(self, env: gym.Env, seed: int = 0) -> None:
         base = env.unwrapped
+        self.rng = np.random.default_rng(seed)
+        self.optimal_actions = getattr(base, "optimal_actions", None)  # the grid env's BFS moves
+        if self.optimal_actions is not None:
+            return
         if not hasattr(base, "ctx"):
-            raise ValueError("OraclePolicy needs a vgpl house env (ObjectSearch / ObjectApproach)")
+            raise ValueError("OraclePolicy needs a vgpl house env (ObjectSearch / ObjectApproach) "
+                             "or an env with optimal_actions() (GoalGrid)")
         self.ctx = base.ctx
         self.next_pose = base.lattice.next_pose
-        self.rng = np.random.default_rng(seed)
 
     def __call__(self, obs, info) -> int:
+        if self.optimal_actions is not None:
+            best = self.optimal_actions()  # empty only at the goal itself: any action then
+            return int(best[self.rng.integers(len(best))]) if best else 0
         dist = self.ctx.goals(info["target"])[2]
         after = dist[self.next_pose[info["pose_id"]]]  # minimal steps after each action
         after = np.where(after < 0, np.iinfo(np.int32).max, after)

@@ -15,9 +15,13 @@ from ..budget import get_budget
 from ..evaluation import SummaryTable
 from ..utils.io import atomic_write_json, provenance
 
-EXPERIMENTS: dict[str, str] = {
+EXPERIMENTS: dict[str, str] = {  # table name -> "module" or "module:object" with NAME, DESCRIPTION, DISSERTATION, run
     "table3.1-baselines": "vgpl_edu.experiments.world_tour",
+    "table5.1": "vgpl_edu.experiments.goal_grid:TABLE_5_1",
+    "table5.3": "vgpl_edu.experiments.goal_grid:TABLE_5_3",
+    "table5.4": "vgpl_edu.experiments.goal_grid:TABLE_5_4",
 }
+KEYS = ("method", "split", "scenario")  # what identifies a row; the other fields are metrics
 
 RESULTS_DIR = Path(__file__).resolve().parents[2] / "data" / "results"
 
@@ -26,7 +30,9 @@ def load(name: str):
     """The experiment module of a table name; a clear ValueError for an unknown one."""
     if name not in EXPERIMENTS:
         raise ValueError(f"unknown table {name!r}; available: {', '.join(sorted(EXPERIMENTS))}")
-    return importlib.import_module(EXPERIMENTS[name])
+    module, _, attr = EXPERIMENTS[name].partition(":")
+    module = importlib.import_module(module)
+    return getattr(module, attr) if attr else module
 
 
 def reproduce(name: str, budget: str | None = None, out_dir: str | Path | None = None) -> dict:
@@ -45,14 +51,17 @@ def reproduce(name: str, budget: str | None = None, out_dir: str | Path | None =
 
 
 def side_by_side(result: dict, columns: tuple[str, ...]) -> SummaryTable:
-    """Our rows and the dissertation's in one table ("ours" / "dissertation" per metric)."""
-    theirs = {r["method"]: r for r in result["dissertation"]}
+    """Our rows and the dissertation's in one table ("ours" / "(diss.)" per metric)."""
+    key = lambda r: tuple(r.get(k) for k in KEYS)  # noqa: E731
+    theirs = {key(r): r for r in result["dissertation"]}
+    keys = [k for k in KEYS if any(k in r for r in result["rows"])]
     rows = []
     for r in result["rows"]:
-        row = {"method": r["method"]}
+        row = {k: r[k] for k in keys}
         for c in columns:
             row[c] = r.get(c)
-            row[f"{c} (diss.)"] = theirs.get(r["method"], {}).get(c, float("nan"))
+            ref = theirs.get(key(r), {}).get(c)
+            row[f"{c} (diss.)"] = float("nan") if ref is None else ref
         rows.append(row)
-    cols = ["method"] + [x for c in columns for x in (c, f"{c} (diss.)")]
+    cols = keys + [x for c in columns for x in (c, f"{c} (diss.)")]
     return SummaryTable(rows, columns=cols)
