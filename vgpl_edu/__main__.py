@@ -43,16 +43,19 @@ def main(argv: list[str] | None = None) -> int:
 
                 atomic_write_json(args.json, rows)
         else:
-            from .experiments import EXPERIMENTS, load, reproduce, side_by_side
+            from .experiments import EXPERIMENTS, KEYS, load, reproduce, side_by_side
 
             if args.table == "list":
                 for name, module in sorted(EXPERIMENTS.items()):
                     print(f"{name:<24} {load(name).DESCRIPTION}")
                 return 0
             result = reproduce(args.table, args.budget, args.out)
-            metrics = [k for k, v in result["rows"][0].items()
-                       if k not in ("method", "split", "scenario", "episodes") and isinstance(v, (int, float))]
+            metrics = [k for k in ("SR", "SPL", "AS", "MS", "AR", "AL") if any(k in r for r in result["rows"])]
             print(side_by_side(result, tuple(metrics)))
+            for r in result["rows"]:
+                extras = {k: v for k, v in r.items() if k not in metrics and k not in KEYS and k != "episodes"}
+                if extras:
+                    print(f"{r['method']} {r.get('split', '')}: {extras}")
             print(f"\nwritten: {result['path']}")
             print(json.dumps(result["provenance"], indent=1))
     except ValueError as err:

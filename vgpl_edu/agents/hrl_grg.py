@@ -15,7 +15,8 @@ Candidates (the sub-goal space) are the goals visible in the 7x7 window plus a b
 the pre-trained goal-reaching DQN of `vgpl_edu.agents.dqn`, frozen here, given the sub-goal's
 position as its "designated goal" channel. An option ends when the sub-goal is reached, after
 `max_low_steps` (N_max^l = 10) steps, or, with termination, as soon as a goal on the planned
-path tau*(sg, g) after sg appears (section 5.3.4). Every option updates the GRG.
+path tau*(sg, g) after sg appears (section 5.3.4; "appears": it was not in view when the
+option began, else the high level could have chosen it). Every option updates the GRG.
 """
 from __future__ import annotations
 
@@ -196,7 +197,7 @@ class HierarchicalAgent:
         if self.option is None:
             sg, x = self.choose(obs, info, epsilon)
             self.option = {"sg": sg, "x": x, "steps": 0, "first_seen": {}, "reward": 0.0,
-                           "state": obs if self.cfg.high_network == "onehot" else None}
+                           "visible_at_start": set(info["visible_goals"])}
         opt = self.option
         opt["steps"] += 1
         if opt["sg"] == RANDOM or self.rng.random() < self.cfg.low_epsilon:
@@ -224,8 +225,9 @@ class HierarchicalAgent:
             return True
         if opt["steps"] >= self.cfg.max_low_steps:
             return True
-        if self.cfg.use_termination and self.cfg.uses_grg:
-            return any(j in self._better(sg) for j in info["visible_goals"] if j != sg)
+        if self.cfg.use_termination and self.cfg.uses_grg:  # a better sub-goal has appeared
+            better = self._better(sg) - opt["visible_at_start"]
+            return any(j in better for j in info["visible_goals"])
         return False
 
     # ---------------------------------------------------------------- learning

@@ -41,9 +41,9 @@ class Scale:
 
 
 SCALES = {
-    "smoke": Scale(low_episodes=60, flat_episodes=20, hier_episodes=20, tasks=5, seeds=(1,)),
-    "lesson": Scale(low_episodes=1500, flat_episodes=500, hier_episodes=500, tasks=30, seeds=(1, 5)),
-    "paper": Scale(low_episodes=6000, flat_episodes=3000, hier_episodes=3000, tasks=100, seeds=SEEDS),
+    "smoke": Scale(low_episodes=40, flat_episodes=10, hier_episodes=10, tasks=4, seeds=(1,)),
+    "lesson": Scale(low_episodes=1000, flat_episodes=300, hier_episodes=300, tasks=30, seeds=(1, 5)),
+    "paper": Scale(low_episodes=5000, flat_episodes=3000, hier_episodes=3000, tasks=100, seeds=SEEDS),
 }
 
 METHOD_NAMES = {"dqn": "DQN", "dqn_onehot": "DQN_ONEHOT", "dqn_full": "DQN_FULL", "h-dqn": "H-DQN",
@@ -88,7 +88,10 @@ def _cached(name: str, budget: str, config: dict):
 def low_level(budget: str) -> QNetwork:
     """The pre-trained low level: reach a goal that is visible (within the 7x7 window)."""
     s = SCALES[budget]
-    cfg = DQNConfig(variant="dqn", episodes=s.low_episodes, eps_episodes=s.low_episodes // 2, seed=0)
+    # gamma 0.9 for the short low-level task: with 0.99 the action gaps (about 2% of Q) were
+    # not resolved at our budget (greedy success 0.34 vs 0.76 with 0.9, 3,000 episodes)
+    cfg = DQNConfig(variant="dqn", episodes=s.low_episodes, eps_episodes=s.low_episodes // 3, gamma=0.9,
+                    update_every=2, seed=0)
     state, path = _cached("low_level", budget, asdict(cfg))
     net = QNetwork(2, 4)
     if state is not None:
@@ -104,7 +107,7 @@ def flat_dqn(variant: str, budget: str) -> QNetwork:
     """DQN / DQN_ONEHOT / DQN_FULL on the whole task, initialised from the low level."""
     s = SCALES[budget]
     cfg = DQNConfig(variant=variant, episodes=s.flat_episodes, eps_episodes=s.flat_episodes // 3,
-                    curriculum_episodes=s.flat_episodes // 2, seed=0)
+                    curriculum_episodes=s.flat_episodes // 2, update_every=8, seed=0)
     channels, onehot = check_variant(variant)
     state, path = _cached(variant, budget, asdict(cfg))
     net = QNetwork(len(channels), 4, NUM_GOALS if onehot else 0)
@@ -122,7 +125,7 @@ def hierarchical(method: str, budget: str) -> HierarchicalAgent:
     """H-DQN, HRL-GRG or an ablation, on top of the shared pre-trained low level."""
     s = SCALES[budget]
     cfg = HRLConfig(method=method, episodes=s.hier_episodes, eps_episodes=s.hier_episodes // 3,
-                    curriculum_episodes=s.hier_episodes // 2, seed=0)
+                    curriculum_episodes=s.hier_episodes // 2, update_every=4, seed=0)
     state, path = _cached(method.lstrip("-") + ("-ablation" if method.startswith("-") else ""), budget, asdict(cfg))
     low = low_level(budget)
     if state is not None:
