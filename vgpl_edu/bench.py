@@ -67,6 +67,8 @@ def run(steps: int = 50_000, house_seed: int = 0) -> list[dict]:
     nocache = gym.make("vgpl/ObjectSearch-v0", house=house, backend="live", observation=full, cache_frames=False)
     rows.append({"name": "ObjectSearch live, same, no frame cache (a render every step)",
                  "value": steps_per_second(nocache, max(steps // 25, 200)), "unit": "steps/s"})
+    grid = gym.make("vgpl/GoalGrid-v0", maps="train")
+    rows.append({"name": "GoalGrid (chapter 5), 18 x 7 x 7 window", "value": steps_per_second(grid, steps), "unit": "steps/s"})
     rows.append({"name": "camera, one pose per call (64 rays)", "value": rays_per_second(house, 1, 500), "unit": "rays/s"})
     rows.append({"name": "camera, 256 poses per call", "value": rays_per_second(house, 256, 5), "unit": "rays/s"})
     for r in rows:
