@@ -52,7 +52,11 @@ METHOD_NAMES = {"dqn": "DQN", "dqn_onehot": "DQN_ONEHOT", "dqn_full": "DQN_FULL"
 
 
 def make_env(maps: str, curriculum_episodes: int = 1000, max_steps: int = 100) -> gym.Env:
+    import torch
+
     import vgpl_edu.envs  # noqa: F401 - registers the envs
+
+    torch.set_num_threads(1)  # these networks are small: one thread is ~20x faster here than two
 
     return gym.make("vgpl/GoalGrid-v0", maps=maps, max_steps=max_steps, curriculum_episodes=curriculum_episodes)
 
