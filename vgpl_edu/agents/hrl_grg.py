@@ -121,6 +121,7 @@ class HierarchicalAgent:
         self.maps = load_maps()
         self.option: dict | None = None
         self.learning = False
+        self.options_done = 0
 
     # ---------------------------------------------------------------- inputs
     def _make_replay(self) -> ReplayBuffer:
@@ -251,8 +252,8 @@ class HierarchicalAgent:
             mask[cands] = True
             self.replay.add(x=opt["x"], g=obs["goal"], sg=opt["sg"], x2=obs["window"][[0, *range(2, 2 + NUM_GOALS)]],
                             mask2=mask, r=opt["reward"], discount=discount, done=float(done))
-        self._options = getattr(self, "_options", 0) + 1
-        if len(self.replay) >= self.cfg.learning_starts and self._options % self.cfg.update_every == 0:
+        self.options_done += 1
+        if len(self.replay) >= self.cfg.learning_starts and self.options_done % self.cfg.update_every == 0:
             self.update()
 
     def update(self) -> float:
