@@ -8,13 +8,12 @@ matches the library. A function that still raises NotImplementedError gets a hin
 from __future__ import annotations
 
 import itertools
-import math
 from collections.abc import Callable
 
 import numpy as np
 
 from ..graphs.grg import GoalsRelationalGraph
-from .world_tour import _call, _require_callable
+from .world_tour import _call, _float_matches, _require_callable
 
 
 # ---------------------------------------------------------------------------- Eq. 5.1
@@ -71,15 +70,8 @@ def check_posterior_weight(student_fn: Callable) -> bool:
         ok, got = _call(student_fn, (counts.copy(), prior.copy(), gamma), {}, repr(name))
         if not ok:
             return False
-        expected = _reference_weight(counts, prior, gamma)
-        try:
-            value = float(got)
-        except (TypeError, ValueError):
-            print(f"wrong on case {name!r}: expected a float, got {got!r}")
-            return False
-        if not math.isclose(value, expected, rel_tol=1e-9, abs_tol=1e-12):
-            print(f"wrong on case {name!r}: expected w = {expected:.6f}, got {value:.6f}\n"
-                  f"  counts = {counts.tolist()}, prior = {np.round(prior, 4).tolist()}, gamma = {gamma:g}")
+        detail = f"\n  counts = {counts.tolist()}, prior = {np.round(prior, 4).tolist()}, gamma = {gamma:g}"
+        if not _float_matches(name, got, _reference_weight(counts, prior, gamma), "w = ", detail):
             return False
     print(f"correct: your weight matches GoalsRelationalGraph.weight (Eq. 5.1) on all {len(cases)} cases")
     return True

@@ -35,6 +35,19 @@ def _call(fn: Callable, args: tuple, kwargs: dict, case: str) -> tuple[bool, Any
     return False, None
 
 
+def _float_matches(case: str, got: Any, expected: float, label: str = "", detail: str = "") -> bool:
+    """True if `got` is a float equal to `expected`; else print the case and return False."""
+    try:
+        value = float(got)
+    except (TypeError, ValueError):
+        print(f"wrong on case {case!r}: expected a float, got {got!r}")
+        return False
+    if not math.isclose(value, expected, rel_tol=1e-9, abs_tol=1e-12):
+        print(f"wrong on case {case!r}: expected {label}{expected:.6f}, got {value:.6f}{detail}")
+        return False
+    return True
+
+
 # ---------------------------------------------------------------------------- SPL
 def _spl_cases() -> list[tuple[str, np.ndarray, np.ndarray, np.ndarray]]:
     """(name, successes S, shortest l, taken p). Every l >= 1: an episode never starts at a goal."""
@@ -79,15 +92,8 @@ def check_spl(student_spl: Callable) -> bool:
         ok, got = _call(student_spl, (s.copy(), l.copy(), p.copy()), {}, repr(name))
         if not ok:
             return False
-        expected = _reference_spl(s, l, p)
-        try:
-            value = float(got)
-        except (TypeError, ValueError):
-            print(f"wrong on case {name!r}: expected a float, got {got!r}")
-            return False
-        if not math.isclose(value, expected, rel_tol=1e-9, abs_tol=1e-12):
-            shown = "" if len(s) > 6 else f"\n  S = {s.astype(int).tolist()}, l = {l.tolist()}, p = {p.tolist()}"
-            print(f"wrong on case {name!r}: expected {expected:.6f}, got {value:.6f}{shown}")
+        shown = "" if len(s) > 6 else f"\n  S = {s.astype(int).tolist()}, l = {l.tolist()}, p = {p.tolist()}"
+        if not _float_matches(name, got, _reference_spl(s, l, p), detail=shown):
             return False
     print(f"correct: your SPL matches vgpl_edu.evaluation.spl on all {len(cases)} cases")
     return True
