@@ -10,6 +10,7 @@ the pre-trained low level, DQN and HRL-GRG.
 from __future__ import annotations
 
 import json
+import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -101,9 +102,9 @@ def low_level(budget: str) -> QNetwork:
     if state is not None:
         net.load_state_dict(state["net"])
         return net.eval()
-    env = make_env("train", max_steps=20)
+    env, start = make_env("train", max_steps=20), time.perf_counter()
     net, curve = train_dqn(cfg, env, start_near_goal=3, desc="low level")
-    save_checkpoint(path, {"net": net}, cfg, {"returns": curve})
+    save_checkpoint(path, {"net": net}, cfg, {"returns": curve, "train_seconds": time.perf_counter() - start})
     return net
 
 
@@ -119,9 +120,9 @@ def flat_dqn(variant: str, budget: str) -> QNetwork:
         net.load_state_dict(state["net"])
         return net.eval()
     low = low_level(budget)
-    env = make_env("train", curriculum_episodes=cfg.curriculum_episodes)
+    env, start = make_env("train", curriculum_episodes=cfg.curriculum_episodes), time.perf_counter()
     net, curve = train_dqn(cfg, env, init_state=low.state_dict(), desc=METHOD_NAMES[variant])
-    save_checkpoint(path, {"net": net}, cfg, {"returns": curve})
+    save_checkpoint(path, {"net": net}, cfg, {"returns": curve, "train_seconds": time.perf_counter() - start})
     return net
 
 
@@ -138,10 +139,11 @@ def hierarchical(method: str, budget: str) -> HierarchicalAgent:
             agent.high.load_state_dict(state["high"])
         agent.grg.load_state_dict(state["extra"]["grg"])
         return agent
-    env = make_env("train", curriculum_episodes=cfg.curriculum_episodes)
+    env, start = make_env("train", curriculum_episodes=cfg.curriculum_episodes), time.perf_counter()
     agent, curve = train_hierarchical(cfg, env, low, desc=METHOD_NAMES[method])
     nets = {"high": agent.high} if agent.high is not None else {}
-    save_checkpoint(path, nets, cfg, {"returns": curve, "grg": agent.grg.state_dict()})
+    save_checkpoint(path, nets, cfg, {"returns": curve, "grg": agent.grg.state_dict(),
+                                      "train_seconds": time.perf_counter() - start})
     return agent
 
 
