@@ -126,12 +126,27 @@ def flat_dqn(variant: str, budget: str) -> QNetwork:
     return net
 
 
+def checkpoint_name(key: str) -> str:
+    """File name (without suffix) of a method's checkpoint: "dqn", "hrl-grg", "relation-ablation"..."""
+    return key.lstrip("-") + ("-ablation" if key.startswith("-") else "")
+
+
+def training_seconds(method: str, budget: str) -> float | None:
+    """Training wall time recorded in a method's checkpoint (None for Oracle / Random or older files)."""
+    key = {v: k for k, v in METHOD_NAMES.items()}.get(method)
+    path = CHECKPOINTS / budget / f"{checkpoint_name(key)}.pt" if key else None
+    if path is None or not path.exists():
+        return None
+    seconds = load_checkpoint(path).get("extra", {}).get("train_seconds")
+    return None if seconds is None else round(float(seconds), 1)
+
+
 def hierarchical(method: str, budget: str) -> HierarchicalAgent:
     """H-DQN, HRL-GRG or an ablation, on top of the shared pre-trained low level."""
     s = SCALES[budget]
     cfg = HRLConfig(method=method, episodes=s.hier_episodes, eps_episodes=s.hier_episodes // 3,
                     curriculum_episodes=s.hier_episodes // 2, update_every=4, seed=0)
-    state, path = _cached(method.lstrip("-") + ("-ablation" if method.startswith("-") else ""), budget, asdict(cfg))
+    state, path = _cached(checkpoint_name(method), budget, asdict(cfg))
     low = low_level(budget)
     if state is not None:
         agent = HierarchicalAgent(cfg, low)
@@ -206,6 +221,8 @@ class GridTable:
 
     def run(self, budget: str) -> tuple[list[dict], list[int]]:
         rows = evaluate_methods(list(self.methods), budget)
+        for r in rows:  # training happened in this run or an earlier one; its checkpoint says how long
+            r["train_seconds"] = training_seconds(r["method"], budget)
         if "HRL-GRG" in self.methods:
             frac = chain_fraction(hierarchical("hrl-grg", budget).grg)
             for r in rows:
