@@ -291,3 +291,32 @@ def plot_grg(grg, ax=None, labels=None, threshold: float = 0.05, top_k: int = 2,
     ax.set_aspect("equal")
     ax.set_axis_off()
     return fig, ax
+
+
+def plot_precedence_graph(graph, ax=None, reduce: bool = True, figsize=(9, 6)):
+    """Figure 6.4: a demonstration precedence graph, transitively reduced, in topological layers
+    (left to right), edge width by how many demonstrations show it. Returns (fig, ax)."""
+    import matplotlib.pyplot as plt
+    import networkx as nx
+
+    from .graphs.precedence import layers
+
+    shown = nx.transitive_reduction(graph) if reduce else graph.copy()
+    if reduce:
+        shown.add_edges_from((u, v, graph.edges[u, v]) for u, v in shown.edges)
+    if ax is None:
+        fig, ax = plt.subplots(figsize=figsize)
+    else:
+        fig = ax.figure
+    pos = {}
+    for x, layer in enumerate(layers(shown)):
+        for y, node in enumerate(layer):
+            pos[node] = (x, -(y - (len(layer) - 1) / 2))
+    counts = [shown.edges[e].get("count", 1) for e in shown.edges]
+    top = max(counts, default=1)
+    nx.draw_networkx_nodes(shown, pos, ax=ax, node_color="#f3e3c3", node_size=1800, edgecolors="#7a5c2e")
+    nx.draw_networkx_labels(shown, pos, ax=ax, font_size=8)
+    nx.draw_networkx_edges(shown, pos, ax=ax, width=[0.8 + 2.5 * c / top for c in counts], arrowsize=14,
+                           node_size=1800, edge_color="#555555")
+    ax.set_axis_off()
+    return fig, ax

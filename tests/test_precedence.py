@@ -1,0 +1,80 @@
+"""The precedence graph's edge rule (section 6.2) on hand-written quad sequences."""
+import matplotlib
+
+matplotlib.use("Agg")
+import networkx as nx  # noqa: E402
+import pytest  # noqa: E402
+
+from vgpl_edu.graphs.precedence import build_precedence_graph, demo_edges, edge_precision_recall, layers  # noqa: E402
+from vgpl_edu.plotting import plot_precedence_graph  # noqa: E402
+
+SALAD_A = [
+    ("cucumber", "whole", "cut", "chopped"),
+    ("tomato", "whole", "cut", "chopped"),
+    ("cucumber", "chopped", "place", "in bowl"),
+    ("tomato", "chopped", "place", "in bowl"),
+    ("dressing", "in bottle", "add", "in bowl"),
+    ("cucumber", "in bowl", "mix", "mixed"),
+]
+SALAD_B = [  # another valid order: tomato first, dressing before the cucumber goes in
+    ("tomato", "whole", "cut", "chopped"),
+    ("tomato", "chopped", "place", "in bowl"),
+    ("dressing", "in bottle", "add", "in bowl"),
+    ("cucumber", "whole", "cut", "chopped"),
+    ("cucumber", "chopped", "place", "in bowl"),
+    ("cucumber", "in bowl", "mix", "mixed"),
+]
+
+
+def test_edge_rule_on_one_demonstration():
+    assert demo_edges(SALAD_A) == [
+        ("cut cucumber", "place cucumber"),
+        ("cut tomato", "place tomato"),
+        ("place cucumber", "mix cucumber"),
+    ]  # initial-state preconditions (whole, in bottle) get no edge
+
+
+def test_most_recent_producer_wins():
+    demo = [("cup", "on table", "stack", "on box"), ("cup", "on box", "lift", "on table"),
+            ("cup", "on table", "stack", "on box"), ("cup", "on box", "push", "pushed")]
+    # lift follows the stack; the second stack's precondition "on table" was last produced by lift;
+    # the push's "on box" by the second stack. (A repeated action is one node, so this demo alone
+    # already makes a cycle stack <-> lift: the model's limit for repeated actions.)
+    assert demo_edges(demo) == [("stack cup", "lift cup"), ("lift cup", "stack cup"), ("stack cup", "push cup")]
+    with pytest.raises(ValueError, match="cycle"):
+        build_precedence_graph([demo])
+
+
+def test_merging_counts_and_layers():
+    g = build_precedence_graph([SALAD_A, SALAD_B])
+    assert set(g.edges) == {("cut cucumber", "place cucumber"), ("cut tomato", "place tomato"),
+                            ("place cucumber", "mix cucumber")}
+    assert g.edges["cut tomato", "place tomato"]["count"] == 2 and g.nodes["add dressing"]["count"] == 2
+    assert nx.is_directed_acyclic_graph(g)
+    assert layers(g)[0] == ["add dressing", "cut cucumber", "cut tomato"]
+
+
+def test_cycle_is_a_clear_error():
+    a = [("box", "closed", "open", "open"), ("box", "open", "fill", "full")]
+    b = [("box", "closed", "fill", "full"), ("box", "full", "open", "open")]  # the other order
+    with pytest.raises(ValueError, match="cycle .*open box.*fill box|cycle .*fill box.*open box"):
+        build_precedence_graph([a, b])
+
+
+@pytest.mark.parametrize("bad, match", [
+    ([[("cucumber", "whole", "cut")]], "4 non-empty strings"),
+    ([[("cucumber", "", "cut", "chopped")]], "demo 0, step 0"),
+    ([], "demos is empty"),
+])
+def test_bad_input(bad, match):
+    with pytest.raises(ValueError, match=match):
+        build_precedence_graph(bad)
+
+
+def test_precision_recall_and_drawing():
+    truth = build_precedence_graph([SALAD_A])
+    perceived = nx.DiGraph([("cut cucumber", "place cucumber"), ("cut tomato", "mix cucumber")])
+    assert edge_precision_recall(perceived, truth) == (0.5, pytest.approx(1 / 3))
+    assert edge_precision_recall(truth, truth) == (1.0, 1.0)
+    fig, ax = plot_precedence_graph(build_precedence_graph([SALAD_A, SALAD_B]))
+    assert len(ax.patches) == 3  # the reduced graph's arrows

@@ -1,0 +1,87 @@
+"""The demonstration precedence graph of section 6.2.
+
+A demonstration is a sequence of object-centric actions (o, s, a, s'): action a on object o
+takes it from state s (the precondition) to state s' (the consequence). A node of the graph is
+an action on an object, named "<action> <object>" (e.g. "cut cucumber"). For every action of a
+demonstration there is an edge from the most recent earlier action of the same demonstration
+whose consequence (o, s') is this action's precondition (o, s); an action whose precondition is
+an initial state (no earlier action produced it) gets no incoming edge. The edges of several
+demonstrations are merged, and the result must be a DAG: it is the high-level environment
+dynamic that a hierarchical policy follows (Figure 6.4).
+
+The model looks at one object per action, so an action that needs two objects ("put tomato in
+bowl" needs the bowl ready) only links to the history of its own object; and a node is an
+(action, object) pair, so a task that repeats an action on the same object (stack, lift, stack)
+makes a cycle, reported as an error.
+"""
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+import networkx as nx
+
+Quad = tuple[str, str, str, str]  # (object, state_before, action, state_after)
+
+
+def node_name(quad: Sequence[str]) -> str:
+    """The node of an action on an object: "<action> <object>"."""
+    return f"{quad[2]} {quad[0]}"
+
+
+def _check_quad(quad, demo: int, step: int) -> Quad:
+    if not isinstance(quad, (tuple, list)) or len(quad) != 4 or not all(isinstance(v, str) and v for v in quad):
+        raise ValueError(f"demo {demo}, step {step}: a quad must be 4 non-empty strings "
+                         f"(object, state_before, action, state_after); got {quad!r}")
+    return tuple(quad)  # type: ignore[return-value]
+
+
+def demo_edges(demo: Iterable[Sequence[str]], index: int = 0) -> list[tuple[str, str]]:
+    """The edges one demonstration contributes (in order of the later action)."""
+    produced: dict[tuple[str, str], str] = {}  # (object, state) -> node of the latest action producing it
+    edges = []
+    for step, raw in enumerate(demo):
+        obj, before, action, after = _check_quad(raw, index, step)
+        node = node_name((obj, before, action, after))
+        cause = produced.get((obj, before))
+        if cause is not None and cause != node:
+            edges.append((cause, node))
+        produced[(obj, after)] = node
+    return edges
+
+
+def build_precedence_graph(demos: Iterable[Iterable[Sequence[str]]]) -> nx.DiGraph:
+    """Merge the precedence edges of every demonstration into one DAG.
+
+    Node attribute `count`: in how many demonstrations the action occurs; edge attribute
+    `count`: how many demonstrations show the edge. A cycle raises a ValueError naming it.
+    """
+    graph = nx.DiGraph()
+    n = 0
+    for index, demo in enumerate(demos):
+        demo = list(demo)
+        n += 1
+        for node in {node_name(_check_quad(q, index, s)) for s, q in enumerate(demo)}:
+            graph.add_node(node, count=graph.nodes[node]["count"] + 1 if node in graph else 1)
+        for u, v in set(demo_edges(demo, index)):
+            graph.add_edge(u, v, count=graph.edges[u, v]["count"] + 1 if graph.has_edge(u, v) else 1)
+    if n == 0:
+        raise ValueError("demos is empty: give at least one demonstration (a sequence of quads)")
+    try:
+        cycle = nx.find_cycle(graph)
+    except nx.NetworkXNoCycle:
+        return graph
+    names = " -> ".join([u for u, _ in cycle] + [cycle[0][0]])
+    raise ValueError(f"the demonstrations do not give a precedence order: cycle {names}")
+
+
+def edge_precision_recall(predicted: nx.DiGraph, truth: nx.DiGraph) -> tuple[float, float]:
+    """Edge precision and recall of a graph (e.g. from perceived quads) against another (ground truth)."""
+    p, t = set(predicted.edges), set(truth.edges)
+    precision = len(p & t) / len(p) if p else (1.0 if not t else 0.0)
+    recall = len(p & t) / len(t) if t else 1.0
+    return precision, recall
+
+
+def layers(graph: nx.DiGraph) -> list[list[str]]:
+    """Topological generations (the layered layout of Figure 6.4), each sorted by name."""
+    return [sorted(g) for g in nx.topological_generations(graph)]
