@@ -3,7 +3,6 @@ brute force, checkpoints, bad input and Figure 5.3."""
 from __future__ import annotations
 
 import io
-import itertools
 import json
 
 import matplotlib
@@ -17,6 +16,7 @@ import pytest  # noqa: E402
 from matplotlib.patches import FancyArrowPatch  # noqa: E402
 
 from vgpl_edu.graphs import GoalsRelationalGraph  # noqa: E402
+from vgpl_edu.exercises.grg import brute_force_plan  # noqa: E402  (independent of the Dijkstra planner)
 from vgpl_edu.plotting import plot_grg  # noqa: E402
 
 
@@ -36,19 +36,6 @@ def random_grg(n: int, seed: int, max_low_steps: int = 3, zero_frac: float = 0.3
     state["counts"] = counts.tolist()
     grg.load_state_dict(state)
     return grg
-
-
-def brute_force(w: np.ndarray, i: int, j: int) -> float:
-    """max over all simple paths i -> j of the product of weights."""
-    if i == j:
-        return 1.0
-    inner = [v for v in range(len(w)) if v not in (i, j)]
-    best = 0.0
-    for r in range(len(inner) + 1):
-        for mid in itertools.permutations(inner, r):
-            path = (i, *mid, j)
-            best = max(best, float(np.prod([w[a, b] for a, b in zip(path, path[1:])])))
-    return best
 
 
 # ---- Eq. 5.1 ---------------------------------------------------------------------------------
@@ -134,7 +121,7 @@ def test_plan_against_brute_force(seed):
             path, value = grg.plan(i, j)
             assert path[0] == i and path[-1] == j
             assert len(set(path)) == len(path)
-            assert np.isclose(value, brute_force(w, i, j), rtol=1e-12, atol=1e-15)
+            assert np.isclose(value, brute_force_plan(w, i, j), rtol=1e-12, atol=1e-15)
             assert np.isclose(value, np.prod([w[a, b] for a, b in zip(path, path[1:])]), rtol=1e-12)
             assert np.isclose(rel[i, j], value, rtol=1e-12, atol=1e-15)
 
