@@ -20,7 +20,7 @@ def test_allows_rejects_bad_orders():
     assert SALAD.allows(good)
     assert not SALAD.allows(list(reversed(good)))
     assert not SALAD.allows(good[:-1])
-    bad = ["pick small box", "put on top small box", "pick cup", "pick bowl", "put on top cup", "put on top bowl"]
+    bad = ["pick small box", "put on top small box", "pick cup", "pick ball", "put on top cup", "put on top ball"]
     assert not STACKING.allows(bad)  # two objects in one hand
 
 

@@ -11,9 +11,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .primitives import CARRY, NO_ACTION, Style, destination, perform, rest
+from .tabletop import Tabletop, random_layout
 from .tasks import Task, get_task
 
-TABLE = (1.2, 0.8)  # metres, the tabletop
 HANDS = ("left", "right")
 
 
@@ -47,17 +48,6 @@ def sample_order(task: Task, rng: np.random.Generator) -> list[str]:
     return done
 
 
-def random_layout(task: Task, rng: np.random.Generator, min_gap: float = 0.18) -> dict[str, tuple[float, float]]:
-    """Start positions (x, y) on the table for every object, at least `min_gap` apart."""
-    objects = sorted({s.object for s in task.steps})
-    for _ in range(1000):
-        xy = rng.uniform((0.1, 0.1), (TABLE[0] - 0.1, TABLE[1] - 0.1), size=(len(objects), 2))
-        d = np.linalg.norm(xy[:, None] - xy[None], axis=-1) + np.eye(len(objects))
-        if d.min() >= min_gap:
-            return {o: (round(float(x), 3), round(float(y), 3)) for o, (x, y) in zip(objects, xy)}
-    raise RuntimeError("could not place the objects on the table")  # pragma: no cover
-
-
 def demonstrate(task: Task | str, seed: int, hand: str | None = None, layout: dict | None = None) -> Demonstration:
     """One scripted demonstration of `task` (a random allowed order, hand and layout per seed)."""
     task = get_task(task) if isinstance(task, str) else task
@@ -67,7 +57,76 @@ def demonstrate(task: Task | str, seed: int, hand: str | None = None, layout: di
     if hand not in HANDS:
         raise ValueError(f"hand must be one of {', '.join(map(repr, HANDS))}; got {hand!r}")
     layout = dict(layout) if layout is not None else random_layout(task, rng)
-    missing = {s.object for s in task.steps} - set(layout)
+    missing = set(task.objects + task.fixtures) - set(layout)
     if missing:
         raise ValueError(f"layout: no position for {', '.join(sorted(missing))}")
     return Demonstration(task.name, tuple(order), tuple(task.step(n).quad for n in order), hand, layout, seed)
+
+
+@dataclass
+class Video:
+    """A rendered demonstration: frames, per-frame action labels, and the ground truth kept beside it.
+
+    `segments[k] = (first, last)` frames of step k (inclusive); `hand_track` is the hand's true
+    position per frame; `script[k] = (action, contact, dest)` is what a replay copies: the points
+    step k aimed at, relative to the demonstrator's shoulder (dest None for in-place actions).
+    """
+
+    demo: Demonstration
+    frames: np.ndarray  # (T, 160, 240, 3) uint8
+    labels: list[str]  # (T,) the primitive acting in each frame, or "none"
+    segments: list[tuple[int, int]]
+    hand_track: np.ndarray  # (T, 2) metres
+    states: list[dict[str, str]]  # (T,) every object's true state in each frame
+    positions: np.ndarray  # (T, n_objects, 2) every object's true position (task.objects order)
+    script: list[tuple[str, tuple[float, float], tuple[float, float] | None]]
+
+    @property
+    def quads(self) -> tuple[tuple[str, str, str, str], ...]:
+        return self.demo.quads
+
+
+def human_style(rng: np.random.Generator) -> Style:
+    """A demonstrator's pace and wobble, drawn per demonstration."""
+    return Style(speed=float(rng.uniform(0.03, 0.045)), jitter=0.002, act_frames=(7, 13), pause=(1, 4))
+
+
+def record(demo: Demonstration, noise: float = 4.0, look_jitter: float = 12.0) -> Video:
+    """Perform a demonstration in the tabletop world and render every frame.
+
+    `noise`: Gaussian pixel noise (grey levels); `look_jitter`: per-object colour shift per video.
+    Deterministic in `demo.seed`.
+    """
+    task = get_task(demo.task)
+    rng = np.random.default_rng([demo.seed, 1])
+    world = Tabletop(task, demo.layout, hand=demo.hand, human=True, look_jitter=look_jitter, seed=demo.seed)
+    style = human_style(rng)
+    frames, labels, track, states, positions, segments, script = [], [], [], [], [], [], []
+
+    def snap(label: str) -> None:
+        frames.append(world.render(noise, rng))
+        labels.append(label)
+        track.append(world.hand)
+        states.append(dict(world.state))
+        positions.append([world.position(o) for o in task.objects])
+
+    snap(NO_ACTION)
+    for name in demo.order:
+        step = task.step(name)
+        contact = world.hand if world.held == step.object else \
+            world.contact_point(step.object) + rng.normal(0, 0.004, 2)
+        dest = destination(world, step.after) + rng.normal(0, 0.004, 2) if step.action in CARRY else None
+        first = None
+        for label in perform(world, step.action, contact, dest, style, rng):
+            if label != NO_ACTION and first is None:
+                first = len(frames)
+            snap(label)
+        if world.done[-1:] != [name]:
+            raise RuntimeError(f"demonstration {demo.task!r} seed {demo.seed}: step {name!r} did not happen")
+        segments.append((first, len(frames) - 1))
+        script.append((step.action, tuple(contact - world.base), None if dest is None else tuple(dest - world.base)))
+    for label in rest(world, style, rng):
+        snap(label)
+    if not world.is_goal():
+        raise RuntimeError(f"demonstration {demo.task!r} seed {demo.seed} did not reach the goal")
+    return Video(demo, np.stack(frames), labels, segments, np.array(track), states, np.array(positions), script)

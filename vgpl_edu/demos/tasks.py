@@ -41,6 +41,7 @@ class Task:
     name: str
     steps: tuple[Step, ...]
     primitives: tuple[str, ...] = field(default=())
+    fixtures: tuple[str, ...] = field(default=())  # things on the table no step moves (the bowl, the big box)
     one_in_hand: bool = False  # a picked object is put down by the very next step (one hand)
 
     def __post_init__(self) -> None:
@@ -53,6 +54,20 @@ class Task:
                     raise ValueError(f"task {self.name!r}: step {s.name!r} waits for unknown step {w!r}")
         if not nx.is_directed_acyclic_graph(self.true_order()):
             raise ValueError(f"task {self.name!r}: its waits form a cycle")
+
+    @property
+    def objects(self) -> tuple[str, ...]:
+        """The objects the steps act on, in order of first appearance."""
+        return tuple(dict.fromkeys(s.object for s in self.steps))
+
+    def goal(self) -> dict[str, str]:
+        """The state every object ends in once the task is done."""
+        return {s.object: s.after for s in self.steps}
+
+    def initial(self) -> dict[str, str]:
+        """The state every object starts in (a state no step produces)."""
+        produced = {(s.object, s.after) for s in self.steps}
+        return {s.object: s.before for s in self.steps if (s.object, s.before) not in produced}
 
     def step(self, name: str) -> Step:
         for s in self.steps:
@@ -102,6 +117,7 @@ SALAD = Task(
         Step("dressing", "in bowl", "mix", "mixed", ("add dressing",)),
     ),
     primitives=("peel", "cut", "place", "add", "mix"),
+    fixtures=("bowl",),
 )
 
 STACKING = Task(
@@ -111,14 +127,15 @@ STACKING = Task(
         Step("small box", "in hand", "put on top", "on big box", ("pick small box",)),
         Step("cup", "on table", "pick", "in hand", ("put on top small box",)),
         Step("cup", "in hand", "put on top", "on small box", ("pick cup",)),
-        Step("bowl", "on table", "pick", "in hand", ("put on top cup",)),
-        Step("bowl", "in hand", "put on top", "on cup", ("pick bowl",)),
+        Step("ball", "on table", "pick", "in hand", ("put on top cup",)),
+        Step("ball", "in hand", "put on top", "on cup", ("pick ball",)),
         Step("red cup", "on table", "pick", "in hand"),  # a second, independent tower
         Step("red cup", "in hand", "put on top", "on tray", ("pick red cup",)),
         Step("lid", "on table", "pick", "in hand", ("put on top red cup",)),
         Step("lid", "in hand", "put on top", "on red cup", ("pick lid",)),
     ),
     primitives=("pick", "put on top"),
+    fixtures=("big box", "tray"),
     one_in_hand=True,
 )
 

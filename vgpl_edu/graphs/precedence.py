@@ -16,6 +16,7 @@ makes a cycle, reported as an error.
 """
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Iterable, Sequence
 
 import networkx as nx
@@ -49,23 +50,40 @@ def demo_edges(demo: Iterable[Sequence[str]], index: int = 0) -> list[tuple[str,
     return edges
 
 
-def build_precedence_graph(demos: Iterable[Iterable[Sequence[str]]]) -> nx.DiGraph:
+def build_precedence_graph(demos: Iterable[Iterable[Sequence[str]]], min_count: int = 1) -> nx.DiGraph:
     """Merge the precedence edges of every demonstration into one DAG.
 
-    Node attribute `count`: in how many demonstrations the action occurs; edge attribute
-    `count`: how many demonstrations show the edge. A cycle raises a ValueError naming it.
+    Node attributes: `count` (in how many demonstrations the action occurs), `quad` (its most
+    frequent (o, s, a, s'): the precondition and consequence a policy checks) and `mean_rank`
+    (its mean relative position in the demonstrations, 0 first .. 1 last); edge attribute
+    `count` (how many demonstrations show the edge). `min_count` drops nodes and edges seen in
+    fewer demonstrations (perception noise) before the check. A cycle raises a ValueError
+    naming it.
     """
+    if min_count < 1:
+        raise ValueError(f"min_count must be at least 1; got {min_count}")
     graph = nx.DiGraph()
+    quads: dict[str, Counter] = {}
+    ranks: dict[str, list[float]] = {}
     n = 0
     for index, demo in enumerate(demos):
-        demo = list(demo)
+        demo = [_check_quad(q, index, s) for s, q in enumerate(demo)]
         n += 1
-        for node in {node_name(_check_quad(q, index, s)) for s, q in enumerate(demo)}:
+        for step, quad in enumerate(demo):
+            node = node_name(quad)
+            quads.setdefault(node, Counter())[quad] += 1
+            ranks.setdefault(node, []).append(step / max(len(demo) - 1, 1))
+        for node in {node_name(q) for q in demo}:
             graph.add_node(node, count=graph.nodes[node]["count"] + 1 if node in graph else 1)
         for u, v in set(demo_edges(demo, index)):
             graph.add_edge(u, v, count=graph.edges[u, v]["count"] + 1 if graph.has_edge(u, v) else 1)
     if n == 0:
         raise ValueError("demos is empty: give at least one demonstration (a sequence of quads)")
+    for node in graph:
+        graph.nodes[node]["quad"] = quads[node].most_common(1)[0][0]
+        graph.nodes[node]["mean_rank"] = sum(ranks[node]) / len(ranks[node])
+    graph.remove_edges_from([(u, v) for u, v, c in graph.edges(data="count") if c < min_count])
+    graph.remove_nodes_from([v for v, c in graph.nodes(data="count") if c < min_count])
     try:
         cycle = nx.find_cycle(graph)
     except nx.NetworkXNoCycle:
