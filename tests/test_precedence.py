@@ -78,3 +78,19 @@ def test_precision_recall_and_drawing():
     assert edge_precision_recall(truth, truth) == (1.0, 1.0)
     fig, ax = plot_precedence_graph(build_precedence_graph([SALAD_A, SALAD_B]))
     assert len(ax.patches) == 3  # the reduced graph's arrows
+
+
+def test_nodes_carry_their_quad_and_mean_rank_and_min_count_drops_rare_ones():
+    a = [("tomato", "whole", "cut", "chopped"), ("tomato", "chopped", "place", "in bowl")]
+    noisy = [("tomato", "whole", "cut", "chopped"), ("tomato", "chopped", "peel", "peeled"),  # a misperceived action
+             ("tomato", "chopped", "place", "in bowl")]
+    graph = build_precedence_graph([a, a, noisy])
+    assert graph.nodes["cut tomato"]["quad"] == ("tomato", "whole", "cut", "chopped")
+    assert graph.nodes["cut tomato"]["mean_rank"] == 0.0
+    assert graph.nodes["place tomato"]["mean_rank"] == 1.0
+    assert graph.has_node("peel tomato")
+    clean = build_precedence_graph([a, a, noisy], min_count=2)
+    assert set(clean.nodes) == {"cut tomato", "place tomato"}
+    assert set(clean.edges) == {("cut tomato", "place tomato")}
+    with pytest.raises(ValueError, match="min_count must be at least 1"):
+        build_precedence_graph([a], min_count=0)

@@ -50,6 +50,12 @@ def main(argv: list[str] | None = None) -> int:
                     print(f"{name:<24} {load(name).DESCRIPTION}")
                 return 0
             result = reproduce(args.table, args.budget, args.out)
+            module = load(args.table)
+            if hasattr(module, "format"):
+                print(module.format(result))
+                print(f"\nwritten: {result['path']}")
+                print(json.dumps(result["provenance"], indent=1))
+                return 0
             metrics = [k for k in ("SR", "SPL", "AS", "MS", "AR", "AL") if any(k in r for r in result["rows"])]
             print(side_by_side(result, tuple(metrics)))
             for r in result["rows"]:

@@ -8,11 +8,12 @@ tabletop layout (where each object starts). Ground-truth quads are kept with the
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
 from .primitives import CARRY, NO_ACTION, Style, destination, perform, rest
-from .tabletop import Tabletop, random_layout
+from .tabletop import NOISE_OFFSETS, Tabletop, add_noise, random_layout
 from .tasks import Task, get_task
 
 HANDS = ("left", "right")
@@ -73,13 +74,20 @@ class Video:
     """
 
     demo: Demonstration
-    frames: np.ndarray  # (T, 160, 240, 3) uint8
+    clean: np.ndarray  # (T, 160, 240, 3) uint8, the frames before camera noise
+    noise: float  # camera noise level (grey levels)
+    noise_offsets: np.ndarray  # (T,) where each frame's noise starts in the fixed bank
     labels: list[str]  # (T,) the primitive acting in each frame, or "none"
     segments: list[tuple[int, int]]
     hand_track: np.ndarray  # (T, 2) metres
     states: list[dict[str, str]]  # (T,) every object's true state in each frame
     positions: np.ndarray  # (T, n_objects, 2) every object's true position (task.objects order)
     script: list[tuple[str, tuple[float, float], tuple[float, float] | None]]
+
+    @cached_property
+    def frames(self) -> np.ndarray:
+        """(T, 160, 240, 3) uint8: what the camera recorded (clean frames plus their noise)."""
+        return np.stack([add_noise(f, self.noise, int(k)) for f, k in zip(self.clean, self.noise_offsets)])
 
     @property
     def quads(self) -> tuple[tuple[str, str, str, str], ...]:
@@ -101,10 +109,11 @@ def record(demo: Demonstration, noise: float = 4.0, look_jitter: float = 12.0) -
     rng = np.random.default_rng([demo.seed, 1])
     world = Tabletop(task, demo.layout, hand=demo.hand, human=True, look_jitter=look_jitter, seed=demo.seed)
     style = human_style(rng)
-    frames, labels, track, states, positions, segments, script = [], [], [], [], [], [], []
+    frames, offsets, labels, track, states, positions, segments, script = [], [], [], [], [], [], [], []
 
     def snap(label: str) -> None:
-        frames.append(world.render(noise, rng))
+        frames.append(world.render())
+        offsets.append(int(rng.integers(NOISE_OFFSETS)))
         labels.append(label)
         track.append(world.hand)
         states.append(dict(world.state))
@@ -129,4 +138,18 @@ def record(demo: Demonstration, noise: float = 4.0, look_jitter: float = 12.0) -
         snap(label)
     if not world.is_goal():
         raise RuntimeError(f"demonstration {demo.task!r} seed {demo.seed} did not reach the goal")
-    return Video(demo, np.stack(frames), labels, segments, np.array(track), states, np.array(positions), script)
+    return Video(demo, np.stack(frames), noise, np.array(offsets), labels, segments, np.array(track), states, np.array(positions), script)
+
+
+def write_mp4(frames: np.ndarray, path, fps: int = 10):
+    """Write RGB frames (T, H, W, 3) as an .mp4 for viewing (opencv's mp4v codec); returns the path."""
+    import cv2
+
+    h, w = frames.shape[1:3]
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), fps, (w, h))
+    if not writer.isOpened():
+        raise RuntimeError(f"opencv cannot write an mp4 to {path}")
+    for frame in frames:
+        writer.write(np.ascontiguousarray(frame[:, :, ::-1]))
+    writer.release()
+    return path

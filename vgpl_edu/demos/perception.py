@@ -49,14 +49,19 @@ def _mask(frame: np.ndarray, rgb, tol: int = 24) -> np.ndarray:
     return cv2.inRange(frame, lo, hi)
 
 
+_KERNEL = np.ones((3, 3), np.uint8)
+
+
 def track_hand(frames: np.ndarray) -> np.ndarray:
-    """The hand's position (metres) in every frame: the centroid of the skin-coloured pixels.
+    """The hand's position (metres) in every frame: the centroid of the skin-coloured pixels
+    (after a morphological opening, which removes isolated pixels of camera noise).
 
     A frame without skin (hand out of view) repeats the last position found.
     """
     track, last = [], np.array([TABLE[0] / 2, 0.0])
     for frame in frames:
-        m = cv2.moments(_mask(frame, SKIN_RGB), binaryImage=True)
+        skin = cv2.morphologyEx(_mask(frame, SKIN_RGB), cv2.MORPH_OPEN, _KERNEL)  # drop lone noisy pixels
+        m = cv2.moments(skin, binaryImage=True)
         if m["m00"] > 5:
             last = np.array([m["m10"] / m["m00"] / PX_PER_M, TABLE[1] - m["m01"] / m["m00"] / PX_PER_M])
         track.append(last)
@@ -81,7 +86,8 @@ def reach_points(frames: np.ndarray, track: np.ndarray) -> np.ndarray:
 
 def crop(frame: np.ndarray, xy, size: int = CROP, hide_hand: bool = True) -> np.ndarray:
     """A size x size crop centred at table point `xy`, hand, arm and gripper painted table colour."""
-    c = int(round(xy[0] * PX_PER_M)), int(round((TABLE[1] - xy[1]) * PX_PER_M))
+    h, w = frame.shape[:2]
+    c = int(np.clip(round(xy[0] * PX_PER_M), 0, w)), int(np.clip(round((TABLE[1] - xy[1]) * PX_PER_M), 0, h))
     pad = np.pad(frame, ((size, size), (size, size), (0, 0)), mode="constant")
     pad[:size], pad[-size:], pad[:, :size], pad[:, -size:] = TABLE_RGB, TABLE_RGB, TABLE_RGB, TABLE_RGB
     out = pad[c[1] + size - size // 2: c[1] + size + size // 2, c[0] + size - size // 2: c[0] + size + size // 2].copy()
@@ -157,12 +163,13 @@ def _fit(net: nn.Module, xs: list[torch.Tensor], ys: list[torch.Tensor], epochs:
 
 
 def smooth_labels(labels: list[str], window: int = 5) -> list[str]:
-    """Each frame's label replaced by the most common label in a window around it."""
+    """Each frame's label replaced by the most common label in a window around it (kept on a tie)."""
     half = window // 2
     out = []
     for t in range(len(labels)):
         around = labels[max(0, t - half): t + half + 1]
-        out.append(max(dict.fromkeys(around), key=around.count) if around.count(labels[t]) <= half else labels[t])
+        mode = max(dict.fromkeys(around), key=around.count)
+        out.append(mode if around.count(mode) > around.count(labels[t]) else labels[t])
     return out
 
 

@@ -91,7 +91,7 @@ def perform(world: Tabletop, action: str, contact, dest=None, style: Style = ROB
         world.move_hand(centre)
         world.apply(action, target)
     elif action == "pick":
-        world.grasp(world.item_at(world.reach_point()))
+        world.grasp(world.item_at(world.reach_point()), action)
         lift = world.base - world.hand
         lift = 0.01 * lift / (np.linalg.norm(lift) + 1e-9)
         for _ in range(4):
@@ -100,7 +100,7 @@ def perform(world: Tabletop, action: str, contact, dest=None, style: Style = ROB
         world.apply("pick", world.held)
     else:  # carry
         if world.held is None:
-            world.grasp(world.item_at(world.reach_point()))
+            world.grasp(world.item_at(world.reach_point()), action)
         yield from approach(world, dest, style, rng, label=action)
         if action == "add":  # pour
             centre = world.hand

@@ -32,6 +32,12 @@ SKIN_RGB = (236, 188, 150)
 SLEEVE_RGB = (70, 80, 170)
 ROBOT_RGB = (120, 120, 128)
 _NOISE = np.random.default_rng(12345).normal(0, 1, (FRAME_SHAPE[0] * 4, *FRAME_SHAPE[1:])).astype(np.float32)
+NOISE_OFFSETS = _NOISE.shape[0] - FRAME_SHAPE[0]  # a frame's noise is a window of a fixed bank: cheap, replayable
+
+
+def add_noise(img: np.ndarray, noise: float, offset: int) -> np.ndarray:
+    """Camera noise: `noise` x the bank's standard normal window starting at row `offset`."""
+    return np.clip(img + noise * _NOISE[offset:offset + img.shape[0]], 0, 255).astype(np.uint8)
 
 
 @dataclass(frozen=True)
@@ -159,9 +165,15 @@ class Tabletop:
         return tuple(self.position("bowl") + 0.05 * np.array([math.cos(a), math.sin(a)]))
 
     # --- what a primitive does --------------------------------------------------------------
-    def grasp(self, name: str | None) -> bool:
-        """Take hold of an object (refused with a full hand or with something on top of it)."""
-        if name is None or self.held is not None or self.covered(name):
+    def step_for(self, action: str, name: str | None):
+        """The task's step doing `action` on `name` in its current state, or None."""
+        return next((s for s in self.task.steps
+                     if s.object == name and s.action == action and s.before == self.state.get(name)), None)
+
+    def grasp(self, name: str | None, action: str) -> bool:
+        """Take hold of an object for `action` (refused with a full hand, with something on top of
+        it, or when the action does not apply to it in its state: the hand lets it be)."""
+        if name is None or self.held is not None or self.covered(name) or self.step_for(action, name) is None:
             return False
         self.held = name
         return True
@@ -194,8 +206,7 @@ class Tabletop:
         """
         if name is None:
             return None
-        step = next((s for s in self.task.steps
-                     if s.object == name and s.action == action and s.before == self.state[name]), None)
+        step = self.step_for(action, name)
         if step is None or (after is not None and after != step.after):
             if after is not None and after in ("on table",):
                 self.state[name] = after
@@ -223,10 +234,9 @@ class Tabletop:
                 continue
             self._draw_item(img, name)
         self._draw_hand(img)
-        if noise > 0:  # a random window of a fixed bank of Gaussian noise: cheap per frame
+        if noise > 0:
             rng = rng if rng is not None else np.random.default_rng()
-            k = int(rng.integers(_NOISE.shape[0] - img.shape[0]))
-            img = np.clip(img + noise * _NOISE[k:k + img.shape[0]], 0, 255).astype(np.uint8)
+            img = add_noise(img, noise, int(rng.integers(NOISE_OFFSETS)))
         return img
 
     def _px(self, p) -> tuple[int, int]:

@@ -1,7 +1,8 @@
 """One module per dissertation table; `python -m vgpl_edu reproduce <table>` runs one.
 
 Each experiment module defines `NAME`, `DESCRIPTION`, `DISSERTATION` (the dissertation's rows)
-and `run(budget) -> list[dict]` (our rows). `reproduce()` times it, writes
+and `run(budget) -> (rows, seeds)` (our rows), and may define `format(result) -> str` for its
+printed report (else ours beside the dissertation's, `side_by_side`). `reproduce()` times it, writes
 `data/results/<name>.json` with provenance, and returns our table beside the dissertation's.
 Later chapters add their tables to `EXPERIMENTS`.
 """
@@ -20,6 +21,7 @@ EXPERIMENTS: dict[str, str] = {  # table name -> "module" or "module:object" wit
     "table5.1": "vgpl_edu.experiments.goal_grid:TABLE_5_1",
     "table5.3": "vgpl_edu.experiments.goal_grid:TABLE_5_3",
     "table5.4": "vgpl_edu.experiments.goal_grid:TABLE_5_4",
+    "demo-graph": "vgpl_edu.experiments.demo_graph",
 }
 KEYS = ("method", "split", "scenario")  # what identifies a row; the other fields are metrics
 
