@@ -22,10 +22,11 @@ import numpy as np
 
 from ..demos.demonstrator import Video
 from ..demos.perception import Perception, crop
-from ..demos.primitives import CARRY, ROBOT, destination, perform
+from ..demos.primitives import CARRY, ROBOT, approach, destination, perform
 from ..demos.tabletop import Tabletop
 
 TIE_BREAKS = ("demo order", "random")
+PARK = np.array([0.0, 0.1])  # where the arm waits while the robot looks: off the table, out of view
 
 
 @dataclass
@@ -34,6 +35,7 @@ class GraphPolicyConfig:
 
     tie_break: str = "demo order"  # among ready nodes: the earliest on average in the demos, or "random"
     max_primitives: int = 30  # primitives tried before giving up
+    max_tries: int = 3  # attempts at one node before the high level stops choosing it
     noise: float = 4.0  # pixel noise of the robot's camera frames
 
 
@@ -50,14 +52,24 @@ class EpisodeResult:
 
 
 def perceived_states(world: Tabletop, perception: Perception | None, noise: float,
-                     rng: np.random.Generator) -> dict[str, str]:
-    """Every object's state as the robot sees it (ground truth without a perception module)."""
+                     rng: np.random.Generator, votes: int = 3) -> dict[str, str]:
+    """Every object's state as the robot sees it (ground truth without a perception module).
+
+    The state module scores a crop around each object in `votes` camera frames; the scores are
+    summed over frames, and the gripper's own sense of what it holds rules "in hand" in for the
+    held object and out for every other one.
+    """
     if perception is None:
         return dict(world.state)
-    frame = world.render(noise, rng)
     objects = list(world.task.objects)
-    crops = np.stack([crop(frame, world.position(o)) for o in objects])
-    return dict(zip(objects, perception.perceive_state(crops)))
+    frames = [world.render(noise, rng) for _ in range(votes)]
+    crops = np.stack([crop(f, world.position(o)) for f in frames for o in objects])
+    scores = perception.state_scores(crops).reshape(votes, len(objects), -1).sum(0)
+    if "in hand" in perception.states:
+        k = perception.states.index("in hand")
+        for i, o in enumerate(objects):
+            scores[i, k] = np.inf if o == world.held else -np.inf
+    return {o: perception.states[int(i)] for o, i in zip(objects, scores.argmax(-1))}
 
 
 class GraphPolicy:
@@ -72,6 +84,11 @@ class GraphPolicy:
         missing = [v for v in graph if "quad" not in graph.nodes[v]]
         if missing:
             raise ValueError(f"graph nodes without a quad (build it with build_precedence_graph): {missing}")
+        self.beyond = {}  # node -> the states of its object that show it done
+        for v in graph:
+            obj = graph.nodes[v]["quad"][0]
+            later = [w for w in {v} | nx.descendants(graph, v) if graph.nodes[w]["quad"][0] == obj]
+            self.beyond[v] = {graph.nodes[w]["quad"][3] for w in later}
 
     def ready(self, states: dict[str, str], done: set[str], held: str | None) -> list[str]:
         """Nodes whose precondition holds in the perceived states and whose predecessors are done."""
@@ -90,24 +107,35 @@ class GraphPolicy:
         return min(ready, key=lambda v: (self.graph.nodes[v]["mean_rank"], v))
 
     def run(self, world: Tabletop, rng: np.random.Generator, record: bool = False) -> EpisodeResult:
-        """Do the task in `world` until no node is ready or the primitive budget is spent."""
-        done: set[str] = set()
+        """Do the task in `world` until no node is ready or the primitive budget is spent.
+
+        Before each decision the arm parks out of the camera's view (unless it holds something)
+        and the robot looks. What is done is read from what it sees, not remembered: a node is
+        done while its object is seen in the node's consequence or a state that later nodes on
+        that object lead to (`beyond`), so one wrong sighting is corrected by the next.
+        """
+        tries: dict[str, int] = {}
         frames, n = [], 0
-        for n in range(1, self.config.max_primitives + 1):
+
+        def act(steps) -> None:
+            for _ in steps:
+                if record:
+                    frames.append(world.render(self.config.noise, rng))
+
+        for n in range(self.config.max_primitives + 1):
+            if world.held is None:
+                act(approach(world, world.base + PARK, ROBOT, rng))
             states = perceived_states(world, self.perception, self.config.noise, rng)
-            ready = self.ready(states, done, world.held)
-            if not ready:
-                n -= 1
+            done = {v for v in self.graph if states.get(self.graph.nodes[v]["quad"][0]) in self.beyond[v]}
+            ready = [v for v in self.ready(states, done, world.held) if tries.get(v, 0) < self.config.max_tries]
+            if not ready or n == self.config.max_primitives:
                 break
             node = self.choose(ready, rng)
+            tries[node] = tries.get(node, 0) + 1
             obj, _, action, after = self.graph.nodes[node]["quad"]
             contact = world.hand if world.held == obj else world.contact_point(obj)
             dest = destination(world, after) if action in CARRY else None
-            for _ in perform(world, action, contact, dest, ROBOT, rng):
-                if record:
-                    frames.append(world.render(self.config.noise, rng))
-            if perceived_states(world, self.perception, self.config.noise, rng).get(obj) == after:
-                done.add(node)
+            act(perform(world, action, contact, dest, ROBOT, rng))
         return _result(world, n, frames)
 
 

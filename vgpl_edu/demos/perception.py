@@ -208,8 +208,12 @@ class Perception:
         return [self.objects[i] for i in self.object_net(torch.from_numpy(np.asarray(crops))).argmax(-1).tolist()]
 
     @torch.no_grad()
+    def state_scores(self, crops: np.ndarray) -> np.ndarray:
+        """(N, len(states)) log-probabilities of each state for each crop."""
+        return torch.log_softmax(self.state_net(torch.from_numpy(np.asarray(crops))), -1).numpy()
+
     def perceive_state(self, crops: np.ndarray) -> list[str]:
-        return [self.states[i] for i in self.state_net(torch.from_numpy(np.asarray(crops))).argmax(-1).tolist()]
+        return [self.states[i] for i in self.state_scores(crops).argmax(-1).tolist()]
 
     def perceive(self, frames: np.ndarray) -> tuple[list[tuple[str, str, str, str]], list[tuple[int, int, str]]]:
         """A video's perceived quads (o, s, a, s') and the action segments they come from.
