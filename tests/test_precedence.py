@@ -94,3 +94,14 @@ def test_nodes_carry_their_quad_and_mean_rank_and_min_count_drops_rare_ones():
     assert set(clean.edges) == {("cut tomato", "place tomato")}
     with pytest.raises(ValueError, match="min_count must be at least 1"):
         build_precedence_graph([a], min_count=0)
+
+
+def test_break_cycles_drops_the_least_seen_edge():
+    good = [("cucumber", "whole", "cut", "chopped"), ("cucumber", "chopped", "place", "in bowl")]
+    # a misperceived demonstration: "place" read with state "whole" after, then "cut" again
+    bad = [("cucumber", "chopped", "place", "whole"), ("cucumber", "whole", "cut", "chopped")]
+    with pytest.raises(ValueError, match="cycle"):
+        build_precedence_graph([good, good, bad])
+    graph = build_precedence_graph([good, good, bad], break_cycles=True)
+    assert set(graph.edges) == {("cut cucumber", "place cucumber")}
+    assert graph.graph["dropped"] == [("place cucumber", "cut cucumber")]

@@ -103,6 +103,7 @@ class GraphPolicy:
 
     def choose(self, ready: list[str], rng: np.random.Generator) -> str:
         if self.config.tie_break == "random":
+            ready = sorted(ready)
             return ready[int(rng.integers(len(ready)))]
         return min(ready, key=lambda v: (self.graph.nodes[v]["mean_rank"], v))
 

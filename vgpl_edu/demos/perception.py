@@ -215,15 +215,18 @@ class Perception:
     def perceive_state(self, crops: np.ndarray) -> list[str]:
         return [self.states[i] for i in self.state_scores(crops).argmax(-1).tolist()]
 
-    def perceive(self, frames: np.ndarray) -> tuple[list[tuple[str, str, str, str]], list[tuple[int, int, str]]]:
+    def perceive(self, frames: np.ndarray, labels: list[str] | None = None
+                 ) -> tuple[list[tuple[str, str, str, str]], list[tuple[int, int, str]]]:
         """A video's perceived quads (o, s, a, s') and the action segments they come from.
 
         A primitive starts and ends with the hand still (primitives.HOLD frames): the object and
         its state before are read where the hand acts in the segment's first frame, from that
         frame and the next two (a vote of three crops); the state after from the last three.
+        `labels`: the action detector's per-frame labels, if already computed.
         """
         track = track_hand(frames)
-        segments = segments_from_labels(smooth_labels(self.detect_actions(frames, track)), self.config.min_segment)
+        labels = self.detect_actions(frames, track) if labels is None else labels
+        segments = segments_from_labels(smooth_labels(labels), self.config.min_segment)
         if not segments:
             return [], []
         reach = reach_points(frames, track)
@@ -323,7 +326,7 @@ def evaluate_perception(perception: Perception, videos: list[Video]) -> dict[str
         labels = perception.detect_actions(v.frames)
         n_frames += len(labels)
         right_frames += sum(a == b for a, b in zip(labels, v.labels))
-        quads, segments = perception.perceive(v.frames)
+        quads, segments = perception.perceive(v.frames, labels)
         exact += list(quads) == list(v.quads)
         n_found += len(segments)
         n_true += len(v.segments)

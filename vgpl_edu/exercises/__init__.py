@@ -1,6 +1,8 @@
 """Homework checkers used by the notebooks: each `check_*` runs a student's function on
 hand-made and random cases against the library, prints what it found and returns True/False."""
 from .grg import check_planner, check_posterior_weight
+from .human_priors import check_edge_rule, check_ready_nodes
 from .world_tour import check_goal_poses, check_spl
 
-__all__ = ["check_goal_poses", "check_planner", "check_posterior_weight", "check_spl"]
+__all__ = ["check_edge_rule", "check_goal_poses", "check_planner", "check_posterior_weight", "check_ready_nodes",
+           "check_spl"]

@@ -4,7 +4,7 @@
 1. render training demonstrations (seeds 0..n-1) and held-out ones (seeds 10000..), train the
    three perception modules on the training videos' ground truth and score them on held-out ones;
 2. build the precedence graph from the training videos' *perceived* quads (nodes and edges seen
-   in at least MIN_SHARE of them) and compare it with the graph from their ground-truth quads
+   in at least MIN_SHARE of them; a cycle left by perception errors loses its least-seen edge) and compare it with the graph from their ground-truth quads
    and with the task's true order (edge precision / recall);
 3. run the graph-driven policy (perceiving states with the trained module), its random-tie
    ablation and the replay baseline, each in the same worlds: the replayed demonstration's own
@@ -77,12 +77,13 @@ def run_task(task: str, budget: str, scale: Scale) -> list[dict]:
     perceived = [perception.perceive(v.frames)[0] for v in train]
     truth_graph = build_precedence_graph([v.quads for v in train])
     min_count = max(1, round(MIN_SHARE * len(train)))
-    graph = build_precedence_graph(perceived, min_count=min_count)
+    graph = build_precedence_graph(perceived, min_count=min_count, break_cycles=True)
     for reference, against in ((truth_graph, "ground-truth quads"), (TASKS[task].true_order(), "true order")):
         p, r = edge_precision_recall(graph, reference)
         rows.append({"part": "graph", "method": "graph from perceived quads", "task": task, "against": against,
                      "precision": round(p, 3), "recall": round(r, 3), "edges": graph.number_of_edges(),
-                     "reference_edges": reference.number_of_edges(), "min_count": min_count})
+                     "reference_edges": reference.number_of_edges(), "min_count": min_count,
+                     "dropped": [list(e) for e in graph.graph["dropped"]]})
 
     policies = {"replay": None,
                 "graph policy": GraphPolicy(graph, perception, GraphPolicyConfig()),

@@ -50,7 +50,8 @@ def demo_edges(demo: Iterable[Sequence[str]], index: int = 0) -> list[tuple[str,
     return edges
 
 
-def build_precedence_graph(demos: Iterable[Iterable[Sequence[str]]], min_count: int = 1) -> nx.DiGraph:
+def build_precedence_graph(demos: Iterable[Iterable[Sequence[str]]], min_count: int = 1,
+                           break_cycles: bool = False) -> nx.DiGraph:
     """Merge the precedence edges of every demonstration into one DAG.
 
     Node attributes: `count` (in how many demonstrations the action occurs), `quad` (its most
@@ -58,7 +59,8 @@ def build_precedence_graph(demos: Iterable[Iterable[Sequence[str]]], min_count: 
     (its mean relative position in the demonstrations, 0 first .. 1 last); edge attribute
     `count` (how many demonstrations show the edge). `min_count` drops nodes and edges seen in
     fewer demonstrations (perception noise) before the check. A cycle raises a ValueError
-    naming it.
+    naming it; with `break_cycles` (for perceived quads) the least-seen edge of each cycle is
+    dropped instead, and the dropped edges are listed in `graph.graph["dropped"]`.
     """
     if min_count < 1:
         raise ValueError(f"min_count must be at least 1; got {min_count}")
@@ -73,9 +75,9 @@ def build_precedence_graph(demos: Iterable[Iterable[Sequence[str]]], min_count: 
             node = node_name(quad)
             quads.setdefault(node, Counter())[quad] += 1
             ranks.setdefault(node, []).append(step / max(len(demo) - 1, 1))
-        for node in {node_name(q) for q in demo}:
+        for node in dict.fromkeys(node_name(q) for q in demo):  # in order: same graph, same node order
             graph.add_node(node, count=graph.nodes[node]["count"] + 1 if node in graph else 1)
-        for u, v in set(demo_edges(demo, index)):
+        for u, v in dict.fromkeys(demo_edges(demo, index)):
             graph.add_edge(u, v, count=graph.edges[u, v]["count"] + 1 if graph.has_edge(u, v) else 1)
     if n == 0:
         raise ValueError("demos is empty: give at least one demonstration (a sequence of quads)")
@@ -84,12 +86,18 @@ def build_precedence_graph(demos: Iterable[Iterable[Sequence[str]]], min_count: 
         graph.nodes[node]["mean_rank"] = sum(ranks[node]) / len(ranks[node])
     graph.remove_edges_from([(u, v) for u, v, c in graph.edges(data="count") if c < min_count])
     graph.remove_nodes_from([v for v, c in graph.nodes(data="count") if c < min_count])
-    try:
-        cycle = nx.find_cycle(graph)
-    except nx.NetworkXNoCycle:
-        return graph
-    names = " -> ".join([u for u, _ in cycle] + [cycle[0][0]])
-    raise ValueError(f"the demonstrations do not give a precedence order: cycle {names}")
+    graph.graph["dropped"] = []
+    while True:
+        try:
+            cycle = nx.find_cycle(graph)
+        except nx.NetworkXNoCycle:
+            return graph
+        if not break_cycles:
+            names = " -> ".join([u for u, _ in cycle] + [cycle[0][0]])
+            raise ValueError(f"the demonstrations do not give a precedence order: cycle {names}")
+        weakest = min(cycle, key=lambda e: (graph.edges[e]["count"], e))
+        graph.remove_edge(*weakest)
+        graph.graph["dropped"].append(weakest)
 
 
 def edge_precision_recall(predicted: nx.DiGraph, truth: nx.DiGraph) -> tuple[float, float]:
