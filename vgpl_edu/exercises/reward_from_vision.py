@@ -1,0 +1,213 @@
+"""Exercises of notebook 01 (rewards from visual understanding): our reward and the Eq. 2.1 loss.
+
+A checker never raises on a wrong answer: it prints the first case that fails (inputs,
+expected, got) and returns False; it prints "correct" and returns True when every case
+matches the library. A function that still raises NotImplementedError gets a hint. Only a
+`student_fn` that is not callable is an error (TypeError).
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import torch
+
+from ..rewards import incremental_area_reward
+from ..vision.detector import detection_loss
+from .world_tour import _call, _require_callable
+
+NAN = float("nan")
+
+
+# ---------------------------------------------------------------------------- our reward
+def _reward_cases() -> list[tuple[str, Any, float]]:
+    """(name, areas, k): areas are box sizes per step, None or NaN where nothing is detected."""
+    cases = [
+        ("a growing box earns k a_t at every step", [0.1, 0.2, 0.3, 0.5], 1.0),
+        ("the dissertation's example: only new records are rewarded", [0.02, 0.05, 0.03, 0.04, 0.08, 0.06, 0.08], 1.0),
+        ("a shrinking box earns only its first step", [0.4, 0.3, 0.2, 0.1], 1.0),
+        ("ties: an area equal to the record earns nothing", [0.2, 0.2, 0.3, 0.3, 0.3], 1.0),
+        ("a first area of 0 earns 0 (the record starts at 0)", [0.0, 0.0, 0.1, 0.0, 0.2], 1.0),
+        ("None = no detection: area 0", [None, 0.1, None, 0.05, 0.15, None], 1.0),
+        ("NaN = no detection: area 0", [NAN, 0.3, NAN, 0.4], 1.0),
+        ("no detection anywhere", [None, NAN, 0.0, None], 1.0),
+        ("a box lost from view and seen again smaller", [0.3, None, None, 0.2, 0.31], 1.0),
+        ("k scales every reward", [0.1, 0.05, 0.2, 0.2, 0.25], 10.0),
+        ("k = 1 / (W H) on areas in pixels (64 x 48 image)", [0.0, 12.0, 40.0, 36.0, 120.0, 96.0, 400.0], 1 / (64 * 48)),
+        ("k = 0: nothing is rewarded", [0.1, 0.2, 0.3], 0.0),
+        ("a single step", [0.7], 2.0),
+        ("an empty episode", [], 1.0),
+        ("a numpy array of areas (NaN where not detected)", np.array([0.05, NAN, 0.1, 0.08, 0.12]), 1.0),
+    ]
+    rng = np.random.default_rng(21)
+    for i in range(8):
+        n = int(rng.integers(5, 60))
+        areas = np.round(rng.random(n) * rng.random(), 3)
+        areas[rng.random(n) < 0.3] = 0.0
+        if i % 2 == 0:  # a few repeats of the same value: ties
+            areas[rng.integers(n, size=n // 4)] = areas[rng.integers(n)]
+        seq: list = areas.tolist()
+        for t in np.flatnonzero(rng.random(n) < 0.15):
+            seq[t] = None if rng.random() < 0.5 else NAN
+        cases.append((f"random {i + 1} ({n} steps)", seq, float(rng.choice([1.0, 0.5, 3.0]))))
+    return cases
+
+
+def _show_areas(areas) -> str:
+    return "[" + ", ".join("None" if a is None else ("nan" if a != a else f"{a:g}") for a in list(areas)) + "]"
+
+
+def _show_rewards(values) -> str:
+    return "[" + ", ".join(f"{v:.4g}" for v in values) + "]"
+
+
+def check_incremental_reward(student_fn: Callable) -> bool:
+    """Check `student_fn(areas, k) -> list of rewards` against `vgpl_edu.rewards.incremental_area_reward`.
+
+    areas: the size a_t of the detected target box at each step of an episode, a list (or a
+    numpy array) of floats >= 0, with None or NaN where nothing is detected (area 0). Return
+    one reward per step: r_t = k a_t if a_t > a_{t-1}, ..., a_0 (strictly larger than every
+    earlier area), else 0 (Sec. 2.3.2). The record starts at 0, so a first area of 0 earns 0.
+    """
+    _require_callable(student_fn, "check_incremental_reward")
+    cases = _reward_cases()
+    for name, areas, k in cases:
+        given = areas.copy() if isinstance(areas, np.ndarray) else list(areas)
+        ok, got = _call(student_fn, (given, k), {}, repr(name))
+        if not ok:
+            return False
+        expected = incremental_area_reward(areas, k)
+        shown = f"\n  areas = {_show_areas(areas)}, k = {k:g}" if len(areas) <= 12 else ""
+        try:
+            values = [float(v) for v in got]
+        except (TypeError, ValueError):
+            print(f"wrong on case {name!r}: expected a list of {len(expected)} floats, got {got!r}{shown}")
+            return False
+        if len(values) != len(expected):
+            print(f"wrong on case {name!r}: expected {len(expected)} rewards (one per step), got {len(values)}{shown}")
+            return False
+        bad = [t for t, (v, e) in enumerate(zip(values, expected))
+               if not math.isclose(v, e, rel_tol=1e-9, abs_tol=1e-12)]
+        if bad:
+            t = bad[0]
+            record = max([0.0] + [0.0 if a is None or a != a else float(a) for a in list(areas)[:t]])
+            print(f"wrong on case {name!r}: at step t = {t} expected r_t = {expected[t]:.6g}, got {values[t]:.6g} "
+                  f"(a_t = {_show_areas([list(areas)[t]])[1:-1]}, the record before it: {record:g}){shown}"
+                  + (f"\n  expected {_show_rewards(expected)}\n  got      {_show_rewards(values)}" if shown else ""))
+            return False
+    print(f"correct: your reward matches vgpl_edu.rewards.incremental_area_reward on all {len(cases)} cases")
+    return True
+
+
+# ---------------------------------------------------------------------------- Eq. 2.1
+def _t(rows) -> torch.Tensor:
+    return torch.tensor(rows, dtype=torch.float64)
+
+
+def _loss_cases() -> list[tuple[str, torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]]:
+    """(name, logits (B,), boxes_pred (B, 4), labels (B,), boxes_true (B, 4)), float64."""
+    cases = [
+        ("one positive and one negative (the unit test's pair)", _t([0.0, math.log(3.0)]),
+         _t([[0.5, 0.5, 0.2, 0.2], [0.9, 0.9, 0.9, 0.9]]), _t([1.0, 0.0]),
+         _t([[0.4, 0.5, 0.2, 0.4], [0.0, 0.0, 0.0, 0.0]])),
+        ("a single positive", _t([1.5]), _t([[0.3, 0.6, 0.1, 0.2]]), _t([1.0]), _t([[0.35, 0.55, 0.15, 0.1]])),
+        ("a single negative: no box term", _t([-0.7]), _t([[0.3, 0.6, 0.1, 0.2]]), _t([0.0]), _t([[0.0, 0.0, 0.0, 0.0]])),
+        ("an all-negative batch: BCE only, whatever the predicted boxes", _t([0.2, -1.0, 2.5, -3.0]),
+         _t([[0.9, 0.1, 0.8, 0.7], [0.5, 0.5, 0.5, 0.5], [0.1, 0.9, 0.3, 0.6], [0.2, 0.2, 0.9, 0.9]]),
+         _t([0.0, 0.0, 0.0, 0.0]), torch.zeros(4, 4, dtype=torch.float64)),
+        ("an all-positive batch", _t([0.5, -0.5, 3.0]),
+         _t([[0.5, 0.5, 0.3, 0.3], [0.2, 0.7, 0.1, 0.1], [0.6, 0.4, 0.5, 0.6]]), _t([1.0, 1.0, 1.0]),
+         _t([[0.45, 0.5, 0.3, 0.2], [0.3, 0.6, 0.2, 0.15], [0.6, 0.4, 0.5, 0.6]])),
+        ("perfect boxes: the box term is 0", _t([0.3, -0.2, 1.0]),
+         _t([[0.5, 0.5, 0.3, 0.3], [0.7, 0.1, 0.9, 0.2], [0.2, 0.7, 0.1, 0.1]]), _t([1.0, 0.0, 1.0]),
+         _t([[0.5, 0.5, 0.3, 0.3], [0.0, 0.0, 0.0, 0.0], [0.2, 0.7, 0.1, 0.1]])),
+        ("confident logits, right and wrong", _t([15.0, -15.0, 15.0, -15.0]),
+         _t([[0.5, 0.5, 0.2, 0.2], [0.4, 0.4, 0.1, 0.1], [0.1, 0.1, 0.1, 0.1], [0.3, 0.3, 0.3, 0.3]]),
+         _t([1.0, 0.0, 0.0, 1.0]), _t([[0.5, 0.5, 0.25, 0.2], [0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0],
+                                       [0.6, 0.2, 0.1, 0.4]])),
+        ("a far-off box on a positive", _t([0.0]), _t([[0.0, 0.0, 0.0, 0.0]]), _t([1.0]), _t([[1.0, 1.0, 1.0, 1.0]])),
+    ]
+    g = torch.Generator().manual_seed(21)
+    for i, n in enumerate((2, 5, 8, 16, 32, 64, 7)):
+        logits = torch.randn(n, generator=g, dtype=torch.float64) * 2
+        pred = torch.rand(n, 4, generator=g, dtype=torch.float64)
+        labels = (torch.rand(n, generator=g, dtype=torch.float64) < 0.5).double()
+        if i == len((2, 5, 8, 16, 32, 64, 7)) - 1:
+            labels = torch.zeros(n, dtype=torch.float64)  # a random all-negative batch
+        true = torch.rand(n, 4, generator=g, dtype=torch.float64) * labels[:, None]  # zeros for negatives
+        cases.append((f"random {i + 1} ({n} pairs, {int(labels.sum())} positive)", logits, pred, labels, true))
+    return cases
+
+
+def _reference_loss(logits, pred, labels, true) -> tuple[float, torch.Tensor, torch.Tensor]:
+    """Eq. 2.1 as written (a sum over the batch, lambda = 0.5) and its gradients."""
+    lg, bp = logits.clone().requires_grad_(True), pred.clone().requires_grad_(True)
+    loss = detection_loss(lg, bp, labels.clone(), true.clone(), box_weight=0.5, reduction="sum")
+    loss.backward()
+    return float(loss.detach()), lg.grad, bp.grad
+
+
+def _show_loss_case(logits, pred, labels, true) -> str:
+    if len(logits) > 4:
+        return ""
+    fmt = lambda x: np.array2string(x.numpy(), precision=3, separator=", ", prefix="    ")  # noqa: E731
+    return (f"\n  logits = {fmt(logits)}, labels = {fmt(labels)}"
+            f"\n  boxes_pred = {fmt(pred)}\n  boxes_true = {fmt(true)}")
+
+
+def check_detection_loss(student_fn: Callable) -> bool:
+    """Check `student_fn(logits, boxes_pred, labels, boxes_true) -> loss` against
+    `vgpl_edu.vision.detector.detection_loss` (Eq. 2.1 as written: a sum over the batch).
+
+    logits: (B,) presence logits, p_i = sigmoid(logit_i); boxes_pred, boxes_true: (B, 4) boxes
+    (x, y, w, h); labels: (B,) p*_i in {0., 1.}. Return a scalar torch tensor
+
+        L = sum_i -[p*_i log p_i + (1 - p*_i) log(1 - p_i)] + lambda sum_i 1_i^obj ||b_i - b*_i||^2,
+
+    lambda = 0.5, the box term on the positives (p*_i = 1) only. The loss must carry the
+    gradient back to logits and boxes_pred (it trains the network), and the checker compares
+    those gradients too. The tensors are float64.
+    """
+    _require_callable(student_fn, "check_detection_loss")
+    cases = _loss_cases()
+    for name, logits, pred, labels, true in cases:
+        expected, grad_logits, grad_boxes = _reference_loss(logits, pred, labels, true)
+        lg, bp = logits.clone().requires_grad_(True), pred.clone().requires_grad_(True)
+        ok, got = _call(student_fn, (lg, bp, labels.clone(), true.clone()), {}, repr(name))
+        if not ok:
+            return False
+        shown = _show_loss_case(logits, pred, labels, true)
+        if not isinstance(got, torch.Tensor) or got.numel() != 1:
+            what = f"a tensor of shape {tuple(got.shape)}" if isinstance(got, torch.Tensor) else f"{got!r}"
+            print(f"wrong on case {name!r}: expected a scalar torch tensor (one number for the whole batch, "
+                  f"that loss.backward() can train with), got {what}")
+            return False
+        value = float(got.detach())
+        if not math.isclose(value, expected, rel_tol=1e-6, abs_tol=1e-8):
+            n = len(labels)
+            why = ""
+            if n > 1 and math.isclose(value * n, expected, rel_tol=1e-6, abs_tol=1e-8):
+                why = f"\n  (your value is the sum divided by the batch size B = {n}: Eq. 2.1 sums over the batch)"
+            print(f"wrong on case {name!r}: expected L = {expected:.6f}, got {value:.6f}{why}{shown}")
+            return False
+        if not got.requires_grad:
+            print(f"wrong on case {name!r}: the value {value:.6f} is right, but it carries no gradient; "
+                  "compute it with torch operations on the given tensors (no .item(), .detach() or numpy)")
+            return False
+        try:
+            grads = torch.autograd.grad(got.sum(), (lg, bp), allow_unused=True)
+        except RuntimeError as err:
+            print(f"wrong on case {name!r}: the value is right, but its gradient could not be computed: {err}")
+            return False
+        grads = [torch.zeros_like(x) if gr is None else gr for gr, x in zip(grads, (lg, bp))]
+        for what, mine, ref in (("logits", grads[0], grad_logits), ("boxes_pred", grads[1], grad_boxes)):
+            if not torch.allclose(mine.to(ref.dtype), ref, rtol=1e-5, atol=1e-8):
+                print(f"wrong on case {name!r}: the value {value:.6f} is right, but the gradient with respect to "
+                      f"{what} is not:\n  expected {ref.numpy().round(4).tolist()}\n  got      "
+                      f"{mine.detach().numpy().round(4).tolist()}{shown}")
+                return False
+    print(f"correct: your loss matches vgpl_edu.vision.detector.detection_loss (Eq. 2.1) and its gradients "
+          f"on all {len(cases)} cases")
+    return True
