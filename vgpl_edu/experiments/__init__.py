@@ -17,6 +17,7 @@ from ..evaluation import SummaryTable
 from ..utils.io import atomic_write_json, provenance
 
 EXPERIMENTS: dict[str, str] = {  # table name -> "module" or "module:object" with NAME, DESCRIPTION, DISSERTATION, run
+    "table2.1": "vgpl_edu.experiments.reward_from_vision",
     "table3.1-baselines": "vgpl_edu.experiments.world_tour",
     "table5.1": "vgpl_edu.experiments.goal_grid:TABLE_5_1",
     "table5.3": "vgpl_edu.experiments.goal_grid:TABLE_5_3",
