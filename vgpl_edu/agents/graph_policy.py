@@ -6,7 +6,7 @@ whose precondition (o, s) is the perceived state of o and whose graph predecesso
 (with an object in hand, only that object's nodes). Low level: the primitive's controller
 (vgpl_edu.demos.primitives.perform), which works for any object, aimed from where the robot
 sees the object and where the node's consequence puts it ("in bowl" -> the bowl). A node is
-done once its consequence is perceived.
+done while its object is seen in the node's consequence or a later state of that object.
 
 Baseline: replay one demonstration's action sequence and positions step by step, the points
 taken relative to the arm, as a robot copying the demonstrator's motions would. On the
