@@ -193,7 +193,7 @@ class Tabletop:
             if landed != "bowl":
                 self.bodies[name].position = self.bodies[landed].position
         else:
-            target = "on table" if self.state[name] in ("in hand",) else self.state[name]
+            target = "on table" if self.state[name] == "in hand" else self.state[name]
         return self.apply(action, name, after=target)
 
     def apply(self, action: str, name: str | None, after: str | None = None) -> str | None:
@@ -208,7 +208,7 @@ class Tabletop:
             return None
         step = self.step_for(action, name)
         if step is None or (after is not None and after != step.after):
-            if after is not None and after in ("on table",):
+            if after == "on table":  # a carried object let go away from any support
                 self.state[name] = after
             return None
         if any(w not in self.done for w in step.waits_for):
