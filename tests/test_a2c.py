@@ -15,7 +15,7 @@ from vgpl_edu.agents.search_tables import (TableSearch, build_scene_tables, eval
                                            random_walk, summarize)
 from vgpl_edu.envs.object_search import ObjectSearchEnv
 from vgpl_edu.evaluation import evaluate
-from vgpl_edu.rewards import RF1, RF2, IncrementalAreaReward
+from vgpl_edu.rewards import RF1, RF2, IncrementalAreaReward, goal_area_threshold
 from vgpl_edu.vision import DetectorConfig, SiameseDetector, Trunk, detector_area_table
 from vgpl_edu.vision.dataset import box_from_pixels
 from vgpl_edu.world import Box, House, PlacedObject, RobotStart, Room, Wall, label_of
@@ -120,17 +120,23 @@ def test_tables_match_the_env(tables, detector):
     for j, t in enumerate(tables.targets):
         assert np.allclose(tables.areas[j], area_table.areas[t], atol=1e-3)  # the detector's areas
         assert np.array_equal(tables.is_goal[j], env.ctx.goals(t)[1])
+        box = env.ctx.table.boxes[:, label_of(t)].astype(float)
+        assert tables.goal_area[j] == pytest.approx(goal_area_threshold(box[:, 2] * box[:, 3]))  # RF1's goal size
+        assert np.array_equal(tables.detected_goal[j], tables.areas[j] >= tables.goal_area[j])
     assert 0.2 < (tables.areas[0] > 0).mean() < 0.8  # the tv: detected at some poses, not at others
     # the env's random starts are drawn from the tables' start poses
     for seed in range(20):
         _, info = env.reset(seed=seed, options={"target": "tv"})
         assert tables.starts[0, info["pose_id"]]
     k = 3.0
-    hooks = {"ours": IncrementalAreaReward(k / tables.image_pixels, area_source=tables.area_table()),
-             "RF2": RF2(k / tables.image_pixels, area_source=tables.area_table()), "RF1": RF1()}
+    hooks = {"ours": lambda j: IncrementalAreaReward(k / tables.image_pixels, area_source=tables.area_table()),
+             "RF2": lambda j: RF2(k / tables.image_pixels, area_source=tables.area_table()),
+             "RF1": lambda j: RF1(goal_area=tables.goal_area[j], area_source=tables.area_table()),
+             "RF1-true": lambda j: RF1()}
     rng = np.random.default_rng(0)
-    for reward, hook in hooks.items():
+    for reward, make_hook in hooks.items():
         for task, target in enumerate(tables.targets):
+            hook = make_hook(task)
             start = int(np.flatnonzero(tables.starts[task])[rng.integers(tables.starts[task].sum())])
             env = ObjectSearchEnv(tiny_room(), target=target, action_set="search8", backend="tabulated",
                                   observation=("depth10",), reward_fn=hook, max_steps=60)
@@ -238,4 +244,11 @@ def test_table_2_1_at_smoke(tmp_path, monkeypatch):
         assert {"method", "scenario", "AL", "SR"} <= set(r) and 0 <= r["SR"] <= 1
     assert {(r["method"], r["scenario"]) for r in saved["dissertation"]} >= {(m, s) for m in exp.METHODS
                                                                               for s in exp.SCENARIOS}
-    assert "ours-low" in exp.format(saved)
+    assert {r["method"] for r in saved["rows"]} == set(exp.METHODS)  # the ablation stays out of the table
+    assert {(r["method"], r["scenario"]) for r in saved["ablation"]} == {("RF1-true", s) for s in exp.SCENARIOS}
+    goals = {(g["scene"], g["target"]): g for g in saved["rf1_goals"]}
+    assert set(goals) == {(k, t) for k, ts in exp.SCENARIOS["16obj-4scene"].items() for t in ts}
+    for g in goals.values():
+        assert 0 <= g["detected_and_true"] <= min(g["detected_goals"], g["true_goals"]) and g["goal_area"] > 0
+    text = exp.format(saved)
+    assert "ours-low" in text and "Ablation: RF1-true" in text

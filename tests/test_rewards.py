@@ -9,9 +9,9 @@ import pytest
 
 import vgpl_edu.envs  # noqa: F401 - registers the envs
 from vgpl_edu.agents.baselines import OraclePolicy
-from vgpl_edu.rewards import (RF1, RF2, DetectorAreaTable, IncrementalAreaReward, ground_truth_area,
-                              ground_truth_box_area, incremental_area_reward, make_reward, rf1_reward,
-                              rf2_reward)
+from vgpl_edu.rewards import (RF1, RF2, DetectorAreaTable, IncrementalAreaReward, goal_area_threshold,
+                              ground_truth_area, ground_truth_box_area, incremental_area_reward, make_reward,
+                              rf1_reward, rf2_reward)
 
 
 # ---------------------------------------------------------------- on given sequences
@@ -147,6 +147,34 @@ def test_one_hook_serves_two_envs(single_house):
     for i, seed in enumerate((1, 2)):
         assert got[i] == run_hook(single_house, IncrementalAreaReward(1.0), actions[i], seed=seed)
     assert sum(got[0]) > 0 or sum(got[1]) > 0
+
+
+def test_goal_area_threshold_by_hand():
+    # the 5th largest of the positive box areas (Sec. 2.3.2); zeros (not in view) do not count
+    assert goal_area_threshold([0, 9, 3, 0, 7, 12, 5, 1, 8]) == 5
+    assert goal_area_threshold(np.array([4.0, 0.0, 2.0]), k=5) == 2  # fewer than k boxes: the smallest
+    assert goal_area_threshold([4, 6, 6, 1], k=2) == 6  # ties count as separate boxes
+    with pytest.raises(ValueError, match="no goal size"):
+        goal_area_threshold([0, 0, 0])
+    with pytest.raises(ValueError, match="k must be"):
+        goal_area_threshold([1, 2], k=0)
+    with pytest.raises(ValueError, match="box_areas"):
+        goal_area_threshold([1, -2])
+
+
+def test_rf1_from_the_detector():
+    """RF1 with a goal size reads the area source, not the env's success flag."""
+    areas = {"a": 0.0}
+    hook = RF1(goal_area=50.0, area_source=lambda env, info: areas["a"])
+    for a, success, expect in ((0.0, True, -0.01), (49.9, True, -0.01), (50.0, False, 10.0), (80.0, False, 10.0)):
+        areas["a"] = a
+        assert hook(None, {"is_success": success}) == expect  # the simulator's flag is ignored
+    assert RF1()(None, {"is_success": True}) == 10.0 and RF1()(None, {"is_success": False}) == -0.01
+    table = DetectorAreaTable({"tv": np.array([0.0, 60.0, 40.0])})
+    detected = make_reward("RF1", area_source=table, goal_area=50.0)
+    assert [detected(None, {"target": "tv", "pose_id": p}) for p in range(3)] == [-0.01, 10.0, -0.01]
+    with pytest.raises(ValueError, match="goal_area"):
+        RF1(goal_area=0.0)
 
 
 def test_bad_hook_input():

@@ -3,7 +3,9 @@
 Each reward is built on the size a_t of the target's bounding box in the robot's view at step
 t, as the object recognition module reports it:
 
-- RF1 ("reward function 1"): +10 at a goal state, -0.01 at every other state.
+- RF1 ("reward function 1"): +10 at a goal state, -0.01 at every other state. A goal state is
+  one where the detected box is at least the goal size: the 5th largest ground-truth box of
+  the target over the scene (Sec. 2.3.2, `goal_area_threshold`).
 - RF2 ("reward function 2"): r_t = k * a_t at every step, larger or not than before.
 - ours (the incremental area reward): r_t = k * a_t if and only if a_t > a_{t-1}, ..., a_0,
   otherwise 0, so the discounted return is gamma^i1 k a_i1 + ... + gamma^it k a_it over the
@@ -87,6 +89,24 @@ def rf1_reward(at_goal: Iterable[bool], goal_reward: float = 10.0, step_reward: 
     return [goal_reward if g else step_reward for g in at_goal]
 
 
+def goal_area_threshold(box_areas: Iterable[float], k: int = 5) -> float:
+    """The goal size of Sec. 2.3.2: "the size of the fifth largest bounding box (among all the
+    ground-truth bounding box instances)" of a target, from its true box area at every pose.
+
+    A view whose (detected) box is at least this large is a goal state for RF1. Fewer than k
+    boxes: the smallest of them; no box at all (every area 0): an error, the target has no goal.
+    """
+    if int(k) != k or k < 1:
+        raise ValueError(f"k must be a positive int; got {k!r}")
+    areas = np.asarray(list(box_areas) if not isinstance(box_areas, np.ndarray) else box_areas, dtype=np.float64)
+    if areas.ndim != 1 or not np.all(np.isfinite(areas)) or (areas < 0).any():
+        raise ValueError("box_areas must be one finite area >= 0 per pose (1-d)")
+    boxes = np.sort(areas[areas > 0])
+    if boxes.size == 0:
+        raise ValueError("box_areas: the target is in no view (every area is 0), so it has no goal size")
+    return float(boxes[-min(int(k), boxes.size)])
+
+
 # ---------------------------------------------------------------- where a_t comes from
 def ground_truth_area(env: Any, info: dict) -> float:
     """The target's true visible pixel area in the view (info["target_area"]): tests and teaching only."""
@@ -142,18 +162,33 @@ class DetectorAreaTable:
 class RF1:
     """Reward function 1 as an env hook: +10 at a goal state, -0.01 at every other state.
 
-    The goal test is the env's success flag (info["is_success"]: the target's box is at least
-    the 5th largest over the house), the same states where an episode ends.
+    With `goal_area` (pixels, e.g. `goal_area_threshold` of the true boxes), a state is a goal
+    when `area_source(env, info)` (the detector's box area, `DetectorAreaTable`) is at least
+    `goal_area`: the reward then comes from the detector, as at train time in Table 2.1. Without
+    it, the goal test is the env's success flag (info["is_success"], the simulator's ground
+    truth), where an episode ends: for tests and teaching.
     """
 
-    def __init__(self, goal_reward: float = 10.0, step_reward: float = -0.01) -> None:
+    def __init__(self, goal_reward: float = 10.0, step_reward: float = -0.01, goal_area: float | None = None,
+                 area_source: AreaSource = ground_truth_box_area) -> None:
         self.goal_reward, self.step_reward = float(goal_reward), float(step_reward)
+        if goal_area is not None:
+            goal_area = _as_area(goal_area, "goal_area")
+            if goal_area <= 0:
+                raise ValueError(f"goal_area must be > 0 pixels (or None: the env's goal test); got {goal_area!r}")
+        self.goal_area, self.area_source = goal_area, area_source
 
     def reset(self, env: Any, info: dict) -> None:  # noqa: D102 - nothing to reset
         pass
 
+    def at_goal(self, env: Any, info: dict) -> bool:
+        """Whether this state is a goal for RF1."""
+        if self.goal_area is None:
+            return bool(info["is_success"])
+        return _as_area(self.area_source(env, info), "area_source(env, info)") >= self.goal_area
+
     def __call__(self, env: Any, info: dict) -> float:
-        return self.goal_reward if info["is_success"] else self.step_reward
+        return self.goal_reward if self.at_goal(env, info) else self.step_reward
 
 
 class RF2:
@@ -198,8 +233,12 @@ class IncrementalAreaReward:
 REWARDS = {"RF1": RF1, "RF2": RF2, "ours": IncrementalAreaReward}
 
 
-def make_reward(name: str, k: float = 1.0, area_source: AreaSource = ground_truth_area):
-    """The hook of one of Table 2.1's reward functions by name: "RF1", "RF2" or "ours"."""
+def make_reward(name: str, k: float = 1.0, area_source: AreaSource = ground_truth_area,
+                goal_area: float | None = None):
+    """The hook of one of Table 2.1's reward functions by name: "RF1", "RF2" or "ours".
+    `goal_area` is RF1's goal size (None: the env's goal test); `k` is not RF1's."""
     if name not in REWARDS:
         raise ValueError(f"reward name must be one of {', '.join(map(repr, REWARDS))}; got {name!r}")
-    return RF1() if name == "RF1" else REWARDS[name](k=k, area_source=area_source)
+    if name == "RF1":
+        return RF1(goal_area=goal_area, area_source=area_source) if goal_area is not None else RF1()
+    return REWARDS[name](k=k, area_source=area_source)

@@ -14,7 +14,8 @@ pi(a | s, g) over the 8 actions and the value V(s, g), one such head per scene.
 
 Exploration: the entropy weight beta; "high" and "low" exploration (Table 2.1) are two values
 of it (`A2CConfig.entropy_high` / `entropy_low`). The reward is chosen by name: "ours" (the
-incremental area reward), "RF1" or "RF2" (`TableSearch`).
+incremental area reward), "RF1" or "RF2", each computed from the detector's boxes, or
+"RF1-true", RF1 at the simulator's goal poses (an ablation; `TableSearch`).
 """
 from __future__ import annotations
 
@@ -34,6 +35,7 @@ from .common import load_checkpoint, read_checkpoint_config, save_checkpoint
 from .search_tables import GRID, REWARDS, SceneTables, TableSearch, evaluate_tables
 
 EXPLORATION = ("high", "low")
+TRAINABLE = tuple(r for r in REWARDS if r != "none")  # the rewards a policy can train with
 
 
 @dataclass
@@ -41,7 +43,7 @@ class A2CConfig:
     """Hyperparameters of the A2C object-search agent."""
 
     reward: str = "ours"
-    """reward function: "ours" (incremental area), "RF1" or "RF2" """
+    """reward function: "ours" (incremental area), "RF1", "RF2" or "RF1-true" (RF1 at the true goals)"""
     exploration: str = "low"
     """"high" or "low": which entropy weight the training uses"""
     entropy_high: float = 0.1
@@ -78,8 +80,8 @@ class A2CConfig:
     """seed of weights, starts and action sampling"""
 
     def __post_init__(self) -> None:
-        if self.reward not in REWARDS[:3]:
-            raise ValueError(f"reward must be one of 'ours', 'RF1', 'RF2'; got {self.reward!r}")
+        if self.reward not in TRAINABLE:
+            raise ValueError(f"reward must be one of {', '.join(map(repr, TRAINABLE))}; got {self.reward!r}")
         if self.exploration not in EXPLORATION:
             raise ValueError(f"exploration must be one of 'high', 'low'; got {self.exploration!r}")
         for name in ("n_steps", "num_envs", "total_steps", "max_steps", "proj_dim", "fusion_dim", "head_dim"):

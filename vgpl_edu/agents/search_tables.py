@@ -9,7 +9,8 @@ sees at a pose can be computed once per scene:
   0 where it says "not in view") and the 5 x 5 binary location map of where it puts the
   target (the third input of Figure 2.4);
 - the lattice's transition table next_pose[pose, action] (the 8 actions with camera tilt),
-  the ground-truth goal poses (the env's success test) and the start poses.
+  the ground-truth goal poses (the env's success test), RF1's goal size (the 5th largest true
+  box, Sec. 2.3.2) and the start poses.
 
 `SceneTables` holds these for one scene (a house and its targets). `TableSearch` steps N
 episodes at once through the tables of one or more scenes, as array operations: the training
@@ -27,10 +28,11 @@ import torch
 
 from ..envs.object_search import ObjectSearchEnv
 from ..evaluation import EpisodeRecord, EvaluationResult
-from ..rewards import DetectorAreaTable
+from ..rewards import DetectorAreaTable, goal_area_threshold
+from ..world.catalog import label_of
 
 GRID = 5  # the location map is GRID x GRID
-REWARDS = ("ours", "RF1", "RF2", "none")  # "none": no reward (evaluation, random walk)
+REWARDS = ("ours", "RF1", "RF2", "RF1-true", "none")  # "none": no reward (evaluation, random walk)
 RF1_GOAL, RF1_STEP = 10.0, -0.01  # reward function 1: +10 at a goal state, -0.01 elsewhere
 
 
@@ -59,6 +61,7 @@ class SceneTables:
     presence: np.ndarray  # (T, P) float32 the detector's presence probability
     location: np.ndarray  # (T, P, GRID * GRID) float32 the detector's binary location maps
     areas: np.ndarray  # (T, P) float32 the detector's box area in pixels, 0 if not detected
+    goal_area: np.ndarray  # (T,) float32 RF1's goal size: the 5th largest true box area (pixels)
     is_goal: np.ndarray  # (T, P) bool ground-truth goal poses (the env's success test)
     min_steps: np.ndarray  # (T, P) int32 minimal steps to the nearest goal pose (-1: unreachable)
     starts: np.ndarray  # (T, P) bool poses an episode may start from (the env's start="random")
@@ -84,8 +87,14 @@ class SceneTables:
                 raise ValueError(f"targets: {t!r} is not a target of scene {self.name!r}; "
                                  f"allowed: {', '.join(self.targets)}")
         idx = [self.targets.index(t) for t in targets]
-        per_target = ("target_features", "presence", "location", "areas", "is_goal", "min_steps", "starts")
+        per_target = ("target_features", "presence", "location", "areas", "goal_area", "is_goal", "min_steps",
+                      "starts")
         return replace(self, targets=targets, **{f: getattr(self, f)[idx] for f in per_target})
+
+    @property
+    def detected_goal(self) -> np.ndarray:
+        """(T, P) bool: RF1's goal states as the detector sees them, its box at least `goal_area`."""
+        return self.areas >= self.goal_area[:, None]
 
     def area_table(self) -> DetectorAreaTable:
         """The detector's areas as the area source of the env reward hooks (`vgpl_edu.rewards`)."""
@@ -127,9 +136,11 @@ def build_scene_tables(detector, house, targets: Sequence[str], name: str | None
     finally:
         torch.set_num_threads(threads)
     level = lattice.pitch == env.motion.level_pitch
-    is_goal, dist, starts = [], [], []
+    is_goal, dist, starts, goal_area = [], [], [], []
     for t in targets:
         _, flags, d = ctx.goals(t)
+        box = ctx.table.boxes[:, label_of(t)].astype(np.float64)
+        goal_area.append(goal_area_threshold(box[:, 2] * box[:, 3], ctx.goal_k))
         is_goal.append(flags)
         dist.append(d)
         starts.append(~flags & (d > 0) & level)  # ObjectSearchEnv._start_pose("random")
@@ -137,7 +148,7 @@ def build_scene_tables(detector, house, targets: Sequence[str], name: str | None
         name=name or env.house.name, targets=targets, next_pose=lattice.next_pose.astype(np.int64),
         view_features=f_view.numpy().astype(np.float32), target_features=f_target.numpy().astype(np.float32),
         presence=np.stack(presence).astype(np.float32), location=np.stack(location),
-        areas=np.stack(areas).astype(np.float32), is_goal=np.stack(is_goal),
+        areas=np.stack(areas).astype(np.float32), goal_area=np.array(goal_area, np.float32), is_goal=np.stack(is_goal),
         min_steps=np.stack(dist).astype(np.int32), starts=np.stack(starts),
         image_pixels=env.camera.width * env.camera.height)
 
@@ -163,7 +174,10 @@ class TableSearch:
 
     Rewards (Sec. 2.3.2 and 2.4; a_t = detector box area / image pixels, the image share):
     "ours" r_t = k a_t iff a_t exceeds every earlier a of the episode (a_0 at the start
-    included), else 0; "RF2" r_t = k a_t; "RF1" +10 at a goal pose, -0.01 elsewhere; "none" 0.
+    included), else 0; "RF2" r_t = k a_t; "RF1" +10 where the detector's box is at least the goal
+    size (`SceneTables.detected_goal`), -0.01 elsewhere; "RF1-true" the same at the true goal
+    poses (the simulator's goal test: an ablation, not a reward from vision); "none" 0. Every
+    episode ends at a true goal pose, whatever its reward.
     """
 
     def __init__(self, scenes: Sequence[SceneTables], num_envs: int, reward: str = "ours", k: float = 1.0,
@@ -190,6 +204,7 @@ class TableSearch:
         self.location = torch.from_numpy(_pad([scenes[s].location[j] for s, j in self.tasks], P))
         self.share = _pad([scenes[s].areas[j] / scenes[s].image_pixels for s, j in self.tasks], P)
         self.is_goal = _pad([scenes[s].is_goal[j] for s, j in self.tasks], P, False)
+        self.detected_goal = _pad([scenes[s].detected_goal[j] for s, j in self.tasks], P, False)
         self.min_steps = _pad([scenes[s].min_steps[j] for s, j in self.tasks], P, -1)
         self.start_ids = [np.flatnonzero(scenes[s].starts[j]) for s, j in self.tasks]
         for (name, target), ids in zip(self.task_names, self.start_ids):
@@ -242,7 +257,9 @@ class TableSearch:
             self.best = np.maximum(self.best, share)
         elif self.reward == "RF2":
             reward = self.k * share
-        elif self.reward == "RF1":
+        elif self.reward == "RF1":  # the detector's goal test
+            reward = np.where(self.detected_goal[self.task, self.pose], RF1_GOAL, RF1_STEP)
+        elif self.reward == "RF1-true":  # the simulator's goal test
             reward = np.where(goal, RF1_GOAL, RF1_STEP)
         else:
             reward = np.zeros(self.num_envs)

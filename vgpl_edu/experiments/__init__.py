@@ -1,7 +1,8 @@
 """One module per dissertation table; `python -m vgpl_edu reproduce <table>` runs one.
 
 Each experiment module defines `NAME`, `DESCRIPTION`, `DISSERTATION` (the dissertation's rows)
-and `run(budget) -> (rows, seeds)` (our rows), and may define `format(result) -> str` for its
+and `run(budget) -> (rows, seeds)` (our rows; a third item, a dict, adds keys to the JSON, e.g. an
+ablation's rows), and may define `format(result) -> str` for its
 printed report (else ours beside the dissertation's, `side_by_side`). `reproduce()` times it, writes
 `data/results/<name>.json` with provenance, and returns our table beside the dissertation's.
 Later chapters add their tables to `EXPERIMENTS`.
@@ -43,9 +44,9 @@ def reproduce(name: str, budget: str | None = None, out_dir: str | Path | None =
     module = load(name)
     budget = get_budget(budget)
     start = time.perf_counter()
-    rows, seeds = module.run(budget)
+    rows, seeds, *extra = module.run(budget)  # an optional third item: more keys for the JSON
     wall = time.perf_counter() - start
-    result = {"table": name, "description": module.DESCRIPTION, "rows": rows,
+    result = {"table": name, "description": module.DESCRIPTION, "rows": rows, **(extra[0] if extra else {}),
               "dissertation": module.DISSERTATION, "provenance": provenance(budget, seeds, round(wall, 2))}
     path = Path(out_dir or RESULTS_DIR) / f"{name}.json"
     atomic_write_json(path, result)

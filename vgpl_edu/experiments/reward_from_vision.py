@@ -9,11 +9,18 @@ AI2-THOR scenes are kitchens and living rooms), each with four targets. Three sc
 
 Five methods: random walk; A2C with reward function 1 (+10 at a goal, -0.01 elsewhere);
 with reward function 2 (k a_t every step); with ours (k a_t when a_t beats the episode's
-record) at high and at low exploration (two entropy weights). The rewards' areas a_t come
-from the detector (the object recognition module), trained once per budget on rendered
-houses that include these scenes (as the dissertation trained its detector on its scenes'
-images) and cached under data/checkpoints/reward_from_vision/<budget>/ with the policies.
-Success is the ground-truth goal test (the target's visible area at least the 5th largest).
+record) at high and at low exploration (two entropy weights). Every reward comes from the
+detector (the object recognition module): a_t is its box area, and RF1's goal is where its
+box is at least the goal size (the 5th largest true box of the target, Sec. 2.3.2). The
+detector is trained once per budget on rendered houses that include these scenes (as the
+dissertation trained its detector on its scenes' images) and cached under
+data/checkpoints/reward_from_vision/<budget>/ with the policies. Success, and the end of a
+training episode, is the ground-truth goal test (the target's visible area at least the 5th
+largest).
+
+Ablation ("ablation" in the JSON): "RF1-true", RF1 paid at the true goal poses (the
+simulator's goal test, which a real robot does not have), in the three scenarios: whether
+RF1's trouble is its sparsity or the detector's goal test.
 
 Test (Sec. 2.4.2): 10 episodes per target from random starts (the same starts for every
 method), an episode ends at a goal pose or after 5000 steps; AL = average length of the
@@ -66,7 +73,9 @@ SCENARIOS: dict[str, dict[str, tuple[str, ...]]] = {
 SHIFTED = "1obj-1scene-shifted"
 METHODS = ("random walk", "RF1", "RF2", "ours-high", "ours-low")
 TRAINED = {"RF1": dict(reward="RF1"), "RF2": dict(reward="RF2"),
-           "ours-high": dict(reward="ours", exploration="high"), "ours-low": dict(reward="ours", exploration="low")}
+           "ours-high": dict(reward="ours", exploration="high"), "ours-low": dict(reward="ours", exploration="low"),
+           "RF1-true": dict(reward="RF1-true")}
+ABLATION = ("RF1-true",)  # RF1 at the simulator's goal poses, beside the table
 SHIFTED_METHODS = ("random walk", "ours-high", "ours-low")  # Table 2.2's methods
 SENSOR = SensorShift(hue_deg=40.0, saturation=0.7, brightness=0.85, noise_std=10.0, seed=0)
 EVAL_SEED = 2024  # test starts, the same for every method
@@ -185,17 +194,18 @@ def evaluate_method(method: str, agent, scenes: list[SceneTables], budget: str):
     return evaluate_a2c(agent, scenes, s.episodes_per_target, s.max_steps, EVAL_SEED, method=method)
 
 
-def run(budget: str | None = None) -> tuple[list[dict], list[int]]:
-    """Rows (method, scenario, AL, SR, ...) of Table 2.1 and of the shifted-sensor stand-in."""
+def run(budget: str | None = None) -> tuple[list[dict], list[int], dict]:
+    """Rows (method, scenario, AL, SR, ...) of Table 2.1 and of the shifted-sensor stand-in, and
+    {"ablation": rows of the RF1-true ablation, "rf1_goals": RF1's goal states per target}."""
     budget = get_budget(budget)
     net, _ = detector(budget)
     detector_config = read_checkpoint_config(CHECKPOINTS / budget / "detector.pt")["config"]
-    rows, agents, cache = [], {}, {}
+    rows, ablation, agents, cache = [], [], {}, {}
     for scenario in (*SCENARIOS, SHIFTED):
         shifted = scenario == SHIFTED
         scenes = scene_tables(net, scenario, cache)
         auc = detector_auc(scenes)
-        for method in SHIFTED_METHODS if shifted else METHODS:
+        for method in SHIFTED_METHODS if shifted else METHODS + ABLATION:
             row, agent = {"method": method, "scenario": scenario}, None
             if method in TRAINED:
                 trained_on = "1obj-1scene" if shifted else scenario  # the shifted scene is only tested
@@ -203,9 +213,22 @@ def run(budget: str | None = None) -> tuple[list[dict], list[int]]:
                     agents[trained_on, method] = policy(method, budget, trained_on, scenes, detector_config)
                 agent, extra = agents[trained_on, method]
                 row |= {"train_steps": extra.get("train_steps"), "train_seconds": extra.get("train_seconds")}
-            rows.append(_ordered(summarize(evaluate_method(method, agent, scenes, budget)) | row
-                                 | {"detector_auc": auc}))
-    return rows, [0]
+            (ablation if method in ABLATION else rows).append(
+                _ordered(summarize(evaluate_method(method, agent, scenes, budget)) | row | {"detector_auc": auc}))
+    return rows, [0], {"ablation": ablation, "rf1_goals": rf1_goals(scene_tables(net, "16obj-4scene", cache))}
+
+
+def rf1_goals(scenes: list[SceneTables]) -> list[dict]:
+    """Per target: its true goal poses, RF1's goal states as the detector sees them (box at least
+    the goal size) and how many of those are true goals."""
+    out = []
+    for sc in scenes:
+        for j, t in enumerate(sc.targets):
+            detected, true = sc.detected_goal[j], sc.is_goal[j]
+            out.append({"scene": sc.name, "target": t, "goal_area": float(sc.goal_area[j]),
+                        "true_goals": int(true.sum()), "detected_goals": int(detected.sum()),
+                        "detected_and_true": int((detected & true).sum())})
+    return out
 
 
 def _ordered(row: dict) -> dict:
@@ -241,4 +264,15 @@ def format(result: dict) -> str:
                      "train s": r.get("train_seconds"), "detector AUC": r.get("detector_auc")})
     note = ("(diss.) '-' for RF1 / RF2 beyond 1 obj in 1 scene: not tested there; for RF2 AL: never succeeded. "
             f"{SHIFTED}: ours in the shifted-palette, noisy scene beside Table 2.2 (a real robot).")
-    return f"{SummaryTable(rows)}\n{note}"
+    out = f"{SummaryTable(rows)}\n{note}"
+    if result.get("ablation"):
+        abl = [{"scenario": r["scenario"], "method": r["method"], "AL": r["AL"], "SR": r["SR"],
+                "train steps": r.get("train_steps"), "train s": r.get("train_seconds")} for r in result["ablation"]]
+        out += ("\n\nAblation: RF1-true = RF1 paid at the true goal poses (the simulator's goal test), not where "
+                f"the detector's box reaches the goal size\n{SummaryTable(abl)}")
+    if result.get("rf1_goals"):
+        g = result["rf1_goals"]
+        hit = sum(r["detected_and_true"] > 0 for r in g)
+        out += (f"\nRF1's goal test through the detector: {sum(r['detected_goals'] > 0 for r in g)} of {len(g)} "
+                f"targets have a detected goal state at all, {hit} of them one that is a true goal")
+    return out
