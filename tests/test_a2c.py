@@ -252,3 +252,19 @@ def test_table_2_1_at_smoke(tmp_path, monkeypatch):
         assert 0 <= g["detected_and_true"] <= min(g["detected_goals"], g["true_goals"]) and g["goal_area"] > 0
     text = exp.format(saved)
     assert "ours-low" in text and "Ablation: RF1-true" in text
+
+
+def test_worker_processes_train_what_one_process_trains(tables, tmp_path, monkeypatch):
+    """`train_missing` in two spawned worker processes saves the same networks as in this one."""
+    from vgpl_edu.experiments import reward_from_vision as exp
+
+    weights = {}
+    for workers in (1, 2):
+        monkeypatch.setattr(exp, "CHECKPOINTS", tmp_path / f"workers{workers}")
+        assert exp.train_missing("smoke", {"1obj-1scene": [tables]}, {"id": "test"}, workers=workers) == len(exp.TRAINED)
+        assert exp.train_missing("smoke", {"1obj-1scene": [tables]}, {"id": "test"}, workers=workers) == 0  # cached
+        weights[workers] = {m: load_a2c(tmp_path / f"workers{workers}" / "smoke" / "1obj-1scene" / f"{m}.pt")[0]
+                            for m in exp.TRAINED}
+    for m in exp.TRAINED:
+        one, two = weights[1][m].state_dict(), weights[2][m].state_dict()
+        assert all(torch.equal(one[k], two[k]) for k in one), m

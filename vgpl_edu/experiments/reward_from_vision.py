@@ -34,7 +34,10 @@ never seen in training: view features, detector maps recomputed on the shifted v
 from __future__ import annotations
 
 import json
+import multiprocessing
+import os
 import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -79,6 +82,7 @@ ABLATION = ("RF1-true",)  # RF1 at the simulator's goal poses, beside the table
 SHIFTED_METHODS = ("random walk", "ours-high", "ours-low")  # Table 2.2's methods
 SENSOR = SensorShift(hue_deg=40.0, saturation=0.7, brightness=0.85, noise_std=10.0, seed=0)
 EVAL_SEED = 2024  # test starts, the same for every method
+WORKERS = int(os.environ.get("VGPL_WORKERS", min(2, os.cpu_count() or 1)))  # policies trained at once
 
 
 @dataclass(frozen=True)
@@ -152,23 +156,61 @@ def scene_tables(net: SiameseDetector, scenario: str, cache: dict | None = None)
     return out
 
 
-def policy(method: str, budget: str, scenario: str, scenes: list[SceneTables], detector_config: dict):
-    """A trained method's network and its training record: loaded from the cache if it was made
-    with the same config, scenes and detector, else trained now and saved."""
+def _policy_job(method: str, budget: str, scenario: str, scenes: list[SceneTables],
+                detector_config: dict) -> tuple[Path, A2CConfig, dict, bool]:
+    """Where a trained method's checkpoint lives, its config and meta, and whether the cache
+    already holds it (made with the same config, scenes and detector)."""
     cfg = a2c_config(method, budget, scenario)
     path = CHECKPOINTS / budget / scenario / f"{method}.pt"
     meta = {"scenes": {s.name: list(s.targets) for s in scenes}, "detector": detector_config}
     shape = {"feature_dim": scenes[0].feature_dim, "num_scenes": len(scenes), "num_actions": scenes[0].num_actions}
-    if _matches(path, {"a2c": asdict(cfg), "shape": shape} | meta):
-        net, _, extra = load_a2c(path)
-        return net, extra
+    return path, cfg, meta, _matches(path, {"a2c": asdict(cfg), "shape": shape} | meta)
+
+
+def _train_and_save(path: Path, cfg: A2CConfig, scenes: list[SceneTables], meta: dict, budget: str,
+                    desc: str) -> dict:
+    """Train one policy and save it with its training record (`extra`); runs in a worker process too."""
     start = time.perf_counter()
-    net, history = train_a2c(cfg, scenes, budget, desc=f"{scenario} {method}")
+    net, history = train_a2c(cfg, scenes, budget, desc=desc)
     extra = {"train_seconds": round(time.perf_counter() - start, 1), "train_steps": cfg.total_steps,
              "train_episodes": len(history["success"]),
              "train_success_last": round(float(np.mean(history["success"][-500:] or [0.0])), 4)}
     save_a2c(path, net, cfg, extra, meta)
+    return extra
+
+
+def policy(method: str, budget: str, scenario: str, scenes: list[SceneTables], detector_config: dict):
+    """A trained method's network and its training record: loaded from the cache if it was made
+    with the same config, scenes and detector, else trained now and saved."""
+    path, cfg, meta, cached = _policy_job(method, budget, scenario, scenes, detector_config)
+    if not cached:
+        _train_and_save(path, cfg, scenes, meta, budget, f"{scenario} {method}")
+    net, _, extra = load_a2c(path)
     return net, extra
+
+
+def train_missing(budget: str, tables: dict[str, list[SceneTables]], detector_config: dict,
+                  workers: int | None = None) -> int:
+    """Train every policy of the table that the cache lacks, `workers` at a time in separate
+    processes (default `WORKERS`: one per core, at most 2; each training uses one thread), the
+    longest first. Returns how many were trained."""
+    jobs = []
+    for scenario, scenes in tables.items():
+        for method in TRAINED:
+            path, cfg, meta, cached = _policy_job(method, budget, scenario, scenes, detector_config)
+            if not cached:
+                jobs.append((cfg.total_steps * len(scenes), (path, cfg, scenes, meta, budget, f"{scenario} {method}")))
+    jobs = [args for _, args in sorted(jobs, key=lambda j: -j[0])]
+    workers = max(1, min(WORKERS if workers is None else int(workers), len(jobs)))
+    if workers == 1:
+        for args in jobs:
+            _train_and_save(*args)
+        return len(jobs)
+    print(f"training {len(jobs)} policies, {workers} at a time in worker processes", flush=True)
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        for future in [pool.submit(_train_and_save, *args) for args in jobs]:
+            future.result()  # re-raises a worker's error here
+    return len(jobs)
 
 
 def detector_auc(scenes: list[SceneTables], min_area: int = 30) -> float:
@@ -201,6 +243,7 @@ def run(budget: str | None = None) -> tuple[list[dict], list[int], dict]:
     net, _ = detector(budget)
     detector_config = read_checkpoint_config(CHECKPOINTS / budget / "detector.pt")["config"]
     rows, ablation, agents, cache = [], [], {}, {}
+    train_missing(budget, {scenario: scene_tables(net, scenario, cache) for scenario in SCENARIOS}, detector_config)
     for scenario in (*SCENARIOS, SHIFTED):
         shifted = scenario == SHIFTED
         scenes = scene_tables(net, scenario, cache)
