@@ -15,7 +15,7 @@ from pathlib import Path
 
 from ..budget import get_budget
 from ..evaluation import SummaryTable
-from ..utils.io import atomic_write_json, provenance
+from ..utils.io import atomic_write_json, provenance, source_state
 
 EXPERIMENTS: dict[str, str] = {  # table name -> "module" or "module:object" with NAME, DESCRIPTION, DISSERTATION, run
     "table2.1": "vgpl_edu.experiments.reward_from_vision",
@@ -43,11 +43,12 @@ def reproduce(name: str, budget: str | None = None, out_dir: str | Path | None =
     """Run one table at a budget, write its JSON (atomically) and return it."""
     module = load(name)
     budget = get_budget(budget)
+    state = source_state()  # the code the run starts from, whatever changes while it runs
     start = time.perf_counter()
     rows, seeds, *extra = module.run(budget)  # an optional third item: more keys for the JSON
     wall = time.perf_counter() - start
     result = {"table": name, "description": module.DESCRIPTION, "rows": rows, **(extra[0] if extra else {}),
-              "dissertation": module.DISSERTATION, "provenance": provenance(budget, seeds, round(wall, 2))}
+              "dissertation": module.DISSERTATION, "provenance": provenance(budget, seeds, round(wall, 2), state)}
     path = Path(out_dir or RESULTS_DIR) / f"{name}.json"
     atomic_write_json(path, result)
     result["path"] = str(path)

@@ -66,16 +66,22 @@ def _git(*args: str) -> str | None:
     return out.stdout.strip()
 
 
-def provenance(budget: str, seeds: list[int] | int, wall_time_s: float) -> dict[str, Any]:
-    """Where a result came from: budget, seeds, package version, git commit, machine, date."""
-    commit = _git("rev-parse", "HEAD")
-    status = _git("status", "--porcelain")
+def source_state() -> tuple[str | None, bool]:
+    """The git commit of the checkout and whether its tree has uncommitted changes."""
+    return _git("rev-parse", "HEAD"), bool(_git("status", "--porcelain"))
+
+
+def provenance(budget: str, seeds: list[int] | int, wall_time_s: float,
+               state: tuple[str | None, bool] | None = None) -> dict[str, Any]:
+    """Where a result came from: budget, seeds, package version, git commit, machine, date.
+    `state`: the `source_state()` taken when the run began (else it is read now)."""
+    commit, dirty = source_state() if state is None else state
     return {
         "budget": budget,
         "seeds": seeds,
         "version": _version(),
         "commit": commit or "unknown",
-        "dirty": bool(status),
+        "dirty": bool(dirty),
         "python": platform.python_version(),
         "platform": platform.platform(),
         "wall_time_s": round(float(wall_time_s), 3),
