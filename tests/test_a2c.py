@@ -268,3 +268,27 @@ def test_worker_processes_train_what_one_process_trains(tables, tmp_path, monkey
     for m in exp.TRAINED:
         one, two = weights[1][m].state_dict(), weights[2][m].state_dict()
         assert all(torch.equal(one[k], two[k]) for k in one), m
+
+
+def test_rf1_pays_where_the_detector_sees_a_goal(tables):
+    """TableSearch's RF1 pays +10 at the detector's goal states, not at the true ones (RF1-true
+    does), and an episode ends at a true goal only."""
+    low = dataclasses.replace(tables, goal_area=np.full(len(tables.targets), np.float32(1.0)))  # any box is a goal
+    detected, true = low.detected_goal[0], low.is_goal[0]
+    only_detected = np.flatnonzero(detected & ~true)
+    assert only_detected.size and np.flatnonzero(true).size
+    # a start one action away from a detected-only goal pose, and one from a true goal pose
+    for target_pose, expect in ((int(only_detected[0]), {"RF1": 10.0, "RF1-true": -0.01}),
+                                (int(np.flatnonzero(true)[0]), None)):
+        moves = np.argwhere(low.next_pose == target_pose)  # (pose, action) pairs that lead there
+        moves = moves[(moves[:, 0] != target_pose) & ~true[moves[:, 0]]]
+        assert moves.size, target_pose
+        prev, action = map(int, moves[0])
+        for reward in ("RF1", "RF1-true"):
+            search = TableSearch([low], 1, reward=reward, max_steps=10, autoreset=False)
+            search.reset(tasks=[0], starts=[prev])
+            r, done, _ = search.step(np.array([action]))
+            if expect is None:  # the true goal: RF1-true pays, RF1 pays only if the detector agrees
+                assert r[0] == (10.0 if reward == "RF1-true" or detected[target_pose] else -0.01) and done[0]
+            else:
+                assert r[0] == pytest.approx(expect[reward]) and not done[0]
