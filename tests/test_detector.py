@@ -253,7 +253,14 @@ def test_bad_detector_input():
 
 
 def test_auc_by_hand():
-    from vgpl_edu.vision.detector import _auc
+    from vgpl_edu.vision.detector import roc_auc
 
     # positives 0.9, 0.4 vs negatives 0.4, 0.1: pairs won 1 + 1 + 1/2 (tie) + 1 = 3.5 of 4
-    assert _auc(np.array([0.9, 0.4, 0.4, 0.1]), np.array([True, True, False, False])) == pytest.approx(0.875)
+    assert roc_auc(np.array([0.9, 0.4, 0.4, 0.1]), np.array([True, True, False, False])) == pytest.approx(0.875)
+    assert np.isnan(roc_auc(np.array([0.3, 0.5]), np.array([True, True])))  # no negative
+    # the rank formula equals the pairwise definition, ties included
+    rng = np.random.default_rng(0)
+    score, truth = rng.integers(0, 7, 300) / 7, rng.random(300) < 0.3
+    pos, neg = score[truth], score[~truth]
+    pairwise = ((pos[:, None] > neg).sum() + 0.5 * (pos[:, None] == neg).sum()) / (len(pos) * len(neg))
+    assert roc_auc(score, truth) == pytest.approx(pairwise)

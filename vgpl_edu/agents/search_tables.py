@@ -29,6 +29,7 @@ import torch
 from ..envs.object_search import ObjectSearchEnv
 from ..evaluation import EpisodeRecord, EvaluationResult
 from ..rewards import DetectorAreaTable, goal_area_threshold
+from ..vision.detector import TorchThreads, detected_areas
 from ..world.catalog import label_of
 
 GRID = 5  # the location map is GRID x GRID
@@ -118,23 +119,17 @@ def build_scene_tables(detector, house, targets: Sequence[str], name: str | None
     views = ctx.image_table("rgb")
     if view_transform is not None:
         views = np.ascontiguousarray(view_transform(views))
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    try:
+    with TorchThreads(1):
         detector.eval()
         f_view = detector.embed(views)  # (P, D)
         f_target = detector.embed(np.stack([ctx.target_image(t, env.target_instance) for t in targets]))  # (T, D)
-        H, W = detector.image_shape
         presence, location, areas = [], [], []
         for j in range(len(targets)):
             logits, boxes = detector.heads(f_view, f_target[j:j + 1].expand(len(f_view), -1))
             prob, boxes = torch.sigmoid(logits).numpy(), boxes.numpy()
-            said = prob >= detector.cfg.threshold
             presence.append(prob)
-            areas.append(np.where(said, boxes[:, 2] * W * boxes[:, 3] * H, 0.0))  # as detector_area_table
+            areas.append(detected_areas(detector, prob, boxes))
             location.append(location_maps(prob, boxes, detector.cfg.threshold))
-    finally:
-        torch.set_num_threads(threads)
     level = lattice.pitch == env.motion.level_pitch
     is_goal, dist, starts, goal_area = [], [], [], []
     for t in targets:

@@ -51,7 +51,7 @@ from ..envs.object_search import ObjectSearchEnv
 from ..evaluation import SummaryTable
 from ..utils.io import atomic_write_json
 from ..vision.dataset import DatasetConfig, house_from_key
-from ..vision.detector import DetectorConfig, SiameseDetector, TrunkConfig, _auc, fit_detector, load_detector
+from ..vision.detector import DetectorConfig, SiameseDetector, TrunkConfig, fit_detector, load_detector, roc_auc
 from ..world.camera import CameraConfig
 from ..world.catalog import label_of
 from ..world.sensor import SensorShift
@@ -225,7 +225,7 @@ def detector_auc(scenes: list[SceneTables], min_area: int = 30) -> float:
             keep = (area >= min_area) | (area == 0)
             scores.append(sc.presence[j][keep])
             truth.append(area[keep] > 0)
-    return round(_auc(np.concatenate(scores), np.concatenate(truth)), 4)
+    return round(roc_auc(np.concatenate(scores), np.concatenate(truth)), 4)
 
 
 # ---------------------------------------------------------------- the table

@@ -231,7 +231,7 @@ def box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 # ---------------------------------------------------------------- training
-class _Threads:
+class TorchThreads:
     """`torch.set_num_threads(n)` for a block (1 is the fastest for these small nets on 2 cores)."""
 
     def __init__(self, n: int = 1) -> None:
@@ -267,7 +267,7 @@ def pretrain_trunk(crops: np.ndarray, labels: np.ndarray, cfg: TrunkConfig | Non
     opt = torch.optim.Adam([*trunk.parameters(), *classifier.parameters()], lr=cfg.lr)
     y_all = torch.as_tensor(labels, dtype=torch.long)
     correct = 0
-    with _Threads(1):
+    with TorchThreads(1):
         for _ in progress(range(cfg.epochs), budget, desc="pre-train trunk"):
             order, correct = rng.permutation(len(crops)), 0
             for i in range(0, len(order), cfg.batch_size):
@@ -299,7 +299,7 @@ def train_detector(ds: DetectionDataset, trunk: Trunk, cfg: DetectorConfig | Non
     rng = np.random.default_rng(cfg.seed)
     net = SiameseDetector(trunk, ds.views.shape[1:3], cfg)
     history: dict[str, list[float]] = {"loss": []}
-    with _Threads(1):
+    with TorchThreads(1):
         f_views, f_targets = net.embed(ds.views), net.embed(ds.targets)  # frozen: computed once
         vi, ti = torch.as_tensor(ds.view_index), torch.as_tensor(ds.target_index)
         labels, boxes = torch.as_tensor(ds.labels), torch.as_tensor(ds.boxes)
@@ -331,7 +331,7 @@ def train_detector(ds: DetectionDataset, trunk: Trunk, cfg: DetectorConfig | Non
 def predict(net: SiameseDetector, ds: DetectionDataset) -> tuple[np.ndarray, np.ndarray]:
     """Presence probabilities (N,) and boxes (N, 4) for every pair of a data set."""
     net.eval()
-    with _Threads(1):
+    with TorchThreads(1):
         f_views, f_targets = net.embed(ds.views), net.embed(ds.targets)
         logits, boxes = net.heads(f_views[torch.as_tensor(ds.view_index)], f_targets[torch.as_tensor(ds.target_index)])
     return torch.sigmoid(logits).numpy(), boxes.numpy()
@@ -350,7 +350,7 @@ def evaluate_detector(net: SiameseDetector, ds: DetectionDataset, threshold: flo
         "accuracy": float((said == truth).mean()) if len(ds) else float("nan"),
         "precision": tp / max(int(said.sum()), 1),
         "recall": tp / max(len(pos), 1),
-        "auc": _auc(prob, truth),
+        "auc": roc_auc(prob, truth),
         "mean_iou": float(box_iou(boxes[pos], ds.boxes[pos]).mean()) if len(pos) else float("nan"),
         "area_corr": _corr(boxes[pos, 2] * boxes[pos, 3], ds.boxes[pos, 2] * ds.boxes[pos, 3]),
         "n": len(ds),
@@ -358,13 +358,19 @@ def evaluate_detector(net: SiameseDetector, ds: DetectionDataset, threshold: flo
     }
 
 
-def _auc(score: np.ndarray, truth: np.ndarray) -> float:
-    """ROC AUC: the chance that a random positive scores above a random negative (ties count 1/2)."""
-    pos, neg = score[truth], score[~truth]
-    if len(pos) == 0 or len(neg) == 0:
+def roc_auc(score: np.ndarray, truth: np.ndarray) -> float:
+    """ROC AUC: the chance that a random positive scores above a random negative (ties count 1/2),
+    from the ranks of the scores (Mann-Whitney U), so O(n log n) time and O(n) memory."""
+    score, truth = np.asarray(score, dtype=np.float64), np.asarray(truth, dtype=bool)
+    n_pos = int(truth.sum())
+    n_neg = len(truth) - n_pos
+    if n_pos == 0 or n_neg == 0:
         return float("nan")
-    above = (pos[:, None] > neg[None, :]).sum() + 0.5 * (pos[:, None] == neg[None, :]).sum()
-    return float(above / (len(pos) * len(neg)))
+    order = np.argsort(score, kind="stable")
+    _, first, counts = np.unique(score[order], return_index=True, return_counts=True)
+    ranks = np.empty(len(score))
+    ranks[order] = np.repeat(first + (counts + 1) / 2, counts)  # 1-based ranks, ties share their mean
+    return float((ranks[truth].sum() - n_pos * (n_pos + 1) / 2) / (n_pos * n_neg))
 
 
 def _corr(a: np.ndarray, b: np.ndarray) -> float:
@@ -435,7 +441,7 @@ def detect_poses(net: SiameseDetector, env, target: str, instance: int | None = 
     instance = env.target_instance if instance is None else instance
     views = ctx.image_table("rgb")
     tgt = ctx.target_image(target, instance)[None]
-    with _Threads(1):
+    with TorchThreads(1):
         return net.detect(views, tgt)
 
 
@@ -443,10 +449,17 @@ def detector_area_table(net: SiameseDetector, env, targets=None, threshold: floa
     """A `DetectorAreaTable` for an env: the detector's box area (pixels) per pose, 0 if not detected."""
     env = getattr(env, "unwrapped", env)
     targets = env.targets if targets is None else ((targets,) if isinstance(targets, str) else tuple(targets))
-    threshold = net.cfg.threshold if threshold is None else threshold
-    H, W = net.image_shape
     areas = {}
     for target in targets:
         prob, boxes = detect_poses(net, env, target)
-        areas[target] = np.where(prob >= threshold, boxes[:, 2] * W * boxes[:, 3] * H, 0.0)
+        areas[target] = detected_areas(net, prob, boxes, threshold)
     return DetectorAreaTable(areas)
+
+
+def detected_areas(net: SiameseDetector, prob: np.ndarray, boxes: np.ndarray,
+                   threshold: float | None = None) -> np.ndarray:
+    """The detector's box areas in pixels of its image, 0 where it says "not in view"
+    (prob below `threshold`, by default its own): the a_t of the chapter 2 rewards."""
+    threshold = net.cfg.threshold if threshold is None else threshold
+    H, W = net.image_shape
+    return np.where(np.asarray(prob) >= threshold, boxes[:, 2] * W * boxes[:, 3] * H, 0.0)
