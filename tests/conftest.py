@@ -1,4 +1,4 @@
-"""Shared fixtures: the two small houses the world, lattice and env tests use.
+"""The suite's default budget and shared fixtures: the two small houses the world, lattice and env tests use.
 
 Building an env's world context costs a second or two per (house, action set) and is cached
 in-process, so every test here uses these same two houses (and few action sets) to keep the
@@ -6,7 +6,14 @@ suite fast.
 """
 from __future__ import annotations
 
+import os
+
 import pytest
+
+# The suite runs at the `smoke` budget unless VGPL_BUDGET says otherwise (`VGPL_BUDGET=lesson
+# python -m pytest` runs the notebooks at the lesson budget). pytest loads this file before it
+# collects anything, so the notebooks' kernels, started later, inherit the variable too.
+os.environ.setdefault("VGPL_BUDGET", "smoke")
 
 from vgpl_edu.world import Box, House, RobotStart, Room, Wall, generate_house
 

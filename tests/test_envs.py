@@ -14,13 +14,17 @@ from gymnasium.utils.env_checker import check_env
 import vgpl_edu.envs
 from vgpl_edu.agents.baselines import OraclePolicy
 from vgpl_edu.budget import get_budget
-from vgpl_edu.envs import ENV_IDS, HistoryStack, ObjectApproachEnv, ObjectSearchEnv, Resize10
+from vgpl_edu.envs import HistoryStack, ObjectApproachEnv, ObjectSearchEnv, Resize10
+from vgpl_edu.registration import registered_ids
 from vgpl_edu.envs.observations import OBSERVATION_KEYS
 from vgpl_edu.world import CATEGORY_NAMES, House, PlacedObject, generate_house
 from vgpl_edu.world.layout import ROBOT_RADIUS
 
 # The one-room house of conftest (seed 0) is a bathroom; tests name its objects.
 ROOM_OBJECTS = ("toilet", "bathroom_sink", "trash_can")
+
+# the house envs among gymnasium's registered vgpl/ ids (Minigrid's pattern: no hand-kept list)
+ENV_IDS = tuple(i for i in registered_ids() if gym.spec(i).entry_point.startswith("vgpl_edu.envs.object_search:"))
 
 INFO_KEYS = {"pose", "pose_id", "target", "visible", "target_area", "target_box", "phi", "min_steps",
              "is_success", "collided", "steps"}
@@ -62,10 +66,46 @@ def test_the_one_room_house(single_house):
 
 
 def test_registered_ids():
-    assert ENV_IDS == ("vgpl/ObjectSearch-v0", "vgpl/ObjectApproach-v0")
-    for env_id in ENV_IDS:
-        assert env_id in gym.registry
+    assert set(ENV_IDS) == {"vgpl/ObjectSearch-v0", "vgpl/ObjectApproach-v0"} == set(vgpl_edu.envs.ENV_IDS)
+    assert "vgpl/GoalGrid-v0" in registered_ids()
+    for env_id in registered_ids():
+        assert gym.spec(env_id).vector_entry_point is not None  # make_vec gives the batched env
     assert vgpl_edu.envs.ObjectApproachEnv is ObjectApproachEnv
+
+
+def test_the_package_import_registers_every_env_and_stays_light():
+    """`import vgpl_edu` alone is enough for gym.make (as with minigrid), and it loads neither
+    the world (pymunk) nor torch: the entry points are strings."""
+    import subprocess
+    import sys
+
+    code = ("import sys, vgpl_edu, gymnasium as gym; heavy = [m for m in ('pymunk', 'torch', 'vgpl_edu.envs') "
+            "if m in sys.modules]; env = gym.make('vgpl/GoalGrid-v0'); env.reset(seed=0); print(heavy)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True)
+    assert out.stdout.strip() == "[]", out.stdout + out.stderr
+
+
+def test_extra_observations(make, single_house):
+    """Caller-given per-pose tables served as observation keys, per pose or per target and pose."""
+    env = make(backend="tabulated", observation=("depth10",))
+    P = len(env.unwrapped.lattice)
+    feats = np.arange(P * 3, dtype=np.float32).reshape(P, 3)
+    per_target = {t: np.full((P, 2), i, np.int64) for i, t in enumerate(ROOM_OBJECTS)}
+    for backend in ("tabulated", "live"):
+        env = make(backend=backend, observation=(), extra_observations={"features": feats, "which": per_target})
+        obs, info = env.reset(seed=2, options={"target": "trash_can"})
+        assert set(obs) == {"features", "which", "target"} and env.observation_space.contains(obs)
+        assert obs["features"].tolist() == feats[info["pose_id"]].tolist() and obs["which"].tolist() == [2, 2]
+        obs, *_, info = env.step(0)
+        assert obs["features"].tolist() == feats[info["pose_id"]].tolist()
+    with pytest.raises(ValueError, match="one row per lattice pose"):
+        make(extra_observations={"features": feats[:-1]})
+    with pytest.raises(ValueError, match="lacks 'toilet'"):
+        make(extra_observations={"which": {"trash_can": per_target["trash_can"]}})
+    with pytest.raises(ValueError, match="must be a new name"):
+        make(extra_observations={"depth10": feats})
+    with pytest.raises(ValueError, match="at least one"):
+        make(observation=())
 
 
 @pytest.mark.parametrize("backend", ["live", "tabulated"])

@@ -5,13 +5,20 @@ Three budgets, from the environment variable ``VGPL_BUDGET`` or an explicit argu
 - ``smoke``: seconds; checks that the code runs (tests, CI); progress bars are silent.
 - ``lesson``: minutes on a laptop; the default, enough to see the effect a chapter teaches.
 - ``paper``: hours; the dissertation's settings, for reproducing its tables.
+
+An experiment's sizes per budget are a ``Scale`` subclass: ``LowLevelScale.at(budget)``.
 """
 
 from __future__ import annotations
 
+import ast
+import dataclasses
+import inspect
 import os
+import textwrap
 from collections.abc import Iterable
-from typing import Any, TypeVar
+from dataclasses import dataclass
+from typing import Any, ClassVar, Self, TypeVar
 
 from tqdm import tqdm
 
@@ -51,3 +58,75 @@ def progress(iterable: Iterable[T], budget: str | None = None, **tqdm_kwargs: An
     """``tqdm(iterable, **tqdm_kwargs)``, disabled at the smoke budget."""
     tqdm_kwargs.setdefault("disable", is_quiet(budget))
     return tqdm(iterable, **tqdm_kwargs)
+
+
+@dataclass(frozen=True)
+class Scale:
+    """Base of an experiment's sizes per budget.
+
+    Subclass it as a frozen dataclass, with a docstring under each field and a class attribute
+    ``BUDGETS = {"smoke": {...}, "lesson": {...}, "paper": {...}}`` of field values::
+
+        @dataclass(frozen=True)
+        class GridScale(Scale):
+            episodes: int
+            "Training episodes of each method."
+
+            BUDGETS = {"smoke": {"episodes": 20}, "lesson": {"episodes": 3000},
+                       "paper": {"episodes": 20000}}
+
+    ``GridScale.at()`` is the sizes at the budget in force; ``GridScale.fields_doc()`` what each means.
+    """
+
+    BUDGETS: ClassVar[dict[str, dict[str, Any]]] = {}
+
+    @classmethod
+    def at(cls, budget: str | None = None, **overrides: Any) -> Self:
+        """The sizes at ``get_budget(budget)``, with ``overrides`` replacing some of them."""
+        name = get_budget(budget)
+        table = cls.BUDGETS
+        unknown = sorted(set(table) - set(BUDGETS))
+        if unknown:
+            raise ValueError(f"{cls.__name__}.BUDGETS has unknown budgets {unknown}; allowed: {list(BUDGETS)}")
+        if name not in table:
+            raise ValueError(f"{cls.__name__}.BUDGETS has no {name!r} budget (it has {list(table)})")
+        fields = [f.name for f in dataclasses.fields(cls)]
+        for source, values in ((f"{cls.__name__}.BUDGETS[{name!r}]", table[name]), ("overrides", overrides)):
+            extra = sorted(set(values) - set(fields))
+            if extra:
+                raise ValueError(f"{source}: unknown fields {extra}; {cls.__name__} has {fields}")
+        values = table[name] | overrides
+        missing = [f for f in fields if f not in values and not _has_default(cls, f)]
+        if missing:
+            raise ValueError(f"{cls.__name__}.BUDGETS[{name!r}] lacks fields {missing}")
+        return cls(**values)
+
+    @classmethod
+    def fields_doc(cls) -> dict[str, str]:
+        """Field name -> the docstring written under it (base classes' fields first; "" if none)."""
+        docs: dict[str, str] = {}
+        for klass in reversed(cls.__mro__):
+            if dataclasses.is_dataclass(klass):
+                docs |= _attribute_docs(klass)
+        return {f.name: docs.get(f.name, "") for f in dataclasses.fields(cls)}
+
+
+def _has_default(cls: type, name: str) -> bool:
+    f = cls.__dataclass_fields__[name]
+    return f.default is not dataclasses.MISSING or f.default_factory is not dataclasses.MISSING
+
+
+def _attribute_docs(klass: type) -> dict[str, str]:
+    """The string literals right under the annotated attributes of ``klass``'s own source."""
+    try:
+        source = textwrap.dedent(inspect.getsource(klass))
+    except (OSError, TypeError):  # no source file (e.g. a class typed into a REPL)
+        return {}
+    body = ast.parse(source).body[0].body  # type: ignore[attr-defined]
+    docs = {}
+    for stmt, after in zip(body, body[1:]):
+        if (isinstance(stmt, ast.AnnAssign) and isinstance(stmt.target, ast.Name)
+                and isinstance(after, ast.Expr) and isinstance(after.value, ast.Constant)
+                and isinstance(after.value.value, str)):
+            docs[stmt.target.id] = inspect.cleandoc(after.value.value)
+    return docs

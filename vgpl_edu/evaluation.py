@@ -9,6 +9,10 @@ actions and l_i the shortest path length from its start pose:
 - SPL, success weighted by path length (Anderson et al. 2018): 1/N sum S_i l_i / max(l_i, p_i).
 - AR, average discounted extrinsic reward (Eq. 3.7): 1/N sum S_i gamma^p_i.
 - success within k x minimal steps (chapter 4): the fraction with S_i = 1 and p_i <= k l_i.
+
+`evaluate` is the one test loop of the package: it runs a policy on a single env or on a
+vector env (`gymnasium.make_vec`, N episodes at once, the policy called on the batch), with
+episode i reset with seed `seed + i` either way, so both give the same test episodes.
 """
 
 from __future__ import annotations
@@ -54,6 +58,8 @@ class EpisodeRecord:
     """Extrinsic value of Eq. 3.7: gamma**steps if success else 0."""
     path: list[int] = field(default_factory=list)
     """Pose ids visited, start included."""
+    house: int = 0
+    """Index of the episode's house in the env's list of houses (vector envs over several houses)."""
 
 
 # ---------------------------------------------------------------------------- metrics
@@ -267,18 +273,82 @@ def evaluate(
     list of reset options (e.g. map, goal and start of chapter 5's fixed test tasks), gives
     episode i the options ``tasks[i % len(tasks)]``; ``progress`` shows a progress bar
     (default: shown unless the budget is smoke).
+
+    ``env`` may be a vector env (``gymnasium.vector.VectorEnv``, e.g. from
+    ``gymnasium.make_vec``): then ``policy(obs, info)`` gets the batch and returns one action
+    per env, the episodes run ``num_envs`` at a time, and an env whose episode has ended keeps
+    stepping (its next episodes are not counted) until every episode of the batch has ended.
     """
     if not isinstance(episodes, numbers.Integral) or isinstance(episodes, bool) or episodes < 1:
         raise ValueError(f"episodes must be a positive int; got {episodes!r}")
     _check_gamma(gamma)
     disable = _budget.is_quiet() if progress is None else not progress
-    episode_ids = range(int(episodes))
-    bar = _budget.progress(episode_ids, desc=method or "evaluate", unit="ep", disable=disable)
     if tasks is not None and len(tasks) == 0:
         raise ValueError("tasks must hold at least one set of reset options")
+    import gymnasium as gym
+
+    if isinstance(env, gym.vector.VectorEnv):
+        records = _evaluate_vector(policy, env, int(episodes), int(seed), gamma, target, tasks, method, disable)
+        return EvaluationResult(records, method=method, gamma=gamma)
+    episode_ids = range(int(episodes))
+    bar = _budget.progress(episode_ids, desc=method or "evaluate", unit="ep", disable=disable)
     records = [run_episode(policy, env, i, int(seed) + i, gamma, target, tasks[i % len(tasks)] if tasks else None)
                for i in bar]
     return EvaluationResult(records, method=method, gamma=gamma)
+
+
+def _batch_options(options: list[dict]) -> dict[str, list]:
+    """Per-episode reset options as a vector env's options: {key: one value per env}."""
+    keys = {k for o in options for k in o}
+    for k in keys:
+        if not all(k in o for o in options):
+            raise ValueError(f"tasks: every task of a vector-env evaluation must give the same keys; {k!r} is missing "
+                             "from some")
+    return {k: [o[k] for o in options] for k in sorted(keys)}
+
+
+def _evaluate_vector(policy: Policy, env: Any, episodes: int, seed: int, gamma: float, target: str | None,
+                     tasks: Sequence[dict] | None, method: str, disable: bool) -> list[EpisodeRecord]:
+    """`evaluate` on a vector env: batches of num_envs episodes, each env's first episode counted."""
+    import numpy as np
+
+    N = env.num_envs
+    records: list[EpisodeRecord] = []
+    bar = _budget.progress(None, total=episodes, desc=method or "evaluate", unit="ep", disable=disable)
+    for first in range(0, episodes, N):
+        ids = list(range(first, first + N))  # envs past `episodes` run too; their episodes are dropped
+        options = [dict(tasks[i % len(tasks)]) if tasks else {} for i in ids]
+        if target:
+            for o in options:
+                o["target"] = target
+        obs, info = env.reset(seed=[seed + i for i in ids], options=_batch_options(options) or None)
+        if callable(getattr(policy, "reset", None)):
+            policy.reset(obs, info)  # type: ignore[attr-defined]
+        start_target, start_min, house = info["target"].copy(), info["min_steps"].copy(), info.get("house")
+        pose_ids = [np.asarray(info["pose_id"]).copy()]
+        running = np.ones(N, bool)
+        steps, total = np.zeros(N, np.int64), np.zeros(N)
+        success = np.zeros(N, bool)
+        while running[: episodes - first].any():
+            obs, reward, terminated, truncated, info = env.step(policy(obs, info))
+            total += np.where(running, reward, 0.0)
+            steps += running
+            ended = running & (terminated | truncated)
+            last = info.get("final_info", info)  # same-step autoreset: the ended episodes' last info
+            pose = np.where(ended, last["pose_id"], info["pose_id"]) if "final_info" in info else info["pose_id"]
+            pose_ids.append(np.asarray(pose).copy())
+            success |= ended & terminated & np.asarray(last["is_success"], bool)
+            running &= ~ended
+            bar.update(int(ended[: max(0, episodes - first)].sum()))
+        poses = np.stack(pose_ids)  # (T + 1, N)
+        for j in range(min(N, episodes - first)):
+            records.append(EpisodeRecord(
+                episode=first + j, seed=seed + first + j, target=str(start_target[j]), success=bool(success[j]),
+                steps=int(steps[j]), min_steps=int(start_min[j]), total_reward=float(total[j]),
+                discounted_reward=gamma ** int(steps[j]) if success[j] else 0.0,  # Eq. 3.7
+                path=poses[: steps[j] + 1, j].tolist(), house=int(house[j]) if house is not None else 0))
+    bar.close()
+    return records
 
 
 def compare(

@@ -1,4 +1,4 @@
-"""The reward functions of chapter 2 (Sec. 2.3.2 and the baselines of Sec. 2.4).
+"""The reward functions of chapter 2 (Sec. 2.3.2 and the baselines of Sec. 2.4), each written once.
 
 Each reward is built on the size a_t of the target's bounding box in the robot's view at step
 t, as the object recognition module reports it:
@@ -11,18 +11,23 @@ t, as the object recognition module reports it:
   otherwise 0, so the discounted return is gamma^i1 k a_i1 + ... + gamma^it k a_it over the
   steps where the largest box so far grows.
 
-`incremental_area_reward` computes ours on a given sequence of areas (what the tests and the
-notebook's Figure 2.3 use). `RF1`, `RF2` and `IncrementalAreaReward` are the same rewards as
-env reward hooks: `ObjectSearchEnv(reward_fn=IncrementalAreaReward(k))` calls `reset(env,
-info)` at every reset and `hook(env, info) -> float` at every step.
+The three step functions `rf1_reward`, `rf2_reward` and `incremental_area_reward` work on numpy
+arrays (one entry per episode) as well as on single numbers. They are the only implementation:
+the single env (`ObjectSearchEnv(reward_fn=...)`), the batched vector env
+(`vgpl_edu.envs.vector`) and notebook 01 all call them, through the reward objects below, so an
+edit to one of them changes what every policy trains on. `reward_sequence` applies one to a
+given sequence of areas (the tests and Figure 2.3).
 
-Where a_t comes from is a separate, pluggable callable `area_source(env, info) -> float`:
+A reward object (`SparseGoalReward`, `RF1`, `RF2`, `IncrementalAreaReward`) tells an env which
+per-pose inputs it needs for a (house, target) (`inputs(ctx, target)`: arrays over the lattice,
+looked up once per episode's target), the state an episode starts with (`start`) and the reward
+of a step (`__call__`). Where a_t comes from is an area source with `per_pose(ctx, target)`:
 
-- `ground_truth_area`: the target's true pixel area (info["target_area"]), and
-  `ground_truth_box_area`: the area w * h of its true bounding box, for tests and teaching;
-- `DetectorAreaTable`: the detector's box area, precomputed once per (target, lattice pose)
-  (`vgpl_edu.vision.detector.detector_area_table` builds one), which is what the policy
-  trains with: the reward then comes from visual understanding, not from the simulator.
+- `GroundTruthArea()`: the target's true visible pixel area, and `GroundTruthBoxArea()`: the
+  area w * h of its true bounding box (tests and teaching);
+- `DetectorAreaTable`: the detector's box area, precomputed per (target, lattice pose)
+  (`vgpl_edu.vision.detector.detector_area_table` builds one), which is what the policy trains
+  with: the reward then comes from visual understanding, not from the simulator.
 
 Areas are in pixels of the camera image, so k = 1 / (W * H) turns a_t into the share of the
 image the box covers.
@@ -31,13 +36,36 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping
-from typing import Any, Callable
+from typing import Any, Protocol
 
 import numpy as np
 
-AreaSource = Callable[[Any, dict], float]
+Inputs = dict[str, np.ndarray]  # a reward's inputs: per pose (P,) arrays, or their values at some poses
 
 
+# ---------------------------------------------------------------- the rewards, on arrays
+def rf1_reward(at_goal, goal_reward: float = 10.0, step_reward: float = -0.01) -> np.ndarray:
+    """Reward function 1 (Sec. 2.4): +10 at a goal state, -0.01 elsewhere; `at_goal` bools per episode."""
+    return np.where(at_goal, goal_reward, step_reward)
+
+
+def rf2_reward(area, k: float = 1.0) -> np.ndarray:
+    """Reward function 2 (Sec. 2.4): r_t = k a_t at every step."""
+    return k * np.asarray(area, dtype=np.float64)
+
+
+def incremental_area_reward(area, record, k: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """Ours (Sec. 2.3.2): r_t = k a_t iff a_t > a_{t-1}, ..., a_0, else 0.
+
+    area: a_t per episode; record: max(a_0, ..., a_{t-1}) per episode. Returns (r_t, the new
+    record max(a_0, ..., a_t)).
+    """
+    area = np.asarray(area, dtype=np.float64)
+    reward = np.where(area > record, k * area, 0.0)
+    return reward, np.maximum(record, area)
+
+
+# ---------------------------------------------------------------- checks and sequences
 def _check_k(k: float) -> float:
     try:
         k = float(k)
@@ -48,45 +76,39 @@ def _check_k(k: float) -> float:
     return k
 
 
-def _as_area(a: Any, where: str = "area") -> float:
-    """An area as a float: None or NaN (no detection) reads as 0; negative areas are an error."""
-    if a is None:
-        return 0.0
-    a = float(a)
-    if math.isnan(a):
-        return 0.0
-    if a < 0 or math.isinf(a):
-        raise ValueError(f"{where} must be a finite number >= 0 (None / NaN = no detection); got {a!r}")
+def check_areas(areas: Iterable[float | None], where: str = "areas") -> np.ndarray:
+    """Areas as a float array: None or NaN (no detection) read as 0; negative or infinite areas are an error."""
+    a = np.array([np.nan if v is None else v for v in areas] if not isinstance(areas, np.ndarray) else areas,
+                 dtype=np.float64)
+    a = np.where(np.isnan(a), 0.0, a)
+    bad = np.flatnonzero((a < 0) | np.isinf(a))
+    if bad.size:
+        raise ValueError(f"{where}[{bad[0]}] must be a finite number >= 0 (None / NaN = no detection); "
+                         f"got {a[bad[0]]!r}")
     return a
 
 
-def incremental_area_reward(areas: Iterable[float | None], k: float = 1.0) -> list[float]:
-    """Our reward on a sequence of box areas (Sec. 2.3.2): r_t = k a_t iff a_t > a_{t-1}, ..., a_0.
+def reward_sequence(reward: str, areas: Iterable[float | None] = (), k: float = 1.0,
+                    at_goal: Iterable[bool] | None = None) -> list[float]:
+    """The rewards r_0, ..., r_T of one reward function along a sequence of areas a_0, ..., a_T.
 
-    A step with no detection (None, NaN or 0) has area 0; the record starts at 0, so a first
-    area of 0 earns 0 and any first positive area earns k a_0.
+    reward: "ours" (the record starts at 0, so a first positive area earns k a_0), "RF2", or
+    "RF1" (then `at_goal` gives the goal flags). A step with no detection (None, NaN) has area 0.
     """
-    k = _check_k(k)
-    rewards, best = [], 0.0
-    for t, a in enumerate(areas):
-        a = _as_area(a, f"areas[{t}]")
-        if a > best:
-            rewards.append(k * a)
-            best = a
-        else:
-            rewards.append(0.0)
-    return rewards
-
-
-def rf2_reward(areas: Iterable[float | None], k: float = 1.0) -> list[float]:
-    """Reward function 2 on a sequence of areas (Sec. 2.4): r_t = k a_t at every step."""
-    k = _check_k(k)
-    return [k * _as_area(a, f"areas[{t}]") for t, a in enumerate(areas)]
-
-
-def rf1_reward(at_goal: Iterable[bool], goal_reward: float = 10.0, step_reward: float = -0.01) -> list[float]:
-    """Reward function 1 on a sequence of goal flags (Sec. 2.4): +10 at a goal state, -0.01 elsewhere."""
-    return [goal_reward if g else step_reward for g in at_goal]
+    if reward == "RF1":
+        if at_goal is None:
+            raise ValueError("reward_sequence('RF1', ...) needs at_goal, the goal flag of each step")
+        return [float(r) for r in rf1_reward(np.asarray(list(at_goal), dtype=bool))]
+    if reward not in ("ours", "RF2"):
+        raise ValueError(f"reward must be one of 'ours', 'RF1', 'RF2'; got {reward!r}")
+    k, a = _check_k(k), check_areas(areas)
+    if reward == "RF2":
+        return [float(r) for r in rf2_reward(a, k)]
+    out, record = [], 0.0
+    for a_t in a:  # one step at a time, exactly as an env calls it
+        r, record = incremental_area_reward(a_t, record, k)
+        out.append(float(r))
+    return out
 
 
 def goal_area_threshold(box_areas: Iterable[float], k: int = 5) -> float:
@@ -108,29 +130,57 @@ def goal_area_threshold(box_areas: Iterable[float], k: int = 5) -> float:
 
 
 # ---------------------------------------------------------------- where a_t comes from
-def ground_truth_area(env: Any, info: dict) -> float:
-    """The target's true visible pixel area in the view (info["target_area"]): tests and teaching only."""
-    return float(info["target_area"])
+class AreaSource(Protocol):
+    """Gives a_t at every lattice pose of a house for one target (pixels, 0 = not in view)."""
+
+    def per_pose(self, ctx: Any, target: str) -> np.ndarray: ...
 
 
-def ground_truth_box_area(env: Any, info: dict) -> float:
+def _house_key(ctx: Any) -> str:
+    return ctx.house.name
+
+
+def _per_target(mapping: Mapping, ctx: Any, target: str, what: str):
+    """mapping[(house name, target)] or mapping[target]: per-target values, optionally per house."""
+    key = (_house_key(ctx), target)
+    if key in mapping:
+        return mapping[key]
+    if target in mapping:
+        return mapping[target]
+    raise ValueError(f"{what}: no entry for target {target!r} (nor for {key!r}); has: "
+                     f"{', '.join(map(repr, mapping))}")
+
+
+class GroundTruthArea:
+    """The target's true visible pixel area in the view (the simulator's): tests and teaching only."""
+
+    def per_pose(self, ctx: Any, target: str) -> np.ndarray:
+        from .world.catalog import label_of
+
+        return ctx.table.areas[:, label_of(target)].astype(np.float64)
+
+
+class GroundTruthBoxArea:
     """The area w * h (pixels) of the target's true bounding box, the counterpart of a detected box."""
-    _, _, w, h = info["target_box"]
-    return float(w) * float(h)
+
+    def per_pose(self, ctx: Any, target: str) -> np.ndarray:
+        from .world.catalog import label_of
+
+        box = ctx.table.boxes[:, label_of(target)].astype(np.float64)
+        return box[:, 2] * box[:, 3]
 
 
 class DetectorAreaTable:
-    """The detector's box area of each target at each lattice pose, looked up by (target, pose_id).
+    """The detector's box area of each target at each lattice pose.
 
-    areas: {target category: array (num_poses,) of box areas in pixels, 0 where the detector
-    says "not in view"}. Called as an area source: `table(env, info)` reads
-    info["target"] and info["pose_id"].
+    areas: {target: array (num_poses,)} or {(house name, target): array} (scenes that share a
+    target category), box areas in pixels, 0 where the detector says "not in view".
     """
 
-    def __init__(self, areas: Mapping[str, np.ndarray]) -> None:
+    def __init__(self, areas: Mapping[Any, np.ndarray]) -> None:
         if not areas:
             raise ValueError("areas: give at least one target's per-pose areas")
-        self.areas: dict[str, np.ndarray] = {}
+        self.areas: dict[Any, np.ndarray] = {}
         for target, arr in areas.items():
             arr = np.asarray(arr, dtype=np.float64)
             if arr.ndim != 1:
@@ -141,104 +191,132 @@ class DetectorAreaTable:
             self.areas[target] = arr
 
     @property
-    def targets(self) -> tuple[str, ...]:
+    def targets(self) -> tuple:
         return tuple(self.areas)
 
-    def area(self, target: str, pose_id: int) -> float:
-        """The detector's box area of `target` at pose `pose_id` (pixels)."""
-        try:
-            table = self.areas[target]
-        except KeyError:
-            raise ValueError(f"target {target!r} is not in this area table; allowed: {', '.join(self.areas)}") from None
-        if not 0 <= pose_id < len(table):
-            raise ValueError(f"pose_id must lie in [0, {len(table)}); got {pose_id}")
-        return float(table[pose_id])
-
-    def __call__(self, env: Any, info: dict) -> float:
-        return self.area(info["target"], int(info["pose_id"]))
+    def per_pose(self, ctx: Any, target: str) -> np.ndarray:
+        table = _per_target(self.areas, ctx, target, "DetectorAreaTable")
+        if len(table) != len(ctx.lattice):
+            raise ValueError(f"DetectorAreaTable for {target!r} has {len(table)} poses; the house "
+                             f"{_house_key(ctx)!r} has {len(ctx.lattice)}")
+        return table
 
 
-# ---------------------------------------------------------------- env reward hooks
-class RF1:
-    """Reward function 1 as an env hook: +10 at a goal state, -0.01 at every other state.
+# ---------------------------------------------------------------- reward objects of the envs
+class Reward:
+    """A reward of the house envs, on arrays.
 
-    With `goal_area` (pixels, e.g. `goal_area_threshold` of the true boxes), a state is a goal
-    when `area_source(env, info)` (the detector's box area, `DetectorAreaTable`) is at least
-    `goal_area`: the reward then comes from the detector, as at train time in Table 2.1. Without
-    it, the goal test is the env's success flag (info["is_success"], the simulator's ground
-    truth), where an episode ends: for tests and teaching.
+    An env calls `inputs(ctx, target)` once per (house, target) for per-pose arrays, looks them up
+    at the episode's poses, calls `start(x)` at reset (the episode's state, or None) and
+    `reward, state = self(x, is_success, state)` at every step; x maps each input to its values
+    at the current poses (arrays, one entry per episode; numbers in the single env).
     """
 
-    def __init__(self, goal_reward: float = 10.0, step_reward: float = -0.01, goal_area: float | None = None,
-                 area_source: AreaSource = ground_truth_box_area) -> None:
+    def inputs(self, ctx: Any, target: str) -> Inputs:
+        return {}
+
+    def start(self, x: Inputs):
+        return None
+
+    def __call__(self, x: Inputs, is_success, state):  # pragma: no cover - every reward overrides it
+        raise NotImplementedError
+
+
+class SparseGoalReward(Reward):
+    """The envs' default reward: 1 on reaching a goal pose, else 0."""
+
+    def __call__(self, x: Inputs, is_success, state):
+        return np.where(is_success, 1.0, 0.0), state
+
+
+class RF1(Reward):
+    """Reward function 1: +10 at a goal state, -0.01 at every other state (`rf1_reward`).
+
+    With `goal_area` (pixels: one number, or {target: number} / {(house name, target): number},
+    e.g. `goal_area_threshold` of the true boxes), a state is a goal where `area_source` (the
+    detector's box area, `DetectorAreaTable`) is at least the goal size: the reward then comes
+    from the detector, as at train time in Table 2.1. Without it, the goal test is the env's
+    success flag (the simulator's ground truth, where an episode ends): "RF1-true".
+    """
+
+    def __init__(self, goal_reward: float = 10.0, step_reward: float = -0.01,
+                 goal_area: float | Mapping[Any, float] | None = None,
+                 area_source: AreaSource | None = None) -> None:
         self.goal_reward, self.step_reward = float(goal_reward), float(step_reward)
         if goal_area is not None:
-            goal_area = _as_area(goal_area, "goal_area")
-            if goal_area <= 0:
-                raise ValueError(f"goal_area must be > 0 pixels (or None: the env's goal test); got {goal_area!r}")
-        self.goal_area, self.area_source = goal_area, area_source
+            for key, value in (goal_area.items() if isinstance(goal_area, Mapping) else [(None, goal_area)]):
+                if not (isinstance(value, (int, float, np.number)) and math.isfinite(value) and value > 0):
+                    where = "goal_area" if key is None else f"goal_area[{key!r}]"
+                    raise ValueError(f"{where} must be > 0 pixels (or goal_area=None: the env's goal test); "
+                                     f"got {value!r}")
+        self.goal_area = goal_area
+        self.area_source = area_source if area_source is not None else GroundTruthBoxArea()
 
-    def reset(self, env: Any, info: dict) -> None:  # noqa: D102 - nothing to reset
-        pass
+    def goal_size(self, ctx: Any, target: str) -> float:
+        """RF1's goal size for a target of a house (pixels)."""
+        if isinstance(self.goal_area, Mapping):
+            return float(_per_target(self.goal_area, ctx, target, "goal_area"))
+        return float(self.goal_area)
 
-    def at_goal(self, env: Any, info: dict) -> bool:
-        """Whether this state is a goal for RF1."""
+    def inputs(self, ctx: Any, target: str) -> Inputs:
         if self.goal_area is None:
-            return bool(info["is_success"])
-        return _as_area(self.area_source(env, info), "area_source(env, info)") >= self.goal_area
+            return {}
+        return {"at_goal": self.area_source.per_pose(ctx, target) >= self.goal_size(ctx, target)}
 
-    def __call__(self, env: Any, info: dict) -> float:
-        return self.goal_reward if self.at_goal(env, info) else self.step_reward
+    def __call__(self, x: Inputs, is_success, state):
+        at_goal = is_success if self.goal_area is None else x["at_goal"]
+        return rf1_reward(at_goal, self.goal_reward, self.step_reward), state
 
 
-class RF2:
-    """Reward function 2 as an env hook: r_t = k a_t at every step (a_t from `area_source`)."""
+class RF2(Reward):
+    """Reward function 2: r_t = k a_t at every step (`rf2_reward`, a_t from `area_source`)."""
 
-    def __init__(self, k: float = 1.0, area_source: AreaSource = ground_truth_area) -> None:
+    def __init__(self, k: float = 1.0, area_source: AreaSource | None = None) -> None:
         self.k = _check_k(k)
-        self.area_source = area_source
+        self.area_source = area_source if area_source is not None else GroundTruthArea()
 
-    def reset(self, env: Any, info: dict) -> None:  # noqa: D102 - memoryless
-        pass
+    def inputs(self, ctx: Any, target: str) -> Inputs:
+        return {"area": self.area_source.per_pose(ctx, target)}
 
-    def __call__(self, env: Any, info: dict) -> float:
-        return self.k * _as_area(self.area_source(env, info), "area_source(env, info)")
+    def __call__(self, x: Inputs, is_success, state):
+        return rf2_reward(x["area"], self.k), state
 
 
-class IncrementalAreaReward:
-    """Our reward as an env hook (Sec. 2.3.2): r_t = k a_t iff a_t beats the episode's record.
+class IncrementalAreaReward(Reward):
+    """Ours (Sec. 2.3.2, `incremental_area_reward`): r_t = k a_t iff a_t beats the episode's record.
 
-    The record is the largest area seen in the episode, starting with the view at reset (a_0
-    earns no reward, as no action led to it), so the rewards of an episode are
-    `incremental_area_reward([a_0, a_1, ..., a_T], k)[1:]`. The record is kept per env, so
-    one hook may serve every env of a vector env.
+    The record starts with the view at reset (a_0 earns no reward, as no action led to it), so
+    the rewards of an episode are `reward_sequence("ours", [a_0, ..., a_T], k)[1:]`. The record
+    is the env's per-episode state, so one reward object may serve any number of envs.
     """
 
-    def __init__(self, k: float = 1.0, area_source: AreaSource = ground_truth_area) -> None:
+    def __init__(self, k: float = 1.0, area_source: AreaSource | None = None) -> None:
         self.k = _check_k(k)
-        self.area_source = area_source
-        self.best: dict[int, float] = {}  # id(env) -> the episode's largest area so far
+        self.area_source = area_source if area_source is not None else GroundTruthArea()
 
-    def reset(self, env: Any, info: dict) -> None:
-        self.best[id(env)] = _as_area(self.area_source(env, info), "area_source(env, info)")
+    def inputs(self, ctx: Any, target: str) -> Inputs:
+        return {"area": self.area_source.per_pose(ctx, target)}
 
-    def __call__(self, env: Any, info: dict) -> float:
-        a = _as_area(self.area_source(env, info), "area_source(env, info)")
-        if a > self.best.get(id(env), 0.0):
-            self.best[id(env)] = a
-            return self.k * a
-        return 0.0
+    def start(self, x: Inputs):
+        return np.asarray(x["area"], dtype=np.float64).copy()
+
+    def __call__(self, x: Inputs, is_success, state):
+        return incremental_area_reward(x["area"], state, self.k)
 
 
-REWARDS = {"RF1": RF1, "RF2": RF2, "ours": IncrementalAreaReward}
+REWARD_NAMES = ("ours", "RF1", "RF2", "RF1-true")
 
 
-def make_reward(name: str, k: float = 1.0, area_source: AreaSource = ground_truth_area,
-                goal_area: float | None = None):
-    """The hook of one of Table 2.1's reward functions by name: "RF1", "RF2" or "ours".
-    `goal_area` is RF1's goal size (None: the env's goal test); `k` is not RF1's."""
-    if name not in REWARDS:
-        raise ValueError(f"reward name must be one of {', '.join(map(repr, REWARDS))}; got {name!r}")
+def make_reward(name: str, k: float = 1.0, area_source: AreaSource | None = None,
+                goal_area: float | Mapping[Any, float] | None = None) -> Reward:
+    """Table 2.1's reward functions by name: "ours", "RF2", "RF1" (goal where `area_source` reaches
+    `goal_area`) or "RF1-true" (RF1 at the env's true goal poses). `k` is not RF1's."""
+    if name not in REWARD_NAMES:
+        raise ValueError(f"reward name must be one of {', '.join(map(repr, REWARD_NAMES))}; got {name!r}")
     if name == "RF1":
-        return RF1(goal_area=goal_area, area_source=area_source) if goal_area is not None else RF1()
-    return REWARDS[name](k=k, area_source=area_source)
+        if goal_area is None:
+            raise ValueError("reward 'RF1' needs goal_area, the goal size in pixels ('RF1-true' uses the env's goal test)")
+        return RF1(goal_area=goal_area, area_source=area_source)
+    if name == "RF1-true":
+        return RF1()
+    return (IncrementalAreaReward if name == "ours" else RF2)(k=k, area_source=area_source)

@@ -1,46 +1,52 @@
-"""Synchronous advantage actor-critic (A2C) for object search (chapter 2, Sec. 2.3.2).
+"""Chapter 2's object-search policy: synchronous advantage actor-critic (A2C, the A3C stand-in).
 
-The dissertation learns its policy with A3C (Mnih et al. 2016): asynchronous workers, n-step
-returns, a value loss weighted by 0.5 and an entropy bonus. A2C is its synchronous twin and
-the honest CPU stand-in: N episodes step together (`TableSearch`, through the per-pose tables
-of `vgpl_edu.agents.search_tables`) and every n steps one gradient step uses all N x n
-transitions.
+N episodes run side by side in one vector env (`vgpl/ObjectSearch-v0` with the `search8`
+actions, `gymnasium.make_vec`, tabulated: one step of all N is a few table lookups), and every
+n steps one gradient step uses all N x n transitions.
 
-Network (Figure 2.4, after Zhu et al. 2017): the frozen trunk's features of the view and of
-the target image each pass through their own FC layer (not shared: the target image comes
-from another domain than the view), are concatenated with the detector's 5 x 5 binary
-location map and fused by one FC layer; a scene-specific layer then gives the policy
-pi(a | s, g) over the 8 actions and the value V(s, g), one such head per scene.
+What the policy sees at a pose (Figure 2.4) is computed once per scene, since the world is
+static and the poses form a lattice: the frozen trunk's features of the pose's view, the
+detector's 5 x 5 binary location map of the target, and the trunk's features of the target
+image. A `SearchScene` holds these tables for one scene; the env serves them as extra
+observation keys ("features", "location", "scene"), next to its one-hot "target", and the
+rewards of `vgpl_edu.rewards` read the detector's box areas from the same scene.
+
+Network (Figure 2.4, after Zhu et al. 2017): the view features and the target-image features
+each pass through their own FC layer (not shared: the target image comes from another domain
+than the view), are concatenated with the location map and fused by one FC layer; a
+scene-specific layer then gives the policy pi(a | s, g) over the 8 actions and the value
+V(s, g), one such head per scene.
 
 Exploration: the entropy weight beta; "high" and "low" exploration (Table 2.1) are two values
 of it (`A2CConfig.entropy_high` / `entropy_low`). The reward is chosen by name: "ours" (the
 incremental area reward), "RF1" or "RF2", each computed from the detector's boxes, or
-"RF1-true", RF1 at the simulator's goal poses (an ablation; `TableSearch`).
+"RF1-true", RF1 at the simulator's goal poses (an ablation).
 """
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass
-from pathlib import Path
+from dataclasses import dataclass
 from typing import Any, Sequence
 
+import gymnasium as gym
 import numpy as np
 import torch
 from torch import nn
 
 from ..budget import progress
-from ..evaluation import EvaluationResult
-from ..utils.seeding import seed_everything
-from .common import load_checkpoint, read_checkpoint_config, save_checkpoint
-from .search_tables import GRID, REWARDS, SceneTables, TableSearch, evaluate_tables
+from ..rewards import REWARD_NAMES, DetectorAreaTable, SparseGoalReward, make_reward
+from ..utils import TorchThreads, seed_everything
+from ..vision.search_scene import GRID, SearchScene
+from ..world.catalog import CATEGORY_NAMES
 
 EXPLORATION = ("high", "low")
-TRAINABLE = tuple(r for r in REWARDS if r != "none")  # the rewards a policy can train with
+ENV_ID = "vgpl/ObjectSearch-v0"
+ACTION_SET = "search8"  # the 8 actions of Table 2.1's robot: 6 moves and turns + camera tilt
 
 
 @dataclass
 class A2CConfig:
-    """Hyperparameters of the A2C object-search agent."""
+    """Hyperparameters of the A2C object-search agent (the trainer builds its env from them)."""
 
     reward: str = "ours"
     """reward function: "ours" (incremental area), "RF1", "RF2" or "RF1-true" (RF1 at the true goals)"""
@@ -57,7 +63,7 @@ class A2CConfig:
     n_steps: int = 20
     """steps per env between updates (the n of the n-step returns)"""
     num_envs: int = 16
-    """episodes stepped in parallel"""
+    """episodes stepped in parallel (the vector env's num_envs)"""
     total_steps: int = 1_000_000
     """environment steps of training, over all envs"""
     max_steps: int = 1000
@@ -77,11 +83,11 @@ class A2CConfig:
     head_dim: int = 128
     """width of each scene-specific layer"""
     seed: int = 0
-    """seed of weights, starts and action sampling"""
+    """seed of weights, episode starts (env seeds seed + i) and action sampling"""
 
     def __post_init__(self) -> None:
-        if self.reward not in TRAINABLE:
-            raise ValueError(f"reward must be one of {', '.join(map(repr, TRAINABLE))}; got {self.reward!r}")
+        if self.reward not in REWARD_NAMES:
+            raise ValueError(f"reward must be one of {', '.join(map(repr, REWARD_NAMES))}; got {self.reward!r}")
         if self.exploration not in EXPLORATION:
             raise ValueError(f"exploration must be one of 'high', 'low'; got {self.exploration!r}")
         for name in ("n_steps", "num_envs", "total_steps", "max_steps", "proj_dim", "fusion_dim", "head_dim"):
@@ -101,6 +107,43 @@ class A2CConfig:
         return self.entropy_high if self.exploration == "high" else self.entropy_low
 
 
+# ---------------------------------------------------------------- the env of chapter 2
+def search_reward(name: str, scenes: Sequence[SearchScene], k: float = 10.0):
+    """Table 2.1's reward `name` ("ours", "RF1", "RF2", "RF1-true" or "none") on the detector's
+    box areas of the scenes (`vgpl_edu.rewards`); k per unit of image share."""
+    if name == "none":
+        return SparseGoalReward()
+    # keyed by (house name, target): scenes may share a target category
+    areas = DetectorAreaTable({(s.house.name, t): s.areas[j] for s in scenes for j, t in enumerate(s.targets)})
+    goal = {(s.house.name, t): float(s.goal_area[j]) for s in scenes for j, t in enumerate(s.targets)}
+    return make_reward(name, k=k / scenes[0].image_pixels, area_source=areas, goal_area=goal if name == "RF1" else None)
+
+
+def search_env(scenes: Sequence[SearchScene], num_envs: int, reward: str = "ours", k: float = 10.0,
+               max_steps: int = 1000, autoreset_mode: str = "same_step", **kwargs: Any) -> gym.vector.VectorEnv:
+    """The vector env of chapter 2: N episodes over the scenes' (scene, target) tasks, each drawn
+    uniformly at reset; observations "features", "location" and "scene" (the scene's index, for
+    its head) from the scenes' tables, and the one-hot "target"."""
+    if not scenes:
+        raise ValueError("scenes: give at least one SearchScene")
+    extras = [{"features": s.view_features, "location": dict(zip(s.targets, s.location)),
+               "scene": np.full(s.num_poses, i, np.int64)} for i, s in enumerate(scenes)]
+    return gym.make_vec(ENV_ID, num_envs=num_envs, vectorization_mode="vector_entry_point",
+                        house=[s.house for s in scenes], target=[list(s.targets) for s in scenes],
+                        action_set=ACTION_SET, backend="tabulated", observation=(), extra_observations=extras,
+                        reward_fn=search_reward(reward, scenes, k), max_steps=max_steps,
+                        autoreset_mode=autoreset_mode, **kwargs)
+
+
+def target_table(scenes: Sequence[SearchScene]) -> np.ndarray:
+    """(C, D): each catalog category's target-image features (zero for categories not searched)."""
+    table = np.zeros((len(CATEGORY_NAMES), scenes[0].feature_dim), np.float32)
+    for s in scenes:
+        for j, t in enumerate(s.targets):
+            table[CATEGORY_NAMES.index(t)] = s.target_features[j]
+    return table
+
+
 # ---------------------------------------------------------------- network (Figure 2.4)
 class SceneHead(nn.Module):
     """The scene-specific layer: FC + ReLU, then the policy logits and the value."""
@@ -117,23 +160,29 @@ class SceneHead(nn.Module):
 
 
 class SearchPolicyNet(nn.Module):
-    """Figure 2.4: unshared view / target FC layers, fusion with the location map, one head per scene."""
+    """Figure 2.4: unshared view / target FC layers, fusion with the location map, one head per scene.
+
+    The target-image features are a frozen table (one row per catalog category, `target_table`),
+    looked up by the env's one-hot "target".
+    """
 
     def __init__(self, feature_dim: int, num_scenes: int = 1, num_actions: int = 8, proj_dim: int = 256,
                  fusion_dim: int = 256, head_dim: int = 128, location_dim: int = GRID * GRID) -> None:
         super().__init__()
+        self.register_buffer("target_features", torch.zeros(len(CATEGORY_NAMES), feature_dim))
         self.view_fc = nn.Linear(feature_dim, proj_dim)
         self.target_fc = nn.Linear(feature_dim, proj_dim)  # not shared with view_fc
         self.fusion = nn.Linear(2 * proj_dim + location_dim, fusion_dim)
         self.heads = nn.ModuleList([SceneHead(fusion_dim, head_dim, num_actions) for _ in range(num_scenes)])
         self.num_actions = num_actions
 
-    def forward(self, view: torch.Tensor, target: torch.Tensor, location: torch.Tensor,
-                scene: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """view, target: (B, D) trunk features; location: (B, 25); scene: (B,) ints.
-        Returns policy logits (B, A) and values (B,)."""
+    def forward(self, features: torch.Tensor, location: torch.Tensor, scene: torch.Tensor,
+                target: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """features: (B, D) view features; location: (B, 25); scene: (B,) ints; target: (B, C)
+        one-hot. Returns policy logits (B, A) and values (B,)."""
+        target_features = target @ self.target_features  # (B, D)
         fused = torch.relu(self.fusion(torch.cat(
-            [torch.relu(self.view_fc(view)), torch.relu(self.target_fc(target)), location], dim=1)))  # (B, F)
+            [torch.relu(self.view_fc(features)), torch.relu(self.target_fc(target_features)), location], dim=1)))
         logits = fused.new_zeros(len(fused), self.num_actions)
         value = fused.new_zeros(len(fused))
         for s, head in enumerate(self.heads):  # each sample through its own scene's head
@@ -141,6 +190,22 @@ class SearchPolicyNet(nn.Module):
             if rows.any():
                 logits[rows], value[rows] = head(fused[rows])
         return logits, value
+
+
+def make_net(cfg: A2CConfig, feature_dim: int, num_scenes: int, num_actions: int = 8,
+             target_features: np.ndarray | None = None) -> SearchPolicyNet:
+    net = SearchPolicyNet(feature_dim, num_scenes, num_actions, cfg.proj_dim, cfg.fusion_dim, cfg.head_dim)
+    if target_features is not None:
+        net.target_features.copy_(torch.as_tensor(target_features))
+    return net
+
+
+def as_tensors(obs: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:
+    """The env's batched observation as the network's inputs."""
+    return {"features": torch.as_tensor(obs["features"], dtype=torch.float32),
+            "location": torch.as_tensor(obs["location"], dtype=torch.float32),
+            "scene": torch.as_tensor(obs["scene"], dtype=torch.int64),
+            "target": torch.as_tensor(obs["target"], dtype=torch.float32)}
 
 
 # ---------------------------------------------------------------- the update
@@ -170,49 +235,52 @@ def a2c_loss(logits: torch.Tensor, values: torch.Tensor, actions: torch.Tensor, 
 
 
 # ---------------------------------------------------------------- training
-def make_net(cfg: A2CConfig, feature_dim: int, num_scenes: int, num_actions: int = 8) -> SearchPolicyNet:
-    return SearchPolicyNet(feature_dim, num_scenes, num_actions, cfg.proj_dim, cfg.fusion_dim, cfg.head_dim)
-
-
-def train_a2c(cfg: A2CConfig, scenes: Sequence[SceneTables], budget: str | None = None,
+@TorchThreads(1)  # small networks: one thread is the fastest on 2 cores (restored on return)
+def train_a2c(cfg: A2CConfig, scenes: Sequence[SearchScene], budget: str | None = None,
               desc: str = "A2C") -> tuple[SearchPolicyNet, dict[str, Any]]:
     """Train one policy on every (scene, target) of `scenes`; rewards from the detector's tables.
 
-    Returns the network and a history: per finished training episode its "success" and
-    "length"; per update the losses and entropy; "train_seconds". An episode cut at the
-    training cap `max_steps` counts as ended (no bootstrap across it), a common simplification.
+    The env is `search_env(scenes, cfg.num_envs, cfg.reward, cfg.k, cfg.max_steps)` with
+    same-step autoreset: an episode that ends at step t (a true goal, or the training cap,
+    counted as an end: no bootstrap across it, a common simplification) is replaced in the
+    same step, and done_t cuts the n-step return there. Returns the network and a history: per
+    finished training episode its "success" and "length"; per update the losses and entropy;
+    "train_seconds".
     """
     seed_everything(cfg.seed)
-    torch.set_num_threads(1)  # small networks: one thread is the fastest on 2 cores
-    search = TableSearch(scenes, cfg.num_envs, reward=cfg.reward, k=cfg.k, max_steps=cfg.max_steps, seed=cfg.seed)
-    net = make_net(cfg, scenes[0].feature_dim, len(scenes), search.num_actions)
+    env = search_env(scenes, cfg.num_envs, cfg.reward, cfg.k, cfg.max_steps)
+    net = make_net(cfg, scenes[0].feature_dim, len(scenes), env.single_action_space.n, target_table(scenes))
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr)
     history: dict[str, Any] = {"success": [], "length": [], "policy_loss": [], "value_loss": [], "entropy": []}
     updates = max(1, cfg.total_steps // (cfg.num_envs * cfg.n_steps))
     start = time.perf_counter()
+    obs, _ = env.reset(seed=cfg.seed)
+    x = as_tensors(obs)
     for u in progress(range(updates), budget, desc=desc, mininterval=2.0):
         if cfg.anneal_lr:
             for group in opt.param_groups:
                 group["lr"] = cfg.lr * (1.0 - u / updates)
         # rollout: n steps of N envs with the current policy (no gradient)
-        obs, actions, rewards, dones = [], [], [], []
+        inputs, actions, rewards, dones = [], [], [], []
         for _ in range(cfg.n_steps):
-            o = search.observation()
             with torch.no_grad():
-                logits, _ = net(**o)
+                logits, _ = net(**x)
             a = torch.multinomial(torch.softmax(logits, dim=1), 1).squeeze(1)  # a ~ pi(. | s, g)
-            r, d, info = search.step(a.numpy())
-            obs.append(o)
+            obs, r, terminated, truncated, info = env.step(a.numpy())
+            done = terminated | truncated
+            inputs.append(x)
             actions.append(a)
             rewards.append(torch.from_numpy(r).float())
-            dones.append(torch.from_numpy(d).float())
-            history["success"] += info["success"].tolist()
-            history["length"] += info["length"].tolist()
+            dones.append(torch.from_numpy(done).float())
+            if done.any():
+                history["success"] += terminated[done].tolist()
+                history["length"] += info["final_info"]["steps"][done].tolist()
+            x = as_tensors(obs)  # where done: the new episode's first state
         with torch.no_grad():
-            _, bootstrap = net(**search.observation())
+            _, bootstrap = net(**x)
         returns = n_step_returns(torch.stack(rewards), torch.stack(dones), bootstrap, cfg.gamma)  # (n, N)
         # one update on all n x N transitions
-        batch = {k: torch.cat([o[k] for o in obs]) for k in obs[0]}
+        batch = {k: torch.cat([o[k] for o in inputs]) for k in inputs[0]}
         logits, values = net(**batch)
         loss, parts = a2c_loss(logits, values, torch.cat(actions), returns.reshape(-1), cfg.entropy_weight,
                                cfg.value_weight)
@@ -222,76 +290,31 @@ def train_a2c(cfg: A2CConfig, scenes: Sequence[SceneTables], budget: str | None 
         opt.step()
         for k, v in parts.items():
             history[k].append(v)
+    env.close()
     history["train_seconds"] = time.perf_counter() - start
     return net.eval(), history
 
 
-# ---------------------------------------------------------------- acting and evaluation
-class A2CActor:
-    """The trained policy as an `act(obs, rng)` for `evaluate_tables`: samples a ~ pi(. | s, g)
+# ---------------------------------------------------------------- acting
+class A2CPolicy:
+    """The trained policy for `vgpl_edu.evaluation.evaluate`, on a `search_env` (a batch of
+    observations) or on a single env with the same observation keys: samples a ~ pi(. | s, g)
     (as A3C acts; `greedy=True` takes the most probable action instead)."""
 
-    def __init__(self, net: SearchPolicyNet, greedy: bool = False) -> None:
+    def __init__(self, net: SearchPolicyNet, greedy: bool = False, seed: int = 0) -> None:
         self.net, self.greedy = net.eval(), greedy
-
-    @torch.no_grad()
-    def __call__(self, obs: dict[str, torch.Tensor], rng: np.random.Generator) -> np.ndarray:
-        logits, _ = self.net(**obs)
-        if self.greedy:
-            return logits.argmax(1).numpy()
-        p = torch.softmax(logits.double(), 1).numpy()
-        u = rng.random((len(p), 1))  # inverse-CDF sampling from the seeded numpy generator
-        return np.minimum((p.cumsum(1) < u).sum(1), p.shape[1] - 1)
-
-
-def evaluate_a2c(net: SearchPolicyNet, scenes: Sequence[SceneTables], episodes_per_target: int = 10,
-                 max_steps: int = 5000, seed: int = 0, greedy: bool = False, method: str = "") -> EvaluationResult:
-    """Table 2.1's test: `episodes_per_target` episodes per (scene, target) from random starts."""
-    torch.set_num_threads(1)
-    return evaluate_tables(A2CActor(net, greedy), scenes, episodes_per_target, max_steps, seed, method)
-
-
-class A2CPolicy:
-    """The trained policy on a real `ObjectSearchEnv` (action_set="search8") of one scene, for
-    `vgpl_edu.evaluation.evaluate`: the features of the env's pose are looked up in the scene's
-    tables, so `info["pose_id"]` and `info["target"]` are what it reads."""
-
-    def __init__(self, net: SearchPolicyNet, tables: SceneTables, scene: int = 0, seed: int = 0,
-                 greedy: bool = False) -> None:
-        self.actor, self.tables, self.scene = A2CActor(net, greedy), tables, int(scene)
         self.rng = np.random.default_rng(seed)
 
-    def __call__(self, obs, info) -> int:
-        t, pid = self.tables.targets.index(info["target"]), int(info["pose_id"])
-        x = {"view": torch.from_numpy(self.tables.view_features[pid:pid + 1]),
-             "target": torch.from_numpy(self.tables.target_features[t:t + 1]),
-             "location": torch.from_numpy(self.tables.location[t, pid:pid + 1]),
-             "scene": torch.tensor([self.scene])}
-        return int(self.actor(x, self.rng)[0])
-
-
-# ---------------------------------------------------------------- checkpoints
-def checkpoint_config(net: SearchPolicyNet, cfg: A2CConfig, meta: dict | None = None) -> dict:
-    """The JSON config of a checkpoint: the A2C config, the sizes that rebuild the network, and
-    whatever `meta` adds (e.g. what the policy was trained on)."""
-    shape = {"feature_dim": net.view_fc.in_features, "num_scenes": len(net.heads), "num_actions": net.num_actions}
-    return {"a2c": asdict(cfg), "shape": shape} | (meta or {})
-
-
-def save_a2c(path: str | Path, net: SearchPolicyNet, cfg: A2CConfig, extra: dict | None = None,
-             meta: dict | None = None) -> Path:
-    """Save the network with `checkpoint_config(net, cfg, meta)` and `extra` (e.g. training time)."""
-    return save_checkpoint(path, {"net": net}, checkpoint_config(net, cfg, meta), extra)
-
-
-def load_a2c(path: str | Path) -> tuple[SearchPolicyNet, A2CConfig, dict]:
-    """(network, config, extra) of a checkpoint written by `save_a2c` (weights_only load)."""
-    state = load_checkpoint(path)
-    try:
-        config = read_checkpoint_config(path)["config"]
-        cfg = A2CConfig(**config["a2c"])
-        net = make_net(cfg, **config["shape"])
-        net.load_state_dict(state["net"])
-    except (KeyError, TypeError, RuntimeError, FileNotFoundError) as err:
-        raise ValueError(f"checkpoint {path} is not an A2C checkpoint: {err}") from None
-    return net.eval(), cfg, state.get("extra", {})
+    @torch.no_grad()
+    def __call__(self, obs: dict[str, np.ndarray], info: dict) -> np.ndarray | int:
+        single = np.ndim(obs["scene"]) == 0
+        batch = {k: np.asarray(v)[None] for k, v in obs.items()} if single else obs
+        with TorchThreads(1):
+            logits, _ = self.net(**as_tensors(batch))
+        if self.greedy:
+            actions = logits.argmax(1).numpy()
+        else:
+            p = torch.softmax(logits.double(), 1).numpy()
+            u = self.rng.random((len(p), 1))  # inverse-CDF sampling from the seeded numpy generator
+            actions = np.minimum((p.cumsum(1) < u).sum(1), p.shape[1] - 1)
+        return int(actions[0]) if single else actions

@@ -22,9 +22,14 @@ class RandomPolicy:
 
     @classmethod
     def for_env(cls, env: gym.Env, seed: int = 0) -> "RandomPolicy":
-        return cls(env.action_space.n, seed)
+        """For a single env or a vector env (its single action space)."""
+        return cls(getattr(env, "single_action_space", env.action_space).n, seed)
 
-    def __call__(self, obs, info) -> int:
+    def __call__(self, obs, info):
+        """An action; on a vector env's batch (info of arrays), one action per env."""
+        steps = info.get("steps") if isinstance(info, dict) else None
+        if isinstance(steps, np.ndarray):
+            return self.rng.integers(self.num_actions, size=len(steps))
         return int(self.rng.integers(self.num_actions))
 
 

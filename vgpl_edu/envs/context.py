@@ -49,6 +49,7 @@ class WorldContext:
         self._images: dict[str, np.ndarray] = {}
         self._lookups: dict[str, tuple[list, list, list, list]] = {}
         self._targets: dict[tuple[str, int], np.ndarray] = {}
+        self._starts: dict[tuple[str, str], np.ndarray] = {}
         self.frame_cache: dict[int, dict[str, np.ndarray]] = {}  # live backend's rendered frames
 
     @classmethod
@@ -101,6 +102,28 @@ class WorldContext:
                 a.flags.writeable = False
             self._goals[target] = (ids, flags, dist)
         return self._goals[target]
+
+    def start_poses(self, target: str, mode: str = "random") -> np.ndarray:
+        """The pose ids an episode may start from (every env draws uniformly among them):
+        "random", any level-pitch pose that is not a goal and can reach one; "visible", those
+        where the target is in view; "house", the layout's robot start."""
+        key = (target, mode)
+        if key not in self._starts:
+            if mode == "house":
+                ids = np.array([self.lattice.start], dtype=np.int64)
+            elif mode in ("random", "visible"):
+                _, is_goal, dist = self.goals(target)
+                ok = ~is_goal & (dist > 0) & (self.lattice.pitch == self.lattice.motion.level_pitch)
+                if mode == "visible":
+                    ok &= self.table.areas[:, label_of(target)] > 0
+                ids = np.flatnonzero(ok)
+            else:
+                raise ValueError(f"start must be one of 'random', 'visible', 'house'; got {mode!r}")
+            if ids.size == 0:
+                raise ValueError(f"no start pose with start={mode!r} for target {target!r}")
+            ids.flags.writeable = False
+            self._starts[key] = ids
+        return self._starts[key]
 
     def target_lookups(self, target: str) -> tuple[list, list, list, list]:
         """Python lists per pose for an env's hot path: is-goal, minimal steps, target area, box."""

@@ -11,27 +11,18 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ..world.camera import CameraConfig, category_areas, render, visible_categories
+from ..rewards import Reward, SparseGoalReward
+from ..world.camera import TARGET_INSTANCE, CameraConfig, category_areas, render, visible_categories
 from ..world.catalog import CATEGORY_NAMES, category, label_of
 from ..world.draw import colorize_depth, colorize_semantic, panels, side_by_side, top_down
 from ..world.lattice import all_bounding_boxes
 from ..world.physics import MotionConfig, RobotWorld, action_names
 from .context import WorldContext, resolve_house
-from .observations import check_observation, image_space, resize_area, resize_labels, target_space
+from .observations import (check_extra_observations, check_observation, extra_space, image_space, resize_area,
+                           resize_labels, target_space)
 
 BACKENDS = ("live", "tabulated")
 STARTS = ("random", "visible", "house")
-TARGET_INSTANCE = 9999  # default instance of the target image: never one of the house's own
-
-
-class SparseGoalReward:
-    """The default reward: 1 on reaching a goal pose, else 0."""
-
-    def reset(self, env: "ObjectSearchEnv", info: dict) -> None:  # noqa: D102 - nothing to reset
-        pass
-
-    def __call__(self, env: "ObjectSearchEnv", info: dict) -> float:
-        return 1.0 if info["is_success"] else 0.0
 
 
 class ObjectSearchEnv(gym.Env):
@@ -67,10 +58,14 @@ class ObjectSearchEnv(gym.Env):
     (`target_as="label"`), or "target_image", the target alone on a plain background
     (`target_as="image"`, a different instance than the house's).
 
+    Plus `extra_observations`: tables the caller computed per lattice pose (e.g. chapter 2's
+    frozen-trunk features of each pose's view), served as further keys.
+
     ## Rewards
-    Sparse: 1 on reaching a goal pose, 0 otherwise. `reward_fn` replaces it: a callable
-    `reward_fn(env, info) -> float`, with an optional `reset(env, info)` called at reset
-    (chapter 2's shaped rewards plug in here).
+    Sparse: 1 on reaching a goal pose, 0 otherwise (`vgpl_edu.rewards.SparseGoalReward`).
+    `reward_fn` replaces it: one of the reward objects of `vgpl_edu.rewards` (chapter 2's RF1,
+    RF2 and incremental area reward, the same code the vector env runs), or any callable
+    `reward_fn(env, info) -> float` with an optional `reset(env, info)` (single env only).
 
     ## Termination
     Terminated on reaching a goal pose (`info["is_success"]`); truncated after `max_steps`.
@@ -87,6 +82,8 @@ class ObjectSearchEnv(gym.Env):
     - `max_steps`: episode cap (500 by default, chapter 3).
     - `start`: "random" (any non-goal pose), "visible" (target in view) or "house" (the
       layout's robot start); `reset(options={"start": pose_id})` overrides it.
+    - `extra_observations`: {key: array (P, ...)} per lattice pose, or {key: {target: array
+      (P, ...)}} per target and pose (the env never computes them; it looks them up).
     - `reward_fn`, `render_mode` ("rgb_array"), `camera`, `motion`, `goal_k` (the 5 of the goal
       rule), `cache_frames` (live backend: keep rendered frames per pose).
 
@@ -119,6 +116,7 @@ class ObjectSearchEnv(gym.Env):
         goal_k: int = 5,
         target_instance: int = TARGET_INSTANCE,
         cache_frames: bool = True,
+        extra_observations: dict | None = None,
     ) -> None:
         if backend not in BACKENDS:
             raise ValueError(f"backend must be one of {', '.join(map(repr, BACKENDS))}; got {backend!r}")
@@ -129,7 +127,7 @@ class ObjectSearchEnv(gym.Env):
         if not isinstance(max_steps, (int, np.integer)) or max_steps < 1:
             raise ValueError(f"max_steps must be a positive int; got {max_steps!r}")
         self.actions = action_names(action_set)
-        self.keys = check_observation(observation)
+        self.keys = check_observation(observation, allow_empty=bool(extra_observations))
         self.target_key, target_box_space = target_space(target_as, camera or CameraConfig())
         self.house = resolve_house(house)
         self.camera = camera or CameraConfig()
@@ -143,9 +141,11 @@ class ObjectSearchEnv(gym.Env):
         self.max_steps, self.start_mode, self.render_mode = int(max_steps), start, render_mode
         self.target_instance, self.cache_frames = target_instance, cache_frames
         self.reward_fn = reward_fn if reward_fn is not None else SparseGoalReward()
+        self.extras = check_extra_observations(extra_observations, len(self.lattice), self.targets)
         self.action_space = spaces.Discrete(len(self.actions))
         self.observation_space = spaces.Dict(
-            {**{k: image_space(k, self.camera) for k in self.keys}, self.target_key: target_box_space})
+            {**{k: image_space(k, self.camera) for k in self.keys}, self.target_key: target_box_space,
+             **{k: extra_space(v if kind == "pose" else next(iter(v.values()))) for k, (kind, v) in self.extras.items()}})
         m = self.motion
         self._pose_info = [(p.x, p.y, p.heading * m.turn_deg, m.pitch_levels_deg[p.pitch]) for p in self.lattice.poses]
         self._next = self.lattice.next_pose.tolist()  # python lists: the fastest lookups per step
@@ -190,18 +190,13 @@ class ObjectSearchEnv(gym.Env):
         self._goal_obs = vec
         if self.backend == "tabulated":
             self._tables = [(k, self.ctx.image_table(k, name)) for k in self.keys]
+        self._extra_tables = [(k, v if kind == "pose" else v[name]) for k, (kind, v) in self.extras.items()]
+        if isinstance(self.reward_fn, Reward):
+            self._reward_inputs = self.reward_fn.inputs(self.ctx, name)
 
     def _start_pose(self, mode: str) -> int:
-        if mode == "house":
-            return self.lattice.start
-        _, is_goal, dist = self.ctx.goals(self._target)
-        ok = ~is_goal & (dist > 0)
-        ok &= self.lattice.pitch == self.motion.level_pitch
-        if mode == "visible":
-            ok &= self.ctx.table.areas[:, self._label] > 0
-        candidates = np.flatnonzero(ok)
-        if candidates.size == 0:
-            raise ValueError(f"no start pose with start={mode!r} for target {self._target!r}")
+        """A start pose drawn uniformly among `WorldContext.start_poses` (the vector env's rule too)."""
+        candidates = self.ctx.start_poses(self._target, mode)
         return int(candidates[self.np_random.integers(candidates.size)])
 
     # ------------------------------------------------------------------ observations
@@ -254,6 +249,8 @@ class ObjectSearchEnv(gym.Env):
                     obs[k] = mask if k == "mask" else resize_area(mask)
             area, box, visible = frame["areas"][self._label], frame["boxes"][self._label], frame["visible"]
         obs[self.target_key] = self._goal_obs.copy()
+        for k, table in self._extra_tables:
+            obs[k] = np.array(table[pid])  # a fresh array, 0-d for a table of scalars
         info = {
             "pose": self._pose_info[pid],
             "pose_id": pid,
@@ -287,7 +284,9 @@ class ObjectSearchEnv(gym.Env):
         if self.backend == "live":
             self.world.place(self.lattice.poses[pid])
         obs, info = self._observe(pid, False)
-        if hasattr(self.reward_fn, "reset"):
+        if isinstance(self.reward_fn, Reward):
+            self._reward_state = self.reward_fn.start({k: v[pid] for k, v in self._reward_inputs.items()})
+        elif hasattr(self.reward_fn, "reset"):
             self.reward_fn.reset(self, info)
         return obs, info
 
@@ -312,7 +311,12 @@ class ObjectSearchEnv(gym.Env):
         self._steps += 1
         self._path.append(pid)
         obs, info = self._observe(pid, pid == prev)
-        reward = float(self.reward_fn(self, info))
+        if isinstance(self.reward_fn, Reward):
+            x = {k: v[pid] for k, v in self._reward_inputs.items()}
+            reward, self._reward_state = self.reward_fn(x, info["is_success"], self._reward_state)
+            reward = float(reward)
+        else:
+            reward = float(self.reward_fn(self, info))
         terminated = info["is_success"]
         truncated = (not terminated) and self._steps >= self.max_steps
         return obs, reward, terminated, truncated, info

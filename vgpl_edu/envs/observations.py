@@ -50,12 +50,13 @@ def resize_labels(labels: np.ndarray, n: int = SMALL) -> np.ndarray:
     return labels[..., rows[:, None], cols[None, :]]
 
 
-def check_observation(observation) -> tuple[str, ...]:
-    """Validate the `observation` argument: a tuple of known keys."""
+def check_observation(observation, allow_empty: bool = False) -> tuple[str, ...]:
+    """Validate the `observation` argument: a tuple of known keys (empty only with `allow_empty`,
+    where the caller's extra observations are all the policy sees)."""
     if isinstance(observation, str):
         observation = (observation,)
     keys = tuple(observation)
-    if not keys:
+    if not keys and not allow_empty:
         raise ValueError(f"observation must name at least one of {', '.join(OBSERVATION_KEYS)}")
     for k in keys:
         if k not in OBSERVATION_KEYS:
@@ -86,3 +87,51 @@ def target_space(target_as: str, cam: CameraConfig) -> tuple[str, spaces.Box]:
     if target_as == "image":
         return "target_image", spaces.Box(0, 255, (cam.height, cam.width, 3), np.uint8)
     raise ValueError(f"target_as must be one of 'label', 'image'; got {target_as!r}")
+
+
+def check_extra_observations(extra, num_poses: int, targets, where: str = "extra_observations") -> dict:
+    """Validate caller-given tabulated observations: {key: array (P, ...)} (per pose) or
+    {key: {target: array (P, ...)}} (per target and pose), e.g. chapter 2's frozen-trunk features
+    of every pose's view. Returns {key: (kind, value)} with kind "pose" or "target"; arrays are
+    made read-only."""
+    if extra is None:
+        return {}
+    if not isinstance(extra, dict):
+        raise ValueError(f"{where} must be a dict {{key: per-pose array or {{target: per-pose array}}}}; got {type(extra).__name__}")
+    out = {}
+    for key, value in extra.items():
+        if not isinstance(key, str) or key in OBSERVATION_KEYS or key in ("target", "target_image"):
+            raise ValueError(f"{where}: key {key!r} must be a new name (not one of {', '.join(OBSERVATION_KEYS)}, "
+                             "target, target_image)")
+        if isinstance(value, dict):
+            missing = [t for t in targets if t not in value]
+            if missing:
+                raise ValueError(f"{where}[{key!r}] is per target but lacks {', '.join(map(repr, missing))}")
+            arrays = {t: _pose_array(value[t], num_poses, f"{where}[{key!r}][{t!r}]") for t in targets}
+            shapes = {(a.shape[1:], a.dtype) for a in arrays.values()}
+            if len(shapes) != 1:
+                raise ValueError(f"{where}[{key!r}]: every target's array must have the same shape and dtype")
+            out[key] = ("target", arrays)
+        else:
+            out[key] = ("pose", _pose_array(value, num_poses, f"{where}[{key!r}]"))
+    return out
+
+
+def _pose_array(value, num_poses: int, where: str) -> np.ndarray:
+    arr = np.asarray(value)
+    if arr.ndim < 1 or arr.shape[0] != num_poses:
+        raise ValueError(f"{where} must have one row per lattice pose ({num_poses}); got shape {arr.shape}")
+    if arr.dtype.kind not in "iuf":
+        raise ValueError(f"{where} must be a numeric array; got dtype {arr.dtype}")
+    if arr.flags.writeable:
+        arr = arr.view()
+        arr.flags.writeable = False
+    return arr
+
+
+def extra_space(arr: np.ndarray) -> spaces.Box:
+    """The space of one row of an extra observation table."""
+    if arr.dtype.kind in "iu":
+        info = np.iinfo(arr.dtype)
+        return spaces.Box(info.min, info.max, arr.shape[1:], arr.dtype)
+    return spaces.Box(-np.inf, np.inf, arr.shape[1:], arr.dtype)

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from ..rewards import incremental_area_reward
+from ..rewards import reward_sequence
 from ..vision.detector import detection_loss
 from .world_tour import _call, _require_callable
 
@@ -64,7 +64,8 @@ def _show_rewards(values) -> str:
 
 
 def check_incremental_reward(student_fn: Callable) -> bool:
-    """Check `student_fn(areas, k) -> list of rewards` against `vgpl_edu.rewards.incremental_area_reward`.
+    """Check `student_fn(areas, k) -> list of rewards` against the library's reward,
+    `vgpl_edu.rewards.incremental_area_reward` applied step by step (`reward_sequence("ours", areas, k)`).
 
     areas: the size a_t of the detected target box at each step of an episode, a list (or a
     numpy array) of floats >= 0, with None or NaN where nothing is detected (area 0). Return
@@ -78,7 +79,7 @@ def check_incremental_reward(student_fn: Callable) -> bool:
         ok, got = _call(student_fn, (given, k), {}, repr(name))
         if not ok:
             return False
-        expected = incremental_area_reward(areas, k)
+        expected = reward_sequence("ours", areas, k)
         shown = f"\n  areas = {_show_areas(areas)}, k = {k:g}" if len(areas) <= 12 else ""
         try:
             values = [float(v) for v in got]

@@ -33,25 +33,23 @@ never seen in training: view features, detector maps recomputed on the shifted v
 """
 from __future__ import annotations
 
-import json
 import multiprocessing
 import os
-import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ..agents.a2c import A2CConfig, evaluate_a2c, load_a2c, save_a2c, train_a2c
-from ..agents.common import read_checkpoint_config, save_checkpoint
-from ..agents.search_tables import SceneTables, build_scene_tables, evaluate_tables, random_walk, summarize
-from ..budget import get_budget
+from ..agents.a2c import A2CConfig, A2CPolicy, make_net, search_env, train_a2c
+from ..agents.baselines import RandomPolicy
+from ..budget import Scale, get_budget
 from ..envs.object_search import ObjectSearchEnv
-from ..evaluation import SummaryTable
-from ..utils.io import atomic_write_json
+from ..evaluation import EvaluationResult, SummaryTable, evaluate
+from ..utils.checkpoint import ModelCache
 from ..vision.dataset import DatasetConfig, house_from_key
-from ..vision.detector import DetectorConfig, SiameseDetector, TrunkConfig, fit_detector, load_detector, roc_auc
+from ..vision.detector import DetectorConfig, SiameseDetector, Trunk, TrunkConfig, fit_detector, roc_auc
+from ..vision.search_scene import SearchScene, build_search_scene
 from ..world.camera import CameraConfig
 from ..world.catalog import label_of
 from ..world.sensor import SensorShift
@@ -81,29 +79,39 @@ TRAINED = {"RF1": dict(reward="RF1"), "RF2": dict(reward="RF2"),
 ABLATION = ("RF1-true",)  # RF1 at the simulator's goal poses, beside the table
 SHIFTED_METHODS = ("random walk", "ours-high", "ours-low")  # Table 2.2's methods
 SENSOR = SensorShift(hue_deg=40.0, saturation=0.7, brightness=0.85, noise_std=10.0, seed=0)
-EVAL_SEED = 2024  # test starts, the same for every method
+EVAL_SEED = 2024  # test episode i starts from the env seeded EVAL_SEED + i: the same starts for every method
 WORKERS = int(os.environ.get("VGPL_WORKERS", min(2, os.cpu_count() or 1)))  # policies trained at once
+# the modules whose source trains a model: an edit to any of them retrains it (the model cache's key)
+DETECTOR_CODE = ("vgpl_edu.vision.detector", "vgpl_edu.vision.dataset", "vgpl_edu.world.camera",
+                 "vgpl_edu.world.generate")
+POLICY_CODE = ("vgpl_edu.agents.a2c", "vgpl_edu.rewards", "vgpl_edu.vision.search_scene", "vgpl_edu.envs.vector.house",
+               "vgpl_edu.envs.object_search", "vgpl_edu.envs.context", "vgpl_edu.envs.observations")
 
 
 @dataclass(frozen=True)
-class Scale:
-    """How much to train and test at a budget."""
+class Table21Scale(Scale):
+    """How much Table 2.1 trains and tests at a budget."""
 
-    train_steps: dict  # scenario -> environment steps of A2C training
-    episodes_per_target: int  # test episodes per target
-    max_steps: int  # test episode cap (5000 in the dissertation)
+    train_steps: dict
+    """scenario -> environment steps of A2C training of each policy"""
+    episodes_per_target: int
+    """test episodes per target, from random starts (10 in the dissertation)"""
+    max_steps: int
+    """test episode cap (5000 in the dissertation)"""
 
-
-SCALES = {
-    "smoke": Scale({"1obj-1scene": 2_000, "4obj-1scene": 2_000, "16obj-4scene": 4_000}, 2, 200),
-    "lesson": Scale({"1obj-1scene": 200_000, "4obj-1scene": 300_000, "16obj-4scene": 500_000}, 10, 5000),
-    "paper": Scale({"1obj-1scene": 1_000_000, "4obj-1scene": 1_500_000, "16obj-4scene": 3_000_000}, 10, 5000),
-}
+    BUDGETS = {
+        "smoke": {"train_steps": {"1obj-1scene": 2_000, "4obj-1scene": 2_000, "16obj-4scene": 4_000},
+                  "episodes_per_target": 2, "max_steps": 200},
+        "lesson": {"train_steps": {"1obj-1scene": 200_000, "4obj-1scene": 300_000, "16obj-4scene": 500_000},
+                   "episodes_per_target": 10, "max_steps": 5000},
+        "paper": {"train_steps": {"1obj-1scene": 1_000_000, "4obj-1scene": 1_500_000, "16obj-4scene": 3_000_000},
+                  "episodes_per_target": 10, "max_steps": 5000},
+    }
 
 
 def a2c_config(method: str, budget: str, scenario: str) -> A2CConfig:
     """The A2C configuration of a trained method (the same hyperparameters for every reward)."""
-    return A2CConfig(**TRAINED[method], total_steps=SCALES[budget].train_steps[scenario], seed=0)
+    return A2CConfig(**TRAINED[method], total_steps=Table21Scale.at(budget).train_steps[scenario], seed=0)
 
 
 # ---------------------------------------------------------------- the detector, once per budget
@@ -115,34 +123,29 @@ def detector_configs(budget: str) -> tuple[DatasetConfig, TrunkConfig, DetectorC
             DetectorConfig.at_budget(budget))
 
 
-def _matches(path: Path, config: dict) -> bool:
-    """A checkpoint exists and was made with this config."""
-    if not path.exists() or not path.with_suffix(".json").exists():
-        return False
-    try:
-        return read_checkpoint_config(path)["config"] == json.loads(json.dumps(config))
-    except (ValueError, KeyError, json.JSONDecodeError):
-        return False
-
-
-def detector(budget: str) -> tuple[SiameseDetector, dict]:
-    """The budget's detector (trained on first use and cached) and its report (`fit_detector`)."""
+def detector(budget: str) -> tuple[SiameseDetector, dict, dict]:
+    """The budget's detector (trained on first use, then loaded from the model cache), its
+    report (`fit_detector`: held-out scores, sizes, seconds) and its cache key (what a policy
+    trained on its outputs depends on)."""
     data, trunk_cfg, cfg = detector_configs(budget)
-    path = CHECKPOINTS / budget / "detector.pt"
     cam = CameraConfig()
     config = {"detector": asdict(cfg), "trunk": asdict(trunk_cfg), "image_shape": [cam.height, cam.width],
               "data": asdict(data)}
-    report_path = path.with_name("detector_report.json")
-    if _matches(path, config) and report_path.exists():
-        return load_detector(path), json.loads(report_path.read_text())
-    net, report = fit_detector(budget, data=data, trunk_cfg=trunk_cfg, cfg=cfg)
-    save_checkpoint(path, {"detector": net}, config)  # the layout `load_detector` reads
-    atomic_write_json(report_path, report)
-    return net, report
+
+    def train():
+        net, report = fit_detector(budget, data=data, trunk_cfg=trunk_cfg, cfg=cfg)
+        return {"detector": net}, {"report": report}
+
+    cache = ModelCache(CHECKPOINTS / budget)
+    entry = cache.get_or_train("detector", config, DETECTOR_CODE, train, seed=cfg.seed)
+    net = SiameseDetector(Trunk(trunk_cfg.channels), (cam.height, cam.width), cfg)
+    entry.load_into(net, "detector")
+    net.trunk.freeze()
+    return net.eval(), entry.extra["report"], cache.key(config, DETECTOR_CODE)
 
 
 # ---------------------------------------------------------------- scenes and policies
-def scene_tables(net: SiameseDetector, scenario: str, cache: dict | None = None) -> list[SceneTables]:
+def scene_tables(net: SiameseDetector, scenario: str, cache: dict | None = None) -> list[SearchScene]:
     """The tables of a scenario's scenes and targets; the "-shifted" scenario's views are seen
     through the shifted sensor. Each scene is built once per `cache` (with all its targets)."""
     shifted = scenario == SHIFTED
@@ -150,78 +153,84 @@ def scene_tables(net: SiameseDetector, scenario: str, cache: dict | None = None)
     out = []
     for key, targets in SCENARIOS["1obj-1scene" if shifted else scenario].items():
         if (key, shifted) not in cache:
-            cache[key, shifted] = build_scene_tables(net, house_from_key(key), SCENES[key], name=key,
+            cache[key, shifted] = build_search_scene(net, house_from_key(key), SCENES[key], name=key,
                                                      view_transform=SENSOR if shifted else None)
         out.append(cache[key, shifted].select(targets))
     return out
 
 
-def _policy_job(method: str, budget: str, scenario: str, scenes: list[SceneTables],
-                detector_config: dict) -> tuple[Path, A2CConfig, dict, bool]:
-    """Where a trained method's checkpoint lives, its config and meta, and whether the cache
-    already holds it (made with the same config, scenes and detector)."""
-    cfg = a2c_config(method, budget, scenario)
-    path = CHECKPOINTS / budget / scenario / f"{method}.pt"
-    meta = {"scenes": {s.name: list(s.targets) for s in scenes}, "detector": detector_config}
-    shape = {"feature_dim": scenes[0].feature_dim, "num_scenes": len(scenes), "num_actions": scenes[0].num_actions}
-    return path, cfg, meta, _matches(path, {"a2c": asdict(cfg), "shape": shape} | meta)
+def policy_config(method: str, budget: str, scenario: str, scenes: list[SearchScene], detector_key: dict) -> dict:
+    """What a trained policy is keyed by in the model cache (with `POLICY_CODE`): its A2C config,
+    the scenes and targets it trains on, and the detector whose outputs it sees."""
+    return {"a2c": asdict(a2c_config(method, budget, scenario)), "scenes": {s.name: list(s.targets) for s in scenes},
+            "detector": detector_key}
 
 
-def _train_and_save(path: Path, cfg: A2CConfig, scenes: list[SceneTables], meta: dict, budget: str,
-                    desc: str) -> dict:
-    """Train one policy and save it with its training record (`extra`); runs in a worker process too."""
-    start = time.perf_counter()
-    net, history = train_a2c(cfg, scenes, budget, desc=desc)
-    extra = {"train_seconds": round(time.perf_counter() - start, 1), "train_steps": cfg.total_steps,
-             "train_episodes": len(history["success"]),
-             "train_success_last": round(float(np.mean(history["success"][-500:] or [0.0])), 4)}
-    save_a2c(path, net, cfg, extra, meta)
-    return extra
+def _train_policy(root: Path, method: str, config: dict, scenes: list[SearchScene], budget: str, desc: str) -> dict:
+    """Train one policy into the model cache (or find it there); runs in a worker process too."""
+    cfg = A2CConfig(**config["a2c"])
+
+    def train():
+        net, history = train_a2c(cfg, scenes, budget, desc=desc)
+        return {"net": net}, {"train_steps": cfg.total_steps, "train_episodes": len(history["success"]),
+                              "train_success_last": round(float(np.mean(history["success"][-500:] or [0.0])), 4)}
+
+    return ModelCache(root).get_or_train(method, config, POLICY_CODE, train, seed=cfg.seed).extra
 
 
-def policy(method: str, budget: str, scenario: str, scenes: list[SceneTables], detector_config: dict):
-    """A trained method's network and its training record: loaded from the cache if it was made
-    with the same config, scenes and detector, else trained now and saved."""
-    path, cfg, meta, cached = _policy_job(method, budget, scenario, scenes, detector_config)
-    if not cached:
-        _train_and_save(path, cfg, scenes, meta, budget, f"{scenario} {method}")
-    net, _, extra = load_a2c(path)
-    return net, extra
+def policy(method: str, budget: str, scenario: str, scenes: list[SearchScene], detector_key: dict):
+    """A trained method's network and its training record (with "train_seconds"): from the model
+    cache if this config, these scenes, this detector and this code made it, else trained now."""
+    root, config = CHECKPOINTS / budget / scenario, policy_config(method, budget, scenario, scenes, detector_key)
+    cache = ModelCache(root)
+    if cache.lookup(method, config, POLICY_CODE) is None:
+        _train_policy(root, method, config, scenes, budget, f"{scenario} {method}")
+    entry = cache.lookup(method, config, POLICY_CODE)
+    cfg = A2CConfig(**config["a2c"])
+    net = entry.load_into(make_net(cfg, scenes[0].feature_dim, len(scenes)))
+    return net, entry.extra | {"train_seconds": round(entry.meta["train_seconds"], 1)}
 
 
-def train_missing(budget: str, tables: dict[str, list[SceneTables]], detector_config: dict,
+def train_missing(budget: str, tables: dict[str, list[SearchScene]], detector_key: dict,
                   workers: int | None = None) -> int:
-    """Train every policy of the table that the cache lacks, `workers` at a time in separate
-    processes (default `WORKERS`: one per core, at most 2; each training uses one thread), the
-    longest first. Returns how many were trained."""
+    """Train every policy of the table that the model cache lacks, `workers` at a time in
+    separate processes (default `WORKERS`: one per core, at most 2; each training uses one
+    thread), the longest first. Returns how many were trained."""
     jobs = []
     for scenario, scenes in tables.items():
+        root = CHECKPOINTS / budget / scenario
         for method in TRAINED:
-            path, cfg, meta, cached = _policy_job(method, budget, scenario, scenes, detector_config)
-            if not cached:
-                jobs.append((cfg.total_steps * len(scenes), (path, cfg, scenes, meta, budget, f"{scenario} {method}")))
+            config = policy_config(method, budget, scenario, scenes, detector_key)
+            if ModelCache(root).lookup(method, config, POLICY_CODE) is None:
+                jobs.append((config["a2c"]["total_steps"] * len(scenes),
+                             (root, method, config, scenes, budget, f"{scenario} {method}")))
     jobs = [args for _, args in sorted(jobs, key=lambda j: -j[0])]
     workers = max(1, min(WORKERS if workers is None else int(workers), len(jobs)))
     if workers == 1:
         for args in jobs:
-            _train_and_save(*args)
+            _train_policy(*args)
         return len(jobs)
     print(f"training {len(jobs)} policies, {workers} at a time in worker processes", flush=True)
     with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        for future in [pool.submit(_train_and_save, *args) for args in jobs]:
+        for future in [pool.submit(_train_policy, *args) for args in jobs]:
             future.result()  # re-raises a worker's error here
     return len(jobs)
 
 
-def detector_auc(scenes: list[SceneTables], min_area: int = 30) -> float:
+def _context(scene: SearchScene):
+    """The world context (lattice, true areas, goals) of a scene's house."""
+    return ObjectSearchEnv(scene.house, target=scene.targets, action_set="search8", backend="tabulated",
+                           observation=("depth10",)).ctx
+
+
+def detector_auc(scenes: list[SearchScene], min_area: int = 30) -> float:
     """The detector's presence ROC AUC over every (target, pose) of the scenes: positives where the
     target's true visible area is at least `min_area` pixels, negatives where it is 0."""
     scores, truth = [], []
     for sc in scenes:
-        env = ObjectSearchEnv(house_from_key(sc.name), target=sc.targets, action_set="search8", backend="tabulated",
-                              observation=("depth10",))
+        ctx = _context(sc)
         for j, t in enumerate(sc.targets):
-            area = env.ctx.table.areas[:, label_of(t)]
+            area = ctx.table.areas[:, label_of(t)]
             keep = (area >= min_area) | (area == 0)
             scores.append(sc.presence[j][keep])
             truth.append(area[keep] > 0)
@@ -229,21 +238,40 @@ def detector_auc(scenes: list[SceneTables], min_area: int = 30) -> float:
 
 
 # ---------------------------------------------------------------- the table
-def evaluate_method(method: str, agent, scenes: list[SceneTables], budget: str):
-    s = SCALES[budget]
-    if method == "random walk":
-        return evaluate_tables(random_walk, scenes, s.episodes_per_target, s.max_steps, EVAL_SEED, method)
-    return evaluate_a2c(agent, scenes, s.episodes_per_target, s.max_steps, EVAL_SEED, method=method)
+def test_tasks(scenes: list[SearchScene], episodes_per_target: int) -> list[dict]:
+    """The fixed test list (Sec. 2.4.2): `episodes_per_target` episodes of every (scene, target);
+    episode i starts where the env seeded EVAL_SEED + i draws it, the same for every method."""
+    return [{"house": h, "target": t} for h, sc in enumerate(scenes) for t in sc.targets
+            for _ in range(episodes_per_target)]
+
+
+def evaluate_method(method: str, net, scenes: list[SearchScene], budget: str, seed: int = EVAL_SEED) -> EvaluationResult:
+    """One method on the fixed test list, all episodes at once in one vector env (`evaluate`)."""
+    s = Table21Scale.at(budget)
+    tasks = test_tasks(scenes, s.episodes_per_target)
+    env = search_env(scenes, num_envs=len(tasks), reward="none", max_steps=s.max_steps, autoreset_mode="next_step")
+    actor = RandomPolicy.for_env(env, seed=seed) if method == "random walk" else A2CPolicy(net, seed=seed)
+    result = evaluate(actor, env, episodes=len(tasks), seed=seed, tasks=tasks, method=method, progress=False)
+    env.close()
+    return result
+
+
+def summarize(result: EvaluationResult) -> dict:
+    """AL (average length of the successful episodes) and SR of an evaluation, rounded."""
+    s = result.summary()
+    al = s["AS"]
+    return {"AL": None if al != al else round(float(al), 1), "SR": round(float(s["SR"]), 4),
+            "episodes": int(s["episodes"])}
 
 
 def run(budget: str | None = None) -> tuple[list[dict], list[int], dict]:
     """Rows (method, scenario, AL, SR, ...) of Table 2.1 and of the shifted-sensor stand-in, and
-    {"ablation": rows of the RF1-true ablation, "rf1_goals": RF1's goal states per target}."""
+    {"ablation": rows of the RF1-true ablation, "rf1_goals": RF1's goal states per target,
+    "detector": the detector's report}."""
     budget = get_budget(budget)
-    net, _ = detector(budget)
-    detector_config = read_checkpoint_config(CHECKPOINTS / budget / "detector.pt")["config"]
+    net, report, detector_key = detector(budget)
     rows, ablation, agents, cache = [], [], {}, {}
-    train_missing(budget, {scenario: scene_tables(net, scenario, cache) for scenario in SCENARIOS}, detector_config)
+    train_missing(budget, {scenario: scene_tables(net, scenario, cache) for scenario in SCENARIOS}, detector_key)
     for scenario in (*SCENARIOS, SHIFTED):
         shifted = scenario == SHIFTED
         scenes = scene_tables(net, scenario, cache)
@@ -253,21 +281,23 @@ def run(budget: str | None = None) -> tuple[list[dict], list[int], dict]:
             if method in TRAINED:
                 trained_on = "1obj-1scene" if shifted else scenario  # the shifted scene is only tested
                 if (trained_on, method) not in agents:
-                    agents[trained_on, method] = policy(method, budget, trained_on, scenes, detector_config)
+                    agents[trained_on, method] = policy(method, budget, trained_on, scenes, detector_key)
                 agent, extra = agents[trained_on, method]
                 row |= {"train_steps": extra.get("train_steps"), "train_seconds": extra.get("train_seconds")}
             (ablation if method in ABLATION else rows).append(
                 _ordered(summarize(evaluate_method(method, agent, scenes, budget)) | row | {"detector_auc": auc}))
-    return rows, [0], {"ablation": ablation, "rf1_goals": rf1_goals(scene_tables(net, "16obj-4scene", cache))}
+    return rows, [0], {"ablation": ablation, "rf1_goals": rf1_goals(scene_tables(net, "16obj-4scene", cache)),
+                       "detector": report}
 
 
-def rf1_goals(scenes: list[SceneTables]) -> list[dict]:
+def rf1_goals(scenes: list[SearchScene]) -> list[dict]:
     """Per target: its true goal poses, RF1's goal states as the detector sees them (box at least
     the goal size) and how many of those are true goals."""
     out = []
     for sc in scenes:
+        ctx = _context(sc)
         for j, t in enumerate(sc.targets):
-            detected, true = sc.detected_goal[j], sc.is_goal[j]
+            detected, true = sc.detected_goal[j], ctx.goals(t)[1]
             out.append({"scene": sc.name, "target": t, "goal_area": float(sc.goal_area[j]),
                         "true_goals": int(true.sum()), "detected_goals": int(detected.sum()),
                         "detected_and_true": int((detected & true).sum())})
@@ -319,3 +349,87 @@ def format(result: dict) -> str:
         out += (f"\nRF1's goal test through the detector: {sum(r['detected_goals'] > 0 for r in g)} of {len(g)} "
                 f"targets have a detected goal state at all, {hit} of them one that is a true goal")
     return out
+
+
+# ---------------------------------------------------------------- the claims of Sec. 2.4.2, read off a result
+def _al(row: dict | None) -> float:
+    """AL of a row, infinite where it never succeeded (or was not run)."""
+    return float("inf") if row is None or row["AL"] is None else row["AL"]
+
+
+def _show(row: dict | None) -> str:
+    if row is None:
+        return "not run"
+    return f"AL {'-' if row['AL'] is None else format(row['AL'], '.1f')}, SR {row['SR']:.0%}"
+
+
+def claims(result: dict) -> list[str]:
+    """The chapter's claims, judged on a table2.1 result (so they are true of whatever run it is):
+    ours-low far shorter AL than random walk at no lower SR; RF1 no better than random walk; RF2
+    trapped; RF1-true (the ablation) learns; high exploration the longer AL. One line each."""
+    rows = {(r["method"], r["scenario"]): r for r in result["rows"]}
+    ablation = {(r["method"], r["scenario"]): r for r in result.get("ablation", [])}
+    theirs = {(r["method"], r["scenario"]): r for r in result["dissertation"]}
+    lines = []
+    for scenario in SCENARIOS:
+        rw, low, high = (rows.get((m, scenario)) for m in ("random walk", "ours-low", "ours-high"))
+        if rw is None or low is None or high is None:
+            lines.append(f"{scenario}: not in this result")
+            continue
+        lines.append(f"{scenario}: random walk {_show(rw)} (dissertation {_show(theirs.get(('random walk', scenario)))}); "
+                     f"ours-high {_show(high)}; ours-low {_show(low)}")
+        if low["SR"] == 0:
+            lines.append("  ours-low never reached the target: the claim 'far shorter AL than random walk' is not shown here")
+        else:
+            ratio = _al(rw) / _al(low)
+            shorter = ("far shorter" if ratio >= 3 else "shorter" if ratio >= 1.1 else
+                       "about as long as" if ratio > 1 / 1.1 else "longer")
+            sr = "no lower" if low["SR"] >= rw["SR"] else "a LOWER"
+            than = "that of" if shorter == "about as long as" else "than"
+            lines.append(f"  ours-low: AL {shorter} {than} random walk ({_al(rw):.0f} / {_al(low):.0f} = {ratio:.1f}x) "
+                         f"at {sr} SR ({low['SR']:.0%} vs {rw['SR']:.0%})")
+        for method in ("RF1", "RF2"):
+            row = rows.get((method, scenario))
+            if row is None:
+                continue
+            better = row["SR"] > rw["SR"] and _al(row) < _al(rw)
+            if method == "RF1":
+                verdict = ("better than random walk (unlike the dissertation)" if better else
+                           "no better than random walk (as in the dissertation)")
+            elif row["SR"] == 0:
+                verdict = "never reached the target: trapped (as in the dissertation, SR 0%)"
+            else:
+                trapped = row["SR"] < rw["SR"] or _al(row) > _al(rw)
+                verdict = ("trapped: lower SR or longer AL than random walk (as in the dissertation)" if trapped else
+                           "not trapped here: SR and AL at least as good as random walk (unlike the dissertation)")
+            lines.append(f"  {method}: {_show(row)}; {verdict}")
+        true_goal = ablation.get(("RF1-true", scenario))
+        if true_goal is not None:
+            learns = true_goal["SR"] >= rw["SR"] + 0.2 and _al(true_goal) < _al(rw)
+            lines.append(f"  RF1-true (paid at the true goals): {_show(true_goal)}; "
+                         + ("it learns: with a goal test it can trust, RF1's sparse reward is enough here" if learns else
+                            "it does not learn either: RF1's sparse reward is the trouble here"))
+        if high["SR"] > 0 and low["SR"] > 0:
+            lines.append(f"  high vs low exploration: AL {_al(high):.0f} vs {_al(low):.0f}, SR {high['SR']:.0%} vs "
+                         f"{low['SR']:.0%} (dissertation: high exploration always the longer AL)")
+    return lines
+
+
+def sensor_claims(result: dict) -> list[str]:
+    """Table 2.2's stand-in, judged on a table2.1 result: is each method hurt by the shifted sensor?"""
+    rows = {(r["method"], r["scenario"]): r for r in result["rows"]}
+    lines = []
+    for method in SHIFTED_METHODS:
+        before, after = rows.get((method, "1obj-1scene")), rows.get((method, SHIFTED))
+        if before and after:
+            hurt = after["SR"] < before["SR"] or _al(after) > 1.2 * _al(before)
+            verdict = ("it does not look at the images" if method == "random walk" else
+                       "no success with either camera" if before["SR"] == after["SR"] == 0 else
+                       "worse through the shifted sensor" if hurt else "not hurt by the shifted sensor")
+            lines.append(f"{method}: {_show(before)} with the training camera, {_show(after)} with the shifted one: "
+                         f"{verdict}")
+    auc = [rows.get(("random walk", sc), {}).get("detector_auc") for sc in ("1obj-1scene", SHIFTED)]
+    if None not in auc:
+        lines.append(f"the experiment's detector in this scene: presence AUC {auc[0]:.2f} with the training camera, "
+                     f"{auc[1]:.2f} with the shifted one")
+    return lines

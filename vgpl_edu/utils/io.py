@@ -40,7 +40,8 @@ def atomic_write_json(path: str | os.PathLike[str], obj: Any, indent: int = 2) -
     return atomic_write_text(path, json.dumps(obj, indent=indent) + "\n")
 
 
-def _version() -> str:
+def package_version() -> str:
+    """The installed (or checked-out) version of vgpl_edu."""
     try:
         from vgpl_edu import __version__  # type: ignore[attr-defined]
 
@@ -79,7 +80,7 @@ def provenance(budget: str, seeds: list[int] | int, wall_time_s: float,
     return {
         "budget": budget,
         "seeds": seeds,
-        "version": _version(),
+        "version": package_version(),
         "commit": commit or "unknown",
         "dirty": bool(dirty),
         "python": platform.python_version(),

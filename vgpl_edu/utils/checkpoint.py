@@ -1,0 +1,302 @@
+"""Checkpoints and the model cache: a trained model is a file keyed by its config and its code.
+
+A checkpoint is two files side by side (GUIDE.md, Reliability habits):
+
+- ``name.pt``: ``torch.save`` of ``{network name: state dict, ..., "extra": training record}``,
+  read back with ``torch.load(..., weights_only=True)``;
+- ``name.json``: the config and version (``save_checkpoint``), or, for the cache, the whole
+  meta record (config, code hash, seed, training time, git commit, ...).
+
+Both are written to a temporary file and renamed, the ``.json`` after the ``.pt``, so a
+``.json`` always stands next to a complete ``.pt``.
+
+``ModelCache.get_or_train(name, config, code, train)`` loads the model trained with this config
+by this code, or trains and saves it: ``code`` lists the modules whose source trains the model,
+so any edit to them retrains, and a rerun with the same code reuses the file.
+"""
+from __future__ import annotations
+
+import dataclasses
+import datetime
+import hashlib
+import importlib.util
+import json
+import os
+import tempfile
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from .io import atomic_write_json, package_version, source_state
+
+EXTRA = "extra"  # the key of the training record in a .pt (not a network name)
+
+
+# ---------------------------------------------------------------- plain values
+def json_form(config: Any) -> Any:
+    """The JSON form of a config: a dataclass as ``asdict``, tuples as lists, numpy as Python."""
+    if dataclasses.is_dataclass(config) and not isinstance(config, type):
+        config = dataclasses.asdict(config)
+
+    def default(obj: Any) -> Any:
+        if isinstance(obj, (np.ndarray, np.generic)):
+            return obj.tolist()
+        if isinstance(obj, os.PathLike):
+            return os.fspath(obj)
+        raise TypeError(f"{type(obj).__name__} is not JSON-serialisable")
+
+    try:
+        return json.loads(json.dumps(config, default=default))
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"config must be JSON-serialisable (a dataclass or dict of plain values): {err}") from None
+
+
+def plain(obj: Any, where: str = "extra") -> Any:
+    """``obj`` with numpy arrays as lists and numpy scalars as Python numbers, so that
+    ``torch.load(..., weights_only=True)`` reads it back; a ValueError names any other type.
+
+    Allowed: None, bool, int, float, str, bytes, torch tensors, and lists, tuples, sets and
+    dicts of them.
+    """
+    if obj is None or isinstance(obj, (bool, int, float, str, bytes, torch.Tensor)):
+        return obj
+    if isinstance(obj, (np.ndarray, np.generic)):
+        return plain(obj.tolist(), where)  # an object array's items are checked too
+    if isinstance(obj, Mapping):
+        return {plain(k, f"{where} key"): plain(v, f"{where}[{k!r}]") for k, v in obj.items()}
+    if isinstance(obj, (list, tuple, set, frozenset)):
+        items = [plain(v, f"{where}[{i}]") for i, v in enumerate(obj)]
+        return items if isinstance(obj, list) else type(obj)(items)
+    raise ValueError(f"{where}: a {type(obj).__name__} cannot be read back with weights_only=True; "
+                     "store tensors, numbers, strings, lists or dicts of them")
+
+
+# ---------------------------------------------------------------- the files
+def _atomic_torch_save(obj: Any, path: Path) -> None:
+    """``torch.save`` to a temporary file in the same directory, then a rename."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        torch.save(obj, tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _state_dicts(nets: Mapping[str, nn.Module | Mapping], where: str) -> dict[str, dict]:
+    if not isinstance(nets, Mapping):
+        raise ValueError(f"{where}: nets must be a dict of network name -> nn.Module or state dict; "
+                         f"got {type(nets).__name__}")
+    out = {}
+    for name, net in nets.items():
+        if not isinstance(name, str) or name == EXTRA:
+            raise ValueError(f"{where}: network names must be strings other than {EXTRA!r}; got {name!r}")
+        state = net.state_dict() if isinstance(net, nn.Module) else net
+        if not (isinstance(state, dict) and all(isinstance(v, torch.Tensor) for v in state.values())):
+            state = plain(state, f"{where} network {name!r}")  # else kept as is (an OrderedDict's _metadata)
+        out[name] = state
+    return out
+
+
+def save_checkpoint(path: str | Path, nets: dict[str, nn.Module], config: Any, extra: dict | None = None) -> Path:
+    """torch.save of state dicts (and ``extra``) plus a JSON of the config and version, both atomic.
+
+    ``nets`` maps names to networks (or state dicts); numpy values in ``extra`` are stored as
+    lists / Python numbers (see ``plain``).
+    """
+    path = Path(path)
+    obj = _state_dicts(nets, str(path)) | {EXTRA: plain(extra or {})}
+    meta = {"version": package_version(), "config": json_form(config)}
+    _atomic_torch_save(obj, path)
+    atomic_write_json(path.with_suffix(".json"), meta)
+    return path
+
+
+def load_checkpoint(path: str | Path) -> dict[str, Any]:
+    """The state dicts of a checkpoint (weights_only); a clear ValueError if corrupt or missing."""
+    path = Path(path)
+    try:
+        obj = torch.load(path, weights_only=True)
+    except FileNotFoundError:
+        raise ValueError(f"checkpoint {path} does not exist") from None
+    except Exception as err:  # a truncated or foreign file
+        raise ValueError(f"checkpoint {path} is corrupt or not a vgpl_edu checkpoint ({err}); "
+                         "delete it (and its .json) to retrain") from None
+    if not isinstance(obj, dict):
+        raise ValueError(f"checkpoint {path} is not a vgpl_edu checkpoint (it holds a {type(obj).__name__}, "
+                         "not a dict of state dicts); delete it (and its .json) to retrain")
+    return obj
+
+
+def read_checkpoint_config(path: str | Path) -> dict[str, Any]:
+    """The JSON next to a checkpoint (``{"version", "config", ...}``); a ValueError if missing or corrupt."""
+    meta = Path(path).with_suffix(".json")
+    try:
+        return json.loads(meta.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ValueError(f"checkpoint config {meta} does not exist") from None
+    except json.JSONDecodeError as err:
+        raise ValueError(f"checkpoint config {meta} is not valid JSON ({err}); "
+                         "delete it and its .pt to retrain") from None
+
+
+# ---------------------------------------------------------------- the model cache
+def _source_files(modules: Sequence[ModuleType | str]) -> dict[str, Path]:
+    """Module name -> its source file, for module objects or dotted names."""
+    if isinstance(modules, (str, ModuleType)):
+        modules = [modules]
+    files: dict[str, Path] = {}
+    for mod in modules:
+        if isinstance(mod, ModuleType):
+            spec = getattr(mod, "__spec__", None)
+            name, origin = (spec.name if spec else mod.__name__), getattr(mod, "__file__", None)
+        elif isinstance(mod, str):
+            try:
+                spec = importlib.util.find_spec(mod)
+            except (ImportError, ValueError) as err:
+                raise ValueError(f"code: cannot find module {mod!r} ({err})") from None
+            if spec is None:
+                raise ValueError(f"code: no module named {mod!r}")
+            name, origin = spec.name, spec.origin
+        else:
+            raise ValueError(f"code: modules must be module objects or dotted names; got {mod!r}")
+        if not origin or not Path(origin).is_file():
+            raise ValueError(f"code: module {name!r} has no source file to hash")
+        files[name] = Path(origin)
+    if not files:
+        raise ValueError("code: list at least one module whose source trains the model")
+    return dict(sorted(files.items()))
+
+
+def code_hash(modules: Sequence[ModuleType | str]) -> str:
+    """sha256 (16 hex digits) of the source files of ``modules`` (module objects or dotted names).
+
+    The files are read in order of module name, each hashed with its name, so the hash changes
+    with any edit to any of them and not with the order they are listed in.
+    """
+    h = hashlib.sha256()
+    for name, path in _source_files(modules).items():
+        h.update(name.encode() + b"\0" + path.read_bytes().replace(b"\r\n", b"\n") + b"\0")
+    return h.hexdigest()[:16]
+
+
+@dataclass
+class CacheEntry:
+    """A model of the cache: its state dicts, training record and meta."""
+
+    path: Path  # root/name.pt
+    state: dict[str, dict]  # state dicts by network name, as saved
+    extra: dict  # the training record train() returned (curves, GRG counts, ...)
+    meta: dict  # name, config, code_hash, code_modules, seed, train_seconds, commit, dirty, version, date
+    trained: bool  # True if this call trained it, False if it was loaded
+
+    def load_into(self, net: nn.Module, key: str = "net") -> nn.Module:
+        """``net.load_state_dict(state[key])``; returns ``net.eval()``. A ValueError names the
+        file and the key when the key is missing or the shapes do not match."""
+        if key not in self.state:
+            raise ValueError(f"checkpoint {self.path} has no network {key!r}; it holds {sorted(self.state)}")
+        try:
+            net.load_state_dict(self.state[key])
+        except RuntimeError as err:
+            raise ValueError(f"checkpoint {self.path}: network {key!r} does not fit "
+                             f"{type(net).__name__}: {err}") from None
+        return net.eval()
+
+
+class ModelCache:
+    """Trained models under one folder, each ``name.pt`` + ``name.json``, keyed by config and code.
+
+    ``cache = ModelCache("data/checkpoints/goalgrid/lesson")``;
+    ``entry = cache.get_or_train("dqn", cfg, [dqn_module], lambda: ({"net": net}, {"returns": curve}))``.
+    Two processes that miss the same name at once both train; the last rename wins, and each
+    file stays whole.
+    """
+
+    def __init__(self, root: str | Path) -> None:
+        self.root = Path(root)
+
+    def __repr__(self) -> str:
+        return f"ModelCache({str(self.root)!r})"
+
+    def path(self, name: str) -> Path:
+        """root/name.pt (a ValueError for a name that is not a plain file name)."""
+        if not isinstance(name, str) or not name or name != Path(name).name or name.startswith("."):
+            raise ValueError(f"name must be a plain file name without folders, e.g. 'dqn'; got {name!r}")
+        return self.root / f"{name}.pt"
+
+    def key(self, config: Any, code: Sequence[ModuleType | str]) -> dict:
+        """What a cached model must match: ``{"config": json_form(config), "code_hash": code_hash(code)}``."""
+        return {"config": json_form(config), "code_hash": code_hash(code)}
+
+    def _meta(self, name: str) -> dict | None:
+        meta_path = self.path(name).with_suffix(".json")
+        if not meta_path.exists():
+            return None
+        meta = read_checkpoint_config(meta_path)
+        if not isinstance(meta, dict):
+            raise ValueError(f"checkpoint config {meta_path} is not a JSON object; delete it and its .pt to retrain")
+        return meta
+
+    def lookup(self, name: str, config: Any, code: Sequence[ModuleType | str]) -> CacheEntry | None:
+        """The cached entry trained with this config and code; None if absent or stale.
+
+        A corrupt file raises a ValueError naming it (delete it to retrain).
+        """
+        path = self.path(name)
+        if not path.exists():
+            return None
+        meta = self._meta(name)
+        key = self.key(config, code)
+        if meta is None or {k: meta.get(k) for k in key} != key:
+            return None
+        obj = load_checkpoint(path)
+        extra = obj.get(EXTRA, {})
+        return CacheEntry(path, {k: v for k, v in obj.items() if k != EXTRA}, extra, meta, trained=False)
+
+    def get_or_train(self, name: str, config: Any, code: Sequence[ModuleType | str],
+                     train: Callable[[], tuple[dict, dict]], seed: int | None = None) -> CacheEntry:
+        """The cached entry, or ``train()`` timed, saved and returned (``trained=True``).
+
+        ``train() -> (nets, extra)``: nets maps names to ``nn.Module`` or state dicts; extra is
+        the training record (tensors, lists, dicts, numbers, strings). Numpy arrays and scalars
+        in extra are stored as lists and Python numbers; other types raise a ValueError before
+        anything is written. ``seed`` is recorded in the meta. Get the models this one starts
+        from (a pre-trained low level) before the call, so ``train_seconds`` times this one only.
+        """
+        entry = self.lookup(name, config, code)
+        if entry is not None:
+            return entry
+        path, key = self.path(name), self.key(config, code)
+        commit, dirty = source_state()  # the code that trains, taken before training
+        start = time.perf_counter()
+        result = train()
+        seconds = time.perf_counter() - start
+        if not (isinstance(result, tuple) and len(result) == 2):
+            raise ValueError(f"train() for {path} must return (nets, extra); got {type(result).__name__}")
+        nets, extra = result
+        obj = _state_dicts(nets, str(path)) | {EXTRA: plain({} if extra is None else extra)}
+        meta = {"name": name, **key, "code_modules": list(_source_files(code)), "seed": seed,
+                "train_seconds": round(seconds, 3), "commit": commit, "dirty": bool(dirty),
+                "version": package_version(),
+                "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")}
+        path.with_suffix(".json").unlink(missing_ok=True)  # no old meta stands next to the new .pt
+        _atomic_torch_save(obj, path)
+        atomic_write_json(path.with_suffix(".json"), meta)
+        # read back: a trained entry is exactly what a later lookup returns
+        saved = load_checkpoint(path)
+        return CacheEntry(path, {k: v for k, v in saved.items() if k != EXTRA}, saved[EXTRA], meta, trained=True)
+
+    def train_seconds(self, name: str) -> float | None:
+        """The training wall time recorded for ``name``; None if it has no meta."""
+        meta = self._meta(name)
+        seconds = None if meta is None else meta.get("train_seconds")
+        return None if seconds is None else float(seconds)
