@@ -1,24 +1,28 @@
-"""Chapter 2's policy: n-step returns by hand, Figure 2.4's network, the per-pose tables against
-the env, an A2C learning test on a tiny room, and Table 2.1 at the smoke budget."""
+"""Chapter 2's policy: n-step returns by hand, Figure 2.4's network, the per-pose tables served by
+the vector env, an A2C learning test on a tiny room, and Table 2.1 at the smoke budget."""
 from __future__ import annotations
 
 import dataclasses
 import json
 
+import gymnasium as gym
+
 import numpy as np
 import pytest
 import torch
 
-from vgpl_edu.agents.a2c import (A2CConfig, A2CPolicy, SearchPolicyNet, a2c_loss, evaluate_a2c, load_a2c,
-                                 n_step_returns, save_a2c, train_a2c)
-from vgpl_edu.agents.search_tables import (TableSearch, build_scene_tables, evaluate_tables, location_maps,
-                                           random_walk, summarize)
+from vgpl_edu.agents.a2c import (A2CConfig, A2CPolicy, SearchPolicyNet, a2c_loss, make_net, n_step_returns,
+                                 search_env, search_reward, target_table, train_a2c)
+from vgpl_edu.agents.baselines import RandomPolicy
 from vgpl_edu.envs.object_search import ObjectSearchEnv
 from vgpl_edu.evaluation import evaluate
-from vgpl_edu.rewards import RF1, RF2, IncrementalAreaReward, goal_area_threshold
+from vgpl_edu.rewards import goal_area_threshold
+from vgpl_edu.utils.checkpoint import ModelCache
 from vgpl_edu.vision import DetectorConfig, SiameseDetector, Trunk, detector_area_table
 from vgpl_edu.vision.dataset import box_from_pixels
+from vgpl_edu.vision.search_scene import build_search_scene, location_maps
 from vgpl_edu.world import Box, House, PlacedObject, RobotStart, Room, Wall, label_of
+from vgpl_edu.world.catalog import CATEGORY_NAMES
 from vgpl_edu.world.sensor import SensorShift
 
 
@@ -50,7 +54,7 @@ def detector():
 
 @pytest.fixture(scope="module")
 def tables(detector):
-    return build_scene_tables(detector, tiny_room(), ("tv", "houseplant"), name="tiny")
+    return build_search_scene(detector, tiny_room(), ("tv", "houseplant"), name="tiny")
 
 
 # ---------------------------------------------------------------- the update by hand
@@ -79,15 +83,26 @@ def test_a2c_loss_by_hand():
 
 
 # ---------------------------------------------------------------- Figure 2.4's network
+def onehot(names):
+    out = torch.zeros(len(names), len(CATEGORY_NAMES))
+    for i, n in enumerate(names):
+        out[i, CATEGORY_NAMES.index(n)] = 1.0
+    return out
+
+
 def test_network_shapes_and_scene_specific_heads():
     torch.manual_seed(0)
     net = SearchPolicyNet(feature_dim=20, num_scenes=3, num_actions=8, proj_dim=16, fusion_dim=12, head_dim=10)
+    net.target_features.copy_(torch.randn(len(CATEGORY_NAMES), 20))
     B = 6
-    x = {"view": torch.randn(B, 20), "target": torch.randn(B, 20), "location": torch.zeros(B, 25),
-         "scene": torch.tensor([0, 1, 2, 0, 1, 2])}
+    x = {"features": torch.randn(B, 20), "location": torch.zeros(B, 25), "scene": torch.tensor([0, 1, 2, 0, 1, 2]),
+         "target": onehot(["tv", "sofa", "tv", "bed", "tv", "sofa"])}
     logits, value = net(**x)
     assert logits.shape == (B, 8) and value.shape == (B,)
     assert net.view_fc is not net.target_fc and not torch.equal(net.view_fc.weight, net.target_fc.weight)
+    # the one-hot target looks up its row of the frozen target-feature table
+    other = net(**(x | {"target": onehot(["bed"] * B)}))[0]
+    assert not torch.allclose(other[0], logits[0]) and torch.allclose(other[3], logits[3])
     # the same inputs through another scene's head give other outputs
     same = {k: v[:1].expand(3, *v.shape[1:]) for k, v in x.items() if k != "scene"}
     l3, v3 = net(**same, scene=torch.tensor([0, 1, 2]))
@@ -97,6 +112,7 @@ def test_network_shapes_and_scene_specific_heads():
     (l0.sum() + v0.sum()).backward()
     assert net.heads[0].fc.weight.grad is not None and net.fusion.weight.grad is not None
     assert net.heads[1].fc.weight.grad is None and net.heads[2].policy.weight.grad is None
+    assert "target_features" in net.state_dict() and not net.target_features.requires_grad  # saved, not trained
 
 
 def test_location_maps_by_hand():
@@ -110,53 +126,77 @@ def test_location_maps_by_hand():
     assert not maps[1].any()  # not detected: an empty map
 
 
-# ---------------------------------------------------------------- the tables are the env
-def test_tables_match_the_env(tables, detector):
+# ---------------------------------------------------------------- the tables, served by the vector env
+def test_the_scene_tables_and_the_env(tables, detector):
     env = ObjectSearchEnv(tiny_room(), target=("tv", "houseplant"), action_set="search8", backend="tabulated",
                           observation=("depth10",), target_as="image")
-    assert tables.num_poses == len(env.lattice) and tables.num_actions == 8
-    assert np.array_equal(tables.next_pose, env.lattice.next_pose)
+    assert tables.num_poses == len(env.lattice)
     area_table = detector_area_table(detector, env)
     for j, t in enumerate(tables.targets):
         assert np.allclose(tables.areas[j], area_table.areas[t], atol=1e-3)  # the detector's areas
-        assert np.array_equal(tables.is_goal[j], env.ctx.goals(t)[1])
         box = env.ctx.table.boxes[:, label_of(t)].astype(float)
         assert tables.goal_area[j] == pytest.approx(goal_area_threshold(box[:, 2] * box[:, 3]))  # RF1's goal size
         assert np.array_equal(tables.detected_goal[j], tables.areas[j] >= tables.goal_area[j])
     assert 0.2 < (tables.areas[0] > 0).mean() < 0.8  # the tv: detected at some poses, not at others
-    # the env's random starts are drawn from the tables' start poses
-    for seed in range(20):
-        _, info = env.reset(seed=seed, options={"target": "tv"})
-        assert tables.starts[0, info["pose_id"]]
-    k = 3.0
-    hooks = {"ours": lambda j: IncrementalAreaReward(k / tables.image_pixels, area_source=tables.area_table()),
-             "RF2": lambda j: RF2(k / tables.image_pixels, area_source=tables.area_table()),
-             "RF1": lambda j: RF1(goal_area=tables.goal_area[j], area_source=tables.area_table()),
-             "RF1-true": lambda j: RF1()}
+    # what the vector env serves is the scene's tables at the episode's pose
+    venv = search_env([tables], num_envs=8, reward="ours", max_steps=60)
+    obs, info = venv.reset(seed=0)
+    feats = target_table([tables])
+    for _ in range(30):
+        for i in range(8):
+            j, pid = tables.targets.index(info["target"][i]), info["pose_id"][i]
+            assert np.array_equal(obs["features"][i], tables.view_features[pid])
+            assert np.array_equal(obs["location"][i], tables.location[j, pid]) and obs["scene"][i] == 0
+            assert np.array_equal(obs["target"][i] @ feats, tables.target_features[j])
+        obs, _, _, _, info = venv.step(np.random.default_rng(0).integers(8, size=8))
+
+
+def test_rewards_of_the_vector_env_are_the_single_envs(tables):
+    """Every reward of Table 2.1 in `search_env` gives what the single env gives with the same hook."""
     rng = np.random.default_rng(0)
-    for reward, make_hook in hooks.items():
-        for task, target in enumerate(tables.targets):
-            hook = make_hook(task)
-            start = int(np.flatnonzero(tables.starts[task])[rng.integers(tables.starts[task].sum())])
-            env = ObjectSearchEnv(tiny_room(), target=target, action_set="search8", backend="tabulated",
-                                  observation=("depth10",), reward_fn=hook, max_steps=60)
-            env.reset(seed=0, options={"start": start})
-            search = TableSearch([tables], 1, reward=reward, k=k, max_steps=60, autoreset=False)
-            search.reset(tasks=[task], starts=[start])
-            for a in rng.integers(8, size=60):
-                _, r_env, term, trunc, info = env.step(int(a))
-                r, done, ended = search.step(np.array([a]))
-                assert search.pose[0] == info["pose_id"]
-                assert r[0] == pytest.approx(r_env, abs=1e-6), (reward, target)
-                assert bool(done[0]) == (term or trunc)
-                if done[0]:
-                    assert bool(ended["success"][0]) == info["is_success"] and ended["length"][0] == info["steps"]
-                    break
+    actions = rng.integers(8, size=(60, 4))
+    for reward in ("ours", "RF2", "RF1", "RF1-true"):
+        venv = search_env([tables], num_envs=4, reward=reward, k=3.0, max_steps=60, autoreset_mode="next_step")
+        ref = gym.vector.SyncVectorEnv([lambda: ObjectSearchEnv(
+            tiny_room(), target=list(tables.targets), action_set="search8", backend="tabulated", observation=(),
+            extra_observations={"features": tables.view_features, "location": dict(zip(tables.targets, tables.location)),
+                                "scene": np.zeros(tables.num_poses, np.int64)},
+            reward_fn=search_reward(reward, [tables], 3.0), max_steps=60) for _ in range(4)])
+        venv.reset(seed=5)
+        ref.reset(seed=5)
+        for a in actions:
+            r1, r2 = venv.step(a)[1], ref.step(a)[1]
+            assert np.allclose(r1, r2), reward
+
+
+def test_rf1_pays_where_the_detector_sees_a_goal(tables):
+    """RF1 pays +10 at the detector's goal states, not at the true ones (RF1-true does), and an
+    episode ends at a true goal only."""
+    low = dataclasses.replace(tables, goal_area=np.full(len(tables.targets), np.float32(1.0)))  # any box is a goal
+    env = ObjectSearchEnv(tiny_room(), target="tv", action_set="search8", backend="tabulated", observation=("depth10",))
+    next_pose, true = env.lattice.next_pose, env.ctx.goals("tv")[1]
+    detected = low.detected_goal[0]
+    only_detected = np.flatnonzero(detected & ~true)
+    assert only_detected.size and np.flatnonzero(true).size
+    for target_pose, expect in ((int(only_detected[0]), {"RF1": 10.0, "RF1-true": -0.01}),
+                                (int(np.flatnonzero(true)[0]), None)):
+        moves = np.argwhere(next_pose == target_pose)  # (pose, action) pairs that lead there
+        moves = moves[(moves[:, 0] != target_pose) & ~true[moves[:, 0]]]
+        assert moves.size, target_pose
+        prev, action = map(int, moves[0])
+        for reward in ("RF1", "RF1-true"):
+            venv = search_env([low.select("tv")], num_envs=1, reward=reward, max_steps=10)
+            venv.reset(seed=0, options={"target": "tv", "start": prev})
+            _, r, term, _, _ = venv.step(np.array([action]))
+            if expect is None:  # the true goal: RF1-true pays, RF1 pays only if the detector agrees
+                assert r[0] == (10.0 if reward == "RF1-true" or detected[target_pose] else -0.01) and term[0]
+            else:
+                assert r[0] == pytest.approx(expect[reward]) and not term[0]
 
 
 def test_shifted_views_change_the_tables(tables, detector):
-    shifted = build_scene_tables(detector, tiny_room(), ("tv", "houseplant"), view_transform=SensorShift(seed=1))
-    assert np.array_equal(shifted.next_pose, tables.next_pose) and np.array_equal(shifted.is_goal, tables.is_goal)
+    shifted = build_search_scene(detector, tiny_room(), ("tv", "houseplant"), view_transform=SensorShift(seed=1))
+    assert np.array_equal(shifted.goal_area, tables.goal_area)  # the ground truth is not shifted
     assert np.array_equal(shifted.target_features, tables.target_features)  # the target image is not shifted
     assert not np.allclose(shifted.view_features, tables.view_features)
     rgb = np.full((2, 4, 4, 3), 120, np.uint8)
@@ -181,28 +221,30 @@ def test_a2c_learns_on_a_tiny_room(tables):
         location=location_maps((boxes[:, 2] > 0).astype(float), box_from_pixels(boxes, 64, 48), 0.5)[None])
     cfg = A2CConfig(total_steps=100_000, num_envs=16, max_steps=200, proj_dim=64, fusion_dim=64, head_dim=64, seed=0)
     net, history = train_a2c(cfg, [truth], budget="smoke")
-    ours = summarize(evaluate_a2c(net, [truth], episodes_per_target=40, max_steps=200, seed=1))
-    rand = summarize(evaluate_tables(random_walk, [truth], episodes_per_target=40, max_steps=200, seed=1))
+    assert len(history["success"]) > 100 and history["train_seconds"] > 0
+    test = search_env([truth], num_envs=40, reward="none", max_steps=200, autoreset_mode="next_step")
+    ours = evaluate(A2CPolicy(net, seed=1), test, episodes=40, seed=1).summary()
+    rand = evaluate(RandomPolicy.for_env(test, seed=1), test, episodes=40, seed=1).summary()
     assert ours["SR"] >= 0.9 and ours["SR"] >= rand["SR"] + 0.3, (ours, rand)
-    assert ours["AL"] < 0.5 * rand["AL"], (ours, rand)
-    # the same policy acts in the real env through `vgpl_edu.evaluation.evaluate`
-    env = ObjectSearchEnv(tiny_room(), target="tv", action_set="search8", backend="tabulated",
-                          observation=("depth10",), max_steps=200)
-    result = evaluate(A2CPolicy(net, truth), env, episodes=10, seed=0, progress=False)
+    assert ours["AS"] < 0.5 * rand["AS"], (ours, rand)
+    # the same policy acts in a single env serving the same tables, through the same `evaluate`
+    env = ObjectSearchEnv(tiny_room(), target="tv", action_set="search8", backend="tabulated", observation=(),
+                          extra_observations={"features": truth.view_features, "location": {"tv": truth.location[0]},
+                                              "scene": np.zeros(truth.num_poses, np.int64)}, max_steps=200)
+    result = evaluate(A2CPolicy(net), env, episodes=10, seed=0, progress=False)
     assert result.summary()["SR"] >= 0.7
 
 
-def test_checkpoint_round_trip(tmp_path):
+def test_network_round_trip_through_the_cache(tmp_path):
     cfg = A2CConfig(proj_dim=8, fusion_dim=8, head_dim=8)
-    net = SearchPolicyNet(12, 2, 8, 8, 8, 8)
-    path = save_a2c(tmp_path / "a2c.pt", net, cfg, {"train_seconds": 1.5})
-    back, cfg2, extra = load_a2c(path)
-    assert cfg2 == cfg and extra["train_seconds"] == 1.5 and len(back.heads) == 2
+    net = make_net(cfg, 12, 2, target_features=np.ones((len(CATEGORY_NAMES), 12), np.float32))
+    entry = ModelCache(tmp_path).get_or_train("a2c", {"a2c": dataclasses.asdict(cfg)}, ["vgpl_edu.agents.a2c"],
+                                              lambda: ({"net": net}, {}))
+    back = entry.load_into(make_net(cfg, 12, 2))
     for k, v in net.state_dict().items():
         assert torch.equal(v, back.state_dict()[k])
-    (tmp_path / "bad.pt").write_bytes(b"nope")
-    with pytest.raises(ValueError, match="bad.pt"):
-        load_a2c(tmp_path / "bad.pt")
+    with pytest.raises(ValueError, match="net"):
+        entry.load_into(make_net(cfg, 13, 2))  # a network of another shape
 
 
 @pytest.mark.parametrize("field, value", [("reward", "RF3"), ("exploration", "medium"), ("n_steps", 0),
@@ -212,12 +254,11 @@ def test_bad_config_names_the_field(field, value):
         A2CConfig(**{field: value})
 
 
-def test_bad_table_search_input(tables):
-    with pytest.raises(ValueError, match="reward"):
-        TableSearch([tables], 2, reward="RF9")
-    search = TableSearch([tables], 2)
-    with pytest.raises(ValueError, match="actions"):
-        search.step(np.array([0, 8]))
+def test_bad_scene_input(tables):
+    with pytest.raises(ValueError, match="reward name"):
+        search_env([tables], 2, reward="RF9")
+    with pytest.raises(ValueError, match="scenes"):
+        search_env([], 2)
     with pytest.raises(ValueError, match="targets: 'sofa'"):
         tables.select("sofa")
     assert tables.select("houseplant").targets == ("houseplant",)
@@ -263,32 +304,30 @@ def test_worker_processes_train_what_one_process_trains(tables, tmp_path, monkey
         monkeypatch.setattr(exp, "CHECKPOINTS", tmp_path / f"workers{workers}")
         assert exp.train_missing("smoke", {"1obj-1scene": [tables]}, {"id": "test"}, workers=workers) == len(exp.TRAINED)
         assert exp.train_missing("smoke", {"1obj-1scene": [tables]}, {"id": "test"}, workers=workers) == 0  # cached
-        weights[workers] = {m: load_a2c(tmp_path / f"workers{workers}" / "smoke" / "1obj-1scene" / f"{m}.pt")[0]
-                            for m in exp.TRAINED}
+        weights[workers] = {m: exp.policy(m, "smoke", "1obj-1scene", [tables], {"id": "test"})[0] for m in exp.TRAINED}
     for m in exp.TRAINED:
         one, two = weights[1][m].state_dict(), weights[2][m].state_dict()
         assert all(torch.equal(one[k], two[k]) for k in one), m
 
 
-def test_rf1_pays_where_the_detector_sees_a_goal(tables):
-    """TableSearch's RF1 pays +10 at the detector's goal states, not at the true ones (RF1-true
-    does), and an episode ends at a true goal only."""
-    low = dataclasses.replace(tables, goal_area=np.full(len(tables.targets), np.float32(1.0)))  # any box is a goal
-    detected, true = low.detected_goal[0], low.is_goal[0]
-    only_detected = np.flatnonzero(detected & ~true)
-    assert only_detected.size and np.flatnonzero(true).size
-    # a start one action away from a detected-only goal pose, and one from a true goal pose
-    for target_pose, expect in ((int(only_detected[0]), {"RF1": 10.0, "RF1-true": -0.01}),
-                                (int(np.flatnonzero(true)[0]), None)):
-        moves = np.argwhere(low.next_pose == target_pose)  # (pose, action) pairs that lead there
-        moves = moves[(moves[:, 0] != target_pose) & ~true[moves[:, 0]]]
-        assert moves.size, target_pose
-        prev, action = map(int, moves[0])
-        for reward in ("RF1", "RF1-true"):
-            search = TableSearch([low], 1, reward=reward, max_steps=10, autoreset=False)
-            search.reset(tasks=[0], starts=[prev])
-            r, done, _ = search.step(np.array([action]))
-            if expect is None:  # the true goal: RF1-true pays, RF1 pays only if the detector agrees
-                assert r[0] == (10.0 if reward == "RF1-true" or detected[target_pose] else -0.01) and done[0]
-            else:
-                assert r[0] == pytest.approx(expect[reward]) and not done[0]
+def test_claims_are_read_off_a_result():
+    """The claims cell of notebook 01 is this function: verdicts follow the numbers given."""
+    from vgpl_edu.experiments import reward_from_vision as exp
+
+    def row(method, scenario, al, sr):
+        return {"method": method, "scenario": scenario, "AL": al, "SR": sr}
+
+    rows = [row("random walk", "1obj-1scene", 1500.0, 0.3), row("ours-low", "1obj-1scene", 30.0, 1.0),
+            row("ours-high", "1obj-1scene", 40.0, 1.0), row("RF1", "1obj-1scene", 1600.0, 0.2),
+            row("RF2", "1obj-1scene", None, 0.0), row("random walk", exp.SHIFTED, 1400.0, 0.3),
+            row("ours-low", exp.SHIFTED, 200.0, 1.0), row("ours-high", exp.SHIFTED, 45.0, 1.0)]
+    result = {"rows": rows, "ablation": [row("RF1-true", "1obj-1scene", 20.0, 1.0)], "dissertation": []}
+    text = "\n".join(exp.claims(result))
+    assert "ours-low: AL far shorter than random walk (1500 / 30 = 50.0x) at no lower SR" in text
+    assert "RF1: AL 1600.0, SR 20%; no better than random walk" in text
+    assert "RF2: AL -, SR 0%; never reached the target: trapped" in text
+    assert "RF1-true (paid at the true goals): AL 20.0, SR 100%; it learns" in text
+    assert "4obj-1scene: not in this result" in text
+    sensor = "\n".join(exp.sensor_claims(result))
+    assert "ours-low: AL 30.0, SR 100% with the training camera, AL 200.0, SR 100% with the shifted one: worse" in sensor
+    assert "ours-high: AL 40.0, SR 100% with the training camera, AL 45.0, SR 100% with the shifted one: not hurt" in sensor

@@ -9,7 +9,7 @@ import pytest
 import torch
 
 import vgpl_edu.envs  # noqa: F401 - registers the envs
-from vgpl_edu.rewards import DetectorAreaTable, IncrementalAreaReward, incremental_area_reward
+from vgpl_edu.rewards import DetectorAreaTable, IncrementalAreaReward, reward_sequence
 from vgpl_edu.vision import (DatasetConfig, DetectorConfig, SiameseDetector, Trunk, TrunkConfig, box_from_pixels,
                              box_iou, box_to_pixels, build_dataset, detection_loss, detector_area_table,
                              evaluate_detector, load_detector, make_splits, object_crops, pretrain_trunk,
@@ -234,7 +234,7 @@ def test_detector_area_table_on_an_env(trained, single_house):
         rewards.append(r)
         if term:
             break
-    assert rewards == pytest.approx(incremental_area_reward(areas[pids])[1:])
+    assert rewards == pytest.approx(reward_sequence("ours", areas[pids])[1:])
     env.close()
 
 

@@ -360,7 +360,8 @@ def _al(row: dict | None) -> float:
 def _show(row: dict | None) -> str:
     if row is None:
         return "not run"
-    return f"AL {'-' if row['AL'] is None else format(row['AL'], '.1f')}, SR {row['SR']:.0%}"
+    al = "-" if row["AL"] is None else f"{row['AL']:.1f}"
+    return f"AL {al}, SR {row['SR']:.0%}"
 
 
 def claims(result: dict) -> list[str]:
