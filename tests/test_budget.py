@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import dataclasses
+from dataclasses import dataclass
+
 import pytest
 
-from vgpl_edu.budget import BUDGETS, get_budget, is_quiet, pick, progress
+from vgpl_edu.budget import BUDGETS, Scale, get_budget, is_quiet, pick, progress
 
 
 def test_default_is_lesson(monkeypatch):
@@ -49,3 +52,94 @@ def test_progress_is_silent_at_smoke(monkeypatch, capsys):
     monkeypatch.setenv("VGPL_BUDGET", "lesson")
     assert list(progress(range(3), desc="loud")) == [0, 1, 2]
     assert "loud" in capsys.readouterr().err
+
+
+@dataclass(frozen=True)
+class GridScale(Scale):
+    episodes: int
+    "Training episodes of each method."
+
+    seeds: int = 5
+    """Training seeds per method,
+    each one trained once."""
+
+    tasks: int = 100  # a comment is not a docstring
+
+    BUDGETS = {
+        "smoke": {"episodes": 20, "seeds": 1, "tasks": 4},
+        "lesson": {"episodes": 3000},
+        "paper": {"episodes": 20000, "tasks": 500},
+    }
+
+
+@dataclass(frozen=True)
+class WithHorizon(GridScale):
+    horizon: int = 50
+    "Steps per episode."
+
+    BUDGETS = {b: v | {"horizon": 10} for b, v in GridScale.BUDGETS.items()}
+
+
+def test_scale_at_each_budget(monkeypatch):
+    assert GridScale.at("smoke") == GridScale(episodes=20, seeds=1, tasks=4)
+    assert GridScale.at("lesson") == GridScale(episodes=3000, seeds=5, tasks=100)  # defaults fill in
+    assert GridScale.at("PAPER").tasks == 500
+    monkeypatch.setenv("VGPL_BUDGET", "smoke")
+    assert GridScale.at().episodes == 20  # $VGPL_BUDGET, as get_budget
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        GridScale.at().episodes = 3  # type: ignore[misc]
+
+
+def test_scale_overrides():
+    assert GridScale.at("smoke", episodes=7) == GridScale(episodes=7, seeds=1, tasks=4)
+    with pytest.raises(ValueError, match=r"overrides: unknown fields \['episode'\]; GridScale has"):
+        GridScale.at("smoke", episode=7)
+
+
+def test_scale_bad_budget_and_bad_tables():
+    with pytest.raises(ValueError, match="budget must be one of"):
+        GridScale.at("huge")
+
+    @dataclass(frozen=True)
+    class NoPaper(Scale):
+        steps: int
+        "Steps."
+
+        BUDGETS = {"smoke": {"steps": 1}, "lesson": {"steps": 2}}
+
+    assert NoPaper.at("lesson").steps == 2
+    with pytest.raises(ValueError, match=r"NoPaper.BUDGETS has no 'paper' budget \(it has \['smoke', 'lesson'\]\)"):
+        NoPaper.at("paper")
+
+    @dataclass(frozen=True)
+    class Typo(Scale):
+        steps: int
+
+        BUDGETS = {"smoke": {"steps": 1}, "lesosn": {"steps": 2}, "paper": {"step": 3}}
+
+    with pytest.raises(ValueError, match=r"unknown budgets \['lesosn'\]"):
+        Typo.at("smoke")
+
+    @dataclass(frozen=True)
+    class Gaps(Scale):
+        steps: int
+        width: int
+
+        BUDGETS = {"smoke": {"steps": 1}, "lesson": {"steps": 1, "widht": 2}, "paper": {}}
+
+    with pytest.raises(ValueError, match=r"Gaps.BUDGETS\['smoke'\] lacks fields \['width'\]"):
+        Gaps.at("smoke")
+    with pytest.raises(ValueError, match=r"Gaps.BUDGETS\['lesson'\]: unknown fields \['widht'\]"):
+        Gaps.at("lesson")
+
+
+def test_scale_fields_doc():
+    assert GridScale.fields_doc() == {
+        "episodes": "Training episodes of each method.",
+        "seeds": "Training seeds per method,\neach one trained once.",
+        "tasks": "",
+    }
+    assert "BUDGETS" not in GridScale.fields_doc()
+    assert WithHorizon.fields_doc() == GridScale.fields_doc() | {"horizon": "Steps per episode."}
+    assert WithHorizon.at("smoke").horizon == 10
+    assert Scale.fields_doc() == {} and Scale.at.__doc__

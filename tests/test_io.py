@@ -56,3 +56,40 @@ def test_seed_everything_repeats():
         return random.random(), np.random.rand(), torch.rand(1).item(), rng.random()
 
     assert draw() == draw()
+
+
+def test_torch_threads_block_and_decorator():
+    import subprocess
+    import sys
+
+    import torch
+
+    from vgpl_edu.utils import TorchThreads
+
+    before = torch.get_num_threads()
+    target = 2 if before == 1 else 1
+    with TorchThreads(target) as threads:
+        assert torch.get_num_threads() == target
+        with threads:  # re-entered: each exit restores its own entry's count
+            assert torch.get_num_threads() == target
+        assert torch.get_num_threads() == target
+    assert torch.get_num_threads() == before
+
+    @TorchThreads(target)
+    def inside() -> int:
+        return torch.get_num_threads()
+
+    assert inside() == target and torch.get_num_threads() == before
+
+    @TorchThreads(target)
+    def fails() -> None:
+        raise RuntimeError("boom")
+
+    with pytest.raises(RuntimeError, match="boom"):
+        fails()
+    assert torch.get_num_threads() == before  # restored on an exception too
+    with pytest.raises(ValueError, match="positive"):
+        TorchThreads(0)
+    # importing vgpl_edu.utils stays light: no torch
+    code = "import sys, vgpl_edu.utils; assert 'torch' not in sys.modules, 'torch imported'"
+    subprocess.run([sys.executable, "-c", code], check=True)

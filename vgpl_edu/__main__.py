@@ -14,8 +14,10 @@ def main(argv: list[str] | None = None) -> int:
     p_tour.add_argument("--house", type=int, default=0, help="house seed")
     p_tour.add_argument("--target", default="tv", help="target category for the goal poses")
     p_tour.add_argument("--budget", default=None, help="smoke | lesson | paper (default: VGPL_BUDGET or lesson)")
-    p_bench = sub.add_parser("bench", help="env steps/s and camera rays/s beside CartPole-v1")
+    p_bench = sub.add_parser("bench", help="env steps/s (single and vector envs), camera rays/s and training "
+                                           "env-steps/s per agent, beside CartPole-v1")
     p_bench.add_argument("--steps", type=int, default=50_000, help="steps per env measurement")
+    p_bench.add_argument("--no-training", action="store_true", help="skip the training measurements (~2 min)")
     p_bench.add_argument("--json", default=None, help="also write the rows to this JSON file")
     p_rep = sub.add_parser("reproduce", help="re-run one of the dissertation's tables")
     p_rep.add_argument("table", help="table name (see `reproduce list`)")
@@ -36,7 +38,7 @@ def main(argv: list[str] | None = None) -> int:
         elif args.command == "bench":
             from .bench import format_rows, run
 
-            rows = run(steps=args.steps)
+            rows = run(steps=args.steps, training=not args.no_training)
             print(format_rows(rows))
             if args.json:
                 from .utils.io import atomic_write_json

@@ -1,14 +1,24 @@
-"""`python -m vgpl_edu bench`: env steps/s and camera rays/s beside a yardstick.
+"""`python -m vgpl_edu bench`: env steps/s, camera rays/s and training speed beside a yardstick.
 
 Machines are noisy, so every figure is also given as a ratio to gymnasium's CartPole-v1
 stepped through `gymnasium.make` in the same run, with the same random actions.
+
+Three parts: the single envs; the batched vector envs at N = 1, 64 and 1024 episodes
+(`gymnasium.make_vec`, random actions); and the training env-steps/s of each agent, beside
+the same training measured on the code before the engine (`data/bench/before_engine.json`,
+as ratios to the CartPole of its own run).
 """
 from __future__ import annotations
 
+import json
 import time
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+
+BEFORE = Path(__file__).resolve().parents[1] / "data" / "bench" / "before_engine.json"
+VECTOR_SIZES = (1, 64, 1024)
 
 
 def steps_per_second(env: gym.Env, steps: int, seed: int = 0) -> float:
@@ -38,12 +48,71 @@ def rays_per_second(house, batch: int, repeats: int) -> float:
     return batch * cfg.width * repeats / (time.perf_counter() - start)
 
 
-def run(steps: int = 50_000, house_seed: int = 0) -> list[dict]:
-    """Measure everything; returns rows (name, value, unit, ratio to CartPole)."""
-    import vgpl_edu.envs  # noqa: F401 - registers the envs
+def vector_steps_per_second(env: gym.vector.VectorEnv, steps: int, seed: int = 0) -> float:
+    """Random-action env-steps per second of a vector env (N episodes per step), autoresets included."""
+    env.reset(seed=seed)
+    actions = np.random.default_rng(seed).integers(env.single_action_space.n, size=(64, env.num_envs))
+    calls = max(20, steps // env.num_envs)
+    start = time.perf_counter()
+    for k in range(calls):
+        env.step(actions[k % 64])
+    return calls * env.num_envs / (time.perf_counter() - start)
+
+
+# ---------------------------------------------------------------- training speed, as before_engine.json measured it
+def a2c_training() -> tuple[float, str]:
+    """A2C of chapter 2 on one scene with random features (the policy's cost, not the detector's)."""
+    from .agents.a2c import A2CConfig, train_a2c
+    from .envs.object_search import ObjectSearchEnv
+    from .vision.dataset import house_from_key
+    from .vision.search_scene import GRID, SearchScene
+
+    house = house_from_key("single_room-11")
+    P = len(ObjectSearchEnv(house=house, target="tv", action_set="search8", backend="tabulated",
+                            observation=("depth10",)).lattice)
+    rng = np.random.default_rng(0)
+    scene = SearchScene("single_room-11", house, ("tv",), rng.random((P, 416), dtype=np.float32),
+                        rng.random((1, 416), dtype=np.float32), rng.random((1, P), dtype=np.float32),
+                        (rng.random((1, P, GRID * GRID)) > 0.8).astype(np.float32),
+                        (rng.random((1, P)) * 300).astype(np.float32), np.array([500.0], np.float32), 64 * 48)
+    cfg = A2CConfig(total_steps=64_000, seed=0)
+    start = time.perf_counter()
+    train_a2c(cfg, [scene], "smoke")
+    return cfg.total_steps / (time.perf_counter() - start), f"{cfg.num_envs} envs, n = {cfg.n_steps}"
+
+
+def hierarchical_training(method: str) -> tuple[float, str]:
+    """H-DQN / HRL-GRG on GoalGrid: 150 episodes, an update every 4 options (an untrained low level)."""
+    from .agents.dqn import QNetwork
+    from .agents.hrl_grg import HRLConfig, train_hierarchical
+
+    cfg = HRLConfig(method=method, episodes=150, eps_episodes=50, curriculum_episodes=75, update_every=4, seed=0)
+    start = time.perf_counter()
+    _, out = train_hierarchical(cfg, QNetwork(2, 4), desc=method)
+    return float(out.steps.sum()) / (time.perf_counter() - start), f"{cfg.num_envs} envs, update every 4 options"
+
+
+def dqn_training() -> tuple[float, str]:
+    """The flat DQN on GoalGrid: 100 episodes, an update every 8 env steps."""
+    from .agents.dqn import DQNConfig, train_dqn
+
+    cfg = DQNConfig(variant="dqn", episodes=100, eps_episodes=33, curriculum_episodes=50, update_every=8, seed=0)
+    start = time.perf_counter()
+    _, out = train_dqn(cfg, desc="DQN")
+    return float(out.steps.sum()) / (time.perf_counter() - start), f"{cfg.num_envs} envs, update every 8 env steps"
+
+
+TRAININGS = {"A2C": a2c_training, "DQN": dqn_training, "H-DQN": lambda: hierarchical_training("h-dqn"),
+             "HRL-GRG": lambda: hierarchical_training("hrl-grg")}
+
+
+def run(steps: int = 50_000, house_seed: int = 0, training: bool = True) -> list[dict]:
+    """Measure everything; returns rows (name, value, unit, ratio to CartPole, and for the
+    trainings the ratio before the engine and the speed-up)."""
     from .envs.context import _CACHE, WorldContext
-    from .world.generate import generate_house
+    from .utils import TorchThreads
     from .world.camera import CameraConfig
+    from .world.generate import generate_house
     from .world.physics import MotionConfig
 
     house = generate_house(house_seed)
@@ -56,7 +125,8 @@ def run(steps: int = 50_000, house_seed: int = 0) -> list[dict]:
     WorldContext.get(house, "nav6", MotionConfig(), CameraConfig())
     rows.append({"name": "house precompute (lattice + pose table, 4 rooms)", "value": time.perf_counter() - start, "unit": "s"})
 
-    tab = gym.make("vgpl/ObjectSearch-v0", house=house, backend="tabulated", observation=("semantic10", "depth10"))
+    small = ("semantic10", "depth10")
+    tab = gym.make("vgpl/ObjectSearch-v0", house=house, backend="tabulated", observation=small)
     rows.append({"name": "ObjectSearch tabulated, semantic10 + depth10", "value": steps_per_second(tab, steps), "unit": "steps/s"})
     full = ("rgb", "semantic", "depth")
     live = gym.make("vgpl/ObjectSearch-v0", house=house, backend="live", observation=full)
@@ -69,18 +139,39 @@ def run(steps: int = 50_000, house_seed: int = 0) -> list[dict]:
                  "value": steps_per_second(nocache, max(steps // 25, 200)), "unit": "steps/s"})
     grid = gym.make("vgpl/GoalGrid-v0", maps="train")
     rows.append({"name": "GoalGrid (chapter 5), 18 x 7 x 7 window", "value": steps_per_second(grid, steps), "unit": "steps/s"})
+    for n in VECTOR_SIZES:
+        venv = gym.make_vec("vgpl/ObjectSearch-v0", num_envs=n, house=house, backend="tabulated", observation=small)
+        rows.append({"name": f"vector ObjectSearch, N = {n}, semantic10 + depth10", "unit": "env-steps/s",
+                     "value": vector_steps_per_second(venv, 4 * steps)})
+    for n in VECTOR_SIZES:
+        venv = gym.make_vec("vgpl/GoalGrid-v0", num_envs=n, maps="train")
+        rows.append({"name": f"vector GoalGrid, N = {n}, 18 x 7 x 7 window", "unit": "env-steps/s",
+                     "value": vector_steps_per_second(venv, 4 * steps)})
     rows.append({"name": "camera, one pose per call (64 rays)", "value": rays_per_second(house, 1, 500), "unit": "rays/s"})
     rows.append({"name": "camera, 256 poses per call", "value": rays_per_second(house, 256, 5), "unit": "rays/s"})
     for r in rows:
-        r["x CartPole"] = r["value"] / cartpole if r["unit"] == "steps/s" else None
+        r["x CartPole"] = r["value"] / cartpole if r["unit"].endswith("steps/s") else None
+    if training:
+        before = json.loads(BEFORE.read_text())["x_cartpole"] if BEFORE.exists() else {}
+        with TorchThreads(1):
+            for name, measure in TRAININGS.items():
+                value, how = measure()
+                row = {"name": f"training {name} ({how})", "value": value, "unit": "env-steps/s",
+                       "x CartPole": value / cartpole}
+                if name in before:
+                    row["x CartPole before"] = before[name]
+                    row["speed-up"] = row["x CartPole"] / before[name]
+                rows.append(row)
     return rows
 
 
 def format_rows(rows: list[dict]) -> str:
     width = max(len(r["name"]) for r in rows)
-    lines = [f"{'measure':<{width}}  {'value':>12}  {'unit':<8}  x CartPole", "-" * (width + 36)]
+    lines = [f"{'measure':<{width}}  {'value':>12}  {'unit':<11}  x CartPole  before  speed-up", "-" * (width + 64)]
     for r in rows:
-        ratio = f"{r['x CartPole']:.2f}" if r["x CartPole"] is not None else ""
+        ratio = f"{r['x CartPole']:.3g}" if r["x CartPole"] is not None else ""
+        before = f"{r['x CartPole before']:.3g}" if "x CartPole before" in r else ""
+        speedup = f"{r['speed-up']:.1f}x" if "speed-up" in r else ""
         value = f"{r['value']:,.0f}" if r["value"] >= 100 else f"{r['value']:.2f}"
-        lines.append(f"{r['name']:<{width}}  {value:>12}  {r['unit']:<8}  {ratio}")
+        lines.append(f"{r['name']:<{width}}  {value:>12}  {r['unit']:<11}  {ratio:>10}  {before:>6}  {speedup:>8}")
     return "\n".join(lines)

@@ -22,6 +22,7 @@ import torch
 from torch import nn
 
 from ..budget import progress
+from ..utils import TorchThreads, seed_everything
 from .demonstrator import Video
 from .primitives import HOLD, NO_ACTION, PRIMITIVES
 from .tabletop import GRIP, PX_PER_M, ROBOT_RGB, SKIN_RGB, SLEEVE_RGB, TABLE, TABLE_RGB
@@ -279,11 +280,11 @@ def _training_crops(video: Video, rng: np.random.Generator, n_extra: int):
     return crops, objects, states
 
 
+@TorchThreads(1)  # small networks: one thread is the fastest on 2 cores (restored on return)
 def train_perception(videos: list[Video], config: PerceptionConfig | None = None) -> Perception:
     """Train the three modules on the ground truth of `videos`."""
     config = config or PerceptionConfig()
-    torch.manual_seed(config.seed)
-    rng = np.random.default_rng(config.seed)
+    rng = seed_everything(config.seed)
     xs, ys, crops, objs, states = [], [], [], [], []
     for v in videos:
         xs.append(torch.from_numpy(frame_features(v.frames, track_hand(v.frames)))[None])

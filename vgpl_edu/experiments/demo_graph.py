@@ -18,16 +18,16 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import torch
 
 from ..agents.graph_policy import GraphPolicy, GraphPolicyConfig, ReplayPolicy
-from ..budget import progress
+from ..budget import Scale, progress
 from ..demos import TASKS
 from ..demos.demonstrator import demonstrate, record
 from ..demos.perception import PerceptionConfig, evaluate_perception, train_perception
 from ..demos.tabletop import Tabletop, random_layout
 from ..evaluation import SummaryTable
 from ..graphs.precedence import build_precedence_graph, edge_precision_recall
+from ..utils import TorchThreads
 
 NAME = "demo-graph"
 DESCRIPTION = "Section 6.2: perception accuracy, graph from perceived quads, graph policy vs replay (SR, violations)"
@@ -40,13 +40,19 @@ METHODS = ("replay", "graph policy", "graph policy, random ties")
 
 
 @dataclass(frozen=True)
-class Scale:
-    train_demos: int  # per task, to train perception and build the graph
-    held_out: int  # per task, to score perception (and the demonstrations replayed)
-    episodes: int  # per task, method and setting
+class DemoGraphScale(Scale):
+    """How much section 6.2's experiment demonstrates, trains and tests at a budget."""
 
+    train_demos: int
+    """demonstrations per task, to train perception and build the graph"""
+    held_out: int
+    """held-out demonstrations per task, to score perception (and the demonstrations replayed)"""
+    episodes: int
+    """evaluation episodes per task, method and setting"""
 
-SCALES = {"smoke": Scale(6, 2, 2), "lesson": Scale(50, 10, 10), "paper": Scale(100, 20, 50)}
+    BUDGETS = {"smoke": {"train_demos": 6, "held_out": 2, "episodes": 2},
+               "lesson": {"train_demos": 50, "held_out": 10, "episodes": 10},
+               "paper": {"train_demos": 100, "held_out": 20, "episodes": 50}}
 
 
 def other(hand: str) -> str:
@@ -65,8 +71,8 @@ def worlds(task: str, videos, episodes: int):
             yield setting, e, (lambda layout=layout, hand=hand: Tabletop(task, layout, hand=hand, human=False)), video
 
 
-def run_task(task: str, budget: str, scale: Scale) -> list[dict]:
-    torch.set_num_threads(1)
+@TorchThreads(1)  # small networks: one thread is the fastest on 2 cores (restored on return)
+def run_task(task: str, budget: str, scale: DemoGraphScale) -> list[dict]:
     train = [record(demonstrate(task, s)) for s in progress(range(scale.train_demos), budget, desc=f"{task} demos")]
     held = [record(demonstrate(task, HELD_OUT_SEED + s)) for s in range(scale.held_out)]
     perception = train_perception(train, PerceptionConfig())
@@ -104,7 +110,7 @@ def run_task(task: str, budget: str, scale: Scale) -> list[dict]:
 
 
 def run(budget: str) -> tuple[list[dict], list[int]]:
-    scale = SCALES[budget]
+    scale = DemoGraphScale.at(budget)
     rows = [r for task in TASKS for r in run_task(task, budget, scale)]
     seeds = [0, scale.train_demos - 1, HELD_OUT_SEED, HELD_OUT_SEED + scale.held_out - 1, EPISODE_SEED]
     return rows, seeds

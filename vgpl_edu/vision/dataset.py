@@ -31,8 +31,7 @@ import cv2
 import numpy as np
 
 from ..budget import pick
-from ..envs.object_search import TARGET_INSTANCE
-from ..world.camera import CameraConfig, Scene, category_areas, render, target_image
+from ..world.camera import TARGET_INSTANCE, CameraConfig, Scene, category_areas, render, target_image
 from ..world.catalog import label_of
 from ..world.generate import generate_house
 from ..world.lattice import Lattice, all_bounding_boxes

@@ -27,9 +27,10 @@ import numpy as np
 import torch
 from torch import nn
 
-from ..agents.common import load_checkpoint, read_checkpoint_config, save_checkpoint
 from ..budget import pick, progress
 from ..rewards import DetectorAreaTable
+from ..utils import TorchThreads, seed_everything
+from ..utils.checkpoint import load_checkpoint, read_checkpoint_config, save_checkpoint
 from ..world.catalog import CATEGORY_NAMES
 from .dataset import DatasetConfig, DetectionDataset, make_splits, object_crops
 
@@ -231,20 +232,6 @@ def box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 # ---------------------------------------------------------------- training
-class TorchThreads:
-    """`torch.set_num_threads(n)` for a block (1 is the fastest for these small nets on 2 cores)."""
-
-    def __init__(self, n: int = 1) -> None:
-        self.n = n
-
-    def __enter__(self) -> None:
-        self.prev = torch.get_num_threads()
-        torch.set_num_threads(self.n)
-
-    def __exit__(self, *exc) -> None:
-        torch.set_num_threads(self.prev)
-
-
 def pretrain_trunk(crops: np.ndarray, labels: np.ndarray, cfg: TrunkConfig | None = None,
                    budget: str | None = None) -> tuple[Trunk, dict[str, float]]:
     """Pre-train the trunk on category classification of object crops, then freeze it.
@@ -260,7 +247,7 @@ def pretrain_trunk(crops: np.ndarray, labels: np.ndarray, cfg: TrunkConfig | Non
     if len(crops) != len(labels):
         raise ValueError(f"crops and labels differ in length: {len(crops)} vs {len(labels)}")
     t0 = time.perf_counter()
-    torch.manual_seed(cfg.seed)
+    seed_everything(cfg.seed)
     rng = np.random.default_rng(cfg.seed)
     trunk = Trunk(cfg.channels)
     classifier = nn.Sequential(nn.AdaptiveAvgPool2d(1), nn.Flatten(), nn.Linear(cfg.channels[-1], len(CATEGORY_NAMES)))
@@ -295,7 +282,7 @@ def train_detector(ds: DetectionDataset, trunk: Trunk, cfg: DetectorConfig | Non
     cfg = cfg or DetectorConfig.at_budget(budget)
     if len(ds) == 0:
         raise ValueError("ds: the training set has no pairs")
-    torch.manual_seed(cfg.seed)
+    seed_everything(cfg.seed)
     rng = np.random.default_rng(cfg.seed)
     net = SiameseDetector(trunk, ds.views.shape[1:3], cfg)
     history: dict[str, list[float]] = {"loss": []}

@@ -32,6 +32,7 @@ from .layout import WALL_HEIGHT, House, PlacedObject
 
 _CAT_INDEX = {c.name: i for i, c in enumerate(CATALOG)}
 BACKGROUND_COLOR = (255, 255, 255)  # the target image's plain background
+TARGET_INSTANCE = 9999  # default instance of a target image (`target_image`): never one of a house's own
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,260 @@
+"""The model cache: a hit reuses, a config or code change retrains, bad files fail loudly."""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+import torch
+from torch import nn
+
+import vgpl_edu.budget
+import vgpl_edu.utils.checkpoint as checkpoint
+import vgpl_edu.utils.io
+from vgpl_edu.utils.checkpoint import (CacheEntry, ModelCache, code_hash, load_checkpoint,
+                                       read_checkpoint_config, save_checkpoint)
+
+CODE = ["vgpl_edu.budget"]  # any module: the hash only needs a source file
+
+
+@dataclass
+class Cfg:
+    hidden: int = 2
+    sizes: tuple[int, int] = (3, 4)  # stored as a JSON list: must still hit after a reload
+    seed: int = 0
+
+
+class Trainer:
+    """A train() that counts its calls and returns a seeded Linear(3, hidden)."""
+
+    def __init__(self, cfg: Cfg = Cfg(), extra: dict | None = None, sleep: float = 0.0) -> None:
+        self.cfg, self.extra, self.sleep, self.calls = cfg, extra, sleep, 0
+
+    def __call__(self) -> tuple[dict, dict]:
+        self.calls += 1
+        time.sleep(self.sleep)
+        torch.manual_seed(self.cfg.seed + 100 * self.calls)  # a retrain gives different weights
+        return {"net": nn.Linear(3, self.cfg.hidden)}, dict(self.extra or {"returns": [0.0, 1.0]})
+
+
+def same(a: dict, b: dict) -> bool:
+    return sorted(a) == sorted(b) and all(torch.equal(a[k], b[k]) for k in a)
+
+
+def test_hit_returns_the_same_weights_without_training(tmp_path):
+    cfg, train = Cfg(), Trainer()
+    first = ModelCache(tmp_path).get_or_train("m", cfg, CODE, train, seed=0)
+    assert first.trained and train.calls == 1
+    assert first.path == tmp_path / "m.pt" and (tmp_path / "m.json").exists()
+    again = ModelCache(tmp_path).get_or_train("m", Cfg(), CODE, train, seed=0)  # a new process, same key
+    assert not again.trained and train.calls == 1
+    assert same(again.state["net"], first.state["net"])
+    net = again.load_into(nn.Linear(3, 2))
+    assert not net.training and torch.equal(net.weight, first.state["net"]["weight"])
+    assert ModelCache(tmp_path).lookup("m", cfg, CODE).meta == first.meta
+    assert ModelCache(tmp_path).lookup("other", cfg, CODE) is None
+
+
+def test_config_change_retrains(tmp_path):
+    cache, train = ModelCache(tmp_path), Trainer()
+    a = cache.get_or_train("m", Cfg(), CODE, train)
+    b = cache.get_or_train("m", Cfg(sizes=(3, 5)), CODE, train)
+    assert b.trained and train.calls == 2
+    assert not same(a.state["net"], b.state["net"])
+    assert cache.lookup("m", Cfg(), CODE) is None  # the old entry is replaced
+    assert cache.key(Cfg(sizes=(3, 5)), CODE)["config"] == {"hidden": 2, "sizes": [3, 5], "seed": 0}
+    assert cache.key({"sizes": (1, 2), "lr": np.float64(0.5)}, CODE)["config"] == {"sizes": [1, 2], "lr": 0.5}
+    with pytest.raises(ValueError, match="config must be JSON-serialisable"):
+        cache.key({"f": object()}, CODE)
+
+
+def test_code_change_retrains(tmp_path, monkeypatch):
+    cache, train = ModelCache(tmp_path / "cache"), Trainer()
+    cache.get_or_train("m", Cfg(), CODE, train)
+    cache.get_or_train("m", Cfg(), [*CODE, "vgpl_edu.utils.io"], train)  # more code, another hash
+    assert train.calls == 2
+    monkeypatch.setattr(checkpoint, "code_hash", lambda modules: "0" * 16)
+    assert cache.get_or_train("m", Cfg(), CODE, train).trained and train.calls == 3
+
+
+def test_editing_the_training_code_retrains(tmp_path, monkeypatch):
+    src = tmp_path / "src"
+    src.mkdir()
+    (src / "vgpl_tmp_trainer.py").write_text("LR = 0.1\n")
+    monkeypatch.syspath_prepend(str(src))
+    cache, train = ModelCache(tmp_path / "cache"), Trainer()
+    before = code_hash(["vgpl_tmp_trainer"])
+    cache.get_or_train("m", Cfg(), ["vgpl_tmp_trainer"], train)
+    cache.get_or_train("m", Cfg(), ["vgpl_tmp_trainer"], train)
+    assert train.calls == 1
+    (src / "vgpl_tmp_trainer.py").write_text("LR = 0.2\n")  # a one-character edit
+    assert code_hash(["vgpl_tmp_trainer"]) != before
+    assert cache.get_or_train("m", Cfg(), ["vgpl_tmp_trainer"], train).trained and train.calls == 2
+
+
+def test_code_hash_properties():
+    h = code_hash([vgpl_edu.budget, "vgpl_edu.utils.io"])
+    assert len(h) == 16 and int(h, 16) >= 0
+    assert h == code_hash(["vgpl_edu.utils.io", vgpl_edu.budget])  # order and form do not matter
+    assert h == code_hash([vgpl_edu.utils.io, "vgpl_edu.budget", "vgpl_edu.budget"])
+    assert code_hash("vgpl_edu.budget") == code_hash(["vgpl_edu.budget"]) != h
+    with pytest.raises(ValueError, match="no module named 'vgpl_edu.nope'"):
+        code_hash(["vgpl_edu.nope"])
+    with pytest.raises(ValueError, match="at least one module"):
+        code_hash([])
+
+
+@pytest.mark.parametrize("damage", ["truncate", "garbage"])
+def test_corrupt_pt_names_the_path(tmp_path, damage):
+    cache = ModelCache(tmp_path)
+    entry = cache.get_or_train("m", Cfg(), CODE, Trainer())
+    data = entry.path.read_bytes()
+    entry.path.write_bytes(data[: len(data) // 2] if damage == "truncate" else b"not a torch file")
+    with pytest.raises(ValueError) as err:
+        cache.lookup("m", Cfg(), CODE)
+    assert str(entry.path) in str(err.value) and "delete it" in str(err.value)
+    with pytest.raises(ValueError, match="delete it"):
+        load_checkpoint(entry.path)
+
+
+def test_corrupt_json_names_the_path(tmp_path):
+    cache = ModelCache(tmp_path)
+    cache.get_or_train("m", Cfg(), CODE, Trainer())
+    (tmp_path / "m.json").write_text('{"config": ')
+    with pytest.raises(ValueError, match=f"{tmp_path / 'm.json'} is not valid JSON"):
+        cache.lookup("m", Cfg(), CODE)
+
+
+def test_missing_half_is_a_miss(tmp_path):
+    cache, train = ModelCache(tmp_path), Trainer()
+    cache.get_or_train("m", Cfg(), CODE, train)
+    (tmp_path / "m.json").unlink()  # a .pt without its meta: not trusted
+    assert cache.lookup("m", Cfg(), CODE) is None
+    assert cache.get_or_train("m", Cfg(), CODE, train).trained and train.calls == 2
+    (tmp_path / "m.pt").unlink()  # a meta without its .pt
+    assert cache.lookup("m", Cfg(), CODE) is None and cache.train_seconds("nothing") is None
+
+
+def test_interrupted_save_leaves_nothing(tmp_path, monkeypatch):
+    def broken_save(obj, f, *args, **kwargs):
+        with open(f, "wb") as out:
+            out.write(b"half a checkpoint")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(torch, "save", broken_save)
+    cache, train = ModelCache(tmp_path / "cache"), Trainer()
+    with pytest.raises(KeyboardInterrupt):
+        cache.get_or_train("m", Cfg(), CODE, train)
+    assert train.calls == 1 and os.listdir(tmp_path / "cache") == []
+    with pytest.raises(KeyboardInterrupt):
+        save_checkpoint(tmp_path / "cache" / "c.pt", {"net": nn.Linear(3, 2)}, Cfg())
+    assert os.listdir(tmp_path / "cache") == []
+
+
+def test_failed_training_writes_nothing(tmp_path):
+    def bad_extra() -> tuple[dict, dict]:
+        return {"net": nn.Linear(3, 2)}, {"fine": [1, 2], "bad": object()}
+
+    cache = ModelCache(tmp_path)
+    with pytest.raises(ValueError, match=r"extra\['bad'\]: a object cannot be read back with weights_only"):
+        cache.get_or_train("m", Cfg(), CODE, bad_extra)
+    with pytest.raises(ValueError, match="must return \\(nets, extra\\)"):
+        cache.get_or_train("m", Cfg(), CODE, lambda: {"net": nn.Linear(3, 2)})
+    with pytest.raises(ValueError, match="names must be strings other than 'extra'"):
+        cache.get_or_train("m", Cfg(), CODE, lambda: ({"extra": nn.Linear(3, 2)}, {}))
+    assert not tmp_path.exists() or os.listdir(tmp_path) == []
+
+
+def test_load_into_a_wrong_network_names_the_key(tmp_path):
+    entry = ModelCache(tmp_path).get_or_train("m", Cfg(), CODE, Trainer())
+    with pytest.raises(ValueError, match=r"(?s)m\.pt: network 'net' does not fit Linear.*size mismatch for weight"):
+        entry.load_into(nn.Linear(3, 5))
+    with pytest.raises(ValueError, match=r"m\.pt has no network 'high'; it holds \['net'\]"):
+        entry.load_into(nn.Linear(3, 2), key="high")
+    with pytest.raises(ValueError, match="Unexpected key"):
+        entry.load_into(nn.Sequential(nn.Linear(3, 2)))
+
+
+def test_meta_records_seed_time_and_commit(tmp_path, monkeypatch):
+    monkeypatch.setattr(checkpoint, "source_state", lambda: ("abc123", True))
+    cache = ModelCache(tmp_path)
+    entry = cache.get_or_train("m", Cfg(seed=3), ["vgpl_edu.utils.io", vgpl_edu.budget], Trainer(sleep=0.05), seed=3)
+    meta = entry.meta
+    assert set(meta) == {"name", "config", "code_hash", "code_modules", "seed", "train_seconds", "commit",
+                         "dirty", "version", "date"}
+    assert meta["name"] == "m" and meta["seed"] == 3 and meta["config"]["seed"] == 3
+    assert meta["commit"] == "abc123" and meta["dirty"] is True
+    assert meta["code_modules"] == ["vgpl_edu.budget", "vgpl_edu.utils.io"]
+    assert meta["code_hash"] == code_hash(["vgpl_edu.budget", "vgpl_edu.utils.io"])
+    assert 0.05 <= meta["train_seconds"] < 5
+    assert cache.train_seconds("m") == meta["train_seconds"]
+    assert json.loads((tmp_path / "m.json").read_text()) == meta == read_checkpoint_config(entry.path)
+    assert meta["version"] == vgpl_edu.__version__ and meta["date"].endswith("+00:00")
+
+
+def test_extra_round_trips_through_a_weights_only_load(tmp_path):
+    extra = {"returns": [0.0, 1.5, -2.0], "grg": {"counts": [[1, 2], [3, 4]], "goals": ["a", "b"]},
+             "n": 3, "ok": True, "none": None, "name": "dqn", "pair": (1, 2), "t": torch.arange(3)}
+    cache, train = ModelCache(tmp_path), Trainer(extra=extra)
+    fresh = cache.get_or_train("m", Cfg(), CODE, train)
+    loaded = cache.get_or_train("m", Cfg(), CODE, train)
+    assert not loaded.trained
+    for got in (fresh.extra, loaded.extra):
+        assert torch.equal(got.pop("t"), torch.arange(3))
+        assert got == {k: v for k, v in extra.items() if k != "t"}
+
+
+def test_numpy_in_extra_is_stored_as_lists_and_numbers(tmp_path):
+    extra = {"curve": np.array([1.0, 2.5]), "best": np.float32(0.5), "k": np.int64(3),
+             "nested": {"counts": np.zeros((2, 2), dtype=np.int64), "hit": np.bool_(True)}}
+    cache, train = ModelCache(tmp_path), Trainer(extra=extra)
+    fresh = cache.get_or_train("m", Cfg(), CODE, train)
+    loaded = cache.lookup("m", Cfg(), CODE)
+    expected = {"curve": [1.0, 2.5], "best": 0.5, "k": 3, "nested": {"counts": [[0, 0], [0, 0]], "hit": True}}
+    for got in (fresh.extra, loaded.extra):
+        assert got == expected
+        assert type(got["curve"]) is list and type(got["best"]) is float and type(got["k"]) is int
+        assert type(got["nested"]["hit"]) is bool
+
+
+def test_state_dicts_and_several_networks(tmp_path):
+    high, low = nn.Linear(4, 3), nn.Linear(3, 2)
+    entry = ModelCache(tmp_path).get_or_train(
+        "h", Cfg(), CODE, lambda: ({"high": high, "low": low.state_dict()}, {}))
+    assert isinstance(entry, CacheEntry) and sorted(entry.state) == ["high", "low"] and entry.extra == {}
+    assert same(entry.state["low"], low.state_dict())
+    assert torch.equal(entry.load_into(nn.Linear(4, 3), "high").bias, high.bias)
+
+
+def test_bad_names(tmp_path):
+    cache = ModelCache(tmp_path)
+    for name in ("", "../m", "a/b", ".hidden"):
+        with pytest.raises(ValueError, match="plain file name"):
+            cache.lookup(name, Cfg(), CODE)
+
+
+def test_save_and_load_checkpoint(tmp_path):
+    path = save_checkpoint(tmp_path / "d" / "low.pt", {"net": nn.Linear(3, 2)}, Cfg(),
+                           {"returns": np.array([0.0, 1.0])})
+    state = load_checkpoint(path)
+    assert sorted(state) == ["extra", "net"] and state["extra"] == {"returns": [0.0, 1.0]}
+    assert read_checkpoint_config(path)["config"] == {"hidden": 2, "sizes": [3, 4], "seed": 0}
+    assert sorted(os.listdir(path.parent)) == ["low.json", "low.pt"]
+    with pytest.raises(ValueError, match="does not exist"):
+        load_checkpoint(tmp_path / "missing.pt")
+    with pytest.raises(ValueError, match="missing.json does not exist"):
+        read_checkpoint_config(tmp_path / "missing.pt")
+    torch.save([1, 2], tmp_path / "list.pt")
+    with pytest.raises(ValueError, match="not a vgpl_edu checkpoint"):
+        load_checkpoint(tmp_path / "list.pt")
+
+
+def test_old_import_paths_are_the_same_functions():
+    from vgpl_edu.agents import common
+
+    assert common.save_checkpoint is save_checkpoint and common.load_checkpoint is load_checkpoint
+    assert common.read_checkpoint_config is read_checkpoint_config
