@@ -35,26 +35,37 @@ class RandomPolicy:
 
 class OraclePolicy:
     """Shortest-path actions: on the env's lattice (house envs; needs `info["pose_id"]` and
-    `info["target"]`), or among the env's own `optimal_actions()` (the goal grid)."""
+    `info["target"]`), or among the env's own `optimal_actions()` (the goal grid). On a vector
+    env (a batch of infos) one action per env."""
 
-    def __init__(self, env: gym.Env, seed: int = 0) -> None:
-        base = env.unwrapped
+    def __init__(self, env: gym.Env | gym.vector.VectorEnv, seed: int = 0) -> None:
+        base = getattr(env, "unwrapped", env)
         self.rng = np.random.default_rng(seed)
         self.optimal_actions = getattr(base, "optimal_actions", None)  # the grid env's BFS moves
         if self.optimal_actions is not None:
             return
-        if not hasattr(base, "ctx"):
-            raise ValueError("OraclePolicy needs a vgpl house env (ObjectSearch / ObjectApproach) "
+        houses = getattr(base, "templates", None) or [base]  # a house vector env: one single env per house
+        if not all(hasattr(h, "ctx") for h in houses):
+            raise ValueError("OraclePolicy needs a vgpl house env (ObjectSearch / ObjectApproach, single or vector) "
                              "or an env with optimal_actions() (GoalGrid)")
-        self.ctx = base.ctx
-        self.next_pose = base.lattice.next_pose
+        self.houses = [(h.ctx, h.lattice.next_pose) for h in houses]
 
-    def __call__(self, obs, info) -> int:
-        if self.optimal_actions is not None:
-            best = self.optimal_actions()  # empty only at the goal itself: any action then
-            return int(best[self.rng.integers(len(best))]) if best else 0
-        dist = self.ctx.goals(info["target"])[2]
-        after = dist[self.next_pose[info["pose_id"]]]  # minimal steps after each action
+    def _best(self, house: int, target: str, pose_id: int) -> int:
+        ctx, next_pose = self.houses[house]
+        dist = ctx.goals(target)[2]
+        after = dist[next_pose[pose_id]]  # minimal steps after each action
         after = np.where(after < 0, np.iinfo(np.int32).max, after)
         best = np.flatnonzero(after == after.min())
         return int(best[self.rng.integers(best.size)])
+
+    def __call__(self, obs, info):
+        batch = isinstance(info.get("pose_id"), np.ndarray)
+        if self.optimal_actions is not None:
+            best = self.optimal_actions()  # empty only at the goal itself: any action then
+            if batch or isinstance(best, np.ndarray):  # the vector grid: an (N, 4) mask
+                return np.array([int(self.rng.choice(np.flatnonzero(row))) if row.any() else 0 for row in best])
+            return int(best[self.rng.integers(len(best))]) if best else 0
+        if batch:
+            houses = info.get("house", np.zeros(len(info["pose_id"]), np.int64))
+            return np.array([self._best(int(h), t, int(p)) for h, t, p in zip(houses, info["target"], info["pose_id"])])
+        return self._best(0, info["target"], info["pose_id"])

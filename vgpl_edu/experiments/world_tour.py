@@ -24,12 +24,11 @@ EVAL_SEED = 1
 
 
 def run(budget: str) -> tuple[list[dict], list[int]]:
-    """Evaluate Oracle and Random; returns (rows, seeds)."""
-    import vgpl_edu.envs  # noqa: F401 - registers the envs
-
+    """Evaluate Oracle and Random on the same episodes (episode i: the env seeded EVAL_SEED + i),
+    100 at a time in one vector env; returns (rows, seeds)."""
     episodes = pick(smoke=10, lesson=100, paper=1000, budget=budget)
-    env = gym.make("vgpl/ObjectSearch-v0", house=HOUSE_SEED, backend="tabulated",
-                   observation=("semantic10", "depth10"), max_steps=500)
+    env = gym.make_vec("vgpl/ObjectSearch-v0", num_envs=min(episodes, 100), house=HOUSE_SEED, backend="tabulated",
+                       observation=("semantic10", "depth10"), max_steps=500)
     rows = []
     for method, policy in (("Oracle", OraclePolicy(env, seed=EVAL_SEED)), ("Random", RandomPolicy.for_env(env, seed=EVAL_SEED))):
         result = evaluate(policy, env, episodes=episodes, seed=EVAL_SEED, method=method, progress=False)

@@ -21,28 +21,16 @@ from __future__ import annotations
 from typing import Any, Sequence
 
 import numpy as np
-from gymnasium import spaces
-from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from ...rewards import Reward
 from ..object_search import ObjectSearchEnv
+from .common import autoreset_mode_of, reset_mask, reset_seeds, seed_sub_envs
 
 INFO_KEYS = ("pose", "pose_id", "target", "visible", "target_area", "target_box", "phi", "min_steps",
              "is_success", "collided", "steps")  # as the single env's info, plus "house" (its index)
 RESET_OPTIONS = ("house", "target", "start", "reset_mask")
-
-
-def autoreset_mode_of(mode: str | AutoresetMode) -> AutoresetMode:
-    """AutoresetMode.NEXT_STEP or SAME_STEP from the enum or a name ("next_step", "NextStep", ...)."""
-    modes = {"next_step": AutoresetMode.NEXT_STEP, "same_step": AutoresetMode.SAME_STEP}
-    key = mode.value if isinstance(mode, AutoresetMode) else str(mode)
-    key = {"NextStep": "next_step", "SameStep": "same_step"}.get(key, key.lower())
-    if key not in modes:
-        raise ValueError(f"autoreset_mode must be 'next_step' or 'same_step' (AutoresetMode.NEXT_STEP / SAME_STEP); "
-                         f"got {mode!r}")
-    return modes[key]
 
 
 def _per_house(value, n: int, name: str, per_house: bool) -> list:
@@ -95,7 +83,7 @@ class ObjectSearchVectorEnv(VectorEnv):
             raise ValueError("reward_fn of the vector env must be a vgpl_edu.rewards.Reward (RF1, RF2, "
                              f"IncrementalAreaReward, ...), which works on arrays; got {reward_fn!r}")
         kwargs.pop("max_episode_steps", None)  # gymnasium.make_vec may pass the spec's (None here)
-        self.autoreset_mode = autoreset_mode_of(autoreset_mode)
+        self.autoreset_mode = autoreset_mode_of(autoreset_mode, ("next_step", "same_step"))
         several = isinstance(house, (list, tuple))
         houses = list(house) if several else [house]
         if not houses:
@@ -261,25 +249,10 @@ class ObjectSearchVectorEnv(VectorEnv):
         unknown = sorted(set(options) - set(RESET_OPTIONS))
         if unknown:
             raise ValueError(f"options: unknown key {unknown[0]!r}; allowed: {', '.join(RESET_OPTIONS)}")
-        if seed is None:
-            seeds = [None] * N
-        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
-            seeds = [int(seed) + i for i in range(N)]
-        else:
-            seeds = list(seed)
-            if len(seeds) != N:
-                raise ValueError(f"seed: a list gives one seed per env ({N}); got {len(seeds)}")
-        mask = options.pop("reset_mask", None)
-        if mask is None:
-            mask = np.ones(N, bool)
-        else:
-            mask = np.asarray(mask)
-            if mask.shape != (N,) or mask.dtype != np.bool_ or not mask.any():
-                raise ValueError(f"options['reset_mask'] must be a bool array of shape ({N},) with a True value")
+        seeds, mask = reset_seeds(seed, N), reset_mask(options, N)
         idx = np.flatnonzero(mask)
+        seed_sub_envs(self._rngs, seeds, idx)
         for i in idx.tolist():
-            if seeds[i] is not None or self._rngs[i] is None:
-                self._rngs[i] = seeding.np_random(seeds[i])[0]
             self._begin(i, options)
         self._start_state(idx)
         self._autoreset[idx] = False
