@@ -1,44 +1,56 @@
-"""Chapter 5 agents: the low level learns, the hierarchical agent's options follow section 5.3."""
-import gymnasium as gym
+"""Chapter 5 agents and experiments: the low level learns, the two-level loop's options follow
+section 5.3, -relation uses no relation value, the tables' claims are judged from intervals."""
+import copy
+
 import numpy as np
 import pytest
 import torch
 
-import vgpl_edu.envs  # noqa: F401
-from vgpl_edu.agents.common import ReplayBuffer, double_dqn_targets, linear_epsilon, load_checkpoint, save_checkpoint
-from vgpl_edu.agents.dqn import DQNConfig, QNetwork, act, check_variant, reset_near_goal, train_dqn
-from vgpl_edu.agents.hrl_grg import METHODS, RANDOM, HierarchicalAgent, HierarchicalPolicy, HRLConfig
-from vgpl_edu.evaluation import evaluate
+import vgpl_edu  # noqa: F401 - registers the envs
+from vgpl_edu.agents.common import ReplayBuffer, VectorEpisodes, double_dqn_targets, linear_epsilon
+from vgpl_edu.agents.dqn import DQNConfig, QNetwork, check_variant, epsilon_greedy, train_dqn
+from vgpl_edu.agents.hrl_grg import (METHODS, NONE, NUM_NODES, RANDOM, HierarchicalAgent, HRLConfig, OptionState,
+                                     candidate_mask, evaluate_hierarchical, make_env, run_episodes,
+                                     train_hierarchical)
+from vgpl_edu.envs.vector.grid import GoalGridVectorEnv
+from vgpl_edu.experiments import goal_grid as ch5
+from vgpl_edu.utils import TorchThreads
+from vgpl_edu.utils.checkpoint import ModelCache
+from vgpl_edu.world.gridworld import load_maps
 
 
-def success_near_goal(env, policy, episodes=60, seed=7):
-    rng = np.random.default_rng(seed)
-    wins = 0
-    for e in range(episodes):
-        obs, info = reset_near_goal(env, 50_000 + e, 2, rng)
-        done = False
-        while not done:
-            obs, _, terminated, truncated, info = env.step(policy(obs, rng))
-            done = terminated or truncated
-        wins += terminated
-    return wins / episodes
+@pytest.fixture(autouse=True)
+def _one_thread():
+    with TorchThreads(1):
+        yield
+
+
+def near_goal_success(policy, episodes: int = 64, seed: int = 50_000) -> float:
+    """Success rate of `policy(obs) -> actions` from starts at most 2 cells from the goal, 10 steps."""
+    env = GoalGridVectorEnv(episodes, maps=[0, 1], max_steps=10)
+    obs, _ = env.reset(seed=seed, options={"near_goal": 2})
+    running, wins = np.ones(episodes, bool), np.zeros(episodes, bool)
+    while running.any():
+        obs, _, terminated, truncated, _ = env.step(policy(obs))
+        wins |= running & terminated
+        running &= ~(terminated | truncated)
+    return float(wins.mean())
 
 
 def test_low_level_learns_to_reach_a_visible_goal():
-    """A short Double-DQN training on two maps beats random actions by a wide margin."""
-    torch.set_num_threads(1)
-    env = gym.make("vgpl/GoalGrid-v0", maps=[0, 1], max_steps=10)
-    cfg = DQNConfig(episodes=250, eps_episodes=80, gamma=0.9, lr=1e-3, update_every=2, learning_starts=200,
-                    target_update=200, seed=3)
+    """A short Double-DQN training on two maps beats random actions and the untrained net."""
+    cfg = DQNConfig(episodes=200, eps_episodes=60, gamma=0.9, lr=1e-3, update_every=2, learning_starts=200,
+                    target_update=200, maps=(0, 1), max_steps=10, start_radius=2, num_envs=8, seed=3)
+    torch.manual_seed(0)
     before = QNetwork(2, 4)
-    net, returns = train_dqn(cfg, env, start_near_goal=2)
-    greedy = lambda obs, rng: act(net, obs["window"][[0, 1]], None, 0.0, rng, 4)  # noqa: E731
-    untrained = lambda obs, rng: act(before, obs["window"][[0, 1]], None, 0.0, rng, 4)  # noqa: E731
-    random = lambda obs, rng: int(rng.integers(4))  # noqa: E731
-    learned = success_near_goal(env, greedy)
-    assert learned > success_near_goal(env, random) + 0.25
-    assert learned > success_near_goal(env, untrained) + 0.25
-    assert np.mean(returns[-50:]) > np.mean(returns[:50])
+    net, run = train_dqn(cfg)
+    rng = np.random.default_rng(0)
+    learned = near_goal_success(lambda obs: epsilon_greedy(net, obs["window"][:, [0, 1]], None, 0.0, rng))
+    untrained = near_goal_success(lambda obs: epsilon_greedy(before, obs["window"][:, [0, 1]], None, 0.0, rng))
+    randomly = near_goal_success(lambda obs: rng.integers(4, size=len(obs["goal"])))
+    assert learned > randomly + 0.25 and learned > untrained + 0.25
+    assert run.returns[-50:].mean() > run.returns[:50].mean()
+    assert (run.steps >= 1).all() and (run.steps <= 10).all() and (run.min_steps <= 4).all()  # near-goal starts
 
 
 def test_double_dqn_target_by_hand():
@@ -51,32 +63,39 @@ def test_double_dqn_target_by_hand():
     assert torch.allclose(y, torch.tensor([0.9 * 20.0, 1.0]))  # argmax by the online net, value by the target
 
 
-def test_replay_and_epsilon():
+def test_replay_batches_and_epsilon():
     buf = ReplayBuffer(3, {"x": ((2,), np.float32), "a": ((), np.int64)})
     for i in range(5):
         buf.add(x=[i, i], a=i)
     assert len(buf) == 3 and sorted(buf.data["a"].tolist()) == [2, 3, 4]
     batch = buf.sample(8, np.random.default_rng(0))
     assert batch["x"].shape == (8, 2) and batch["a"].dtype == torch.int64
+    many = ReplayBuffer(4, {"a": ((), np.int64)})
+    many.add_batch(a=np.array([0, 1, 2]))
+    many.add_batch(a=np.array([3, 4]))  # wraps around: the oldest (0) is overwritten
+    many.add_batch(a=np.zeros(0, np.int64))
+    assert len(many) == 4 and sorted(many.data["a"].tolist()) == [1, 2, 3, 4]
+    many.add_batch(a=np.arange(10, 16))  # more than the capacity: the last four stay
+    assert sorted(many.data["a"].tolist()) == [12, 13, 14, 15]
     assert linear_epsilon(0, 1.0, 0.1, 10) == 1.0 and linear_epsilon(5, 1.0, 0.1, 10) == pytest.approx(0.55)
     assert linear_epsilon(50, 1.0, 0.1, 10) == 0.1
+    np.testing.assert_allclose(linear_epsilon(np.array([0, 5, 50]), 1.0, 0.1, 10), [1.0, 0.55, 0.1])
     with pytest.raises(ValueError, match="capacity"):
         ReplayBuffer(0, {})
 
 
-def test_checkpoint_round_trip_and_corrupt_file(tmp_path):
-    net = QNetwork(2, 4)
-    path = save_checkpoint(tmp_path / "low.pt", {"net": net}, DQNConfig(), {"returns": [0.0, 1.0]})
-    state = load_checkpoint(path)
-    other = QNetwork(2, 4)
-    other.load_state_dict(state["net"])
-    x = torch.randn(3, 2, 7, 7)
-    assert torch.equal(net(x), other(x)) and state["extra"]["returns"] == [0.0, 1.0]
-    (tmp_path / "bad.pt").write_bytes(b"not a checkpoint")
-    with pytest.raises(ValueError, match="corrupt"):
-        load_checkpoint(tmp_path / "bad.pt")
-    with pytest.raises(ValueError, match="does not exist"):
-        load_checkpoint(tmp_path / "missing.pt")
+def test_vector_episodes_hand_out_every_episode_once():
+    env = GoalGridVectorEnv(3, max_steps=2, autoreset_mode="disabled")
+    run = VectorEpisodes(env, 5, options=lambda k: {"curriculum": k})
+    _, info = run.reset(seed=0)
+    assert run.episode.tolist() == [0, 1, 2] and (info["min_steps"] == 1).all()  # curriculum 0..2: next to the goal
+    started = []
+    for _ in range(4):
+        env.step(np.zeros(3, int))
+        _, _, term, trunc, _ = env.step(np.zeros(3, int))
+        run.next(term | trunc)
+        started += [k for k in run.episode.tolist() if k >= 0 and k not in started]
+    assert sorted(set(started) | {0, 1, 2}) == [0, 1, 2, 3, 4] and not run.active.any()
 
 
 def test_variants_and_network_shapes():
@@ -90,9 +109,23 @@ def test_variants_and_network_shapes():
         check_variant("dqn_bad")
 
 
+def test_network_round_trip_through_the_model_cache(tmp_path):
+    """Saved by the cache, read back into a fresh network: the same outputs (channels-last weights too)."""
+    torch.manual_seed(0)
+    net = QNetwork(2, 4)
+    cache = ModelCache(tmp_path)
+    entry = cache.get_or_train("low", DQNConfig(), [ch5.dqn], lambda: ({"net": net}, {"returns": [0.0, 1.0]}))
+    again = cache.lookup("low", DQNConfig(), [ch5.dqn])
+    other = again.load_into(QNetwork(2, 4), "net")
+    x = torch.randn(3, 2, 7, 7)
+    assert entry.trained and not again.trained and again.extra["returns"] == [0.0, 1.0]
+    assert torch.allclose(net(x), other(x))
+    assert cache.lookup("low", DQNConfig(episodes=1), [ch5.dqn]) is None  # another config: not this model
+
+
 def test_method_flags_follow_table_5_4():
-    flags = {m: (HRLConfig(method=m).use_relation, HRLConfig(method=m).use_termination, HRLConfig(method=m).high_network)
-             for m in METHODS}
+    configs = {m: HRLConfig(method=m) for m in METHODS}
+    flags = {m: (c.use_relation, c.use_termination, c.high_network) for m, c in configs.items()}
     assert flags["hrl-grg"] == (True, True, "candidate")
     assert flags["-relation"] == (False, True, "candidate")
     assert flags["-termination"] == (True, False, "candidate")
@@ -104,33 +137,148 @@ def test_method_flags_follow_table_5_4():
 
 @pytest.mark.parametrize("method", METHODS)
 def test_options_end_by_the_rules_and_record_the_grg(method):
-    """Run a learning episode by hand: options never exceed N_max^l steps, candidates are the
-    visible goals plus random, and every finished option is recorded in the GRG."""
-    env = gym.make("vgpl/GoalGrid-v0", maps="train", max_steps=40)
-    cfg = HRLConfig(method=method, max_low_steps=5, learning_starts=10_000)
+    """The two-level loop with records: sub-goals among the goals in view + random, options of
+    1..N_max^l steps that end for the reason they give, every ended option in the GRG."""
+    cfg = HRLConfig(method=method, max_low_steps=5, max_steps=40, num_envs=4, learning_starts=10_000,
+                    curriculum_episodes=20)
     agent = HierarchicalAgent(cfg, QNetwork(2, 4))
-    obs, info = env.reset(seed=3)
-    agent.begin(obs, info, learning=True)
-    lengths, current, done = [], None, False
-    while not done:
-        a = agent.act(obs, info, epsilon=0.5)
-        opt = agent.option
-        if opt is not current:
-            assert opt["sg"] in agent.candidates(info)  # chosen among the goals in view + random
-            if current is not None:
-                lengths.append(current["steps"])
-            current = opt
-        obs, _, terminated, truncated, info = env.step(a)
-        done = terminated or truncated
-    agent.finish(obs, info, terminated)
-    assert all(1 <= n <= 5 for n in lengths)
-    if agent.cfg.uses_grg:
-        assert agent.grg.runs.sum() == len(lengths) + 1
-    assert agent.candidates(info)[-1] == RANDOM
+    run = run_episodes(agent, make_env(cfg), 6, np.random.default_rng(3), learning=True, epsilon=0.5,
+                       options=lambda k: {"curriculum": k}, seed=3, records=True)
+    maps = load_maps()
+    options = 0
+    for trace in run.traces:
+        assert len(trace["cells"]) == trace["steps"] + 1 == len(trace["subgoals"]) + 1 and trace["steps"] <= 40
+        goals = maps[trace["map"]].goals
+        for o in trace["options"]:
+            options += 1
+            assert o["subgoal"] in (*o["in_view"], RANDOM)
+            assert 1 <= o["last"] - o["first"] <= 5
+            assert set(trace["subgoals"][o["first"]:o["last"]]) == {o["subgoal"]}
+            end = trace["cells"][o["last"]]
+            if o["ended"] == "sub-goal reached":
+                assert end == tuple(goals[o["subgoal"]])
+            if o["ended"] == "a goal on its plan appeared":
+                assert cfg.use_termination and set(o["ends_on"]) & set(o["plan"][1:])
+                assert any(max(abs(end[0] - goals[j][0]), abs(end[1] - goals[j][1])) <= 3 for j in o["ends_on"])
+        assert trace["success"] == (trace["cells"][-1] == tuple(goals[trace["goal"]]))
+    assert options > 6
+    assert agent.grg.runs.sum() == (options if cfg.uses_grg else 0)
 
 
-def test_hierarchical_policy_evaluates():
-    env = gym.make("vgpl/GoalGrid-v0", maps="test")
+def test_relation_ablation_ignores_the_grg_counts():
+    """-relation: no C(tau*) weighs, picks or explores, so other GRG counts give the same choices
+    (for hrl-grg they do not, which shows the test can tell)."""
+    env = GoalGridVectorEnv(32, maps="test")
+    obs, _ = env.reset(seed=0)
+    goal = obs["goal"].argmax(1)
+    rng = np.random.default_rng(1)
+    busy = copy.deepcopy(HierarchicalAgent(HRLConfig(), QNetwork(2, 4)).grg)
+    busy.record_many(rng.integers(NUM_NODES, size=500), rng.integers(0, 11, size=(500, NUM_NODES)))
+    for method, same in (("-relation", True), ("hrl-grg", False)):
+        torch.manual_seed(0)
+        blank = HierarchicalAgent(HRLConfig(method=method), QNetwork(2, 4))
+        counted = HierarchicalAgent(HRLConfig(method=method), blank.low, grg=busy)
+        counted.high.load_state_dict(blank.high.state_dict())
+        choices = []
+        for agent in (blank, counted):
+            opt = OptionState.empty(32)
+            agent.plan_episodes(opt, np.arange(32), goal)
+            if method == "-relation":
+                assert (opt.weight == 1).all()
+            agent.begin_options(opt, np.arange(32), obs, np.full(32, 0.5), np.random.default_rng(7))
+            choices.append(opt.subgoal.copy())
+        assert np.isin(choices[0], np.arange(NUM_NODES)).all()
+        assert candidate_mask(obs["window"])[np.arange(32), choices[0]].all()
+        assert np.array_equal(choices[0], choices[1]) == same, method
+
+
+def test_grg_learns_the_chains_while_training():
+    """-high-level (no network: only the GRG learns) on an untrained low level: after 200
+    episodes most goals' strongest edge points to a chain neighbour (chance: about 0.11)."""
+    cfg = HRLConfig(method="-high-level", episodes=200, num_envs=16, curriculum_episodes=100, seed=0)
+    torch.manual_seed(0)
+    agent, run = train_hierarchical(cfg, QNetwork(2, 4))
+    assert len(run.returns) == 200 and agent.grg.runs.sum() > 1000
+    assert ch5.chain_fraction(agent.grg) > 0.6 > 5 * ch5.CHANCE_CHAIN_FRACTION
+
+
+def test_evaluate_hierarchical_runs_fixed_tasks():
+    tasks = ch5.test_tasks("unseen", 3)
     agent = HierarchicalAgent(HRLConfig(method="-high-level"), QNetwork(2, 4))
-    result = evaluate(HierarchicalPolicy(agent, epsilon=0.1), env, episodes=3, seed=1, progress=False)
-    assert len(result.records) == 3 and all(r.steps <= 100 for r in result.records)
+    run = evaluate_hierarchical(agent, tasks, seed=1, records=True)
+    assert len(run.steps) == 3 and (run.steps <= 100).all() and agent.grg.runs.sum() == 0  # no learning
+    assert [(t["map"], t["goal"], t["start"]) for t in run.traces] == [(t["map"], t["goal"], t["start"]) for t in tasks]
+    again = evaluate_hierarchical(agent, tasks, seed=1)
+    assert np.array_equal(run.steps, again.steps)  # the same seed, the same episodes
+
+
+# ---------------------------------------------------------------------------- experiments
+def test_grid_scale_budgets():
+    assert ch5.GridScale.at("paper").seeds == ch5.SEEDS and ch5.GridScale.at("paper").tasks == 100
+    assert set(ch5.GridScale.fields_doc()) >= {"low_episodes", "num_envs"}
+    assert all(ch5.GridScale.fields_doc().values())
+    low = ch5.low_level_config(ch5.GridScale.at("lesson"))
+    assert low.max_steps == 20 and low.start_radius == 3  # the checkpoint records what the low level trained on
+
+
+def test_test_tasks_are_fixed_and_valid():
+    a, b = ch5.test_tasks("unseen", 10), ch5.test_tasks("unseen", 10)
+    assert a == b and all(t["goal"] in ch5.UNSEEN_GOALS and t["map"] >= 100 for t in a)
+    assert ch5.test_tasks("seen", 10) != a
+
+
+def test_evaluate_method_oracle_and_random_on_the_tasks():
+    tasks = ch5.test_tasks("overall", 5)
+    oracle = ch5.evaluate_method("Oracle", "smoke", tasks, seed=1).summary()
+    assert oracle["SR"] == 1.0 and oracle["SPL"] == 1.0
+    assert ch5.evaluate_method("Random", "smoke", tasks, seed=1).summary()["SR"] < 1.0
+
+
+def test_interval_and_above():
+    lo, hi = ch5.interval([0.5, 0.5, 0.5])
+    assert lo == hi == 0.5
+    lo, hi = ch5.interval([0.0, 1.0])
+    assert lo == 0.0 and hi == 1.0
+    assert ch5.above([0.7, 0.8, 0.75], [0.1, 0.2, 0.15]) == "holds"
+    assert ch5.above([0.1, 0.2], [0.7, 0.8]) == "does not hold"
+    assert ch5.above([0.1, 0.8], [0.4, 0.5]) == "not separated"
+
+
+def _rows(sr: dict[str, list[float]], split: str = "unseen") -> list[dict]:
+    return [{"method": m, "split": split, "SR_per_seed": v} for m, v in sr.items()]
+
+
+def test_claims_from_results():
+    results = {
+        "table5.1": {"rows": _rows({"DQN": [0.3, 0.35], "DQN_ONEHOT": [0.0, 0.05], "DQN_FULL": [0.3, 0.4]})},
+        "table5.3": {"rows": _rows({"HRL-GRG": [0.6, 0.7], "H-DQN": [0.1, 0.2], "DQN": [0.6, 0.65]})
+                     + [{"method": "HRL-GRG", "split": "seen", "SR_per_seed": [0.5], "grg_chain_fraction": 0.9}]},
+        "table5.4": {"rows": _rows({"HRL-GRG": [0.6, 0.7], "-relation": [0.1, 0.15], "-termination": [0.5, 0.6],
+                                    "-high-level": [0.55, 0.6]})},
+    }
+    verdicts = {c["claim"]: c["verdict"] for c in ch5.claims(results)}
+    assert verdicts["DQN above DQN_ONEHOT on unseen goals (SR)"] == "holds"
+    assert verdicts["DQN above DQN_FULL on unseen goals (SR)"] == "not separated"
+    assert verdicts["HRL-GRG above H-DQN on unseen goals (SR)"] == "holds"
+    assert verdicts["HRL-GRG above DQN on unseen goals (SR)"] == "not separated"
+    assert verdicts["-relation is the most harmful ablation on unseen goals (SR)"] == "holds"
+    assert any(c.startswith("the GRG finds the goal chains (chain fraction 0.90") and v == "holds"
+               for c, v in verdicts.items())
+    results["table5.4"]["rows"] = _rows({"HRL-GRG": [0.6], "-relation": [0.5, 0.55], "-termination": [0.1, 0.15],
+                                         "-high-level": [0.6, 0.6]})
+    assert {c["claim"]: c["verdict"] for c in ch5.claims(results)}[
+        "-relation is the most harmful ablation on unseen goals (SR)"] == "does not hold"
+    with pytest.raises(ValueError, match="no row for 'DQN'"):
+        ch5.claims({"table5.1": {"rows": []}})
+
+
+def test_training_throughput_counts_steps():
+    r = ch5.training_throughput("hrl-grg", episodes=6, num_envs=3)
+    assert r["env_steps"] > 6 and r["steps_per_s"] > 0 and r["updates"] == 0  # too short to start learning
+    with pytest.raises(ValueError, match="kind must be one of"):
+        ch5.training_throughput("ppo")
+
+
+def test_option_state_starts_empty():
+    opt = OptionState.empty(3)
+    assert (opt.subgoal == NONE).all() and opt.on_plan.shape == (3, NUM_NODES, 16) and opt.view.dtype == bool

@@ -261,6 +261,35 @@ def test_record_accepts_numpy_ints():
     assert grg.counts[1, 2, 1] == 1
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_record_many_counts_as_record_one_by_one(seed):
+    """The batched update (the options that ended in one step of N envs) is record() per run."""
+    rng = np.random.default_rng(seed)
+    one, many = GoalsRelationalGraph(6, 4), GoalsRelationalGraph(6, 4)
+    subgoals = rng.integers(6, size=40)
+    first_seen = rng.integers(1, 5, size=(40, 6)) * (rng.random((40, 6)) < 0.4)  # 0: not seen
+    for sg, row in zip(subgoals, first_seen):
+        one.record(int(sg), {j: int(k) for j, k in enumerate(row) if k > 0})
+    many.record_many(subgoals, first_seen)
+    np.testing.assert_array_equal(many.counts, one.counts)
+    np.testing.assert_allclose(many.relations(), one.relations())  # the caches were invalidated
+    many.record_many(np.zeros(0, np.int64), np.zeros((0, 6), np.int64))  # nothing ended: no change
+    np.testing.assert_array_equal(many.counts, one.counts)
+
+
+@pytest.mark.parametrize("subgoals, first_seen, name", [
+    ([6], [[0] * 6], "subgoals must be in 0..5"),
+    ([0], [[0, 5, 0, 0, 0, 0]], "first_seen in 0..4"),
+    ([0], [[0] * 5], r"\(k, 6\) int first_seen"),
+    ([0.0], [[0] * 6], "int subgoals"),
+])
+def test_bad_record_many(subgoals, first_seen, name):
+    grg = GoalsRelationalGraph(6, 4)
+    with pytest.raises(ValueError, match=name):
+        grg.record_many(np.array(subgoals), np.array(first_seen))
+    np.testing.assert_array_equal(grg.counts, 0)
+
+
 # ---- Figure 5.3 --------------------------------------------------------------------------------
 def test_plot_grg_draws_top_k_edges():
     grg = random_grg(6, seed=4, zero_frac=0.5)

@@ -1,23 +1,26 @@
 """Shared machinery of the value-based agents, written once: replay, epsilon, the Double-DQN
-loss, optimisers, checkpoints.
+loss, optimisers, the episodes that N vector envs share. (Checkpoints moved to
+`vgpl_edu.utils.checkpoint`; re-exported here.)
 """
 from __future__ import annotations
 
-import json
-from dataclasses import asdict
-from pathlib import Path
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import torch
 from torch import nn
 
+from ..utils.checkpoint import load_checkpoint, read_checkpoint_config, save_checkpoint  # noqa: F401
+
 
 class ReplayBuffer:
     """A ring buffer of transitions, one preallocated numpy array per field.
 
-    spec: {field: (shape, dtype)}; `add(**fields)` stores one transition, `sample(n, rng)`
-    returns a dict of torch tensors of n transitions drawn uniformly.
+    spec: {field: (shape, dtype)}; `add(**fields)` stores one transition, `add_batch(**fields)`
+    several (each field with a leading batch dimension, e.g. one transition per vector env),
+    `sample(n, rng)` returns a dict of torch tensors of n transitions drawn uniformly.
     """
 
     def __init__(self, capacity: int, spec: dict[str, tuple[tuple[int, ...], Any]]) -> None:
@@ -38,16 +41,102 @@ class ReplayBuffer:
         self._next = (i + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
 
-    def sample(self, n: int, rng: np.random.Generator) -> dict[str, torch.Tensor]:
-        idx = rng.integers(self.size, size=n)
+    def add_batch(self, **fields) -> None:
+        """Store k transitions at once: every field an array of k rows (k may be 0)."""
+        k = len(next(iter(fields.values())))
+        if k == 0:
+            return
+        if k > self.capacity:  # only the last `capacity` would survive
+            fields = {name: np.asarray(v)[-self.capacity:] for name, v in fields.items()}
+            k = self.capacity
+        idx = (self._next + np.arange(k)) % self.capacity
+        for name, arr in self.data.items():
+            arr[idx] = fields[name]
+        self._next = int((self._next + k) % self.capacity)
+        self.size = min(self.size + k, self.capacity)
+
+    def sample_indices(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """n slots drawn uniformly (with replacement) among the stored transitions."""
+        return rng.integers(self.size, size=n)
+
+    def take(self, idx: np.ndarray) -> dict[str, torch.Tensor]:
+        """The transitions in slots `idx` as torch tensors, one per field."""
         return {k: torch.from_numpy(arr[idx]) for k, arr in self.data.items()}
 
+    def sample(self, n: int, rng: np.random.Generator) -> dict[str, torch.Tensor]:
+        return self.take(self.sample_indices(n, rng))
 
-def linear_epsilon(step: int, start: float, end: float, duration: int) -> float:
-    """Epsilon annealed linearly from `start` to `end` over `duration` steps (or episodes)."""
+
+@dataclass
+class Rollout:
+    """What a run of episodes did, one entry per episode (in episode order)."""
+
+    returns: np.ndarray
+    """the sum of each episode's rewards"""
+    success: np.ndarray
+    """bool: the episode terminated at its goal"""
+    steps: np.ndarray
+    """env steps the episode took"""
+    min_steps: np.ndarray
+    """shortest path length from its start to its goal"""
+    traces: list[dict] | None = None
+    """per episode what it did step by step, where the loop records it"""
+
+    @classmethod
+    def empty(cls, episodes: int, records: bool = False) -> Rollout:
+        return cls(np.zeros(episodes), np.zeros(episodes, bool), np.zeros(episodes, np.int64),
+                   np.zeros(episodes, np.int64), [None] * episodes if records else None)
+
+
+class VectorEpisodes:
+    """`total` episodes shared by the N envs of a vector env whose autoreset is disabled.
+
+    Env i runs episode `episode[i]`; when it ends, `next` resets it with `options(k)` for the
+    next episode k not yet started, so each episode's index can drive its epsilon and its
+    curriculum. Once every episode has started, an env that ends turns idle (`episode[i] ==
+    -1`, `active[i]` False): it is reset anyway (an env without autoreset must be before it
+    steps again), and its steps count for nothing.
+    """
+
+    def __init__(self, env: Any, total: int, options: Callable[[int], dict] | None = None) -> None:
+        if isinstance(total, bool) or not isinstance(total, (int, np.integer)) or total < 1:
+            raise ValueError(f"episodes must be a positive int; got {total!r}")
+        self.env, self.total, self.options = env, int(total), options or (lambda k: {})
+        n = env.num_envs
+        self.episode = np.where(np.arange(n) < total, np.arange(n), -1)
+        self.started = min(n, self.total)
+
+    @property
+    def active(self) -> np.ndarray:
+        """(N,) bool: the envs running one of the `total` episodes."""
+        return self.episode >= 0
+
+    def _reset(self, mask: np.ndarray, seed: int | None = None) -> tuple[dict, dict]:
+        per_env = [self.options(int(k)) if m and k >= 0 else {} for k, m in zip(self.episode, mask)]
+        keys = sorted({key for d in per_env for key in d})
+        options = {key: [d.get(key) for d in per_env] for key in keys}  # one value (or None) per env
+        return self.env.reset(seed=seed, options={**options, "reset_mask": mask})
+
+    def reset(self, seed: int | None = None) -> tuple[dict, dict]:
+        """Begin the first N episodes (env i gets seed + i)."""
+        return self._reset(np.ones(self.env.num_envs, bool), seed)
+
+    def next(self, ended: np.ndarray) -> tuple[dict, dict]:
+        """Reset the `ended` envs, each into the next episode not yet started (or idle)."""
+        for i in np.flatnonzero(ended).tolist():
+            if self.started < self.total:
+                self.episode[i], self.started = self.started, self.started + 1
+            else:
+                self.episode[i] = -1
+        return self._reset(np.asarray(ended, bool))
+
+
+def linear_epsilon(step, start: float, end: float, duration: int):
+    """Epsilon annealed linearly from `start` to `end` over `duration` steps (or episodes);
+    `step` an int or an array of them (one per env: each env's episode index)."""
     if duration <= 0:
-        return end
-    return end + (start - end) * max(0.0, 1.0 - step / duration)
+        return end + 0.0 * np.asarray(step, dtype=float)
+    return end + (start - end) * np.clip(1.0 - np.asarray(step, dtype=float) / duration, 0.0, 1.0)
 
 
 def double_dqn_targets(reward: torch.Tensor, discount: torch.Tensor, done: torch.Tensor,
@@ -73,8 +162,10 @@ class Learner:
             raise ValueError(f"optimizer must be one of 'rmsprop', 'adam'; got {optimizer!r}")
         self.q = net
         self.q_target = _copy_net(net)
-        opt = torch.optim.RMSprop if optimizer == "rmsprop" else torch.optim.Adam
-        self.opt = opt(self.q.parameters(), lr=lr)
+        if optimizer == "adam":  # fused: one kernel for every parameter, ~3x faster on these small nets
+            self.opt = torch.optim.Adam(self.q.parameters(), lr=lr, fused=True)
+        else:
+            self.opt = torch.optim.RMSprop(self.q.parameters(), lr=lr)
         self.clip, self.target_update, self.updates = clip, target_update, 0
 
     def step(self, q_taken: torch.Tensor, target: torch.Tensor) -> float:
@@ -106,33 +197,3 @@ def load_matching(net: nn.Module, state: dict[str, torch.Tensor]) -> list[str]:
     own.update({k: state[k] for k in taken})
     net.load_state_dict(own)
     return taken
-
-
-def save_checkpoint(path: str | Path, nets: dict[str, nn.Module], config: Any, extra: dict | None = None) -> Path:
-    """torch.save of state dicts plus a JSON of the config and version, both written atomically."""
-    from .. import __version__
-    from ..utils.io import atomic_write_json
-
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    torch.save({k: n.state_dict() for k, n in nets.items()} | {"extra": extra or {}}, tmp)
-    tmp.replace(path)
-    cfg = asdict(config) if hasattr(config, "__dataclass_fields__") else dict(config)
-    atomic_write_json(path.with_suffix(".json"), {"version": __version__, "config": cfg})
-    return path
-
-
-def load_checkpoint(path: str | Path) -> dict[str, Any]:
-    """The state dicts of a checkpoint (weights_only); a clear ValueError if corrupt or missing."""
-    path = Path(path)
-    try:
-        return torch.load(path, weights_only=True)
-    except FileNotFoundError:
-        raise ValueError(f"checkpoint {path} does not exist") from None
-    except Exception as err:  # a truncated or foreign file
-        raise ValueError(f"checkpoint {path} is corrupt or not a vgpl_edu checkpoint: {err}") from None
-
-
-def read_checkpoint_config(path: str | Path) -> dict[str, Any]:
-    return json.loads(Path(path).with_suffix(".json").read_text())

@@ -8,22 +8,30 @@ their inputs (Table 5.1):
 - `dqn_onehot`: obstacles + every goal's position, the goal as a one-hot vector;
 - `dqn_full`: obstacles + the designated goal + every goal's position.
 
-The low level is pre-trained on the fully observable task "reach a goal you can see" and then
-initialises the flat DQN and the low levels of H-DQN and HRL-GRG (`vgpl_edu.agents.hrl_grg`).
+The low level is pre-trained on the fully observable task "reach a goal you can see" (every
+episode starts within `start_radius` cells of its goal) and then initialises the flat DQN and
+the low levels of H-DQN and HRL-GRG (`vgpl_edu.agents.hrl_grg`).
 Network (the authors' code): conv(50, 3x3) - pool - conv(100, 3x3) - pool - FC100.
+
+Training steps `num_envs` episodes together (a `GoalGridVectorEnv` the trainer builds from the
+config) and picks the actions of all of them with one forward pass. Updates happen every
+`update_every` env steps counted over all envs, so the updates per env step do not depend on
+`num_envs`.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-import gymnasium as gym
 import numpy as np
 import torch
 from torch import nn
 
 from ..budget import progress
+from ..envs.goal_grid import NUM_ACTIONS
+from ..envs.vector.grid import GoalGridVectorEnv
+from ..utils import TorchThreads, seed_everything
 from ..world.gridworld import NUM_GOALS, WINDOW
-from .common import Learner, ReplayBuffer, double_dqn_targets, linear_epsilon, load_matching
+from .common import Learner, ReplayBuffer, Rollout, VectorEpisodes, double_dqn_targets, linear_epsilon, load_matching
 
 # window channels: 0 obstacles, 1 designated goal, 2 + i goal i
 VARIANTS: dict[str, tuple[tuple[int, ...], bool]] = {
@@ -45,19 +53,22 @@ class QNetwork(nn.Module):
 
     Pooling rounds up ("SAME" padding, as in TensorFlow): 7 -> 4 -> 2. Rounding down would
     drop the window's last row and column, and the agent would be blind on two sides.
+    The convolutions run in torch's channels-last layout: the same numbers, about twice as fast
+    on a CPU for these small images.
     """
 
     def __init__(self, in_channels: int, out_dim: int, extra_dim: int = 0, hidden: int = 100) -> None:
         super().__init__()
-        self.conv = nn.Sequential(
-            nn.Conv2d(in_channels, 50, 3, padding=1), nn.ReLU(), nn.MaxPool2d(2, ceil_mode=True),  # (50, 4, 4)
-            nn.Conv2d(50, 100, 3, padding=1), nn.ReLU(), nn.MaxPool2d(2, ceil_mode=True),  # (100, 2, 2)
+        self.conv = nn.Sequential(  # pool before ReLU: the same numbers (ReLU is monotone), less to rectify
+            nn.Conv2d(in_channels, 50, 3, padding=1), nn.MaxPool2d(2, ceil_mode=True), nn.ReLU(),  # (50, 4, 4)
+            nn.Conv2d(50, 100, 3, padding=1), nn.MaxPool2d(2, ceil_mode=True), nn.ReLU(),  # (100, 2, 2)
             nn.Flatten(),
         )
         self.head = nn.Sequential(nn.Linear(400 + extra_dim, hidden), nn.ReLU(), nn.Linear(hidden, out_dim))
+        self.to(memory_format=torch.channels_last)
 
     def forward(self, x: torch.Tensor, extra: torch.Tensor | None = None) -> torch.Tensor:
-        h = self.conv(x)
+        h = self.conv(x.contiguous(memory_format=torch.channels_last))
         if extra is not None:
             h = torch.cat([h, extra], dim=1)
         return self.head(h)
@@ -65,14 +76,24 @@ class QNetwork(nn.Module):
 
 @dataclass
 class DQNConfig:
-    """Hyperparameters of a goal-grid Double DQN (defaults: Table 5.2 where it fits our scale)."""
+    """A goal-grid Double DQN run: the task it trains on and its hyperparameters (defaults:
+    Table 5.2 where it fits our scale)."""
 
     variant: str = "dqn"
     """which inputs (see VARIANTS)"""
     episodes: int = 3000
     """training episodes"""
+    num_envs: int = 16
+    """episodes stepped together (one vector env); the updates per env step do not depend on it"""
+    maps: str | tuple[int, ...] = "train"
+    """training maps (GoalGridEnv's `maps`: "train", "test" or map ids)"""
     max_steps: int = 100
-    """episode cap (N_max; the low-level pre-training uses its own, `low_steps`)"""
+    """episode cap (N_max)"""
+    curriculum_episodes: int = 1000
+    """episodes of the start-near-the-goal curriculum (section 5.4.1: 10,000)"""
+    start_radius: int | None = None
+    """if set, every episode starts at most this many cells from its goal, in view (the env's
+    "near_goal" option: the low level's pre-training task); else the curriculum"""
     gamma: float = 0.99
     """discount factor"""
     lr: float = 5e-4
@@ -84,7 +105,7 @@ class DQNConfig:
     replay_size: int = 10_000
     """replay capacity (the authors' code: 10k)"""
     update_every: int = 4
-    """env steps between updates (Table 5.2: 10)"""
+    """env steps, counted over all envs, between updates (Table 5.2: 10)"""
     target_update: int = 500
     """updates between target-network copies (Table 5.2: 10,000 steps)"""
     learning_starts: int = 500
@@ -95,97 +116,122 @@ class DQNConfig:
     """final exploration rate"""
     eps_episodes: int = 1000
     """episodes over which epsilon anneals"""
-    curriculum_episodes: int = 1000
-    """episodes of the start-near-the-goal curriculum (ROADMAP: 10,000)"""
     seed: int = 0
-    """training seed"""
+    """training seed (networks, exploration; env i is reset with seed + i)"""
+
+
+def make_env(cfg: DQNConfig) -> GoalGridVectorEnv:
+    """The run's vector env; the trainer resets ended episodes itself, with their options."""
+    return GoalGridVectorEnv(cfg.num_envs, maps=cfg.maps, max_steps=cfg.max_steps,
+                             curriculum_episodes=cfg.curriculum_episodes, autoreset_mode="disabled")
+
+
+def episode_options(cfg: DQNConfig):
+    """Episode k's reset options: near the goal (pre-training) or the curriculum's index k."""
+    if cfg.start_radius is not None:
+        return lambda k: {"near_goal": cfg.start_radius}
+    return lambda k: {"curriculum": k}
 
 
 def to_input(window: np.ndarray, channels: tuple[int, ...]) -> np.ndarray:
-    return window[list(channels)]
+    """The network's channels of a window, (C, 7, 7), or of a batch of them, (B, C, 7, 7)."""
+    return window[..., list(channels), :, :]
+
+
+def epsilon_greedy(net: QNetwork, x: np.ndarray, extra: np.ndarray | None, epsilon, rng: np.random.Generator,
+                   num_actions: int = NUM_ACTIONS) -> np.ndarray:
+    """Epsilon-greedy actions for a batch, (B,): one forward pass for the rows that act greedily.
+
+    x: (B, C, 7, 7) inputs; extra: (B, 16) goal one-hots or None; epsilon: a float or (B,).
+    """
+    n = len(x)
+    actions = rng.integers(num_actions, size=n)
+    greedy = rng.random(n) >= epsilon
+    if greedy.any():
+        with torch.inference_mode():
+            q = net(torch.from_numpy(np.ascontiguousarray(x[greedy], dtype=np.float32)),
+                    None if extra is None else torch.from_numpy(np.ascontiguousarray(extra[greedy])))
+        actions[greedy] = q.argmax(1).numpy()
+    return actions
 
 
 class DQNPolicy:
-    """A trained goal-grid DQN as a policy for `vgpl_edu.evaluation.evaluate` (epsilon-greedy)."""
+    """A trained goal-grid DQN as a policy for `vgpl_edu.evaluation.evaluate` (epsilon-greedy),
+    on a single env (one action) or a vector env (one action per env)."""
 
     def __init__(self, net: QNetwork, variant: str = "dqn", epsilon: float = 0.1, seed: int = 0) -> None:
         self.net, self.epsilon = net.eval(), epsilon
         self.channels, self.onehot = check_variant(variant)
         self.rng = np.random.default_rng(seed)
 
-    def __call__(self, obs, info) -> int:
-        return act(self.net, to_input(obs["window"], self.channels), obs["goal"] if self.onehot else None,
-                   self.epsilon, self.rng, 4)
+    def __call__(self, obs, info):
+        window, goal = obs["window"], obs["goal"]
+        single = window.ndim == 3
+        if single:
+            window, goal = window[None], goal[None]
+        actions = epsilon_greedy(self.net, to_input(window, self.channels), goal if self.onehot else None,
+                                 self.epsilon, self.rng)
+        return int(actions[0]) if single else actions
 
 
-def act(net: QNetwork, x: np.ndarray, extra: np.ndarray | None, epsilon: float, rng: np.random.Generator,
-        num_actions: int) -> int:
-    """Epsilon-greedy action of a Q network on one input."""
-    if rng.random() < epsilon:
-        return int(rng.integers(num_actions))
-    with torch.inference_mode():
-        q = net(torch.from_numpy(x[None]), None if extra is None else torch.from_numpy(extra[None]))
-    return int(q.argmax())
+def update(net: QNetwork, learner: Learner, replay: ReplayBuffer, cfg: DQNConfig, onehot: bool,
+           rng: np.random.Generator) -> float:
+    """One Double-DQN step on a replay batch: y = r + gamma (1 - done) Q'(s', argmax_a Q(s', a))."""
+    b = replay.sample(cfg.batch_size, rng)
+    x, x2 = b["x"].float(), b["x2"].float()  # stored as bool (the windows are 0/1)
+    g = b["g"] if onehot else None
+    q_taken = net(x, g).gather(1, b["a"][:, None]).squeeze(1)
+    with torch.no_grad():
+        y = double_dqn_targets(b["r"], torch.full_like(b["r"], cfg.gamma), b["done"], net(x2, g),
+                               learner.q_target(x2, g))
+    return learner.step(q_taken, y)
 
 
-def reset_near_goal(env: gym.Env, seed: int, radius: int, rng: np.random.Generator):
-    """Reset to a random map and goal, then start where the goal is visible (at most `radius`
-    cells away in each direction) and reachable in at most 2 * radius steps."""
-    from ..world.gridworld import load_maps
-
-    _, info = env.reset(seed=seed)
-    grid = load_maps()[info["map"]]
-    gr, gc = (int(v) for v in grid.goals[info["goal"]])
-    dist = grid.distances_from((gr, gc))
-    free = [(r, c) for r in range(max(0, gr - radius), min(dist.shape[0], gr + radius + 1))
-            for c in range(max(0, gc - radius), min(dist.shape[1], gc + radius + 1))
-            if 0 < dist[r, c] <= 2 * radius]
-    start = free[int(rng.integers(len(free)))]
-    return env.reset(options={"map": info["map"], "goal": info["goal"], "start": start})
-
-
-def train_dqn(cfg: DQNConfig, env: gym.Env, init_state: dict | None = None,
-              start_near_goal: int | None = None, desc: str = "DQN") -> tuple[QNetwork, list[float]]:
-    """Train a goal-grid Double DQN; returns the network and the per-episode returns.
-
-    start_near_goal: if set, every episode starts at most this many cells (Chebyshev) from the
-    goal, where the goal is visible (the low-level pre-training task); otherwise episodes
-    follow the curriculum of section 5.4.1.
-    """
+@TorchThreads(1)  # small networks: one thread is the fastest on a few cores
+def train_dqn(cfg: DQNConfig, init_state: dict | None = None, desc: str = "DQN") -> tuple[QNetwork, Rollout]:
+    """Train a goal-grid Double DQN on the env its config describes; returns the network and
+    what its training episodes did (returns, steps, ...; in episode order)."""
     channels, onehot = check_variant(cfg.variant)
-    torch.manual_seed(cfg.seed)
-    rng = np.random.default_rng(cfg.seed)
-    net = QNetwork(len(channels), 4, NUM_GOALS if onehot else 0)
+    rng = seed_everything(cfg.seed)
+    env = make_env(cfg)
+    net = QNetwork(len(channels), int(env.single_action_space.n), NUM_GOALS if onehot else 0)
     if init_state is not None:
         load_matching(net, init_state)
     learner = Learner(net, cfg.lr, cfg.optimizer, target_update=cfg.target_update)
     shape = (len(channels), WINDOW, WINDOW)
     replay = ReplayBuffer(cfg.replay_size, {
-        "x": (shape, np.float32), "g": ((NUM_GOALS,), np.float32), "a": ((), np.int64), "r": ((), np.float32),
-        "x2": (shape, np.float32), "done": ((), np.float32)})
-    returns, steps = [], 0
-    for episode in progress(range(cfg.episodes), desc=desc):
-        if start_near_goal is None:
-            obs, info = env.reset(seed=cfg.seed * 100_003 + episode, options={"curriculum": episode})
-        else:
-            obs, info = reset_near_goal(env, cfg.seed * 100_003 + episode, start_near_goal, rng)
-        x = to_input(obs["window"], channels)
-        eps = linear_epsilon(episode, cfg.eps_start, cfg.eps_end, cfg.eps_episodes)
-        total, done = 0.0, False
-        while not done:
-            a = act(net, x, obs["goal"] if onehot else None, eps, rng, 4)
-            obs, r, terminated, truncated, info = env.step(a)
-            x2 = to_input(obs["window"], channels)
-            replay.add(x=x, g=obs["goal"], a=a, r=r, x2=x2, done=float(terminated))
-            x, total, steps = x2, total + r, steps + 1
-            done = terminated or truncated
-            if len(replay) >= cfg.learning_starts and steps % cfg.update_every == 0:
-                b = replay.sample(cfg.batch_size, rng)
-                g = b["g"] if onehot else None
-                q_taken = net(b["x"], g).gather(1, b["a"][:, None]).squeeze(1)
-                with torch.no_grad():
-                    y = double_dqn_targets(b["r"], torch.full_like(b["r"], cfg.gamma), b["done"],
-                                           net(b["x2"], g), learner.q_target(b["x2"], g))
-                learner.step(q_taken, y)
-        returns.append(total)
-    return net.eval(), returns
+        "x": (shape, bool), "g": ((NUM_GOALS,), np.float32), "a": ((), np.int64), "r": ((), np.float32),
+        "x2": (shape, bool), "done": ((), np.float32)})
+    episodes = VectorEpisodes(env, cfg.episodes, episode_options(cfg))
+    obs, info = episodes.reset(seed=cfg.seed)
+    out, running = Rollout.empty(cfg.episodes), np.zeros(env.num_envs)
+    out.min_steps[episodes.episode[episodes.active]] = info["min_steps"][episodes.active]
+    credit = 0  # env steps since the last update
+    bar = progress(None, total=cfg.episodes, desc=desc, unit="ep")
+    while episodes.active.any():
+        live = episodes.active
+        x, g = to_input(obs["window"], channels), obs["goal"]
+        eps = linear_epsilon(episodes.episode, cfg.eps_start, cfg.eps_end, cfg.eps_episodes)
+        a = epsilon_greedy(net, x, g if onehot else None, eps, rng)  # (N,): one forward pass
+        obs, r, terminated, truncated, info = env.step(a)
+        x2 = to_input(obs["window"], channels)
+        replay.add_batch(x=x[live], g=g[live], a=a[live], r=r[live], x2=x2[live], done=terminated[live])
+        running += r
+        if len(replay) >= cfg.learning_starts:
+            credit += int(live.sum())
+            while credit >= cfg.update_every:
+                update(net, learner, replay, cfg, onehot, rng)
+                credit -= cfg.update_every
+        ended = terminated | truncated
+        if ended.any():
+            done = ended & live
+            k = episodes.episode[done]
+            out.returns[k], out.success[k], out.steps[k] = running[done], terminated[done], info["steps"][done]
+            running[ended] = 0.0
+            bar.update(int(done.sum()))
+            obs, info = episodes.next(ended)  # the next episodes begin (their curriculum index)
+            new = ended & episodes.active
+            out.min_steps[episodes.episode[new]] = info["min_steps"][new]
+    bar.close()
+    env.close()
+    return net.eval(), out

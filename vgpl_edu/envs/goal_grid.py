@@ -12,9 +12,11 @@ from ..world.gridworld import (GRID_SIZE, NUM_GOALS, NUM_MAPS, TEST_MAPS, TRAIN_
                                GridMap, draw_grid_map, load_maps)
 
 ACTIONS = ("up", "down", "left", "right")
+NUM_ACTIONS = len(ACTIONS)
 MOVES = ((-1, 0), (1, 0), (0, -1), (0, 1))  # (d row, d col) of each action
 CHANNELS = 2 + NUM_GOALS  # obstacles, designated goal, goal_0 ... goal_15
-OPTIONS = ("map", "goal", "target", "start", "curriculum")
+OPTIONS = ("map", "goal", "target", "start", "curriculum", "near_goal")
+START_OPTIONS = ("start", "curriculum", "near_goal")  # at most one of them
 _HALF = WINDOW // 2
 _PAD = GRID_SIZE + 2 * _HALF  # 22
 _POSES = [divmod(i, GRID_SIZE) for i in range(GRID_SIZE * GRID_SIZE)]
@@ -37,19 +39,35 @@ class _MapTables:
         stack.flags.writeable = False
         self.stack = stack
         self.goal_cells = [r * n + c for r, c in goals]
-        free = (~grid.obstacles).ravel().tolist()
-        self.free = free
-        self.next_cell = []  # next_cell[cell][action]: the cell after the move (the same on collision)
-        for i, (r, c) in enumerate(_POSES):
-            row = []
-            for dr, dc in MOVES:
-                rr, cc = r + dr, c + dc
-                j = rr * n + cc
-                row.append(j if 0 <= rr < n and 0 <= cc < n and free[j] else i)
-            self.next_cell.append(row)
-        self.visible = [tuple(g for g, (gr, gc) in enumerate(goals) if abs(gr - r) <= _HALF and abs(gc - c) <= _HALF)
-                        for r, c in _POSES]
+        free = ~grid.obstacles.ravel()
+        self.free = free.tolist()
+        r, c = np.divmod(np.arange(n * n), n)
+        rr, cc = r[:, None] + np.array(MOVES)[:, 0], c[:, None] + np.array(MOVES)[:, 1]  # (256, 4) after each move
+        inside = (rr >= 0) & (rr < n) & (cc >= 0) & (cc < n)
+        target = np.where(inside, rr * n + cc, 0)
+        # next_cell[cell, action]: the cell after the move (the same on collision or off the map)
+        self.next_cell_array = np.where(inside & free[target], target, np.arange(n * n)[:, None])
+        self.next_cell_array.flags.writeable = False  # for the vector env
+        self.next_cell = self.next_cell_array.tolist()  # lists: faster for the single env's scalar lookups
+        near = np.abs(grid.goals[None, :, :] - np.array(_POSES)[:, None, :]).max(axis=2) <= _HALF  # (256, 16)
+        bits = (near.astype(np.int64) << np.arange(NUM_GOALS)).sum(axis=1).tolist()  # one bit per goal in view
+        as_tuple = {b: tuple(g for g in range(NUM_GOALS) if b >> g & 1) for b in set(bits)}
+        self.visible = [as_tuple[b] for b in bits]  # the goals in each cell's window, ascending
         self._per_goal: dict[int, tuple[list[int], np.ndarray]] = {}
+        self._near: dict[tuple[int, int], np.ndarray] = {}
+        self._windows: np.ndarray | None = None
+
+    @property
+    def windows(self) -> np.ndarray:
+        """(256, 18, 7, 7) uint8: the window of every cell, the designated-goal channel empty
+        (the vector env's table; 0/1 values, so uint8 loses nothing)."""
+        if self._windows is None:
+            # (18, 16, 16, 7, 7): the window around every cell, a view of the padded stack
+            view = np.lib.stride_tricks.sliding_window_view(self.stack, (WINDOW, WINDOW), axis=(1, 2))
+            w = view.transpose(1, 2, 0, 3, 4).reshape(GRID_SIZE * GRID_SIZE, CHANNELS, WINDOW, WINDOW).astype(np.uint8)
+            w.flags.writeable = False
+            self._windows = w
+        return self._windows
 
     def goal_lookups(self, goal: int) -> tuple[list[int], np.ndarray]:
         """BFS distances to `goal` (flat list) and the start cells sorted by that distance
@@ -62,6 +80,20 @@ class _MapTables:
             order.flags.writeable = False
             out = (dist.tolist(), order)
             self._per_goal[goal] = out
+        return out
+
+    def near_goal(self, goal: int, radius: int) -> np.ndarray:
+        """The free cells at most `radius` rows and columns from `goal` (so the goal is in view
+        for radius <= 3) and 1 to 2 * radius steps from it by BFS, in row-major order."""
+        out = self._near.get((goal, radius))
+        if out is None:
+            dist = np.asarray(self.goal_lookups(goal)[0]).reshape(GRID_SIZE, GRID_SIZE)
+            gr, gc = (int(v) for v in self.grid.goals[goal])
+            box = np.zeros((GRID_SIZE, GRID_SIZE), bool)
+            box[max(0, gr - radius):gr + radius + 1, max(0, gc - radius):gc + radius + 1] = True
+            out = np.flatnonzero(box & (dist > 0) & (dist <= 2 * radius))
+            out.flags.writeable = False
+            self._near[(goal, radius)] = out
         return out
 
 
@@ -88,6 +120,129 @@ def _ids(name: str, value: Any, allowed: Sequence[int], what: str) -> tuple[int,
 
 def _format_ids(ids: Sequence[int]) -> str:
     return ", ".join(map(str, ids))
+
+
+def _is_int(value: Any) -> bool:
+    return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+
+
+def check_settings(maps: str | Sequence[int], goals: Sequence[int] | None, max_steps: int,
+                   curriculum_episodes: int) -> tuple[tuple[int, ...], tuple[int, ...], int, int]:
+    """The env's arguments checked and resolved: (map ids, goal ids, max_steps,
+    curriculum_episodes); a ValueError names a bad one. Shared by the single and the vector env."""
+    all_maps = load_maps()
+    if len(all_maps) != NUM_MAPS:
+        raise ValueError(f"the grid maps file holds {len(all_maps)} maps; need {NUM_MAPS}")
+    if isinstance(maps, str) and maps in ("train", "test"):
+        map_ids = TRAIN_MAPS if maps == "train" else TEST_MAPS
+    else:
+        map_ids = _ids("maps", maps, range(NUM_MAPS),
+                       f"one of 'train', 'test' or a sequence of map ids in [0, {NUM_MAPS})")
+    if goals is None:
+        goal_ids = TRAIN_GOALS if set(map_ids) <= set(TRAIN_MAPS) else tuple(range(NUM_GOALS))
+    else:
+        goal_ids = _ids("goals", goals, range(NUM_GOALS), f"a sequence of goal ids in [0, {NUM_GOALS}) or None")
+    if not _is_int(max_steps) or max_steps < 1:
+        raise ValueError(f"max_steps must be a positive int; got {max_steps!r}")
+    if not _is_int(curriculum_episodes) or curriculum_episodes < 1:
+        raise ValueError(f"curriculum_episodes must be a positive int; got {curriculum_episodes!r}")
+    return map_ids, goal_ids, int(max_steps), int(curriculum_episodes)
+
+
+def check_render_mode(render_mode: str | None) -> str | None:
+    if render_mode not in (None, "rgb_array"):
+        raise ValueError(f"render_mode must be None or 'rgb_array'; got {render_mode!r}")
+    return render_mode
+
+
+def observation_space() -> spaces.Dict:
+    """One env's observation space: the 18 x 7 x 7 window and the goal's one-hot."""
+    return spaces.Dict({
+        "window": spaces.Box(0.0, 1.0, (CHANNELS, WINDOW, WINDOW), np.float32),
+        "goal": spaces.Box(0.0, 1.0, (NUM_GOALS,), np.float32),
+    })
+
+
+def action_error(action: Any) -> ValueError:
+    return ValueError(f"action must be an int in [0, {NUM_ACTIONS}) ({', '.join(ACTIONS)}); got {action!r}")
+
+
+def _pick(rng: np.random.Generator, options: dict, key: str, allowed: tuple[int, ...]) -> int:
+    if key in options:
+        v = options[key]
+        if not _is_int(v) or int(v) not in allowed:
+            raise ValueError(f"options[{key!r}] must be one of {_format_ids(allowed)}; got {v!r}")
+        return int(v)
+    return allowed[int(rng.integers(len(allowed)))]
+
+
+def _goal_option(options: dict, goals: tuple[int, ...]) -> dict:
+    if "target" not in options:
+        return options
+    target, names = options["target"], [f"g{g}" for g in goals]
+    if target not in names:
+        raise ValueError(f"options['target'] must be one of {', '.join(names)}; got {target!r}")
+    goal = int(target[1:])
+    if options.get("goal", goal) != goal:
+        raise ValueError(f"options['goal'] ({options['goal']!r}) and options['target'] ({target!r}) disagree")
+    return {**options, "goal": goal}
+
+
+def _start(rng: np.random.Generator, options: dict, t: _MapTables, map_id: int, goal: int,
+           curriculum_episodes: int) -> int:
+    given = [k for k in START_OPTIONS if k in options]
+    if len(given) > 1:
+        raise ValueError(f"options {' and '.join(map(repr, given))} exclude each other; give one")
+    goal_cell = t.goal_cells[goal]
+    if "start" in options:
+        start = options["start"]
+        try:
+            r, c = (int(v) for v in start)
+            ok = (r, c) == tuple(start) and 0 <= r < GRID_SIZE and 0 <= c < GRID_SIZE
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
+            raise ValueError(f"options['start'] must be a (row, col) inside the {GRID_SIZE}x{GRID_SIZE} grid; "
+                             f"got {start!r}")
+        cell = r * GRID_SIZE + c
+        if not t.free[cell]:
+            raise ValueError(f"options['start'] must be a free cell; ({r}, {c}) is an obstacle in map {map_id}")
+        if cell == goal_cell:
+            raise ValueError(f"options['start'] must not be the goal's cell; ({r}, {c}) is goal {goal}")
+        return cell
+    if "near_goal" in options:
+        radius = options["near_goal"]
+        if not _is_int(radius) or radius < 1:
+            raise ValueError(f"options['near_goal'] must be a radius, an int >= 1; got {radius!r}")
+        near = t.near_goal(goal, int(radius))
+        return int(near[int(rng.integers(len(near)))])
+    order = t.goal_lookups(goal)[1]
+    n = len(order)
+    if "curriculum" in options:
+        i = options["curriculum"]
+        if not _is_int(i) or i < 0:
+            raise ValueError(f"options['curriculum'] must be an episode index, an int >= 0; got {i!r}")
+        n = max(int(n * min((int(i) + 10) / curriculum_episodes, 1.0)), 1)  # section 5.4.1
+    return int(order[int(rng.integers(n))])
+
+
+def draw_task(rng: np.random.Generator, maps: tuple[int, ...], goals: tuple[int, ...], curriculum_episodes: int,
+              options: dict | None = None) -> tuple[int, int, int]:
+    """The episode a reset begins, (map, goal, start cell), with the reset `options` checked.
+
+    What the options leave open is drawn from `rng` in this order: the map, the goal, the
+    start. The single env and the vector env both call this, so with the same generator they
+    begin the same episode.
+    """
+    options = dict(options or {})
+    unknown = sorted(set(options) - set(OPTIONS))
+    if unknown:
+        raise ValueError(f"options: unknown key {unknown[0]!r}; allowed: {', '.join(OPTIONS)}")
+    options = _goal_option(options, goals)
+    map_id = _pick(rng, options, "map", maps)
+    goal = _pick(rng, options, "goal", goals)
+    cell = _start(rng, options, _tables(map_id), map_id, goal, curriculum_episodes)
+    return map_id, goal, cell
 
 
 class GoalGridEnv(gym.Env):
@@ -140,10 +295,14 @@ class GoalGridEnv(gym.Env):
     "target": "g<goal>"), "start" ((row, col), a free cell other than the goal's) and
     "curriculum" (the episode index i: the start is drawn among the
     max(int(N * min((i + 10) / curriculum_episodes, 1)), 1) free cells nearest to the goal by
-    BFS distance, N the number of free cells other than the goal's; ties in row-major order).
+    BFS distance, N the number of free cells other than the goal's; ties in row-major order)
+    and "near_goal" (a radius r: the start is drawn among the free cells at most r rows and
+    columns from the goal, so that it is in view for r <= 3, and at most 2r steps from it: the
+    low level's pre-training task). "start", "curriculum" and "near_goal" exclude each other.
     By default the map and the goal are uniform over the env's sets and the start uniform
-    over the free cells other than the goal's. `optimal_actions()` lists the actions that
-    shorten the BFS distance to the goal (the Oracle's).
+    over the free cells other than the goal's; the draws are made in that order (map, goal,
+    start; `draw_task`). `optimal_actions()` lists the actions that shorten the BFS distance
+    to the goal (the Oracle's).
 
     ## Info
     pose (row, col), pose_id (row * 16 + col), map, goal, target ("g<goal>"), min_steps (BFS
@@ -152,7 +311,9 @@ class GoalGridEnv(gym.Env):
 
     ## Registered Configurations
     - `vgpl/GoalGrid-v0`: this class with its defaults (training maps and goals);
-      `gym.make("vgpl/GoalGrid-v0", maps="test")` gives the test split with all 16 goals.
+      `gym.make("vgpl/GoalGrid-v0", maps="test")` gives the test split with all 16 goals;
+      `gym.make_vec("vgpl/GoalGrid-v0", num_envs=N)` gives `GoalGridVectorEnv`
+      (`vgpl_edu.envs.vector.grid`), N episodes stepped as array operations.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 8}
@@ -165,32 +326,11 @@ class GoalGridEnv(gym.Env):
         curriculum_episodes: int = 10_000,
         render_mode: str | None = None,
     ) -> None:
-        all_maps = load_maps()
-        if len(all_maps) != NUM_MAPS:
-            raise ValueError(f"the grid maps file holds {len(all_maps)} maps; need {NUM_MAPS}")
-        if isinstance(maps, str) and maps in ("train", "test"):
-            self.maps = TRAIN_MAPS if maps == "train" else TEST_MAPS
-        else:
-            self.maps = _ids("maps", maps, range(NUM_MAPS),
-                             f"one of 'train', 'test' or a sequence of map ids in [0, {NUM_MAPS})")
-        if goals is None:
-            self.goals = TRAIN_GOALS if set(self.maps) <= set(TRAIN_MAPS) else tuple(range(NUM_GOALS))
-        else:
-            self.goals = _ids("goals", goals, range(NUM_GOALS), f"a sequence of goal ids in [0, {NUM_GOALS}) or None")
-        if not isinstance(max_steps, (int, np.integer)) or isinstance(max_steps, bool) or max_steps < 1:
-            raise ValueError(f"max_steps must be a positive int; got {max_steps!r}")
-        if (not isinstance(curriculum_episodes, (int, np.integer)) or isinstance(curriculum_episodes, bool)
-                or curriculum_episodes < 1):
-            raise ValueError(f"curriculum_episodes must be a positive int; got {curriculum_episodes!r}")
-        if render_mode not in (None, *self.metadata["render_modes"]):
-            raise ValueError(f"render_mode must be None or 'rgb_array'; got {render_mode!r}")
-        self.max_steps, self.curriculum_episodes = int(max_steps), int(curriculum_episodes)
-        self.render_mode = render_mode
-        self.action_space = spaces.Discrete(len(ACTIONS))
-        self.observation_space = spaces.Dict({
-            "window": spaces.Box(0.0, 1.0, (CHANNELS, WINDOW, WINDOW), np.float32),
-            "goal": spaces.Box(0.0, 1.0, (NUM_GOALS,), np.float32),
-        })
+        self.maps, self.goals, self.max_steps, self.curriculum_episodes = check_settings(
+            maps, goals, max_steps, curriculum_episodes)
+        self.render_mode = check_render_mode(render_mode)
+        self.action_space = spaces.Discrete(NUM_ACTIONS)
+        self.observation_space = observation_space()
         eye = np.eye(NUM_GOALS, dtype=np.float32)
         self._onehots = [eye[i] for i in range(NUM_GOALS)]
         # the episode's state (set by reset)
@@ -209,52 +349,6 @@ class GoalGridEnv(gym.Env):
         if self._t is None:
             raise RuntimeError("call reset() before reading the map")
         return self._t.grid
-
-    def _pick(self, options: dict, key: str, allowed: tuple[int, ...]) -> int:
-        if key in options:
-            v = options[key]
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or int(v) not in allowed:
-                raise ValueError(f"options[{key!r}] must be one of {_format_ids(allowed)}; got {v!r}")
-            return int(v)
-        return allowed[int(self.np_random.integers(len(allowed)))]
-
-    def _goal_option(self, options: dict) -> dict:
-        if "target" not in options:
-            return options
-        target, names = options["target"], [f"g{g}" for g in self.goals]
-        if target not in names:
-            raise ValueError(f"options['target'] must be one of {', '.join(names)}; got {target!r}")
-        goal = int(target[1:])
-        if options.get("goal", goal) != goal:
-            raise ValueError(f"options['goal'] ({options['goal']!r}) and options['target'] ({target!r}) disagree")
-        return {**options, "goal": goal}
-
-    def _start(self, options: dict, order: np.ndarray) -> int:
-        if "start" in options and "curriculum" in options:
-            raise ValueError("options 'start' and 'curriculum' exclude each other; give one")
-        if "start" in options:
-            start = options["start"]
-            try:
-                r, c = (int(v) for v in start)
-                ok = (r, c) == tuple(start) and 0 <= r < GRID_SIZE and 0 <= c < GRID_SIZE
-            except (TypeError, ValueError):
-                ok = False
-            if not ok:
-                raise ValueError(f"options['start'] must be a (row, col) inside the {GRID_SIZE}x{GRID_SIZE} grid; "
-                                 f"got {start!r}")
-            cell = r * GRID_SIZE + c
-            if not self._t.free[cell]:
-                raise ValueError(f"options['start'] must be a free cell; ({r}, {c}) is an obstacle in map {self._map}")
-            if cell == self._goal_cell:
-                raise ValueError(f"options['start'] must not be the goal's cell; ({r}, {c}) is goal {self._goal}")
-            return cell
-        n = len(order)
-        if "curriculum" in options:
-            i = options["curriculum"]
-            if isinstance(i, bool) or not isinstance(i, (int, np.integer)) or i < 0:
-                raise ValueError(f"options['curriculum'] must be an episode index, an int >= 0; got {i!r}")
-            n = max(int(n * min((int(i) + 10) / self.curriculum_episodes, 1.0)), 1)  # section 5.4.1
-        return int(order[int(self.np_random.integers(n))])
 
     def _observe(self) -> tuple[dict, dict]:
         cell = self._cell
@@ -280,23 +374,16 @@ class GoalGridEnv(gym.Env):
         if self._t is None:
             raise RuntimeError("call reset() before optimal_actions()")
         here, nxt = self._dist[self._cell], self._t.next_cell[self._cell]
-        return [a for a in range(len(ACTIONS)) if self._dist[nxt[a]] < here]
+        return [a for a in range(NUM_ACTIONS) if self._dist[nxt[a]] < here]
 
     # ------------------------------------------------------------------ gymnasium API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        options = dict(options or {})
-        unknown = sorted(set(options) - set(OPTIONS))
-        if unknown:
-            raise ValueError(f"options: unknown key {unknown[0]!r}; allowed: {', '.join(OPTIONS)}")
-        options = self._goal_option(options)
-        self._map = self._pick(options, "map", self.maps)
-        self._goal = self._pick(options, "goal", self.goals)
+        self._map, self._goal, self._cell = draw_task(self.np_random, self.maps, self.goals,
+                                                      self.curriculum_episodes, options)
         t = self._t = _tables(self._map)
         self._goal_cell = t.goal_cells[self._goal]
-        dist, order = t.goal_lookups(self._goal)
-        self._dist = dist
-        self._cell = self._start(options, order)
+        self._dist = t.goal_lookups(self._goal)[0]
         stack = t.stack.copy()
         stack[1] = stack[2 + self._goal]  # the designated goal's channel
         self._stack = stack
@@ -311,8 +398,8 @@ class GoalGridEnv(gym.Env):
             a = int(action)
         except (TypeError, ValueError):
             a = -1
-        if a != action or not 0 <= a < 4:
-            raise ValueError(f"action must be an int in [0, 4) ({', '.join(ACTIONS)}); got {action!r}")
+        if a != action or not 0 <= a < NUM_ACTIONS:
+            raise action_error(action)
         self._cell = cell = self._next[self._cell][a]
         self._steps += 1
         self._path.append(cell)

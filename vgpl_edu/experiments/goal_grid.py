@@ -3,63 +3,74 @@
 Every method trains on the 100 training maps with the 12 training goals and is tested on the
 20 unseen maps: 100 fixed tasks (map, goal, start) per split (seen goals, unseen goals, all
 goals), each run with the seeds 1, 5, 13, 45, 99; SR, SPL, AS and MS are means over seeds.
-Trained models are cached per budget under `data/checkpoints/goalgrid/<budget>/` (they are
-made by this module only, and retrained when their config changes), so the three tables share
-the pre-trained low level, DQN and HRL-GRG.
+Trained models live in the package's model cache (`vgpl_edu.utils.checkpoint.ModelCache`)
+under `data/checkpoints/goalgrid/<budget>/`, keyed by their config (with the low level's, for
+the models built on it) and by the source of the code that trains them, so the three tables
+share the pre-trained low level, DQN and HRL-GRG, and a code change retrains.
 """
 from __future__ import annotations
 
-import json
+import dataclasses
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+
+from ..agents import common, dqn, hrl_grg
 from ..agents.baselines import OraclePolicy, RandomPolicy
-from ..agents.common import load_checkpoint, save_checkpoint
 from ..agents.dqn import DQNConfig, DQNPolicy, QNetwork, check_variant, train_dqn
-from ..agents.hrl_grg import HierarchicalAgent, HierarchicalPolicy, HRLConfig, train_hierarchical
-from ..evaluation import evaluate
+from ..agents.hrl_grg import HierarchicalAgent, HRLConfig, evaluate_hierarchical, train_hierarchical
+from ..budget import Scale
+from ..envs import goal_grid as goal_grid_env
+from ..envs.goal_grid import NUM_ACTIONS
+from ..envs.vector import grid as vector_grid
+from ..evaluation import EpisodeRecord, EvaluationResult, evaluate
+from ..graphs import grg as grg_module
 from ..graphs.grg import GoalsRelationalGraph
+from ..utils import TorchThreads
+from ..utils.checkpoint import CacheEntry, ModelCache
 from ..world.gridworld import NUM_GOALS, TEST_MAPS, TRAIN_GOALS, UNSEEN_GOALS, load_maps
 
 SEEDS = (1, 5, 13, 45, 99)
 SPLITS = {"seen": TRAIN_GOALS, "unseen": UNSEEN_GOALS, "overall": tuple(range(NUM_GOALS))}
 CHECKPOINTS = Path(__file__).resolve().parents[2] / "data" / "checkpoints" / "goalgrid"
 TEST_EPSILON = 0.1  # the authors' code tests with epsilon 0.1
+CODE = (dqn, hrl_grg, common, goal_grid_env, vector_grid, grg_module)  # the source that trains the models
 
 
 @dataclass(frozen=True)
-class Scale:
-    """How much to train and test at a budget."""
+class GridScale(Scale):
+    """How much chapter 5 trains and tests at a budget."""
 
     low_episodes: int
+    """episodes of the low level's pre-training (reach a goal in view)"""
     flat_episodes: int
+    """training episodes of each flat DQN"""
     hier_episodes: int
+    """training episodes of each hierarchical method"""
     tasks: int
+    """fixed test tasks per split (the dissertation: 100)"""
     seeds: tuple[int, ...]
+    """test seeds (the dissertation: 1, 5, 13, 45, 99)"""
+    num_envs: int
+    """training episodes stepped together (one vector env)"""
 
+    BUDGETS = {
+        "smoke": {"low_episodes": 40, "flat_episodes": 10, "hier_episodes": 10, "tasks": 4, "seeds": (1,),
+                  "num_envs": 8},
+        "lesson": {"low_episodes": 1000, "flat_episodes": 300, "hier_episodes": 300, "tasks": 30, "seeds": (1, 5),
+                   "num_envs": 64},
+        "paper": {"low_episodes": 5000, "flat_episodes": 3000, "hier_episodes": 3000, "tasks": 100, "seeds": SEEDS,
+                  "num_envs": 64},
+    }
 
-SCALES = {
-    "smoke": Scale(low_episodes=40, flat_episodes=10, hier_episodes=10, tasks=4, seeds=(1,)),
-    "lesson": Scale(low_episodes=1000, flat_episodes=300, hier_episodes=300, tasks=30, seeds=(1, 5)),
-    "paper": Scale(low_episodes=5000, flat_episodes=3000, hier_episodes=3000, tasks=100, seeds=SEEDS),
-}
 
 METHOD_NAMES = {"dqn": "DQN", "dqn_onehot": "DQN_ONEHOT", "dqn_full": "DQN_FULL", "h-dqn": "H-DQN",
                 "hrl-grg": "HRL-GRG", "-relation": "-relation", "-termination": "-termination",
                 "-high-level": "-high-level"}
-
-
-def make_env(maps: str, curriculum_episodes: int = 1000, max_steps: int = 100) -> gym.Env:
-    import torch
-
-    import vgpl_edu.envs  # noqa: F401 - registers the envs
-
-    torch.set_num_threads(1)  # these networks are small: one thread is ~20x faster here than two
-
-    return gym.make("vgpl/GoalGrid-v0", maps=maps, max_steps=max_steps, curriculum_episodes=curriculum_episodes)
+METHOD_KEYS = {v: k for k, v in METHOD_NAMES.items()}
 
 
 def test_tasks(split: str, n: int, seed: int = 541) -> list[dict]:
@@ -77,125 +88,152 @@ def test_tasks(split: str, n: int, seed: int = 541) -> list[dict]:
     return tasks
 
 
-# ---------------------------------------------------------------- training with a cache
-def _cached(name: str, budget: str, config: dict):
-    path = CHECKPOINTS / budget / f"{name}.pt"
-    meta = path.with_suffix(".json")
-    if path.exists() and meta.exists():
-        try:
-            if json.loads(meta.read_text())["config"] == json.loads(json.dumps(config)):
-                return load_checkpoint(path), path
-        except (ValueError, KeyError, json.JSONDecodeError):
-            pass
-    return None, path
+test_tasks.__test__ = False  # a task list, not a pytest test
+
+
+# ---------------------------------------------------------------- the runs and their configs
+def low_level_config(scale: GridScale) -> DQNConfig:
+    """The low level's pre-training: reach a goal in view, from at most 3 cells away, 20 steps.
+
+    gamma 0.9 for this short task: with 0.99 the action gaps (about 2% of Q) were not resolved
+    at our budget (greedy success 0.34 vs 0.76 with 0.9, 3,000 episodes)."""
+    return DQNConfig(variant="dqn", episodes=scale.low_episodes, eps_episodes=scale.low_episodes // 3, gamma=0.9,
+                     update_every=2, max_steps=20, start_radius=3, num_envs=scale.num_envs, seed=0)
+
+
+def flat_config(variant: str, scale: GridScale) -> DQNConfig:
+    """DQN / DQN_ONEHOT / DQN_FULL on the whole task with the curriculum (init: the low level)."""
+    return DQNConfig(variant=variant, episodes=scale.flat_episodes, eps_episodes=scale.flat_episodes // 3,
+                     curriculum_episodes=scale.flat_episodes // 2, update_every=8, num_envs=scale.num_envs, seed=0)
+
+
+def hierarchical_config(method: str, scale: GridScale) -> HRLConfig:
+    """H-DQN, HRL-GRG or an ablation with the curriculum, on the frozen low level."""
+    return HRLConfig(method=method, episodes=scale.hier_episodes, eps_episodes=scale.hier_episodes // 3,
+                     curriculum_episodes=scale.hier_episodes // 2, update_every=4, num_envs=scale.num_envs, seed=0)
+
+
+def checkpoint_name(key: str) -> str:
+    """The cache name of a method's model: "dqn", "hrl-grg", "relation-ablation"..."""
+    return key.lstrip("-") + ("-ablation" if key.startswith("-") else "")
+
+
+def model_cache(budget: str) -> ModelCache:
+    return ModelCache(CHECKPOINTS / budget)
+
+
+def _key(cfg, scale: GridScale) -> dict:
+    """The cache config of a model built on the low level: its own config and the low level's."""
+    return {"run": dataclasses.asdict(cfg), "low_level": dataclasses.asdict(low_level_config(scale))}
+
+
+def _curves(run: common.Rollout) -> dict:
+    return {"returns": run.returns.tolist(), "steps": run.steps.tolist()}
+
+
+def low_level_entry(budget: str) -> CacheEntry:
+    """The pre-trained low level (trained on the first call at a budget, then read back)."""
+    cfg = low_level_config(GridScale.at(budget))
+
+    def train():
+        net, run = train_dqn(cfg, desc="low level")
+        return {"net": net}, _curves(run)
+
+    return model_cache(budget).get_or_train("low_level", cfg, CODE, train, seed=cfg.seed)
 
 
 def low_level(budget: str) -> QNetwork:
-    """The pre-trained low level: reach a goal that is visible (within the 7x7 window)."""
-    s = SCALES[budget]
-    # gamma 0.9 for the short low-level task: with 0.99 the action gaps (about 2% of Q) were
-    # not resolved at our budget (greedy success 0.34 vs 0.76 with 0.9, 3,000 episodes)
-    cfg = DQNConfig(variant="dqn", episodes=s.low_episodes, eps_episodes=s.low_episodes // 3, gamma=0.9,
-                    update_every=2, seed=0)
-    state, path = _cached("low_level", budget, asdict(cfg))
-    net = QNetwork(2, 4)
-    if state is not None:
-        net.load_state_dict(state["net"])
-        return net.eval()
-    env, start = make_env("train", max_steps=20), time.perf_counter()
-    net, curve = train_dqn(cfg, env, start_near_goal=3, desc="low level")
-    save_checkpoint(path, {"net": net}, cfg, {"returns": curve, "train_seconds": time.perf_counter() - start})
-    return net
+    return low_level_entry(budget).load_into(QNetwork(2, NUM_ACTIONS), "net")
+
+
+def flat_dqn_entry(variant: str, budget: str) -> CacheEntry:
+    scale = GridScale.at(budget)
+    cfg = flat_config(variant, scale)
+
+    def train():
+        net, run = train_dqn(cfg, init_state=low_level(budget).state_dict(), desc=METHOD_NAMES[variant])
+        return {"net": net}, _curves(run)
+
+    return model_cache(budget).get_or_train(checkpoint_name(variant), _key(cfg, scale), CODE, train, seed=cfg.seed)
 
 
 def flat_dqn(variant: str, budget: str) -> QNetwork:
     """DQN / DQN_ONEHOT / DQN_FULL on the whole task, initialised from the low level."""
-    s = SCALES[budget]
-    cfg = DQNConfig(variant=variant, episodes=s.flat_episodes, eps_episodes=s.flat_episodes // 3,
-                    curriculum_episodes=s.flat_episodes // 2, update_every=8, seed=0)
     channels, onehot = check_variant(variant)
-    state, path = _cached(variant, budget, asdict(cfg))
-    net = QNetwork(len(channels), 4, NUM_GOALS if onehot else 0)
-    if state is not None:
-        net.load_state_dict(state["net"])
-        return net.eval()
-    low = low_level(budget)
-    env, start = make_env("train", curriculum_episodes=cfg.curriculum_episodes), time.perf_counter()
-    net, curve = train_dqn(cfg, env, init_state=low.state_dict(), desc=METHOD_NAMES[variant])
-    save_checkpoint(path, {"net": net}, cfg, {"returns": curve, "train_seconds": time.perf_counter() - start})
-    return net
+    net = QNetwork(len(channels), NUM_ACTIONS, NUM_GOALS if onehot else 0)
+    return flat_dqn_entry(variant, budget).load_into(net, "net")
 
 
-def checkpoint_name(key: str) -> str:
-    """File name (without suffix) of a method's checkpoint: "dqn", "hrl-grg", "relation-ablation"..."""
-    return key.lstrip("-") + ("-ablation" if key.startswith("-") else "")
+def hierarchical_entry(method: str, budget: str) -> CacheEntry:
+    scale = GridScale.at(budget)
+    cfg = hierarchical_config(method, scale)
 
+    def train():
+        agent, run = train_hierarchical(cfg, low_level(budget), desc=METHOD_NAMES[method])
+        nets = {"high": agent.high} if agent.high is not None else {}
+        return nets, {**_curves(run), "grg": agent.grg.state_dict()}
 
-def training_seconds(method: str, budget: str) -> float | None:
-    """Training wall time recorded in a method's checkpoint (None for Oracle / Random or older files)."""
-    key = {v: k for k, v in METHOD_NAMES.items()}.get(method)
-    path = CHECKPOINTS / budget / f"{checkpoint_name(key)}.pt" if key else None
-    if path is None or not path.exists():
-        return None
-    seconds = load_checkpoint(path).get("extra", {}).get("train_seconds")
-    return None if seconds is None else round(float(seconds), 1)
+    return model_cache(budget).get_or_train(checkpoint_name(method), _key(cfg, scale), CODE, train, seed=cfg.seed)
 
 
 def hierarchical(method: str, budget: str) -> HierarchicalAgent:
     """H-DQN, HRL-GRG or an ablation, on top of the shared pre-trained low level."""
-    s = SCALES[budget]
-    cfg = HRLConfig(method=method, episodes=s.hier_episodes, eps_episodes=s.hier_episodes // 3,
-                    curriculum_episodes=s.hier_episodes // 2, update_every=4, seed=0)
-    state, path = _cached(checkpoint_name(method), budget, asdict(cfg))
-    low = low_level(budget)
-    if state is not None:
-        agent = HierarchicalAgent(cfg, low)
-        if agent.high is not None:
-            agent.high.load_state_dict(state["high"])
-        agent.grg.load_state_dict(state["extra"]["grg"])
-        return agent
-    env, start = make_env("train", curriculum_episodes=cfg.curriculum_episodes), time.perf_counter()
-    agent, curve = train_hierarchical(cfg, env, low, desc=METHOD_NAMES[method])
-    nets = {"high": agent.high} if agent.high is not None else {}
-    save_checkpoint(path, nets, cfg, {"returns": curve, "grg": agent.grg.state_dict(),
-                                      "train_seconds": time.perf_counter() - start})
+    entry = hierarchical_entry(method, budget)
+    agent = HierarchicalAgent(hierarchical_config(method, GridScale.at(budget)), low_level(budget))
+    if agent.high is not None:
+        entry.load_into(agent.high, "high")
+    agent.grg.load_state_dict(entry.extra["grg"])
     return agent
 
 
+def training_seconds(method: str, budget: str) -> float | None:
+    """Training wall time recorded in the cache for a method (None for Oracle / Random)."""
+    key = METHOD_KEYS.get(method)
+    seconds = model_cache(budget).train_seconds(checkpoint_name(key)) if key else None
+    return None if seconds is None else round(seconds, 1)
+
+
 # ---------------------------------------------------------------- evaluation
-def policy_for(method: str, budget: str, env: gym.Env, seed: int):
-    if method == "Oracle":
-        return OraclePolicy(env, seed=seed)
-    if method == "Random":
-        return RandomPolicy(4, seed=seed)
-    key = {v: k for k, v in METHOD_NAMES.items()}[method]
-    if key in ("dqn", "dqn_onehot", "dqn_full"):
-        return DQNPolicy(flat_dqn(key, budget), key, epsilon=TEST_EPSILON, seed=seed)
-    agent = hierarchical(key, budget)
-    agent.rng = np.random.default_rng(seed)
-    return HierarchicalPolicy(agent, epsilon=TEST_EPSILON)
+def evaluate_method(method: str, budget: str, tasks: list[dict], seed: int) -> EvaluationResult:
+    """One method on fixed tasks with one test seed (epsilon 0.1 for the learned methods), all
+    tasks at once: Oracle, Random and the flat DQNs act on a vector env of one env per task
+    (`vgpl_edu.evaluation.evaluate`), the hierarchical methods run their two-level loop."""
+    key = METHOD_KEYS.get(method)
+    if method in ("Oracle", "Random") or key in dqn.VARIANTS:
+        env = gym.make_vec("vgpl/GoalGrid-v0", num_envs=len(tasks), maps="test")
+        if method == "Oracle":
+            policy = OraclePolicy(env, seed=seed)
+        elif method == "Random":
+            policy = RandomPolicy.for_env(env, seed=seed)
+        else:
+            policy = DQNPolicy(flat_dqn(key, budget), key, epsilon=TEST_EPSILON, seed=seed)
+        return evaluate(policy, env, episodes=len(tasks), seed=seed, tasks=tasks, method=method, progress=False)
+    if key is None:
+        raise ValueError(f"method must be one of Oracle, Random, {', '.join(METHOD_NAMES.values())}; got {method!r}")
+    run = evaluate_hierarchical(hierarchical(key, budget), tasks, seed, epsilon=TEST_EPSILON)
+    records = [EpisodeRecord(episode=i, seed=seed + i, target=f"g{t['goal']}", success=bool(run.success[i]),
+                             steps=int(run.steps[i]), min_steps=int(run.min_steps[i]),
+                             total_reward=float(run.returns[i]),
+                             discounted_reward=0.99 ** int(run.steps[i]) if run.success[i] else 0.0)
+               for i, t in enumerate(tasks)]
+    return EvaluationResult(records, method=method)
 
 
+@TorchThreads(1)  # small networks: one thread is the fastest on a few cores
 def evaluate_methods(methods: list[str], budget: str) -> list[dict]:
-    """Rows (method, split, SR, SPL, AS, MS) averaged over the seeds."""
-    s = SCALES[budget]
-    env = make_env("test")
+    """Rows (method, split, SR, SPL, AS, MS) averaged over the seeds, and SR per seed."""
+    s = GridScale.at(budget)
     rows = []
     for method in methods:
         for split in SPLITS:
             tasks = test_tasks(split, s.tasks)
-            per_seed = []
-            for seed in s.seeds:
-                policy = policy_for(method, budget, env, seed)
-                r = evaluate(policy, env, episodes=len(tasks), seed=seed, tasks=tasks, method=method, progress=False)
-                per_seed.append(r.summary())
+            per_seed = [evaluate_method(method, budget, tasks, seed).summary() for seed in s.seeds]
             row = {"method": method, "split": split}
             for k in ("SR", "SPL", "AS", "MS"):
                 vals = [p[k] for p in per_seed if p[k] == p[k]]
                 row[k] = round(float(np.mean(vals)), 4) if vals else None
             row["SR_per_seed"] = [round(float(p["SR"]), 4) for p in per_seed]
             rows.append(row)
-    env.close()
     return rows
 
 
@@ -210,6 +248,71 @@ def chain_fraction(grg: GoalsRelationalGraph) -> float:
     return float(np.mean(hits)) if hits else 0.0
 
 
+CHANCE_CHAIN_FRACTION = (12 * 2 / 16 + 4 * 1 / 16) / 16  # strongest edges drawn at random: about 0.11
+
+
+# ---------------------------------------------------------------- claims
+def interval(values, resamples: int = 10_000, seed: int = 0) -> tuple[float, float]:
+    """95% bootstrap interval of the mean over seeds (resampling the per-seed values)."""
+    v = np.asarray(values, dtype=float)
+    if v.size == 0:
+        raise ValueError("interval needs at least one value")
+    means = v[np.random.default_rng(seed).integers(v.size, size=(resamples, v.size))].mean(axis=1)
+    return float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))
+
+
+def above(a, b) -> str:
+    """"holds" where a's interval lies above b's, "does not hold" where below, else "not separated"."""
+    (alo, ahi), (blo, bhi) = interval(a), interval(b)
+    return "holds" if alo > bhi else "does not hold" if ahi < blo else "not separated"
+
+
+def _sr(rows: list[dict], method: str, split: str) -> list[float]:
+    for r in rows:
+        if r["method"] == method and r["split"] == split:
+            return r["SR_per_seed"]
+    raise ValueError(f"no row for {method!r} on split {split!r}")
+
+
+def claims(results: dict[str, dict]) -> list[dict]:
+    """The dissertation's claims judged on our results: {table name: its result JSON}.
+
+    Each claim: {"table", "claim", "verdict"} with verdict "holds", "not separated" or "does
+    not hold" from the 95% bootstrap intervals over the test seeds of SR on the split named
+    (section "Experiments and statistics" of GUIDE.md); the GRG claim compares
+    `grg_chain_fraction` with chance (CHANCE_CHAIN_FRACTION) and with one half.
+    """
+    out = []
+    if "table5.1" in results:
+        rows = results["table5.1"]["rows"]
+        for other in ("DQN_ONEHOT", "DQN_FULL"):
+            out.append({"table": "table5.1", "claim": f"DQN above {other} on unseen goals (SR)",
+                        "verdict": above(_sr(rows, "DQN", "unseen"), _sr(rows, other, "unseen"))})
+    if "table5.3" in results:
+        rows = results["table5.3"]["rows"]
+        for other in ("H-DQN", "DQN"):
+            out.append({"table": "table5.3", "claim": f"HRL-GRG above {other} on unseen goals (SR)",
+                        "verdict": above(_sr(rows, "HRL-GRG", "unseen"), _sr(rows, other, "unseen"))})
+        frac = next((r.get("grg_chain_fraction") for r in rows if r["method"] == "HRL-GRG" and
+                     r.get("grg_chain_fraction") is not None), None)
+        if frac is not None:
+            verdict = "holds" if frac > 0.5 else "does not hold" if frac <= CHANCE_CHAIN_FRACTION else "not separated"
+            out.append({"table": "table5.3", "claim": f"the GRG finds the goal chains (chain fraction {frac:.2f}; "
+                                                      f"chance {CHANCE_CHAIN_FRACTION:.2f})", "verdict": verdict})
+    if "table5.4" in results:
+        rows = results["table5.4"]["rows"]
+        verdicts = [above(_sr(rows, other, "unseen"), _sr(rows, "-relation", "unseen"))
+                    for other in ("-termination", "-high-level")]
+        verdict = ("holds" if all(v == "holds" for v in verdicts)
+                   else "does not hold" if "does not hold" in verdicts else "not separated")
+        out.append({"table": "table5.4", "claim": "-relation is the most harmful ablation on unseen goals (SR)",
+                    "verdict": verdict})
+        out.append({"table": "table5.4", "claim": "HRL-GRG above -relation on unseen goals (SR)",
+                    "verdict": above(_sr(rows, "HRL-GRG", "unseen"), _sr(rows, "-relation", "unseen"))})
+    return out
+
+
+# ---------------------------------------------------------------- the tables
 @dataclass(frozen=True)
 class GridTable:
     """One of the chapter's tables: its methods and the dissertation's rows."""
@@ -221,14 +324,14 @@ class GridTable:
 
     def run(self, budget: str) -> tuple[list[dict], list[int]]:
         rows = evaluate_methods(list(self.methods), budget)
-        for r in rows:  # training happened in this run or an earlier one; its checkpoint says how long
+        for r in rows:  # training happened in this run or an earlier one; the cache says how long
             r["train_seconds"] = training_seconds(r["method"], budget)
         if "HRL-GRG" in self.methods:
             frac = chain_fraction(hierarchical("hrl-grg", budget).grg)
             for r in rows:
                 if r["method"] == "HRL-GRG":
                     r["grg_chain_fraction"] = round(frac, 4)
-        return rows, list(SCALES[budget].seeds)
+        return rows, list(GridScale.at(budget).seeds)
 
 
 def _diss(method, values):
@@ -259,3 +362,39 @@ TABLE_5_4 = GridTable(
           + _diss("-relation", [(0.26, 0.10, 33.20, 6.16), (0.35, 0.14, 31.93, 6.84), (0.40, 0.18, 29.39, 6.14)])
           + _diss("-termination", [(0.55, 0.27, 31.36, 8.81), (0.58, 0.32, 27.91, 8.11), (0.64, 0.37, 25.56, 7.88)])
           + _diss("-high-level", [(0.56, 0.31, 29.97, 9.03), (0.65, 0.42, 23.63, 8.65), (0.66, 0.41, 22.86, 7.86)])))
+
+
+# ---------------------------------------------------------------- speed
+def training_throughput(kind: str, episodes: int | None = None, num_envs: int = 64) -> dict:
+    """Env steps per second of one training run, for `python -m vgpl_edu bench`.
+
+    kind: "hrl-grg" or "h-dqn" (the hierarchical trainer on an untrained low level, the high
+    level's updates every 4 options) or "dqn" (the flat trainer, updates every 8 env steps);
+    the settings of the measurement of the previous engine (150 episodes, 100 for "dqn", the
+    curriculum over half of them). Returns {"kind", "num_envs", "episodes", "env_steps",
+    "updates", "seconds", "steps_per_s"}.
+    """
+    import torch
+
+    episodes = episodes or (100 if kind == "dqn" else 150)
+    with TorchThreads(1):
+        torch.optim.Adam(QNetwork(2, 1).parameters())  # torch's optimiser module loads on first use: not timed
+        torch.manual_seed(0)
+        low = QNetwork(2, NUM_ACTIONS)
+        start = time.perf_counter()
+        if kind in ("hrl-grg", "h-dqn"):
+            cfg = HRLConfig(method=kind, episodes=episodes, eps_episodes=episodes // 3,
+                            curriculum_episodes=episodes // 2, update_every=4, seed=0, num_envs=num_envs)
+            agent, run = train_hierarchical(cfg, low, desc=kind)
+            updates = agent.learner.updates
+        elif kind == "dqn":
+            cfg = DQNConfig(variant="dqn", episodes=episodes, eps_episodes=episodes // 3,
+                            curriculum_episodes=episodes // 2, update_every=8, seed=0, num_envs=num_envs)
+            _, run = train_dqn(cfg, desc=kind)
+            updates = None
+        else:
+            raise ValueError(f"kind must be one of 'hrl-grg', 'h-dqn', 'dqn'; got {kind!r}")
+        seconds = time.perf_counter() - start
+    steps = int(run.steps.sum())
+    return {"kind": kind, "num_envs": num_envs, "episodes": episodes, "env_steps": steps, "updates": updates,
+            "seconds": round(seconds, 3), "steps_per_s": steps / seconds}

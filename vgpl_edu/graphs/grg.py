@@ -93,6 +93,30 @@ class GoalsRelationalGraph:
         self._counts[i, np.flatnonzero(others), events[others]] += 1  # one count per j != i
         self._invalidate()
 
+    def record_many(self, subgoals: np.ndarray, first_seen: np.ndarray) -> None:
+        """`record` for k runs at once (the options that ended in one step of N envs).
+
+        subgoals: (k,) ints; first_seen: (k, num_goals) ints, the first low-level step (1..N) at
+        which each goal appeared in that run, 0 where it did not (event N + 1).
+        """
+        subgoals, first_seen = np.asarray(subgoals), np.asarray(first_seen)
+        k = len(subgoals)
+        if first_seen.shape != (k, self.num_goals) or not (
+                np.issubdtype(subgoals.dtype, np.integer) and np.issubdtype(first_seen.dtype, np.integer)):
+            raise ValueError(f"record_many wants (k,) int subgoals and (k, {self.num_goals}) int first_seen; "
+                             f"got {subgoals.shape} {subgoals.dtype} and {first_seen.shape} {first_seen.dtype}")
+        if k == 0:
+            return
+        if subgoals.min() < 0 or subgoals.max() >= self.num_goals or first_seen.min() < 0 \
+                or first_seen.max() > self.max_low_steps:
+            raise ValueError(f"subgoals must be in 0..{self.num_goals - 1} and first_seen in 0..{self.max_low_steps}")
+        events = np.where(first_seen > 0, first_seen - 1, self.max_low_steps)  # 0-based; N = not seen
+        rows = np.repeat(subgoals, self.num_goals)
+        cols = np.tile(np.arange(self.num_goals), k)
+        keep = rows != cols  # nothing is counted for j == subgoal (w_ii = 1)
+        np.add.at(self._counts, (rows[keep], cols[keep], events.ravel()[keep]), 1)
+        self._invalidate()
+
     @property
     def counts(self) -> np.ndarray:
         """c_ij, shape (num_goals, num_goals, N + 1); a read-only view."""
