@@ -13,7 +13,8 @@ import pytest
 # The suite runs at the `smoke` budget unless VGPL_BUDGET says otherwise (`VGPL_BUDGET=lesson
 # python -m pytest` runs the notebooks at the lesson budget). pytest loads this file before it
 # collects anything, so the notebooks' kernels, started later, inherit the variable too.
-os.environ.setdefault("VGPL_BUDGET", "smoke")
+if not os.environ.get("VGPL_BUDGET", "").strip():  # unset or empty: smoke
+    os.environ["VGPL_BUDGET"] = "smoke"
 
 from vgpl_edu.world import Box, House, RobotStart, Room, Wall, generate_house
 

@@ -149,9 +149,10 @@ def low_level(budget: str) -> QNetwork:
 def flat_dqn_entry(variant: str, budget: str) -> CacheEntry:
     scale = GridScale.at(budget)
     cfg = flat_config(variant, scale)
+    low = low_level(budget)  # first, so that the low level's training is not timed as this model's
 
     def train():
-        net, run = train_dqn(cfg, init_state=low_level(budget).state_dict(), desc=METHOD_NAMES[variant])
+        net, run = train_dqn(cfg, init_state=low.state_dict(), desc=METHOD_NAMES[variant])
         return {"net": net}, _curves(run)
 
     return model_cache(budget).get_or_train(checkpoint_name(variant), _key(cfg, scale), CODE, train, seed=cfg.seed)
@@ -167,9 +168,10 @@ def flat_dqn(variant: str, budget: str) -> QNetwork:
 def hierarchical_entry(method: str, budget: str) -> CacheEntry:
     scale = GridScale.at(budget)
     cfg = hierarchical_config(method, scale)
+    low = low_level(budget)  # first, so that the low level's training is not timed as this model's
 
     def train():
-        agent, run = train_hierarchical(cfg, low_level(budget), desc=METHOD_NAMES[method])
+        agent, run = train_hierarchical(cfg, low, desc=METHOD_NAMES[method])
         nets = {"high": agent.high} if agent.high is not None else {}
         return nets, {**_curves(run), "grg": agent.grg.state_dict()}
 
