@@ -86,9 +86,13 @@ def hierarchical_training(method: str) -> tuple[float, str]:
     from .agents.dqn import QNetwork
     from .agents.hrl_grg import HRLConfig, train_hierarchical
 
+    import torch
+
     cfg = HRLConfig(method=method, episodes=150, eps_episodes=50, curriculum_episodes=75, update_every=4, seed=0)
+    torch.manual_seed(0)  # the same untrained low level every run, so the same number of updates
+    low = QNetwork(2, 4)
     start = time.perf_counter()
-    _, out = train_hierarchical(cfg, QNetwork(2, 4), desc=method)
+    _, out = train_hierarchical(cfg, low, desc=method)
     return float(out.steps.sum()) / (time.perf_counter() - start), f"{cfg.num_envs} envs, update every 4 options"
 
 
