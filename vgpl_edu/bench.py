@@ -33,6 +33,31 @@ def steps_per_second(env: gym.Env, steps: int, seed: int = 0) -> float:
     return steps / (time.perf_counter() - start)
 
 
+def yardstick(steps: int = 10_000, repeats: int = 5) -> float:
+    """CartPole-v1's random-action steps/s, the best of `repeats` runs: the rate of an
+    uncontended core, so that a neighbour's burst during one run does not move every ratio."""
+    return max(steps_per_second(gym.make("CartPole-v1"), steps, seed=k) for k in range(repeats))
+
+
+def conv_yardstick(repeats: int = 5) -> float:
+    """Calls/s of a 50 -> 100, 3x3 convolution over a (256, 50, 4, 4) batch on one thread (the
+    chapter 5 networks' largest layer), the best of `repeats` runs of 20. The trainings' yardstick:
+    their cost is mostly such arithmetic, and it varies with the machine far less than CartPole."""
+    import torch
+
+    from .utils import TorchThreads
+
+    conv, x = torch.nn.Conv2d(50, 100, 3, padding=1), torch.rand(256, 50, 4, 4, generator=torch.Generator().manual_seed(0))
+    best = 0.0
+    with TorchThreads(1), torch.no_grad():
+        for _ in range(repeats):
+            start = time.perf_counter()
+            for _ in range(20):
+                conv(x)
+            best = max(best, 20 / (time.perf_counter() - start))
+    return best
+
+
 def rays_per_second(house, batch: int, repeats: int) -> float:
     from .world.camera import CameraConfig, Scene, render
 
@@ -60,7 +85,7 @@ def vector_steps_per_second(env: gym.vector.VectorEnv, steps: int, seed: int = 0
 
 
 # ---------------------------------------------------------------- training speed, as before_engine.json measured it
-def a2c_training() -> tuple[float, str]:
+def a2c_training() -> tuple[float, str, dict]:
     """A2C of chapter 2 on one scene with random features (the policy's cost, not the detector's)."""
     from .agents.a2c import A2CConfig, train_a2c
     from .envs.object_search import ObjectSearchEnv
@@ -78,32 +103,63 @@ def a2c_training() -> tuple[float, str]:
     cfg = A2CConfig(total_steps=64_000, seed=0)
     start = time.perf_counter()
     train_a2c(cfg, [scene], "smoke")
-    return cfg.total_steps / (time.perf_counter() - start), f"{cfg.num_envs} envs, n = {cfg.n_steps}"
+    return cfg.total_steps / (time.perf_counter() - start), f"{cfg.num_envs} envs, n = {cfg.n_steps}", {}
 
 
-def hierarchical_training(method: str) -> tuple[float, str]:
-    """H-DQN / HRL-GRG on GoalGrid: 150 episodes, an update every 4 options (an untrained low level)."""
+def hierarchical_training(method: str) -> tuple[float, str, dict]:
+    """H-DQN / HRL-GRG on GoalGrid: 150 episodes, an update every 4 options (an untrained low level).
+
+    Also reports the share of the time spent in the high-level updates (a Double-DQN step over
+    a batch of 64 options and their next candidates): the network's arithmetic, which batching
+    the envs does not shorten. Their seconds per env step bound the speed-up any env loop could
+    give: before / update time."""
     from .agents.dqn import QNetwork
-    from .agents.hrl_grg import HRLConfig, train_hierarchical
+    from .agents.hrl_grg import HierarchicalAgent, HRLConfig, train_hierarchical
 
     import torch
 
     cfg = HRLConfig(method=method, episodes=150, eps_episodes=50, curriculum_episodes=75, update_every=4, seed=0)
     torch.manual_seed(0)  # the same untrained low level every run, so the same number of updates
     low = QNetwork(2, 4)
-    start = time.perf_counter()
-    _, out = train_hierarchical(cfg, low, desc=method)
-    return float(out.steps.sum()) / (time.perf_counter() - start), f"{cfg.num_envs} envs, update every 4 options"
+    update, spent = HierarchicalAgent.update, [0.0]
+
+    def timed_update(agent: HierarchicalAgent, rng: np.random.Generator) -> float:
+        t = time.perf_counter()
+        try:
+            return update(agent, rng)
+        finally:
+            spent[0] += time.perf_counter() - t
+
+    HierarchicalAgent.update = timed_update
+    try:
+        start = time.perf_counter()
+        agent, out = train_hierarchical(cfg, low, desc=method)
+        seconds = time.perf_counter() - start
+    finally:
+        HierarchicalAgent.update = update
+    steps = float(out.steps.sum())
+    return steps / seconds, f"{cfg.num_envs} envs, update every 4 options", {
+        "updates per 1000 env steps": 1000 * agent.learner.updates / steps,
+        "share of time in updates": spent[0] / seconds, "env-steps/s of the updates alone": steps / spent[0]}
 
 
-def dqn_training() -> tuple[float, str]:
+def dqn_training() -> tuple[float, str, dict]:
     """The flat DQN on GoalGrid: 100 episodes, an update every 8 env steps."""
     from .agents.dqn import DQNConfig, train_dqn
 
     cfg = DQNConfig(variant="dqn", episodes=100, eps_episodes=33, curriculum_episodes=50, update_every=8, seed=0)
     start = time.perf_counter()
     _, out = train_dqn(cfg, desc="DQN")
-    return float(out.steps.sum()) / (time.perf_counter() - start), f"{cfg.num_envs} envs, update every 8 env steps"
+    return float(out.steps.sum()) / (time.perf_counter() - start), f"{cfg.num_envs} envs, update every 8 env steps", {}
+
+
+def _warm_up() -> None:
+    """A short untimed training (as before_engine.json's run): right after the imports, the
+    first optimizer imports torch._dynamo and the yardsticks read about a third low."""
+    from .agents.dqn import QNetwork
+    from .agents.hrl_grg import HRLConfig, train_hierarchical
+
+    train_hierarchical(HRLConfig(episodes=16, learning_starts=8, curriculum_episodes=8), QNetwork(2, 4), desc="warm-up")
 
 
 TRAININGS = {"A2C": a2c_training, "DQN": dqn_training, "H-DQN": lambda: hierarchical_training("h-dqn"),
@@ -121,8 +177,9 @@ def run(steps: int = 50_000, house_seed: int = 0, training: bool = True) -> list
 
     house = generate_house(house_seed)
     rows = []
-    cartpole = steps_per_second(gym.make("CartPole-v1"), steps)
-    rows.append({"name": "CartPole-v1 (gymnasium.make), yardstick", "value": cartpole, "unit": "steps/s"})
+    cartpole = yardstick()
+    rows.append({"name": "CartPole-v1 (gymnasium.make), yardstick: best of 5 x 10,000 steps", "value": cartpole,
+                 "unit": "steps/s"})
 
     _CACHE.clear()
     start = time.perf_counter()
@@ -156,26 +213,37 @@ def run(steps: int = 50_000, house_seed: int = 0, training: bool = True) -> list
     for r in rows:
         r["x CartPole"] = r["value"] / cartpole if r["unit"].endswith("steps/s") else None
     if training:
-        before = json.loads(BEFORE.read_text())["x_cartpole"] if BEFORE.exists() else {}
+        before = json.loads(BEFORE.read_text())["x_conv"] if BEFORE.exists() else {}
         with TorchThreads(1):
+            _warm_up()
             for name, measure in TRAININGS.items():
-                value, how = measure()
+                conv = conv_yardstick()  # measured beside each training, as in before_engine.json
+                value, how, extra = measure()
                 row = {"name": f"training {name} ({how})", "value": value, "unit": "env-steps/s",
-                       "x CartPole": value / cartpole}
+                       "x CartPole": value / cartpole, "conv yardstick calls/s": conv, "x conv": value / conv, **extra}
                 if name in before:
-                    row["x CartPole before"] = before[name]
-                    row["speed-up"] = row["x CartPole"] / before[name]
+                    row["x conv before"] = before[name]
+                    row["speed-up"] = row["x conv"] / before[name]
+                    if "env-steps/s of the updates alone" in extra:  # what a free env loop would reach
+                        row["speed-up bound"] = extra["env-steps/s of the updates alone"] / conv / before[name]
                 rows.append(row)
     return rows
 
 
 def format_rows(rows: list[dict]) -> str:
     width = max(len(r["name"]) for r in rows)
-    lines = [f"{'measure':<{width}}  {'value':>12}  {'unit':<11}  x CartPole  before  speed-up", "-" * (width + 64)]
+    lines = [f"{'measure':<{width}}  {'value':>12}  {'unit':<11}  x CartPole  x conv  before  speed-up",
+             "-" * (width + 72)]
     for r in rows:
         ratio = f"{r['x CartPole']:.3g}" if r["x CartPole"] is not None else ""
-        before = f"{r['x CartPole before']:.3g}" if "x CartPole before" in r else ""
+        conv = f"{r['x conv']:.3g}" if "x conv" in r else ""
+        before = f"{r['x conv before']:.3g}" if "x conv before" in r else ""
         speedup = f"{r['speed-up']:.1f}x" if "speed-up" in r else ""
         value = f"{r['value']:,.0f}" if r["value"] >= 100 else f"{r['value']:.2f}"
-        lines.append(f"{r['name']:<{width}}  {value:>12}  {r['unit']:<11}  {ratio:>10}  {before:>6}  {speedup:>8}")
+        lines.append(f"{r['name']:<{width}}  {value:>12}  {r['unit']:<11}  {ratio:>10}  {conv:>6}  {before:>6}  {speedup:>8}")
+    for r in rows:
+        if "share of time in updates" in r:
+            bound = f"; a free env loop would give at most {r['speed-up bound']:.1f}x" if "speed-up bound" in r else ""
+            lines.append(f"{r['name']}: {r['updates per 1000 env steps']:.1f} high-level updates per 1000 env steps, "
+                         f"{100 * r['share of time in updates']:.0f}% of the time in them{bound}")
     return "\n".join(lines)
