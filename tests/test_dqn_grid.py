@@ -234,14 +234,10 @@ def test_evaluate_method_oracle_and_random_on_the_tasks():
     assert ch5.evaluate_method("Random", "smoke", tasks, seed=1).summary()["SR"] < 1.0
 
 
-def test_interval_and_above():
-    lo, hi = ch5.interval([0.5, 0.5, 0.5])
-    assert lo == hi == 0.5
-    lo, hi = ch5.interval([0.0, 1.0])
-    assert lo == 0.0 and hi == 1.0
+def test_above():
     assert ch5.above([0.7, 0.8, 0.75], [0.1, 0.2, 0.15]) == "holds"
     assert ch5.above([0.1, 0.2], [0.7, 0.8]) == "does not hold"
-    assert ch5.above([0.1, 0.8], [0.4, 0.5]) == "not separated"
+    assert ch5.above([0.1, 0.8], [0.4, 0.5]) == "not separated at this budget"
 
 
 def _rows(sr: dict[str, list[float]], split: str = "unseen") -> list[dict]:
@@ -258,9 +254,9 @@ def test_claims_from_results():
     }
     verdicts = {c["claim"]: c["verdict"] for c in ch5.claims(results)}
     assert verdicts["DQN above DQN_ONEHOT on unseen goals (SR)"] == "holds"
-    assert verdicts["DQN above DQN_FULL on unseen goals (SR)"] == "not separated"
+    assert verdicts["DQN above DQN_FULL on unseen goals (SR)"] == "not separated at this budget"
     assert verdicts["HRL-GRG above H-DQN on unseen goals (SR)"] == "holds"
-    assert verdicts["HRL-GRG above DQN on unseen goals (SR)"] == "not separated"
+    assert verdicts["HRL-GRG above DQN on unseen goals (SR)"] == "not separated at this budget"
     assert verdicts["-relation is the most harmful ablation on unseen goals (SR)"] == "holds"
     assert any(c.startswith("the GRG finds the goal chains (chain fraction 0.90") and v == "holds"
                for c, v in verdicts.items())

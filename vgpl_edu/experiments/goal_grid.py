@@ -31,6 +31,7 @@ from ..graphs import grg as grg_module
 from ..graphs.grg import GoalsRelationalGraph
 from ..utils import TorchThreads
 from ..utils.checkpoint import CacheEntry, ModelCache
+from ..utils.stats import DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, bootstrap_ci, verdict
 from ..world.gridworld import NUM_GOALS, TEST_MAPS, TRAIN_GOALS, UNSEEN_GOALS, load_maps
 
 SEEDS = (1, 5, 13, 45, 99)
@@ -254,19 +255,10 @@ CHANCE_CHAIN_FRACTION = (12 * 2 / 16 + 4 * 1 / 16) / 16  # strongest edges drawn
 
 
 # ---------------------------------------------------------------- claims
-def interval(values, resamples: int = 10_000, seed: int = 0) -> tuple[float, float]:
-    """95% bootstrap interval of the mean over seeds (resampling the per-seed values)."""
-    v = np.asarray(values, dtype=float)
-    if v.size == 0:
-        raise ValueError("interval needs at least one value")
-    means = v[np.random.default_rng(seed).integers(v.size, size=(resamples, v.size))].mean(axis=1)
-    return float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))
-
-
 def above(a, b) -> str:
-    """"holds" where a's interval lies above b's, "does not hold" where below, else "not separated"."""
-    (alo, ahi), (blo, bhi) = interval(a), interval(b)
-    return "holds" if alo > bhi else "does not hold" if ahi < blo else "not separated"
+    """Does "a above b" hold for two lists of per-seed values? `utils.stats.verdict` on their 95%
+    bootstrap intervals: "holds", "not separated at this budget" or "does not hold"."""
+    return verdict(bootstrap_ci(a), bootstrap_ci(b))
 
 
 def _sr(rows: list[dict], method: str, split: str) -> list[float]:
@@ -279,8 +271,8 @@ def _sr(rows: list[dict], method: str, split: str) -> list[float]:
 def claims(results: dict[str, dict]) -> list[dict]:
     """The dissertation's claims judged on our results: {table name: its result JSON}.
 
-    Each claim: {"table", "claim", "verdict"} with verdict "holds", "not separated" or "does
-    not hold" from the 95% bootstrap intervals over the test seeds of SR on the split named
+    Each claim: {"table", "claim", "verdict"} with verdict "holds", "not separated at this
+    budget" or "does not hold" from the 95% bootstrap intervals over the test seeds of SR on the split named
     (section "Experiments and statistics" of GUIDE.md); the GRG claim compares
     `grg_chain_fraction` with chance (CHANCE_CHAIN_FRACTION) and with one half.
     """
@@ -298,17 +290,17 @@ def claims(results: dict[str, dict]) -> list[dict]:
         frac = next((r.get("grg_chain_fraction") for r in rows if r["method"] == "HRL-GRG" and
                      r.get("grg_chain_fraction") is not None), None)
         if frac is not None:
-            verdict = "holds" if frac > 0.5 else "does not hold" if frac <= CHANCE_CHAIN_FRACTION else "not separated"
+            word = HOLDS if frac > 0.5 else DOES_NOT_HOLD if frac <= CHANCE_CHAIN_FRACTION else NOT_SEPARATED
             out.append({"table": "table5.3", "claim": f"the GRG finds the goal chains (chain fraction {frac:.2f}; "
-                                                      f"chance {CHANCE_CHAIN_FRACTION:.2f})", "verdict": verdict})
+                                                      f"chance {CHANCE_CHAIN_FRACTION:.2f})", "verdict": word})
     if "table5.4" in results:
         rows = results["table5.4"]["rows"]
         verdicts = [above(_sr(rows, other, "unseen"), _sr(rows, "-relation", "unseen"))
                     for other in ("-termination", "-high-level")]
-        verdict = ("holds" if all(v == "holds" for v in verdicts)
-                   else "does not hold" if "does not hold" in verdicts else "not separated")
+        word = (HOLDS if all(v == HOLDS for v in verdicts)
+                else DOES_NOT_HOLD if DOES_NOT_HOLD in verdicts else NOT_SEPARATED)
         out.append({"table": "table5.4", "claim": "-relation is the most harmful ablation on unseen goals (SR)",
-                    "verdict": verdict})
+                    "verdict": word})
         out.append({"table": "table5.4", "claim": "HRL-GRG above -relation on unseen goals (SR)",
                     "verdict": above(_sr(rows, "HRL-GRG", "unseen"), _sr(rows, "-relation", "unseen"))})
     return out
