@@ -33,9 +33,6 @@ never seen in training: view features, detector maps recomputed on the shifted v
 """
 from __future__ import annotations
 
-import multiprocessing
-import os
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -47,6 +44,7 @@ from ..budget import Scale, get_budget
 from ..envs.object_search import ObjectSearchEnv
 from ..evaluation import EvaluationResult, SummaryTable, evaluate
 from ..utils.checkpoint import ModelCache
+from ..utils.executor import run_jobs
 from ..vision.dataset import DatasetConfig, house_from_key
 from ..vision.detector import DetectorConfig, SiameseDetector, Trunk, TrunkConfig, fit_detector, roc_auc
 from ..vision.search_scene import SearchScene, build_search_scene
@@ -80,7 +78,6 @@ ABLATION = ("RF1-true",)  # RF1 at the simulator's goal poses, beside the table
 SHIFTED_METHODS = ("random walk", "ours-high", "ours-low")  # Table 2.2's methods
 SENSOR = SensorShift(hue_deg=40.0, saturation=0.7, brightness=0.85, noise_std=10.0, seed=0)
 EVAL_SEED = 2024  # test episode i starts from the env seeded EVAL_SEED + i: the same starts for every method
-WORKERS = int(os.environ.get("VGPL_WORKERS", min(2, os.cpu_count() or 1)))  # policies trained at once
 # the modules whose source trains a model: an edit to any of them retrains it (the model cache's key)
 DETECTOR_CODE = ("vgpl_edu.vision.detector", "vgpl_edu.vision.dataset", "vgpl_edu.world.camera",
                  "vgpl_edu.world.generate")
@@ -192,10 +189,11 @@ def policy(method: str, budget: str, scenario: str, scenes: list[SearchScene], d
 
 
 def train_missing(budget: str, tables: dict[str, list[SearchScene]], detector_key: dict,
-                  workers: int | None = None) -> int:
-    """Train every policy of the table that the model cache lacks, `workers` at a time in
-    separate processes (default `WORKERS`: one per core, at most 2; each training uses one
-    thread), the longest first. Returns how many were trained."""
+                  workers: int | None = None, executor: str = "local") -> int:
+    """Train every policy of the table that the model cache lacks, on `executor`
+    (`vgpl_edu.utils.executor.run_jobs`: `workers` processes, by default one per core, at most
+    2, each training on one thread; or Ray tasks), the longest first. Returns how many were
+    trained."""
     jobs = []
     for scenario, scenes in tables.items():
         root = CHECKPOINTS / budget / scenario
@@ -205,15 +203,7 @@ def train_missing(budget: str, tables: dict[str, list[SearchScene]], detector_ke
                 jobs.append((config["a2c"]["total_steps"] * len(scenes),
                              (root, method, config, scenes, budget, f"{scenario} {method}")))
     jobs = [args for _, args in sorted(jobs, key=lambda j: -j[0])]
-    workers = max(1, min(WORKERS if workers is None else int(workers), len(jobs)))
-    if workers == 1:
-        for args in jobs:
-            _train_policy(*args)
-        return len(jobs)
-    print(f"training {len(jobs)} policies, {workers} at a time in worker processes", flush=True)
-    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        for future in [pool.submit(_train_policy, *args) for args in jobs]:
-            future.result()  # re-raises a worker's error here
+    run_jobs(_train_policy, jobs, executor, workers, desc="policy trainings")
     return len(jobs)
 
 

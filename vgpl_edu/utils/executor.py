@@ -1,0 +1,86 @@
+"""Run independent trainings: here, in worker processes, or as Ray tasks on a cluster.
+
+Every (method, seed) training of a table is independent of the others, so an experiment hands
+the list of them to `run_jobs`, which returns their results in the order given:
+
+- ``local``: `workers` processes on this machine (spawned, so each starts clean; one torch
+  thread each), or this process itself when `workers` is 1;
+- ``ray``: one Ray task per job, on the cluster at ``RAY_ADDRESS`` (started with ``ray start
+  --head`` on one machine and ``ray start --address=...`` on the others), or on a Ray instance
+  started here with `workers` CPUs when that variable is unset. Ray is an optional extra:
+  ``pip install -e ".[ray]"``.
+
+A job is a module-level function and its arguments (both must pickle); a training seeds itself
+from its config, so the same seeds give the same results with either executor.
+"""
+from __future__ import annotations
+
+import multiprocessing
+import os
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from typing import Any
+
+EXECUTORS = ("local", "ray")
+
+
+def default_workers() -> int:
+    """`VGPL_WORKERS` if set, else one worker per core, at most 2 (each training uses one thread)."""
+    if os.environ.get("VGPL_WORKERS"):
+        return int(os.environ["VGPL_WORKERS"])
+    return max(1, min(2, os.cpu_count() or 1))
+
+
+def check_executor(executor: str, workers: int | None) -> None:
+    if executor not in EXECUTORS:
+        raise ValueError(f"executor must be one of {', '.join(map(repr, EXECUTORS))}; got {executor!r}")
+    if workers is not None and (not isinstance(workers, int) or workers < 1):
+        raise ValueError(f"workers must be a positive integer; got {workers!r}")
+
+
+def run_jobs(fn: Callable[..., Any], jobs: Sequence[tuple], executor: str = "local",
+             workers: int | None = None, desc: str = "trainings") -> list[Any]:
+    """fn(*args) for every args in `jobs`, on `executor`; the results in the order of `jobs`.
+    A job's error is raised here: the jobs not yet started are dropped, the running ones finish."""
+    check_executor(executor, workers)
+    jobs = list(jobs)
+    if not jobs:
+        return []
+    if executor == "ray":
+        return _run_ray(fn, jobs, workers, desc)
+    workers = min(default_workers() if workers is None else workers, len(jobs))
+    if workers == 1:
+        return [fn(*args) for args in jobs]
+    print(f"running {len(jobs)} {desc}, {workers} at a time in worker processes", flush=True)
+    pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+    try:
+        futures = [pool.submit(fn, *args) for args in jobs]
+        results = [f.result() for f in futures]
+    except BaseException:
+        pool.shutdown(cancel_futures=True)  # the queued jobs do not start; the running ones finish
+        raise
+    pool.shutdown()
+    return results
+
+
+def _run_ray(fn: Callable[..., Any], jobs: list[tuple], workers: int | None, desc: str) -> list[Any]:
+    try:
+        import ray
+    except ImportError:
+        raise ImportError('executor "ray" needs Ray, an optional extra: pip install -e ".[ray]"') from None
+    address = os.environ.get("RAY_ADDRESS") or None
+    started = False
+    if not ray.is_initialized():
+        if address:  # an existing cluster: its machines bring their own CPUs
+            ray.init(address=address, log_to_driver=False)
+        else:
+            ray.init(num_cpus=workers or default_workers(), include_dashboard=False, log_to_driver=False)
+        started = True
+    try:
+        where = address or "a local Ray instance"
+        print(f"running {len(jobs)} {desc} as Ray tasks on {where}", flush=True)
+        remote = ray.remote(num_cpus=1)(fn)
+        return ray.get([remote.remote(*args) for args in jobs])
+    finally:
+        if started:
+            ray.shutdown()
