@@ -42,3 +42,34 @@ def test_bad_arguments(kwargs, match):
 
 def test_no_jobs():
     assert run_jobs(square_and_pid, [], executor="ray") == []
+
+
+def _tiny_dqn():
+    from vgpl_edu.agents.dqn import DQNConfig
+
+    return DQNConfig(episodes=4, eps_episodes=2, curriculum_episodes=2, learning_starts=16, batch_size=8,
+                     num_envs=2, seed=3)
+
+
+def test_ray_tasks_give_the_same_training_as_this_process():
+    """A training as a Ray task on a local instance with 2 CPUs equals the same training here."""
+    pytest.importorskip("ray")
+    import torch
+
+    from vgpl_edu.agents.dqn import train_dqn
+
+    (here, _), = run_jobs(train_dqn, [(_tiny_dqn(),)], executor="local", workers=1)
+    (there, _), = run_jobs(train_dqn, [(_tiny_dqn(),)], executor="ray", workers=2)
+    a, b = here.state_dict(), there.state_dict()
+    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+
+
+def test_reproduce_cli_takes_the_executor(tmp_path, capsys):
+    from vgpl_edu.__main__ import main
+
+    assert main(["reproduce", "table3.1-baselines", "--budget", "smoke", "--out", str(tmp_path), "--workers", "0"]) == 2
+    assert "workers must be a positive integer" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())  # nothing half-written
+    assert main(["reproduce", "table3.1-baselines", "--budget", "smoke", "--out", str(tmp_path),
+                 "--executor", "local", "--workers", "1"]) == 0
+    assert (tmp_path / "table3.1-baselines.json").exists()

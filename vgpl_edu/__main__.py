@@ -23,6 +23,11 @@ def main(argv: list[str] | None = None) -> int:
     p_rep.add_argument("table", help="table name (see `reproduce list`)")
     p_rep.add_argument("--budget", default=None, help="smoke | lesson | paper (default: VGPL_BUDGET or lesson)")
     p_rep.add_argument("--out", default=None, help="folder for <table>.json (default: data/results)")
+    p_rep.add_argument("--executor", default="local", choices=("local", "ray"),
+                       help="where the trainings run: local worker processes, or Ray tasks (RAY_ADDRESS or a local "
+                            "Ray instance; needs the [ray] extra)")
+    p_rep.add_argument("--workers", type=int, default=None,
+                       help="local worker processes / local Ray CPUs (default: one per core, at most 2)")
     args = parser.parse_args(argv)
 
     try:
@@ -45,13 +50,13 @@ def main(argv: list[str] | None = None) -> int:
 
                 atomic_write_json(args.json, rows)
         else:
-            from .experiments import EXPERIMENTS, KEYS, load, reproduce, side_by_side
+            from .experiments import EXPERIMENTS, KEYS, RunOptions, load, reproduce, side_by_side
 
             if args.table == "list":
                 for name, module in sorted(EXPERIMENTS.items()):
                     print(f"{name:<24} {load(name).DESCRIPTION}")
                 return 0
-            result = reproduce(args.table, args.budget, args.out)
+            result = reproduce(args.table, args.budget, args.out, RunOptions(args.executor, args.workers))
             module = load(args.table)
             if hasattr(module, "format"):
                 print(module.format(result))

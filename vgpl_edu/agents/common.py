@@ -1,6 +1,5 @@
 """Shared machinery of the value-based agents, written once: replay, epsilon, the Double-DQN
-loss, optimisers, the episodes that N vector envs share. (Checkpoints moved to
-`vgpl_edu.utils.checkpoint`; re-exported here.)
+loss, optimisers, the episodes that N vector envs share. (Checkpoints: `vgpl_edu.utils.checkpoint`.)
 """
 from __future__ import annotations
 
@@ -11,8 +10,6 @@ from typing import Any
 import numpy as np
 import torch
 from torch import nn
-
-from ..utils.checkpoint import load_checkpoint, read_checkpoint_config, save_checkpoint  # noqa: F401
 
 
 class ReplayBuffer:

@@ -1,8 +1,8 @@
 """One module per dissertation table; `python -m vgpl_edu reproduce <table>` runs one.
 
 Each experiment module defines `NAME`, `DESCRIPTION`, `DISSERTATION` (the dissertation's rows)
-and `run(budget) -> (rows, seeds)` (our rows; a third item, a dict, adds keys to the JSON, e.g. an
-ablation's rows), and may define `format(result) -> str` for its
+and `run(budget, options) -> (rows, seeds)` (our rows; a third item, a dict, adds keys to the JSON,
+e.g. an ablation's rows; `options`, a `RunOptions`, says where its trainings run), and may define `format(result) -> str` for its
 printed report (else ours beside the dissertation's, `side_by_side`). `reproduce()` times it, writes
 `data/results/<name>.json` with provenance, and returns our table beside the dissertation's.
 Later chapters add their tables to `EXPERIMENTS`.
@@ -11,10 +11,12 @@ from __future__ import annotations
 
 import importlib
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from ..budget import get_budget
 from ..evaluation import SummaryTable
+from ..utils.executor import check_executor
 from ..utils.io import atomic_write_json, provenance, source_state
 
 EXPERIMENTS: dict[str, str] = {  # table name -> "module" or "module:object" with NAME, DESCRIPTION, DISSERTATION, run
@@ -30,6 +32,19 @@ KEYS = ("method", "split", "scenario")  # what identifies a row; the other field
 RESULTS_DIR = Path(__file__).resolve().parents[2] / "data" / "results"
 
 
+@dataclass(frozen=True)
+class RunOptions:
+    """How a table's trainings run (not what they compute: the rows do not depend on it)."""
+
+    executor: str = "local"
+    """"local" (worker processes on this machine) or "ray" (Ray tasks; `vgpl_edu.utils.executor`)"""
+    workers: int | None = None
+    """local worker processes (default: one per core, at most 2), or the CPUs of a local Ray instance"""
+
+    def __post_init__(self) -> None:
+        check_executor(self.executor, self.workers)
+
+
 def load(name: str):
     """The experiment module of a table name; a clear ValueError for an unknown one."""
     if name not in EXPERIMENTS:
@@ -39,13 +54,15 @@ def load(name: str):
     return getattr(module, attr) if attr else module
 
 
-def reproduce(name: str, budget: str | None = None, out_dir: str | Path | None = None) -> dict:
+def reproduce(name: str, budget: str | None = None, out_dir: str | Path | None = None,
+              options: RunOptions | None = None) -> dict:
     """Run one table at a budget, write its JSON (atomically) and return it."""
     module = load(name)
     budget = get_budget(budget)
+    options = options or RunOptions()
     state = source_state()  # the code the run starts from, whatever changes while it runs
     start = time.perf_counter()
-    rows, seeds, *extra = module.run(budget)  # an optional third item: more keys for the JSON
+    rows, seeds, *extra = module.run(budget, options)  # an optional third item: more keys for the JSON
     wall = time.perf_counter() - start
     result = {"table": name, "description": module.DESCRIPTION, "rows": rows, **(extra[0] if extra else {}),
               "dissertation": module.DISSERTATION, "provenance": provenance(budget, seeds, round(wall, 2), state)}

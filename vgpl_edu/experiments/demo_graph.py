@@ -109,7 +109,9 @@ def run_task(task: str, budget: str, scale: DemoGraphScale) -> list[dict]:
     return rows
 
 
-def run(budget: str) -> tuple[list[dict], list[int]]:
+def run(budget: str, options=None) -> tuple[list[dict], list[int]]:
+    """Both tasks' rows (perception, graph, policies); their perception modules train in this
+    process (`options` unused: two small trainings, one after the other)."""
     scale = DemoGraphScale.at(budget)
     rows = [r for task in TASKS for r in run_task(task, budget, scale)]
     seeds = [0, scale.train_demos - 1, HELD_OUT_SEED, HELD_OUT_SEED + scale.held_out - 1, EPISODE_SEED]

@@ -31,6 +31,7 @@ from ..graphs import grg as grg_module
 from ..graphs.grg import GoalsRelationalGraph
 from ..utils import TorchThreads
 from ..utils.checkpoint import CacheEntry, ModelCache
+from ..utils.executor import run_jobs
 from ..utils.stats import DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, bootstrap_ci, verdict
 from ..world.gridworld import NUM_GOALS, TEST_MAPS, TRAIN_GOALS, UNSEEN_GOALS, load_maps
 
@@ -132,9 +133,20 @@ def _curves(run: common.Rollout) -> dict:
     return {"returns": run.returns.tolist(), "steps": run.steps.tolist()}
 
 
+def cache_key(key: str, budget: str) -> tuple[str, DQNConfig | HRLConfig, object]:
+    """A model's (cache name, run config, cache config): "low_level", a flat variant or a
+    hierarchical method."""
+    scale = GridScale.at(budget)
+    if key == "low_level":
+        cfg = low_level_config(scale)
+        return key, cfg, cfg
+    cfg = flat_config(key, scale) if key in dqn.VARIANTS else hierarchical_config(key, scale)
+    return checkpoint_name(key), cfg, _key(cfg, scale)
+
+
 def low_level_entry(budget: str) -> CacheEntry:
     """The pre-trained low level (trained on the first call at a budget, then read back)."""
-    cfg = low_level_config(GridScale.at(budget))
+    _, cfg, _ = cache_key("low_level", budget)
 
     def train():
         net, run = train_dqn(cfg, desc="low level")
@@ -148,15 +160,14 @@ def low_level(budget: str) -> QNetwork:
 
 
 def flat_dqn_entry(variant: str, budget: str) -> CacheEntry:
-    scale = GridScale.at(budget)
-    cfg = flat_config(variant, scale)
+    name, cfg, key = cache_key(variant, budget)
     low = low_level(budget)  # first, so that the low level's training is not timed as this model's
 
     def train():
         net, run = train_dqn(cfg, init_state=low.state_dict(), desc=METHOD_NAMES[variant])
         return {"net": net}, _curves(run)
 
-    return model_cache(budget).get_or_train(checkpoint_name(variant), _key(cfg, scale), CODE, train, seed=cfg.seed)
+    return model_cache(budget).get_or_train(name, key, CODE, train, seed=cfg.seed)
 
 
 def flat_dqn(variant: str, budget: str) -> QNetwork:
@@ -167,8 +178,7 @@ def flat_dqn(variant: str, budget: str) -> QNetwork:
 
 
 def hierarchical_entry(method: str, budget: str) -> CacheEntry:
-    scale = GridScale.at(budget)
-    cfg = hierarchical_config(method, scale)
+    name, cfg, key = cache_key(method, budget)
     low = low_level(budget)  # first, so that the low level's training is not timed as this model's
 
     def train():
@@ -176,7 +186,7 @@ def hierarchical_entry(method: str, budget: str) -> CacheEntry:
         nets = {"high": agent.high} if agent.high is not None else {}
         return nets, {**_curves(run), "grg": agent.grg.state_dict()}
 
-    return model_cache(budget).get_or_train(checkpoint_name(method), _key(cfg, scale), CODE, train, seed=cfg.seed)
+    return model_cache(budget).get_or_train(name, key, CODE, train, seed=cfg.seed)
 
 
 def hierarchical(method: str, budget: str) -> HierarchicalAgent:
@@ -187,6 +197,40 @@ def hierarchical(method: str, budget: str) -> HierarchicalAgent:
         entry.load_into(agent.high, "high")
     agent.grg.load_state_dict(entry.extra["grg"])
     return agent
+
+
+def train_model(key: str, budget: str) -> None:
+    """Train one model into the cache, or find it there (an executor's job)."""
+    if key == "low_level":
+        low_level_entry(budget)
+    elif key in dqn.VARIANTS:
+        flat_dqn_entry(key, budget)
+    else:
+        hierarchical_entry(key, budget)
+
+
+def train_missing(methods: list[str], budget: str, options=None) -> int:
+    """Train the models of `methods` that the cache lacks: the shared low level first (they all
+    start from it), then the others on `options`' executor (`vgpl_edu.utils.executor`), the
+    longest first. Returns how many were trained."""
+    cache = model_cache(budget)
+
+    def missing(keys: list[str]) -> list[str]:
+        out = []
+        for k in keys:
+            name, _, config = cache_key(k, budget)
+            if cache.lookup(name, config, CODE) is None:
+                out.append(k)
+        return out
+
+    keys = [METHOD_KEYS[m] for m in methods if m in METHOD_KEYS]
+    first = missing(["low_level"]) if keys else []
+    for key in first:
+        train_model(key, budget)
+    rest = sorted(missing(keys), key=lambda k: k == "-high-level")  # -high-level has no network: seconds
+    where = {} if options is None else {"executor": options.executor, "workers": options.workers}
+    run_jobs(train_model, [(k, budget) for k in rest], desc="trainings", **where)
+    return len(first) + len(rest)
 
 
 def training_seconds(method: str, budget: str) -> float | None:
@@ -316,7 +360,9 @@ class GridTable:
     methods: tuple[str, ...]
     DISSERTATION: tuple
 
-    def run(self, budget: str) -> tuple[list[dict], list[int]]:
+    def run(self, budget: str, options=None) -> tuple[list[dict], list[int]]:
+        """Our rows: the missing models trained on `options`' executor, then every method tested."""
+        train_missing(list(self.methods), budget, options)
         rows = evaluate_methods(list(self.methods), budget)
         for r in rows:  # training happened in this run or an earlier one; the cache says how long
             r["train_seconds"] = training_seconds(r["method"], budget)

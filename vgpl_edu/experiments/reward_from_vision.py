@@ -254,14 +254,16 @@ def summarize(result: EvaluationResult) -> dict:
             "episodes": int(s["episodes"])}
 
 
-def run(budget: str | None = None) -> tuple[list[dict], list[int], dict]:
+def run(budget: str | None = None, options=None) -> tuple[list[dict], list[int], dict]:
     """Rows (method, scenario, AL, SR, ...) of Table 2.1 and of the shifted-sensor stand-in, and
     {"ablation": rows of the RF1-true ablation, "rf1_goals": RF1's goal states per target,
-    "detector": the detector's report}."""
+    "detector": the detector's report}. The policies train on `options`' executor."""
     budget = get_budget(budget)
     net, report, detector_key = detector(budget)
     rows, ablation, agents, cache = [], [], {}, {}
-    train_missing(budget, {scenario: scene_tables(net, scenario, cache) for scenario in SCENARIOS}, detector_key)
+    where = {} if options is None else {"executor": options.executor, "workers": options.workers}
+    train_missing(budget, {scenario: scene_tables(net, scenario, cache) for scenario in SCENARIOS}, detector_key,
+                  **where)
     for scenario in (*SCENARIOS, SHIFTED):
         shifted = scenario == SHIFTED
         scenes = scene_tables(net, scenario, cache)

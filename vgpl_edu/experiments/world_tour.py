@@ -23,9 +23,9 @@ HOUSE_SEED = 0
 EVAL_SEED = 1
 
 
-def run(budget: str) -> tuple[list[dict], list[int]]:
+def run(budget: str, options=None) -> tuple[list[dict], list[int]]:
     """Evaluate Oracle and Random on the same episodes (episode i: the env seeded EVAL_SEED + i),
-    100 at a time in one vector env; returns (rows, seeds)."""
+    100 at a time in one vector env; returns (rows, seeds). Nothing trains (`options` unused)."""
     episodes = pick(smoke=10, lesson=100, paper=1000, budget=budget)
     env = gym.make_vec("vgpl/ObjectSearch-v0", num_envs=min(episodes, 100), house=HOUSE_SEED, backend="tabulated",
                        observation=("semantic10", "depth10"), max_steps=500)
