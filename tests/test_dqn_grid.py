@@ -214,11 +214,21 @@ def test_evaluate_hierarchical_runs_fixed_tasks():
 
 # ---------------------------------------------------------------------------- experiments
 def test_grid_scale_budgets():
-    assert ch5.GridScale.at("paper").seeds == ch5.SEEDS and ch5.GridScale.at("paper").tasks == 100
+    assert ch5.GridScale.at("paper").train_seeds == ch5.SEEDS and ch5.GridScale.at("paper").tasks == 300
     assert set(ch5.GridScale.fields_doc()) >= {"low_episodes", "num_envs"}
     assert all(ch5.GridScale.fields_doc().values())
-    low = ch5.low_level_config(ch5.GridScale.at("lesson"))
+    low = ch5.low_level_config(ch5.GridScale.at("lesson"), seed=5)
     assert low.max_steps == 20 and low.start_radius == 3  # the checkpoint records what the low level trained on
+    assert low.seed == 5 and ch5.hierarchical_config("hrl-grg", ch5.GridScale.at("lesson"), 5).seed == 5
+
+
+def test_one_model_per_method_and_training_seed():
+    """Each (method, seed) has its own cache entry, built on its own seed's low level."""
+    names = {ch5.cache_key(k, "paper", seed)[0] for k in ("low_level", "dqn", "-relation") for seed in (1, 5)}
+    assert names == {"low_level-seed1", "low_level-seed5", "dqn-seed1", "dqn-seed5", "relation-ablation-seed1",
+                     "relation-ablation-seed5"}
+    _, cfg, key = ch5.cache_key("hrl-grg", "paper", 13)
+    assert cfg.seed == 13 and key["low_level"]["seed"] == 13
 
 
 def test_test_tasks_are_fixed_and_valid():
@@ -241,14 +251,14 @@ def test_above():
 
 
 def _rows(sr: dict[str, list[float]], split: str = "unseen") -> list[dict]:
-    return [{"method": m, "split": split, "SR_per_seed": v} for m, v in sr.items()]
+    return [{"method": m, "split": split, "SR_seeds": v} for m, v in sr.items()]
 
 
 def test_claims_from_results():
     results = {
         "table5.1": {"rows": _rows({"DQN": [0.3, 0.35], "DQN_ONEHOT": [0.0, 0.05], "DQN_FULL": [0.3, 0.4]})},
         "table5.3": {"rows": _rows({"HRL-GRG": [0.6, 0.7], "H-DQN": [0.1, 0.2], "DQN": [0.6, 0.65]})
-                     + [{"method": "HRL-GRG", "split": "seen", "SR_per_seed": [0.5], "grg_chain_fraction": 0.9}]},
+                     + [{"method": "HRL-GRG", "split": "seen", "SR_per_seed": [0.5], "grg_chain_fraction": 0.9}]},  # old key
         "table5.4": {"rows": _rows({"HRL-GRG": [0.6, 0.7], "-relation": [0.1, 0.15], "-termination": [0.5, 0.6],
                                     "-high-level": [0.55, 0.6]})},
     }

@@ -65,10 +65,16 @@ def main(argv: list[str] | None = None) -> int:
                 return 0
             metrics = [k for k in ("SR", "SPL", "AS", "MS", "AR", "AL") if any(k in r for r in result["rows"])]
             print(side_by_side(result, tuple(metrics)))
+            seeded = lambda k: k.endswith(("_ci", "_seeds")) or k == "n_seeds"  # noqa: E731 - in the JSON
             for r in result["rows"]:
-                extras = {k: v for k, v in r.items() if k not in metrics and k not in KEYS and k != "episodes"}
+                name = f"{r['method']} {r.get('split', '')}".strip()
+                if r.get("SR_ci"):
+                    lo, hi = r["SR_ci"]
+                    print(f"{name}: SR {r['SR']:.3f}, 95% interval [{lo:.3f}, {hi:.3f}] over {r['n_seeds']} training seeds")
+                extras = {k: v for k, v in r.items()
+                          if k not in metrics and k not in KEYS and k != "episodes" and not seeded(k)}
                 if extras:
-                    print(f"{r['method']} {r.get('split', '')}: {extras}")
+                    print(f"{name}: {extras}")
             print(f"\nwritten: {result['path']}")
             print(json.dumps(result["provenance"], indent=1))
     except ValueError as err:

@@ -1,8 +1,11 @@
 """Tables 5.1, 5.3 and 5.4: the goal grid world of section 5.4.1.
 
-Every method trains on the 100 training maps with the 12 training goals and is tested on the
-20 unseen maps: 100 fixed tasks (map, goal, start) per split (seen goals, unseen goals, all
-goals), each run with the seeds 1, 5, 13, 45, 99; SR, SPL, AS and MS are means over seeds.
+Every learned method trains once per training seed (the dissertation's 1, 5, 13, 45, 99 at
+`paper`) on the 100 training maps with the 12 training goals, and is tested on the 20 unseen
+maps: fixed tasks (map, goal, start) per split (seen goals, unseen goals, all goals), the same
+for every method and seed. A row's SR, SPL, AS and MS are means over the training seeds, with a
+95% bootstrap interval over the seeds (`SR_ci`, ...) and the per-seed values (`SR_seeds`, ...);
+Oracle and Random, which do not train, are run with the same seeds for their random streams.
 Trained models live in the package's model cache (`vgpl_edu.utils.checkpoint.ModelCache`)
 under `data/checkpoints/goalgrid/<budget>/`, keyed by their config (with the low level's, for
 the models built on it) and by the source of the code that trains them, so the three tables
@@ -39,6 +42,7 @@ SEEDS = (1, 5, 13, 45, 99)
 SPLITS = {"seen": TRAIN_GOALS, "unseen": UNSEEN_GOALS, "overall": tuple(range(NUM_GOALS))}
 CHECKPOINTS = Path(__file__).resolve().parents[2] / "data" / "checkpoints" / "goalgrid"
 TEST_EPSILON = 0.1  # the authors' code tests with epsilon 0.1
+METRICS = ("SR", "SPL", "AS", "MS")
 CODE = (dqn, hrl_grg, common, goal_grid_env, vector_grid, grg_module)  # the source that trains the models
 
 
@@ -54,17 +58,19 @@ class GridScale(Scale):
     """training episodes of each hierarchical method"""
     tasks: int
     """fixed test tasks per split (the dissertation: 100)"""
-    seeds: tuple[int, ...]
-    """test seeds (the dissertation: 1, 5, 13, 45, 99)"""
+    train_seeds: tuple[int, ...]
+    """training seeds: one model per (method, seed), its low level included (the dissertation: 1, 5, 13, 45, 99)"""
     num_envs: int
     """training episodes stepped together (one vector env)"""
 
     BUDGETS = {
-        "smoke": {"low_episodes": 40, "flat_episodes": 10, "hier_episodes": 10, "tasks": 4, "seeds": (1,),
+        "smoke": {"low_episodes": 40, "flat_episodes": 10, "hier_episodes": 10, "tasks": 4, "train_seeds": (1,),
                   "num_envs": 8},
-        "lesson": {"low_episodes": 1000, "flat_episodes": 300, "hier_episodes": 300, "tasks": 30, "seeds": (1, 5),
+        "lesson": {"low_episodes": 1000, "flat_episodes": 300, "hier_episodes": 300, "tasks": 30, "train_seeds": (1, 5),
                    "num_envs": 64},
-        "paper": {"low_episodes": 5000, "flat_episodes": 3000, "hier_episodes": 3000, "tasks": 100, "seeds": SEEDS,
+        # five seeds of every model within the 90-minute limit for the three tables on 2 cores, from the
+        # engine's measured rates (data/bench/head_to_head.json): an estimated 65 min of training
+        "paper": {"low_episodes": 2000, "flat_episodes": 1000, "hier_episodes": 1000, "tasks": 300, "train_seeds": SEEDS,
                   "num_envs": 64},
     }
 
@@ -94,30 +100,30 @@ test_tasks.__test__ = False  # a task list, not a pytest test
 
 
 # ---------------------------------------------------------------- the runs and their configs
-def low_level_config(scale: GridScale) -> DQNConfig:
+def low_level_config(scale: GridScale, seed: int) -> DQNConfig:
     """The low level's pre-training: reach a goal in view, from at most 3 cells away, 20 steps.
 
     gamma 0.9 for this short task: with 0.99 the action gaps (about 2% of Q) were not resolved
     at our budget (greedy success 0.34 vs 0.76 with 0.9, 3,000 episodes)."""
     return DQNConfig(variant="dqn", episodes=scale.low_episodes, eps_episodes=scale.low_episodes // 3, gamma=0.9,
-                     update_every=2, max_steps=20, start_radius=3, num_envs=scale.num_envs, seed=0)
+                     update_every=2, max_steps=20, start_radius=3, num_envs=scale.num_envs, seed=seed)
 
 
-def flat_config(variant: str, scale: GridScale) -> DQNConfig:
+def flat_config(variant: str, scale: GridScale, seed: int) -> DQNConfig:
     """DQN / DQN_ONEHOT / DQN_FULL on the whole task with the curriculum (init: the low level)."""
     return DQNConfig(variant=variant, episodes=scale.flat_episodes, eps_episodes=scale.flat_episodes // 3,
-                     curriculum_episodes=scale.flat_episodes // 2, update_every=8, num_envs=scale.num_envs, seed=0)
+                     curriculum_episodes=scale.flat_episodes // 2, update_every=8, num_envs=scale.num_envs, seed=seed)
 
 
-def hierarchical_config(method: str, scale: GridScale) -> HRLConfig:
+def hierarchical_config(method: str, scale: GridScale, seed: int) -> HRLConfig:
     """H-DQN, HRL-GRG or an ablation with the curriculum, on the frozen low level."""
     return HRLConfig(method=method, episodes=scale.hier_episodes, eps_episodes=scale.hier_episodes // 3,
-                     curriculum_episodes=scale.hier_episodes // 2, update_every=4, num_envs=scale.num_envs, seed=0)
+                     curriculum_episodes=scale.hier_episodes // 2, update_every=4, num_envs=scale.num_envs, seed=seed)
 
 
-def checkpoint_name(key: str) -> str:
-    """The cache name of a method's model: "dqn", "hrl-grg", "relation-ablation"..."""
-    return key.lstrip("-") + ("-ablation" if key.startswith("-") else "")
+def checkpoint_name(key: str, seed: int) -> str:
+    """The cache name of a method's model for a training seed: "dqn-seed1", "relation-ablation-seed5"..."""
+    return key.lstrip("-") + ("-ablation" if key.startswith("-") else "") + f"-seed{seed}"
 
 
 def model_cache(budget: str) -> ModelCache:
@@ -125,43 +131,48 @@ def model_cache(budget: str) -> ModelCache:
 
 
 def _key(cfg, scale: GridScale) -> dict:
-    """The cache config of a model built on the low level: its own config and the low level's."""
-    return {"run": dataclasses.asdict(cfg), "low_level": dataclasses.asdict(low_level_config(scale))}
+    """The cache config of a model built on the low level: its own config and its seed's low level's."""
+    return {"run": dataclasses.asdict(cfg), "low_level": dataclasses.asdict(low_level_config(scale, cfg.seed))}
+
+
+def _seed(budget: str, seed: int | None) -> int:
+    """`seed`, or the budget's first training seed (what a notebook shows by default)."""
+    return GridScale.at(budget).train_seeds[0] if seed is None else int(seed)
 
 
 def _curves(run: common.Rollout) -> dict:
     return {"returns": run.returns.tolist(), "steps": run.steps.tolist()}
 
 
-def cache_key(key: str, budget: str) -> tuple[str, DQNConfig | HRLConfig, object]:
+def cache_key(key: str, budget: str, seed: int) -> tuple[str, DQNConfig | HRLConfig, object]:
     """A model's (cache name, run config, cache config): "low_level", a flat variant or a
-    hierarchical method."""
+    hierarchical method, for one training seed."""
     scale = GridScale.at(budget)
     if key == "low_level":
-        cfg = low_level_config(scale)
-        return key, cfg, cfg
-    cfg = flat_config(key, scale) if key in dqn.VARIANTS else hierarchical_config(key, scale)
-    return checkpoint_name(key), cfg, _key(cfg, scale)
+        cfg = low_level_config(scale, seed)
+        return f"low_level-seed{seed}", cfg, cfg
+    cfg = flat_config(key, scale, seed) if key in dqn.VARIANTS else hierarchical_config(key, scale, seed)
+    return checkpoint_name(key, seed), cfg, _key(cfg, scale)
 
 
-def low_level_entry(budget: str) -> CacheEntry:
-    """The pre-trained low level (trained on the first call at a budget, then read back)."""
-    _, cfg, _ = cache_key("low_level", budget)
+def low_level_entry(budget: str, seed: int | None = None) -> CacheEntry:
+    """A training seed's pre-trained low level (trained on the first call, then read back)."""
+    name, cfg, _ = cache_key("low_level", budget, _seed(budget, seed))
 
     def train():
         net, run = train_dqn(cfg, desc="low level")
         return {"net": net}, _curves(run)
 
-    return model_cache(budget).get_or_train("low_level", cfg, CODE, train, seed=cfg.seed)
+    return model_cache(budget).get_or_train(name, cfg, CODE, train, seed=cfg.seed)
 
 
-def low_level(budget: str) -> QNetwork:
-    return low_level_entry(budget).load_into(QNetwork(2, NUM_ACTIONS), "net")
+def low_level(budget: str, seed: int | None = None) -> QNetwork:
+    return low_level_entry(budget, seed).load_into(QNetwork(2, NUM_ACTIONS), "net")
 
 
-def flat_dqn_entry(variant: str, budget: str) -> CacheEntry:
-    name, cfg, key = cache_key(variant, budget)
-    low = low_level(budget)  # first, so that the low level's training is not timed as this model's
+def flat_dqn_entry(variant: str, budget: str, seed: int | None = None) -> CacheEntry:
+    name, cfg, key = cache_key(variant, budget, _seed(budget, seed))
+    low = low_level(budget, cfg.seed)  # first, so that the low level's training is not timed as this model's
 
     def train():
         net, run = train_dqn(cfg, init_state=low.state_dict(), desc=METHOD_NAMES[variant])
@@ -170,16 +181,16 @@ def flat_dqn_entry(variant: str, budget: str) -> CacheEntry:
     return model_cache(budget).get_or_train(name, key, CODE, train, seed=cfg.seed)
 
 
-def flat_dqn(variant: str, budget: str) -> QNetwork:
-    """DQN / DQN_ONEHOT / DQN_FULL on the whole task, initialised from the low level."""
+def flat_dqn(variant: str, budget: str, seed: int | None = None) -> QNetwork:
+    """DQN / DQN_ONEHOT / DQN_FULL on the whole task, initialised from its seed's low level."""
     channels, onehot = check_variant(variant)
     net = QNetwork(len(channels), NUM_ACTIONS, NUM_GOALS if onehot else 0)
-    return flat_dqn_entry(variant, budget).load_into(net, "net")
+    return flat_dqn_entry(variant, budget, seed).load_into(net, "net")
 
 
-def hierarchical_entry(method: str, budget: str) -> CacheEntry:
-    name, cfg, key = cache_key(method, budget)
-    low = low_level(budget)  # first, so that the low level's training is not timed as this model's
+def hierarchical_entry(method: str, budget: str, seed: int | None = None) -> CacheEntry:
+    name, cfg, key = cache_key(method, budget, _seed(budget, seed))
+    low = low_level(budget, cfg.seed)  # first, so that the low level's training is not timed as this model's
 
     def train():
         agent, run = train_hierarchical(cfg, low, desc=METHOD_NAMES[method])
@@ -189,61 +200,62 @@ def hierarchical_entry(method: str, budget: str) -> CacheEntry:
     return model_cache(budget).get_or_train(name, key, CODE, train, seed=cfg.seed)
 
 
-def hierarchical(method: str, budget: str) -> HierarchicalAgent:
-    """H-DQN, HRL-GRG or an ablation, on top of the shared pre-trained low level."""
-    entry = hierarchical_entry(method, budget)
-    agent = HierarchicalAgent(hierarchical_config(method, GridScale.at(budget)), low_level(budget))
+def hierarchical(method: str, budget: str, seed: int | None = None) -> HierarchicalAgent:
+    """H-DQN, HRL-GRG or an ablation of a training seed, on top of that seed's pre-trained low level."""
+    seed = _seed(budget, seed)
+    entry = hierarchical_entry(method, budget, seed)
+    agent = HierarchicalAgent(hierarchical_config(method, GridScale.at(budget), seed), low_level(budget, seed))
     if agent.high is not None:
         entry.load_into(agent.high, "high")
     agent.grg.load_state_dict(entry.extra["grg"])
     return agent
 
 
-def train_model(key: str, budget: str) -> None:
-    """Train one model into the cache, or find it there (an executor's job)."""
+def train_model(key: str, budget: str, seed: int) -> None:
+    """Train one model of a training seed into the cache, or find it there (an executor's job)."""
     if key == "low_level":
-        low_level_entry(budget)
+        low_level_entry(budget, seed)
     elif key in dqn.VARIANTS:
-        flat_dqn_entry(key, budget)
+        flat_dqn_entry(key, budget, seed)
     else:
-        hierarchical_entry(key, budget)
+        hierarchical_entry(key, budget, seed)
 
 
 def train_missing(methods: list[str], budget: str, options=None) -> int:
-    """Train the models of `methods` that the cache lacks: the shared low level first (they all
-    start from it), then the others on `options`' executor (`vgpl_edu.utils.executor`), the
-    longest first. Returns how many were trained."""
-    cache = model_cache(budget)
+    """Train the models of `methods` that the cache lacks, one per training seed: each seed's
+    low level first (its models start from it), then the others, each on `options`' executor
+    (`vgpl_edu.utils.executor`). Returns how many were trained."""
+    cache, seeds = model_cache(budget), GridScale.at(budget).train_seeds
+    where = {} if options is None else {"executor": options.executor, "workers": options.workers}
 
-    def missing(keys: list[str]) -> list[str]:
+    def missing(keys: list[str]) -> list[tuple[str, str, int]]:
         out = []
-        for k in keys:
-            name, _, config = cache_key(k, budget)
-            if cache.lookup(name, config, CODE) is None:
-                out.append(k)
+        for seed in seeds:
+            for k in keys:
+                name, _, config = cache_key(k, budget, seed)
+                if cache.lookup(name, config, CODE) is None:
+                    out.append((k, budget, seed))
         return out
 
     keys = [METHOD_KEYS[m] for m in methods if m in METHOD_KEYS]
     first = missing(["low_level"]) if keys else []
-    for key in first:
-        train_model(key, budget)
-    rest = sorted(missing(keys), key=lambda k: k == "-high-level")  # -high-level has no network: seconds
-    where = {} if options is None else {"executor": options.executor, "workers": options.workers}
-    run_jobs(train_model, [(k, budget) for k in rest], desc="trainings", **where)
+    run_jobs(train_model, first, desc="low-level trainings", **where)
+    rest = sorted(missing(keys), key=lambda job: job[0] == "-high-level")  # -high-level has no network: seconds
+    run_jobs(train_model, rest, desc="trainings", **where)
     return len(first) + len(rest)
 
 
-def training_seconds(method: str, budget: str) -> float | None:
-    """Training wall time recorded in the cache for a method (None for Oracle / Random)."""
+def training_seconds(method: str, budget: str, seed: int) -> float | None:
+    """Training wall time recorded in the cache for a method's model of a seed (None for Oracle / Random)."""
     key = METHOD_KEYS.get(method)
-    seconds = model_cache(budget).train_seconds(checkpoint_name(key)) if key else None
+    seconds = model_cache(budget).train_seconds(checkpoint_name(key, seed)) if key else None
     return None if seconds is None else round(seconds, 1)
 
 
 # ---------------------------------------------------------------- evaluation
 def evaluate_method(method: str, budget: str, tasks: list[dict], seed: int) -> EvaluationResult:
-    """One method on fixed tasks with one test seed (epsilon 0.1 for the learned methods), all
-    tasks at once: Oracle, Random and the flat DQNs act on a vector env of one env per task
+    """One method's model of training seed `seed` on fixed tasks (its test draws seeded with the
+    same number; epsilon 0.1 for the learned methods), all tasks at once: Oracle, Random and the flat DQNs act on a vector env of one env per task
     (`vgpl_edu.evaluation.evaluate`), the hierarchical methods run their two-level loop."""
     key = METHOD_KEYS.get(method)
     if method in ("Oracle", "Random") or key in dqn.VARIANTS:
@@ -253,11 +265,11 @@ def evaluate_method(method: str, budget: str, tasks: list[dict], seed: int) -> E
         elif method == "Random":
             policy = RandomPolicy.for_env(env, seed=seed)
         else:
-            policy = DQNPolicy(flat_dqn(key, budget), key, epsilon=TEST_EPSILON, seed=seed)
+            policy = DQNPolicy(flat_dqn(key, budget, seed), key, epsilon=TEST_EPSILON, seed=seed)
         return evaluate(policy, env, episodes=len(tasks), seed=seed, tasks=tasks, method=method, progress=False)
     if key is None:
         raise ValueError(f"method must be one of Oracle, Random, {', '.join(METHOD_NAMES.values())}; got {method!r}")
-    run = evaluate_hierarchical(hierarchical(key, budget), tasks, seed, epsilon=TEST_EPSILON)
+    run = evaluate_hierarchical(hierarchical(key, budget, seed), tasks, seed, epsilon=TEST_EPSILON)
     records = [EpisodeRecord(episode=i, seed=seed + i, target=f"g{t['goal']}", success=bool(run.success[i]),
                              steps=int(run.steps[i]), min_steps=int(run.min_steps[i]),
                              total_reward=float(run.returns[i]),
@@ -268,18 +280,24 @@ def evaluate_method(method: str, budget: str, tasks: list[dict], seed: int) -> E
 
 @TorchThreads(1)  # small networks: one thread is the fastest on a few cores
 def evaluate_methods(methods: list[str], budget: str) -> list[dict]:
-    """Rows (method, split, SR, SPL, AS, MS) averaged over the seeds, and SR per seed."""
+    """Rows (method, split) with each metric's mean over the training seeds, its 95% bootstrap
+    interval over them (`SR_ci`, ...) and the per-seed values (`SR_seeds`, ...), and `n_seeds`.
+    AS and MS are undefined for a seed without a success; their mean and interval use the seeds
+    that have one (`AS_seeds` keeps None for the others)."""
     s = GridScale.at(budget)
     rows = []
     for method in methods:
         for split in SPLITS:
             tasks = test_tasks(split, s.tasks)
-            per_seed = [evaluate_method(method, budget, tasks, seed).summary() for seed in s.seeds]
+            per_seed = {seed: evaluate_method(method, budget, tasks, seed).summary() for seed in s.train_seeds}
             row = {"method": method, "split": split}
-            for k in ("SR", "SPL", "AS", "MS"):
-                vals = [p[k] for p in per_seed if p[k] == p[k]]
-                row[k] = round(float(np.mean(vals)), 4) if vals else None
-            row["SR_per_seed"] = [round(float(p["SR"]), 4) for p in per_seed]
+            for k in METRICS:
+                values = [float(per_seed[seed][k]) for seed in s.train_seeds]
+                defined = [v for v in values if v == v]
+                row[k] = round(float(np.mean(defined)), 4) if defined else None
+                row[f"{k}_ci"] = [round(v, 4) for v in bootstrap_ci(defined)] if defined else None
+                row[f"{k}_seeds"] = [round(v, 4) if v == v else None for v in values]
+            row["n_seeds"] = len(s.train_seeds)
             rows.append(row)
     return rows
 
@@ -306,9 +324,10 @@ def above(a, b) -> str:
 
 
 def _sr(rows: list[dict], method: str, split: str) -> list[float]:
+    """A row's per-seed SR (`SR_seeds`; files written before the training seeds: `SR_per_seed`)."""
     for r in rows:
         if r["method"] == method and r["split"] == split:
-            return r["SR_per_seed"]
+            return r["SR_seeds"] if "SR_seeds" in r else r["SR_per_seed"]
     raise ValueError(f"no row for {method!r} on split {split!r}")
 
 
@@ -316,7 +335,7 @@ def claims(results: dict[str, dict]) -> list[dict]:
     """The dissertation's claims judged on our results: {table name: its result JSON}.
 
     Each claim: {"table", "claim", "verdict"} with verdict "holds", "not separated at this
-    budget" or "does not hold" from the 95% bootstrap intervals over the test seeds of SR on the split named
+    budget" or "does not hold" from the 95% bootstrap intervals over the training seeds of SR on the split named
     (section "Experiments and statistics" of GUIDE.md); the GRG claim compares
     `grg_chain_fraction` with chance (CHANCE_CHAIN_FRACTION) and with one half.
     """
@@ -364,14 +383,16 @@ class GridTable:
         """Our rows: the missing models trained on `options`' executor, then every method tested."""
         train_missing(list(self.methods), budget, options)
         rows = evaluate_methods(list(self.methods), budget)
+        seeds = list(GridScale.at(budget).train_seeds)
         for r in rows:  # training happened in this run or an earlier one; the cache says how long
-            r["train_seconds"] = training_seconds(r["method"], budget)
-        if "HRL-GRG" in self.methods:
-            frac = chain_fraction(hierarchical("hrl-grg", budget).grg)
+            times = [training_seconds(r["method"], budget, seed) for seed in seeds]
+            r["train_seconds"] = None if None in times else round(float(np.mean(times)), 1)  # per model
+        if "HRL-GRG" in self.methods:  # the GRG of each seed's HRL-GRG, the share that finds the chains
+            fracs = [round(chain_fraction(hierarchical("hrl-grg", budget, seed).grg), 4) for seed in seeds]
             for r in rows:
                 if r["method"] == "HRL-GRG":
-                    r["grg_chain_fraction"] = round(frac, 4)
-        return rows, list(GridScale.at(budget).seeds)
+                    r["grg_chain_fraction"], r["grg_chain_fraction_seeds"] = round(float(np.mean(fracs)), 4), fracs
+        return rows, seeds
 
 
 def _diss(method, values):
