@@ -288,3 +288,19 @@ def test_training_throughput_counts_steps():
 def test_option_state_starts_empty():
     opt = OptionState.empty(3)
     assert (opt.subgoal == NONE).all() and opt.on_plan.shape == (3, NUM_NODES, 16) and opt.view.dtype == bool
+
+
+def test_rows_carry_seed_intervals():
+    rows = ch5.evaluate_methods(["Random"], "smoke", seeds=(1, 2, 3))
+    for r in rows:
+        assert r["n_seeds"] == 3 and len(r["SR_seeds"]) == 3
+        assert r["SR"] == pytest.approx(np.mean(r["SR_seeds"]), abs=1e-4)
+        assert r["SR_ci"][0] <= r["SR"] <= r["SR_ci"][1]
+    assert ch5.train_seeds("smoke") == ch5.GridScale.at("smoke").train_seeds
+    assert ch5.train_seeds("smoke", ch5_options(seeds=(7, 8))) == (7, 8)
+
+
+def ch5_options(**kw):
+    from vgpl_edu.experiments import RunOptions
+
+    return RunOptions(**kw)

@@ -73,3 +73,15 @@ def test_reproduce_cli_takes_the_executor(tmp_path, capsys):
     assert main(["reproduce", "table3.1-baselines", "--budget", "smoke", "--out", str(tmp_path),
                  "--executor", "local", "--workers", "1"]) == 0
     assert (tmp_path / "table3.1-baselines.json").exists()
+
+
+def test_reproduce_seeds_option(tmp_path, capsys):
+    from vgpl_edu.__main__ import main
+    from vgpl_edu.experiments import RunOptions
+
+    assert RunOptions(seeds=[3, 1]).seeds == (3, 1)
+    for bad in ([], [1, 1], [-1], [1.5]):
+        with pytest.raises(ValueError, match="seeds must"):
+            RunOptions(seeds=bad)
+    assert main(["reproduce", "table3.1-baselines", "--budget", "smoke", "--out", str(tmp_path), "--seeds", "1,5"]) == 2
+    assert "does not take training seeds yet" in capsys.readouterr().err

@@ -6,6 +6,13 @@ import json
 import sys
 
 
+def _seed_list(text: str) -> tuple[int, ...]:
+    try:
+        return tuple(int(x) for x in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--seeds takes comma-separated integers, e.g. 1,5,13; got {text!r}") from None
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m vgpl_edu", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -28,6 +35,8 @@ def main(argv: list[str] | None = None) -> int:
                             "Ray instance; needs the [ray] extra)")
     p_rep.add_argument("--workers", type=int, default=None,
                        help="local worker processes / local Ray CPUs (default: one per core, at most 2)")
+    p_rep.add_argument("--seeds", type=_seed_list, default=None,
+                       help="training seeds, comma-separated (default: the budget's; paper: 1,5,13,45,99)")
     args = parser.parse_args(argv)
 
     try:
@@ -56,7 +65,7 @@ def main(argv: list[str] | None = None) -> int:
                 for name, module in sorted(EXPERIMENTS.items()):
                     print(f"{name:<24} {load(name).DESCRIPTION}")
                 return 0
-            result = reproduce(args.table, args.budget, args.out, RunOptions(args.executor, args.workers))
+            result = reproduce(args.table, args.budget, args.out, RunOptions(args.executor, args.workers, args.seeds))
             module = load(args.table)
             if hasattr(module, "format"):
                 print(module.format(result))

@@ -40,9 +40,19 @@ class RunOptions:
     """"local" (worker processes on this machine) or "ray" (Ray tasks; `vgpl_edu.utils.executor`)"""
     workers: int | None = None
     """local worker processes (default: one per core, at most 2), or the CPUs of a local Ray instance"""
+    seeds: tuple[int, ...] | None = None
+    """training seeds, one model per (method, seed); None: the budget's (the dissertation's 1, 5, 13,
+    45, 99 at `paper`). Only for tables whose module sets TRAINING_SEEDS = True."""
 
     def __post_init__(self) -> None:
         check_executor(self.executor, self.workers)
+        if self.seeds is not None:
+            seeds = tuple(self.seeds)
+            if not seeds or any(not isinstance(x, int) or isinstance(x, bool) or x < 0 for x in seeds):
+                raise ValueError(f"seeds must be non-negative integers; got {self.seeds!r}")
+            if len(set(seeds)) != len(seeds):
+                raise ValueError(f"seeds must differ from each other; got {self.seeds!r}")
+            object.__setattr__(self, "seeds", seeds)
 
 
 def load(name: str):
@@ -60,6 +70,9 @@ def reproduce(name: str, budget: str | None = None, out_dir: str | Path | None =
     module = load(name)
     budget = get_budget(budget)
     options = options or RunOptions()
+    if options.seeds is not None and not getattr(module, "TRAINING_SEEDS", False):
+        raise ValueError(f"{name} does not take training seeds yet (it trains one model per method); "
+                         f"leave out --seeds")
     state = source_state()  # the code the run starts from, whatever changes while it runs
     start = time.perf_counter()
     rows, seeds, *extra = module.run(budget, options)  # an optional third item: more keys for the JSON

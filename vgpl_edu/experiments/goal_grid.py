@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from dataclasses import dataclass
+from typing import ClassVar
 from pathlib import Path
 
 import gymnasium as gym
@@ -135,6 +136,12 @@ def _key(cfg, scale: GridScale) -> dict:
     return {"run": dataclasses.asdict(cfg), "low_level": dataclasses.asdict(low_level_config(scale, cfg.seed))}
 
 
+def train_seeds(budget: str, options=None) -> tuple[int, ...]:
+    """The training seeds of a run: `options.seeds` (`reproduce --seeds`) or the budget's."""
+    seeds = getattr(options, "seeds", None)
+    return tuple(seeds) if seeds else GridScale.at(budget).train_seeds
+
+
 def _seed(budget: str, seed: int | None) -> int:
     """`seed`, or the budget's first training seed (what a notebook shows by default)."""
     return GridScale.at(budget).train_seeds[0] if seed is None else int(seed)
@@ -225,7 +232,7 @@ def train_missing(methods: list[str], budget: str, options=None) -> int:
     """Train the models of `methods` that the cache lacks, one per training seed: each seed's
     low level first (its models start from it), then the others, each on `options`' executor
     (`vgpl_edu.utils.executor`). Returns how many were trained."""
-    cache, seeds = model_cache(budget), GridScale.at(budget).train_seeds
+    cache, seeds = model_cache(budget), train_seeds(budget, options)
     where = {} if options is None else {"executor": options.executor, "workers": options.workers}
 
     def missing(keys: list[str]) -> list[tuple[str, str, int]]:
@@ -279,25 +286,26 @@ def evaluate_method(method: str, budget: str, tasks: list[dict], seed: int) -> E
 
 
 @TorchThreads(1)  # small networks: one thread is the fastest on a few cores
-def evaluate_methods(methods: list[str], budget: str) -> list[dict]:
+def evaluate_methods(methods: list[str], budget: str, seeds: tuple[int, ...] | None = None) -> list[dict]:
     """Rows (method, split) with each metric's mean over the training seeds, its 95% bootstrap
     interval over them (`SR_ci`, ...) and the per-seed values (`SR_seeds`, ...), and `n_seeds`.
     AS and MS are undefined for a seed without a success; their mean and interval use the seeds
     that have one (`AS_seeds` keeps None for the others)."""
     s = GridScale.at(budget)
+    seeds = tuple(seeds) if seeds else s.train_seeds
     rows = []
     for method in methods:
         for split in SPLITS:
             tasks = test_tasks(split, s.tasks)
-            per_seed = {seed: evaluate_method(method, budget, tasks, seed).summary() for seed in s.train_seeds}
+            per_seed = {seed: evaluate_method(method, budget, tasks, seed).summary() for seed in seeds}
             row = {"method": method, "split": split}
             for k in METRICS:
-                values = [float(per_seed[seed][k]) for seed in s.train_seeds]
+                values = [float(per_seed[seed][k]) for seed in seeds]
                 defined = [v for v in values if v == v]
                 row[k] = round(float(np.mean(defined)), 4) if defined else None
                 row[f"{k}_ci"] = [round(v, 4) for v in bootstrap_ci(defined)] if defined else None
                 row[f"{k}_seeds"] = [round(v, 4) if v == v else None for v in values]
-            row["n_seeds"] = len(s.train_seeds)
+            row["n_seeds"] = len(seeds)
             rows.append(row)
     return rows
 
@@ -374,6 +382,8 @@ def claims(results: dict[str, dict]) -> list[dict]:
 class GridTable:
     """One of the chapter's tables: its methods and the dissertation's rows."""
 
+    TRAINING_SEEDS: ClassVar[bool] = True  # `reproduce --seeds` sets its training seeds
+
     NAME: str
     DESCRIPTION: str
     methods: tuple[str, ...]
@@ -382,8 +392,8 @@ class GridTable:
     def run(self, budget: str, options=None) -> tuple[list[dict], list[int]]:
         """Our rows: the missing models trained on `options`' executor, then every method tested."""
         train_missing(list(self.methods), budget, options)
-        rows = evaluate_methods(list(self.methods), budget)
-        seeds = list(GridScale.at(budget).train_seeds)
+        seeds = list(train_seeds(budget, options))
+        rows = evaluate_methods(list(self.methods), budget, seeds)
         for r in rows:  # training happened in this run or an earlier one; the cache says how long
             times = [training_seconds(r["method"], budget, seed) for seed in seeds]
             r["train_seconds"] = None if None in times else round(float(np.mean(times)), 1)  # per model
