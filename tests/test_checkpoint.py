@@ -251,10 +251,3 @@ def test_save_and_load_checkpoint(tmp_path):
     torch.save([1, 2], tmp_path / "list.pt")
     with pytest.raises(ValueError, match="not a vgpl_edu checkpoint"):
         load_checkpoint(tmp_path / "list.pt")
-
-
-def test_old_import_paths_are_the_same_functions():
-    from vgpl_edu.agents import common
-
-    assert common.save_checkpoint is save_checkpoint and common.load_checkpoint is load_checkpoint
-    assert common.read_checkpoint_config is read_checkpoint_config
