@@ -16,8 +16,8 @@ from __future__ import annotations
 import dataclasses
 import time
 from dataclasses import dataclass
-from typing import ClassVar
 from pathlib import Path
+from typing import ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -262,8 +262,9 @@ def training_seconds(method: str, budget: str, seed: int) -> float | None:
 # ---------------------------------------------------------------- evaluation
 def evaluate_method(method: str, budget: str, tasks: list[dict], seed: int) -> EvaluationResult:
     """One method's model of training seed `seed` on fixed tasks (its test draws seeded with the
-    same number; epsilon 0.1 for the learned methods), all tasks at once: Oracle, Random and the flat DQNs act on a vector env of one env per task
-    (`vgpl_edu.evaluation.evaluate`), the hierarchical methods run their two-level loop."""
+    same number; epsilon 0.1 for the learned methods), all tasks at once: Oracle, Random and the
+    flat DQNs act on a vector env of one env per task (`vgpl_edu.evaluation.evaluate`), the
+    hierarchical methods run their two-level loop."""
     key = METHOD_KEYS.get(method)
     if method in ("Oracle", "Random") or key in dqn.VARIANTS:
         env = gym.make_vec("vgpl/GoalGrid-v0", num_envs=len(tasks), maps="test")
