@@ -2,8 +2,8 @@
 
 Each experiment module defines `NAME`, `DESCRIPTION`, `DISSERTATION` (the dissertation's rows)
 and `run(budget, options) -> (rows, seeds)` (our rows; a third item, a dict, adds keys to the JSON,
-e.g. an ablation's rows; `options`, a `RunOptions`, says where its trainings run), and may define `format(result) -> str` for its
-printed report (else ours beside the dissertation's, `side_by_side`). `reproduce()` times it, writes
+e.g. an ablation's rows; `options`, a `RunOptions`, gives the training seeds and where the
+trainings run), and may define `format(result) -> str` for its printed report (else ours beside the dissertation's, `side_by_side`). `reproduce()` times it, writes
 `data/results/<name>.json` with provenance, and returns our table beside the dissertation's.
 Later chapters add their tables to `EXPERIMENTS`.
 """
@@ -34,7 +34,8 @@ RESULTS_DIR = Path(__file__).resolve().parents[2] / "data" / "results"
 
 @dataclass(frozen=True)
 class RunOptions:
-    """How a table's trainings run (not what they compute: the rows do not depend on it)."""
+    """A run's training seeds and where its trainings run (the executor and the workers do not
+    change the rows; the seeds do)."""
 
     executor: str = "local"
     """"local" (worker processes on this machine) or "ray" (Ray tasks; `vgpl_edu.utils.executor`)"""
