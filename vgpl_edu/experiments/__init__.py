@@ -3,8 +3,9 @@
 Each experiment module defines `NAME`, `DESCRIPTION`, `DISSERTATION` (the dissertation's rows)
 and `run(budget, options) -> (rows, seeds)` (our rows; a third item, a dict, adds keys to the JSON,
 e.g. an ablation's rows; `options`, a `RunOptions`, gives the training seeds and where the
-trainings run), and may define `format(result) -> str` for its printed report (else ours beside the dissertation's, `side_by_side`). `reproduce()` times it, writes
-`data/results/<name>.json` with provenance, and returns our table beside the dissertation's.
+trainings run), and may define `format(result) -> str` for its printed report (else ours beside
+the dissertation's, `side_by_side`). `reproduce()` times it, writes `data/results/<name>.json`
+with provenance, and returns our table beside the dissertation's.
 Later chapters add their tables to `EXPERIMENTS`.
 """
 from __future__ import annotations
