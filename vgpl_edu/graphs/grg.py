@@ -85,13 +85,11 @@ class GoalsRelationalGraph:
         j == subgoal (w_ii = 1 by definition), so an entry for the sub-goal itself is ignored.
         """
         i = _int_id(subgoal, "subgoal", self.num_goals)
-        events = np.full(self.num_goals, self.max_low_steps)  # 0-based event index; N = not seen
+        seen = np.zeros(self.num_goals, np.int64)  # 0: not seen
         for j, k in first_seen.items():
             j = _int_id(j, "goal id in first_seen", self.num_goals)
-            events[j] = _int_id(k, f"first_seen[{j}] (low-level step)", self.max_low_steps + 1, lower=1) - 1
-        others = np.arange(self.num_goals) != i
-        self._counts[i, np.flatnonzero(others), events[others]] += 1  # one count per j != i
-        self._invalidate()
+            seen[j] = _int_id(k, f"first_seen[{j}] (low-level step)", self.max_low_steps + 1, lower=1)
+        self.record_many(np.array([i]), seen[None])
 
     def record_many(self, subgoals: np.ndarray, first_seen: np.ndarray) -> None:
         """`record` for k runs at once (the options that ended in one step of N envs).
