@@ -49,7 +49,8 @@ def test_shipped_maps_follow_section_5_4_1(maps):
     assert len(maps) == NUM_MAPS
     for k, grid in enumerate(maps):
         assert grid.obstacles.shape == (16, 16) and grid.obstacles.dtype == bool, k
-        assert 0.33 <= grid.obstacles.mean() <= 0.37, k
+        assert grid.obstacles[[0, -1], :].all() and grid.obstacles[:, [0, -1]].all(), k  # the wall
+        assert 133 <= (~grid.obstacles).sum() <= 145, k  # the authors' maps' free cells
         assert nx.is_connected(free_graph(grid)), k  # every free cell reaches every other
         cells = [tuple(g) for g in grid.goals.tolist()]
         assert grid.goals.shape == (16, 2) and len(set(cells)) == 16, k
@@ -260,7 +261,7 @@ def _corner_case(maps, corner):
     raise AssertionError("no map with a free corner and a goal near it")
 
 
-@pytest.mark.parametrize("corner", [(0, 0), (15, 15)])
+@pytest.mark.parametrize("corner", [(1, 1), (14, 14)])  # the free cells nearest the corners (inside the wall)
 def test_window_at_a_corner(corner, maps):
     k, goal = _corner_case(maps, corner)
     grid = maps[k]
@@ -268,33 +269,26 @@ def test_window_at_a_corner(corner, maps):
     obs, info = env.reset(seed=0, options={"map": k, "goal": goal, "start": corner})
     win = obs["window"]
     assert info["pose"] == corner and info["map"] == k
-    if corner == (0, 0):  # map rows/cols 0..3 land on window rows/cols 3..6
-        outside = np.ones((7, 7), bool)
-        outside[3:, 3:] = False
-        assert np.array_equal(win[0][3:, 3:], grid.obstacles[:4, :4])
-        rows, cols = slice(0, 4), slice(0, 4)
-        offset = (3, 3)
-    else:  # map rows/cols 12..15 land on window rows/cols 0..3
-        outside = np.ones((7, 7), bool)
-        outside[:4, :4] = False
-        assert np.array_equal(win[0][:4, :4], grid.obstacles[12:, 12:])
-        rows, cols = slice(12, 16), slice(12, 16)
-        offset = (-12, -12)
-    assert (win[0][outside] == 1).all()  # outside the map reads as obstacle
-    for i in range(16):
-        r, c = grid.goals[i].tolist()
-        inside = rows.start <= r < rows.stop and cols.start <= c < cols.stop
-        assert win[2 + i].sum() == inside and (not inside or win[2 + i, r + offset[0], c + offset[1]] == 1)
+    r0, c0 = corner[0] - 3, corner[1] - 3  # the map cell under window cell (0, 0)
+    for i in range(7):
+        for j in range(7):
+            r, c = r0 + i, c0 + j
+            inside = 0 <= r < 16 and 0 <= c < 16
+            assert win[0][i, j] == (grid.obstacles[r, c] if inside else 1), (i, j)  # outside reads as obstacle
+            cell = (r, c) if inside else None
+            for g in range(16):
+                assert win[2 + g][i, j] == (cell == tuple(grid.goals[g].tolist())), (i, j, g)
+    assert (win[0][:2, :] == 1).all() if corner == (1, 1) else (win[0][5:, :] == 1).all()  # two rows off the map
     assert win[1].sum() == 1 and goal in info["visible_goals"]
 
 
 def test_stay_on_collision(maps):
     env = make(maps=range(120), goals=range(16))
-    k = next(k for k in range(120) if not maps[k].obstacles[0, 0] and (0, 0) not in map(tuple, maps[k].goals.tolist()))
-    env.reset(seed=0, options={"map": k, "start": (0, 0)})
-    for a in (0, 2):  # up and left off the map
+    k = next(k for k in range(120) if not maps[k].obstacles[1, 1] and (1, 1) not in map(tuple, maps[k].goals.tolist()))
+    env.reset(seed=0, options={"map": k, "start": (1, 1)})
+    for a in (0, 2):  # up and left into the wall
         *_, info = env.step(a)
-        assert info["pose"] == (0, 0) and info["steps"] == (1 if a == 0 else 2)
+        assert info["pose"] == (1, 1) and info["steps"] == (1 if a == 0 else 2)
     grid = maps[k]
     r, c = next((r, c) for r, c in grid.free_cells().tolist()
                 if r + 1 < 16 and grid.obstacles[r + 1, c] and (r, c) not in map(tuple, grid.goals.tolist()))

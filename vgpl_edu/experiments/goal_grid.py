@@ -70,8 +70,9 @@ class GridScale(Scale):
         "lesson": {"low_episodes": 1000, "flat_episodes": 300, "hier_episodes": 300, "tasks": 30, "train_seeds": (1, 5),
                    "num_envs": 64},
         # five seeds of every model within the 90-minute limit for the three tables on 2 cores, from the
-        # engine's measured rates (data/bench/head_to_head.json): an estimated 65 min of training
-        "paper": {"low_episodes": 2000, "flat_episodes": 1000, "hier_episodes": 1000, "tasks": 300, "train_seeds": SEEDS,
+        # engine's measured rates (data/bench/head_to_head.json): an estimated 65 min of training;
+        # 500 tasks per split, so that the seeds, not the task draw, make the interval
+        "paper": {"low_episodes": 2000, "flat_episodes": 1000, "hier_episodes": 1000, "tasks": 500, "train_seeds": SEEDS,
                   "num_envs": 64},
     }
 

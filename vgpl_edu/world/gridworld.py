@@ -2,9 +2,14 @@
 
 Generation, as the dissertation describes it:
 
-- obstacles take about 35% of the cells: they are placed one at a time at random free cells,
-  each kept only if the free cells stay 4-connected (so every goal is reachable from every
-  free cell), until round(0.35 * 256) = 90 obstacles;
+- a wall runs around the map (its 60 border cells), and inside it obstacles are placed one at a
+  time at random free cells, each kept only if the free cells stay 4-connected (so every goal
+  is reachable from every free cell), until 133 to 145 cells stay free (drawn per map). The
+  dissertation says "around 35%" obstacles; the authors' maps have 133 to 145 free cells of
+  256, which a wall and 26-32% obstacles inside it give. This matters for the difficulty: our
+  first maps, 90 obstacles with no wall (166 free cells), made the test tasks harder than the
+  dissertation's (Oracle 18.9 steps against its 10-12, Random SR 0.07-0.09 against 0.15-0.18);
+  with the wall the Oracle needs about 12 and Random succeeds about 0.14 of the time;
 - goals g0 and g8 are placed at random free cells; every other g_i at a random free cell of
   the 7 x 7 window centred on g_{i-1} (|dr| <= 3 and |dc| <= 3). So g0 ... g7 and g8 ... g15
   form two chains of neighbours: the pattern the Goals Relational Graph should find.
@@ -35,7 +40,7 @@ from ..utils.io import atomic_write_text
 GRID_SIZE = 16
 NUM_GOALS = 16
 WINDOW = 7
-OBSTACLE_SHARE = 0.35
+FREE_CELLS = (133, 145)  # free cells per map, drawn uniformly in this range (the authors' maps)
 NUM_MAPS = 120
 TRAIN_MAPS = tuple(range(100))
 TEST_MAPS = tuple(range(100, 120))
@@ -43,7 +48,6 @@ TRAIN_GOALS = (0, 1, 3, 4, 6, 7, 8, 9, 11, 12, 14, 15)
 UNSEEN_GOALS = (2, 5, 10, 13)
 CHAIN_STARTS = (0, 8)  # goals placed anywhere; every other goal follows its predecessor
 
-NUM_OBSTACLES = round(OBSTACLE_SHARE * GRID_SIZE * GRID_SIZE)  # 90
 DEFAULT_PATH = Path(__file__).resolve().parents[2] / "data" / "goalgrid" / "maps.json"
 FILE_FORMAT = "vgpl_edu.goalgrid/1"
 REGENERATE = "python -m vgpl_edu.world.gridworld"
@@ -238,19 +242,21 @@ def _draw_chain(rng: np.random.Generator, free: list[bool], used: set[int], leng
             chain.append(pool[int(rng.integers(len(pool)))])
         if len(chain) == length:
             return chain
-    raise RuntimeError("goal placement failed 1000 times in a row")  # never happens on 16x16 at 35%
+    raise RuntimeError("goal placement failed 1000 times in a row")  # never happens with 133+ free cells
 
 
 def generate_map(seed: int) -> GridMap:
     """A map following section 5.4.1, a pure function of `seed` (np.random.default_rng)."""
     rng = np.random.default_rng(seed)
-    free = [True] * _CELLS
-    free_ids = list(range(_CELLS))  # ascending flat indices of the free cells
+    inside = lambda i: 0 < i // GRID_SIZE < GRID_SIZE - 1 and 0 < i % GRID_SIZE < GRID_SIZE - 1  # noqa: E731
+    free = [inside(i) for i in range(_CELLS)]  # the wall: the border cells are obstacles
+    free_ids = [i for i in range(_CELLS) if free[i]]  # ascending flat indices of the free cells (inside the wall)
+    obstacles = len(free_ids) - int(rng.integers(FREE_CELLS[0], FREE_CELLS[1] + 1))
     placed = tries = 0
-    while placed < NUM_OBSTACLES:
+    while placed < obstacles:
         tries += 1
         if tries > 100 * _CELLS:
-            raise RuntimeError(f"obstacle placement stalled after {tries} tries")  # never happens at 35%
+            raise RuntimeError(f"obstacle placement stalled after {tries} tries")  # never happens at 26-32%
         cell = free_ids[int(rng.integers(len(free_ids)))]
         free[cell] = False
         rest = free_ids[0] if free_ids[0] != cell else free_ids[1]
@@ -391,8 +397,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     maps = generate_maps()
     path = save_maps(maps, args.out)
-    share = np.mean([m.obstacles.mean() for m in maps])
-    print(f"wrote {len(maps)} maps ({GRID_SIZE}x{GRID_SIZE}, {NUM_GOALS} goals, obstacle share {share:.3f}) to {path}")
+    free = [int((~m.obstacles).sum()) for m in maps]
+    print(f"wrote {len(maps)} maps ({GRID_SIZE}x{GRID_SIZE} with a wall, {NUM_GOALS} goals, "
+          f"{min(free)}-{max(free)} free cells) to {path}")
     return 0
 
 
