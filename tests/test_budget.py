@@ -33,16 +33,17 @@ def test_bad_value_names_allowed_values_and_source(monkeypatch):
     with pytest.raises(ValueError) as err:
         get_budget()
     assert str(err.value) == (
-        "budget must be one of 'smoke', 'lesson', 'paper'; got 'xyz' (from VGPL_BUDGET)"
+        "budget must be one of 'smoke', 'lesson', 'paper', 'full'; got 'xyz' (from VGPL_BUDGET)"
     )
     with pytest.raises(ValueError, match=r"got 'huge' \(from argument\)"):
         get_budget("huge")
 
 
 def test_pick(monkeypatch):
-    for name, value in zip(BUDGETS, [10, 100, 1000], strict=True):
+    for name, value in zip(BUDGETS, [10, 100, 1000, 1000], strict=True):  # full: paper's unless given
         monkeypatch.setenv("VGPL_BUDGET", name)
         assert pick(10, 100, 1000) == value
+        assert pick(10, 100, 1000, full=5000) == (5000 if name == "full" else value)
 
 
 def test_progress_is_silent_at_smoke(monkeypatch, capsys):

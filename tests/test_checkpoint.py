@@ -251,3 +251,73 @@ def test_save_and_load_checkpoint(tmp_path):
     torch.save([1, 2], tmp_path / "list.pt")
     with pytest.raises(ValueError, match="not a vgpl_edu checkpoint"):
         load_checkpoint(tmp_path / "list.pt")
+
+
+# ---------------------------------------------------------------- shipped models
+def _shipped(tmp_path, train=None):
+    """A model trained into a local cache and shipped to tmp_path/"shipped"."""
+    train = train or Trainer()
+    entry = ModelCache(tmp_path / "cache").get_or_train("m", Cfg(), CODE, train, seed=3)
+    out = checkpoint.ship(entry, tmp_path / "shipped")
+    return entry, out, train
+
+
+def test_ship_writes_float16_and_a_manifest(tmp_path):
+    entry, out, _ = _shipped(tmp_path)
+    meta = json.loads(out.with_suffix(".json").read_text())
+    for field in checkpoint.MANIFEST_FIELDS:
+        assert field in meta, field
+    assert meta["seed"] == 3 and meta["bytes"] == out.stat().st_size and meta["dtype"] == "float16"
+    assert meta["sha256"] == checkpoint.sha256_file(out) and meta["config"] == entry.meta["config"]
+    raw = torch.load(out, weights_only=True)
+    assert raw["net"]["weight"].dtype == torch.float16 and raw["extra"] == entry.extra
+    assert checkpoint.check_shipped(out) == meta
+    assert checkpoint.shipped_manifests(tmp_path / "shipped") == [out]
+    assert checkpoint.ship(entry, tmp_path / "shipped") == out and checkpoint.sha256_file(out) == meta["sha256"]
+
+
+def test_auto_prefers_a_matching_shipped_model(tmp_path, monkeypatch):
+    entry, out, train = _shipped(tmp_path)
+    monkeypatch.delenv(checkpoint.MODELS_ENV_VAR, raising=False)
+    cache = ModelCache(tmp_path / "empty", shipped=tmp_path / "shipped")
+    got = cache.get_or_train("m", Cfg(), CODE, train)
+    assert got.shipped and not got.trained and train.calls == 1 and got.path == out
+    weight = got.state["net"]["weight"]
+    assert weight.dtype == torch.float32 and torch.equal(weight, entry.state["net"]["weight"].half().float())
+    assert cache.train_seconds("m") == entry.meta["train_seconds"]
+    with checkpoint.models_source("train"):  # the local cache only: trains
+        assert cache.get_or_train("m", Cfg(), CODE, train).trained and train.calls == 2
+    assert os.environ.get(checkpoint.MODELS_ENV_VAR) is None  # restored
+
+
+def test_shipped_source_never_trains(tmp_path):
+    _, out, train = _shipped(tmp_path)
+    cache = ModelCache(tmp_path / "empty", shipped=tmp_path / "shipped")
+    with checkpoint.models_source("shipped"):
+        with pytest.raises(ValueError, match="no shipped model 'other'"):
+            cache.get_or_train("other", Cfg(), CODE, train)
+        with pytest.raises(ValueError, match="no shipped model 'm'"):
+            cache.lookup("m", Cfg(hidden=3), CODE)  # another config
+        with pytest.warns(UserWarning, match="trained by other code"):  # code changed since: used, with a warning
+            got = cache.lookup("m", Cfg(), [*CODE, "vgpl_edu.utils.io"])
+        assert got.shipped
+    assert train.calls == 1
+    # auto: a code change means the shipped model no longer matches: the local cache trains
+    assert ModelCache(tmp_path / "empty", shipped=tmp_path / "shipped").get_or_train(
+        "m", Cfg(), [*CODE, "vgpl_edu.utils.io"], train).trained
+    with pytest.raises(ValueError, match="models must be one of"):
+        checkpoint.get_models_source("cloud")
+
+
+def test_a_changed_shipped_file_fails_its_hash(tmp_path):
+    _, out, train = _shipped(tmp_path)
+    out.write_bytes(out.read_bytes()[:-3] + b"abc")
+    with pytest.raises(ValueError, match="does not match its manifest"):
+        ModelCache(tmp_path / "empty", shipped=tmp_path / "shipped").lookup("m", Cfg(), CODE)
+    meta = json.loads(out.with_suffix(".json").read_text())
+    del meta["sha256"]
+    out.with_suffix(".json").write_text(json.dumps(meta))
+    with pytest.raises(ValueError, match=r"lacks \['sha256'\]"):
+        checkpoint.check_shipped(out)
+    with pytest.raises(ValueError, match="only models of the package's caches"):
+        checkpoint.shipped_folder(tmp_path)

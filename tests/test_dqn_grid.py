@@ -214,7 +214,13 @@ def test_evaluate_hierarchical_runs_fixed_tasks():
 
 # ---------------------------------------------------------------------------- experiments
 def test_grid_scale_budgets():
-    assert ch5.GridScale.at("paper").train_seeds == ch5.SEEDS and ch5.GridScale.at("paper").tasks == 300
+    assert ch5.GridScale.at("paper").train_seeds == ch5.SEEDS and ch5.GridScale.at("paper").tasks == 500
+    full = ch5.GridScale.at("full")  # the dissertation's Table 5.2: 100,000 episodes, schedules over 10,000
+    assert full.hier_episodes == full.flat_episodes == 100_000 and full.train_seeds == ch5.SEEDS
+    hrl = ch5.hierarchical_config("hrl-grg", full, 1)
+    assert hrl.eps_episodes == hrl.curriculum_episodes == 10_000 and hrl.episodes == 100_000
+    paper = ch5.flat_config("dqn", ch5.GridScale.at("paper"), 1)  # paper: a third and a half of the training
+    assert (paper.eps_episodes, paper.curriculum_episodes) == (1000 // 3, 500)
     assert set(ch5.GridScale.fields_doc()) >= {"low_episodes", "num_envs"}
     assert all(ch5.GridScale.fields_doc().values())
     low = ch5.low_level_config(ch5.GridScale.at("lesson"), seed=5)

@@ -20,7 +20,7 @@ def main(argv: list[str] | None = None) -> int:
     p_tour.add_argument("--out", required=True, help="folder for the tour's files")
     p_tour.add_argument("--house", type=int, default=0, help="house seed")
     p_tour.add_argument("--target", default="tv", help="target category for the goal poses")
-    p_tour.add_argument("--budget", default=None, help="smoke | lesson | paper (default: VGPL_BUDGET or lesson)")
+    p_tour.add_argument("--budget", default=None, help="smoke | lesson | paper | full (default: VGPL_BUDGET or lesson)")
     p_bench = sub.add_parser("bench", help="env steps/s (single and vector envs), camera rays/s and training "
                                            "env-steps/s per agent, beside CartPole-v1")
     p_bench.add_argument("--steps", type=int, default=50_000, help="steps per env measurement")
@@ -28,7 +28,7 @@ def main(argv: list[str] | None = None) -> int:
     p_bench.add_argument("--json", default=None, help="also write the rows to this JSON file")
     p_rep = sub.add_parser("reproduce", help="re-run one of the dissertation's tables")
     p_rep.add_argument("table", help="table name (see `reproduce list`)")
-    p_rep.add_argument("--budget", default=None, help="smoke | lesson | paper (default: VGPL_BUDGET or lesson)")
+    p_rep.add_argument("--budget", default=None, help="smoke | lesson | paper | full (default: VGPL_BUDGET or lesson)")
     p_rep.add_argument("--out", default=None, help="folder for <table>.json (default: data/results)")
     p_rep.add_argument("--executor", default="local", choices=("local", "ray"),
                        help="where the trainings run: local worker processes, or Ray tasks (RAY_ADDRESS or a local "
@@ -37,6 +37,13 @@ def main(argv: list[str] | None = None) -> int:
                        help="local worker processes / local Ray CPUs (default: one per core, at most 2)")
     p_rep.add_argument("--seeds", type=_seed_list, default=None,
                        help="training seeds, comma-separated (default: the budget's; paper: 1,5,13,45,99)")
+    p_rep.add_argument("--models", default="auto", choices=("auto", "shipped", "train"),
+                       help="where the trained models come from: auto (shipped ones that match this code, else the "
+                            "local cache, trained if missing), shipped (the committed models only: nothing trains), "
+                            "train (the local cache, trained if missing)")
+    p_rep.add_argument("--ship", action="store_true",
+                       help="afterwards, ship the models the run used to data/models/ (float16, with manifests) and "
+                            "write the table as re-tested from them")
     args = parser.parse_args(argv)
 
     try:
@@ -65,7 +72,8 @@ def main(argv: list[str] | None = None) -> int:
                 for name, module in sorted(EXPERIMENTS.items()):
                     print(f"{name:<24} {load(name).DESCRIPTION}")
                 return 0
-            result = reproduce(args.table, args.budget, args.out, RunOptions(args.executor, args.workers, args.seeds))
+            options = RunOptions(args.executor, args.workers, args.seeds, args.models)
+            result = reproduce(args.table, args.budget, args.out, options, ship=args.ship)
             module = load(args.table)
             if hasattr(module, "format"):
                 print(module.format(result))

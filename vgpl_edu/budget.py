@@ -1,10 +1,13 @@
 """The compute budget every experiment and notebook runs at.
 
-Three budgets, from the environment variable ``VGPL_BUDGET`` or an explicit argument:
+Four budgets, from the environment variable ``VGPL_BUDGET`` or an explicit argument:
 
 - ``smoke``: seconds; checks that the code runs (tests, CI); progress bars are silent.
 - ``lesson``: minutes on a laptop; the default, enough to see the effect a chapter teaches.
-- ``paper``: hours; the dissertation's settings, for reproducing its tables.
+- ``paper``: about an hour per chapter on 2 cores; the committed tables, at the dissertation's
+  test settings and as much training as that hour allows.
+- ``full``: the dissertation's training sizes (e.g. 100,000 episodes per chapter 5 model):
+  core-days, meant for a cluster (``reproduce --executor ray``); never run by the tests.
 
 An experiment's sizes per budget are a ``Scale`` subclass: ``LowLevelScale.at(budget)``.
 """
@@ -24,7 +27,7 @@ from tqdm import tqdm
 
 T = TypeVar("T")
 
-BUDGETS = ("smoke", "lesson", "paper")
+BUDGETS = ("smoke", "lesson", "paper", "full")
 DEFAULT_BUDGET = "lesson"
 ENV_VAR = "VGPL_BUDGET"
 
@@ -44,9 +47,11 @@ def get_budget(budget: str | None = None) -> str:
     return name
 
 
-def pick(smoke: T, lesson: T, paper: T, budget: str | None = None) -> T:
-    """The value for the budget in force, e.g. ``episodes = pick(2, 50, 1000)``."""
-    return {"smoke": smoke, "lesson": lesson, "paper": paper}[get_budget(budget)]
+def pick(smoke: T, lesson: T, paper: T, budget: str | None = None, *, full: T | None = None) -> T:
+    """The value for the budget in force, e.g. ``episodes = pick(2, 50, 1000)``; at ``full``,
+    ``full`` if given, else the ``paper`` value."""
+    return {"smoke": smoke, "lesson": lesson, "paper": paper,
+            "full": paper if full is None else full}[get_budget(budget)]
 
 
 def is_quiet(budget: str | None = None) -> bool:
@@ -75,7 +80,8 @@ class Scale:
             BUDGETS = {"smoke": {"episodes": 20}, "lesson": {"episodes": 3000},
                        "paper": {"episodes": 20000}}
 
-    ``GridScale.at()`` is the sizes at the budget in force; ``GridScale.fields_doc()`` what each means.
+    ``GridScale.at()`` is the sizes at the budget in force (at ``full``, the ``paper`` sizes unless
+    BUDGETS has a ``"full"`` entry); ``GridScale.fields_doc()`` what each means.
     """
 
     BUDGETS: ClassVar[dict[str, dict[str, Any]]] = {}
@@ -88,6 +94,8 @@ class Scale:
         unknown = sorted(set(table) - set(BUDGETS))
         if unknown:
             raise ValueError(f"{cls.__name__}.BUDGETS has unknown budgets {unknown}; allowed: {list(BUDGETS)}")
+        if name == "full" and "full" not in table:
+            name = "paper"  # a table without its own full sizes runs its paper sizes
         if name not in table:
             raise ValueError(f"{cls.__name__}.BUDGETS has no {name!r} budget (it has {list(table)})")
         fields = [f.name for f in dataclasses.fields(cls)]

@@ -17,6 +17,7 @@ from pathlib import Path
 
 from ..budget import get_budget
 from ..evaluation import SummaryTable
+from ..utils import checkpoint
 from ..utils.executor import check_executor
 from ..utils.io import atomic_write_json, provenance, source_state
 
@@ -45,9 +46,14 @@ class RunOptions:
     seeds: tuple[int, ...] | None = None
     """training seeds, one model per (method, seed); None: the budget's (the dissertation's 1, 5, 13,
     45, 99 at `paper`). Only for tables whose module sets TRAINING_SEEDS = True."""
+    models: str = "auto"
+    """where trained models come from: "auto" (shipped if they match, else the local cache, trained
+    if missing), "shipped" (the committed models only, nothing trains) or "train" (the local cache,
+    trained if missing); `vgpl_edu.utils.checkpoint`"""
 
     def __post_init__(self) -> None:
         check_executor(self.executor, self.workers)
+        object.__setattr__(self, "models", checkpoint.get_models_source(self.models))
         if self.seeds is not None:
             seeds = tuple(self.seeds)
             if not seeds or any(not isinstance(x, int) or isinstance(x, bool) or x < 0 for x in seeds):
@@ -67,20 +73,39 @@ def load(name: str):
 
 
 def reproduce(name: str, budget: str | None = None, out_dir: str | Path | None = None,
-              options: RunOptions | None = None) -> dict:
-    """Run one table at a budget, write its JSON (atomically) and return it."""
+              options: RunOptions | None = None, ship: bool = False) -> dict:
+    """Run one table at a budget, write its JSON (atomically) and return it.
+
+    `options.models` says where the trained models come from (`RunOptions`). With `ship`, the
+    models the run used are then shipped (`checkpoint.ship`: float16, under `data/models/`) and
+    the table is tested again from the shipped files, so the JSON written is exactly what
+    `--models shipped` writes later."""
     module = load(name)
     budget = get_budget(budget)
     options = options or RunOptions()
     if options.seeds is not None and not getattr(module, "TRAINING_SEEDS", False):
         raise ValueError(f"{name} does not take training seeds yet (it trains one model per method); "
                          f"leave out --seeds")
+    if ship and options.models == "shipped":
+        raise ValueError("ship: the models must come from training (--models auto or train), not from the shipped ones")
     state = source_state()  # the code the run starts from, whatever changes while it runs
     start = time.perf_counter()
-    rows, seeds, *extra = module.run(budget, options)  # an optional third item: more keys for the JSON
+    checkpoint.forget_used()
+    with checkpoint.models_source(options.models):
+        rows, seeds, *extra = module.run(budget, options)  # an optional third item: more keys for the JSON
+    models = options.models
+    if ship:
+        shipped = [checkpoint.ship(e, checkpoint.shipped_folder(e.path.parent)) for e in checkpoint.used_entries()
+                   if not e.shipped]
+        print(f"shipped {len(shipped)} models under {checkpoint.SHIPPED_DIR}")
+        start = time.perf_counter()  # the JSON's wall time: the re-test from the shipped models
+        with checkpoint.models_source("shipped"):
+            rows, seeds, *extra = module.run(budget, options)
+        models = "shipped"
     wall = time.perf_counter() - start
     result = {"table": name, "description": module.DESCRIPTION, "rows": rows, **(extra[0] if extra else {}),
-              "dissertation": module.DISSERTATION, "provenance": provenance(budget, seeds, round(wall, 2), state)}
+              "dissertation": module.DISSERTATION,
+              "provenance": provenance(budget, seeds, round(wall, 2), state) | {"models": models}}
     path = Path(out_dir or RESULTS_DIR) / f"{name}.json"
     atomic_write_json(path, result)
     result["path"] = str(path)

@@ -34,7 +34,7 @@ from ..evaluation import EpisodeRecord, EvaluationResult, evaluate
 from ..graphs import grg as grg_module
 from ..graphs.grg import GoalsRelationalGraph
 from ..utils import TorchThreads
-from ..utils.checkpoint import CacheEntry, ModelCache
+from ..utils.checkpoint import SHIPPED_DIR, CacheEntry, ModelCache
 from ..utils.executor import run_jobs
 from ..utils.stats import DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, bootstrap_ci, verdict
 from ..world.gridworld import NUM_GOALS, TEST_MAPS, TRAIN_GOALS, UNSEEN_GOALS, load_maps
@@ -42,6 +42,7 @@ from ..world.gridworld import NUM_GOALS, TEST_MAPS, TRAIN_GOALS, UNSEEN_GOALS, l
 SEEDS = (1, 5, 13, 45, 99)
 SPLITS = {"seen": TRAIN_GOALS, "unseen": UNSEEN_GOALS, "overall": tuple(range(NUM_GOALS))}
 CHECKPOINTS = Path(__file__).resolve().parents[2] / "data" / "checkpoints" / "goalgrid"
+SHIPPED = SHIPPED_DIR / "goalgrid"  # the committed models of the three tables (`reproduce ... --ship`)
 TEST_EPSILON = 0.1  # the authors' code tests with epsilon 0.1
 METRICS = ("SR", "SPL", "AS", "MS")
 CODE = (dqn, hrl_grg, common, goal_grid_env, vector_grid, grg_module)  # the source that trains the models
@@ -63,6 +64,9 @@ class GridScale(Scale):
     """training seeds: one model per (method, seed), its low level included (the dissertation: 1, 5, 13, 45, 99)"""
     num_envs: int
     """training episodes stepped together (one vector env)"""
+    schedule_episodes: int | None = None
+    """episodes of the epsilon anneal and of the curriculum (the dissertation: 10,000); None: a third
+    and a half of each training"""
 
     BUDGETS = {
         "smoke": {"low_episodes": 40, "flat_episodes": 10, "hier_episodes": 10, "tasks": 4, "train_seeds": (1,),
@@ -74,6 +78,10 @@ class GridScale(Scale):
         # 500 tasks per split, so that the seeds, not the task draw, make the interval
         "paper": {"low_episodes": 2000, "flat_episodes": 1000, "hier_episodes": 1000, "tasks": 500, "train_seeds": SEEDS,
                   "num_envs": 64},
+        # the dissertation's sizes (Table 5.2): 100,000 episodes per model, epsilon annealed and the
+        # curriculum over the first 10,000; for a cluster (README: the estimated core-hours)
+        "full": {"low_episodes": 100_000, "flat_episodes": 100_000, "hier_episodes": 100_000, "tasks": 500,
+                 "train_seeds": SEEDS, "num_envs": 64, "schedule_episodes": 10_000},
     }
 
 
@@ -107,20 +115,27 @@ def low_level_config(scale: GridScale, seed: int) -> DQNConfig:
 
     gamma 0.9 for this short task: with 0.99 the action gaps (about 2% of Q) were not resolved
     at our budget (greedy success 0.34 vs 0.76 with 0.9, 3,000 episodes)."""
-    return DQNConfig(variant="dqn", episodes=scale.low_episodes, eps_episodes=scale.low_episodes // 3, gamma=0.9,
-                     update_every=2, max_steps=20, start_radius=3, num_envs=scale.num_envs, seed=seed)
+    return DQNConfig(variant="dqn", episodes=scale.low_episodes, eps_episodes=_schedule(scale, scale.low_episodes, 3),
+                     gamma=0.9, update_every=2, max_steps=20, start_radius=3, num_envs=scale.num_envs, seed=seed)
+
+
+def _schedule(scale: GridScale, episodes: int, share: int) -> int:
+    """The epsilon-anneal or curriculum length: the scale's `schedule_episodes`, else episodes // share."""
+    return episodes // share if scale.schedule_episodes is None else min(scale.schedule_episodes, episodes)
 
 
 def flat_config(variant: str, scale: GridScale, seed: int) -> DQNConfig:
     """DQN / DQN_ONEHOT / DQN_FULL on the whole task with the curriculum (init: the low level)."""
-    return DQNConfig(variant=variant, episodes=scale.flat_episodes, eps_episodes=scale.flat_episodes // 3,
-                     curriculum_episodes=scale.flat_episodes // 2, update_every=8, num_envs=scale.num_envs, seed=seed)
+    n = scale.flat_episodes
+    return DQNConfig(variant=variant, episodes=n, eps_episodes=_schedule(scale, n, 3),
+                     curriculum_episodes=_schedule(scale, n, 2), update_every=8, num_envs=scale.num_envs, seed=seed)
 
 
 def hierarchical_config(method: str, scale: GridScale, seed: int) -> HRLConfig:
     """H-DQN, HRL-GRG or an ablation with the curriculum, on the frozen low level."""
-    return HRLConfig(method=method, episodes=scale.hier_episodes, eps_episodes=scale.hier_episodes // 3,
-                     curriculum_episodes=scale.hier_episodes // 2, update_every=4, num_envs=scale.num_envs, seed=seed)
+    n = scale.hier_episodes
+    return HRLConfig(method=method, episodes=n, eps_episodes=_schedule(scale, n, 3),
+                     curriculum_episodes=_schedule(scale, n, 2), update_every=4, num_envs=scale.num_envs, seed=seed)
 
 
 def checkpoint_name(key: str, seed: int) -> str:
@@ -129,7 +144,9 @@ def checkpoint_name(key: str, seed: int) -> str:
 
 
 def model_cache(budget: str) -> ModelCache:
-    return ModelCache(CHECKPOINTS / budget)
+    """The budget's model cache, with the shipped models of `data/models/goalgrid/<budget>/` first
+    (`vgpl_edu.utils.checkpoint`: the models source)."""
+    return ModelCache(CHECKPOINTS / budget, shipped=SHIPPED / budget)
 
 
 def _key(cfg, scale: GridScale) -> dict:

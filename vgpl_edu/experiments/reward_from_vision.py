@@ -43,7 +43,7 @@ from ..agents.baselines import RandomPolicy
 from ..budget import Scale, get_budget
 from ..envs.object_search import ObjectSearchEnv
 from ..evaluation import EvaluationResult, SummaryTable, evaluate
-from ..utils.checkpoint import ModelCache
+from ..utils.checkpoint import SHIPPED_DIR, ModelCache
 from ..utils.executor import run_jobs
 from ..vision.dataset import DatasetConfig, house_from_key
 from ..vision.detector import DetectorConfig, SiameseDetector, Trunk, TrunkConfig, fit_detector, roc_auc
@@ -56,6 +56,7 @@ NAME = "table2.1"
 DESCRIPTION = ("Object search with rewards from the detector: random walk, RF1, RF2, ours (high / low "
                "exploration) in 1 / 4 / 16 objects and 1 / 4 scenes (AL, SR); '-shifted': Table 2.2 stand-in")
 CHECKPOINTS = Path(__file__).resolve().parents[2] / "data" / "checkpoints" / "reward_from_vision"
+SHIPPED = SHIPPED_DIR / "reward_from_vision"  # the committed models (`reproduce table2.1 --ship`)
 
 SCENES: dict[str, tuple[str, ...]] = {  # house key -> its four targets
     "single_room-11": ("tv", "sofa", "coffee_table", "houseplant"),  # living room
@@ -103,6 +104,9 @@ class Table21Scale(Scale):
                    "episodes_per_target": 10, "max_steps": 5000},
         "paper": {"train_steps": {"1obj-1scene": 1_000_000, "4obj-1scene": 1_500_000, "16obj-4scene": 3_000_000},
                   "episodes_per_target": 10, "max_steps": 5000},
+        # the dissertation gives no training length for chapter 2: ten times paper, for a cluster
+        "full": {"train_steps": {"1obj-1scene": 10_000_000, "4obj-1scene": 15_000_000, "16obj-4scene": 30_000_000},
+                 "episodes_per_target": 10, "max_steps": 5000},
     }
 
 
@@ -133,7 +137,7 @@ def detector(budget: str) -> tuple[SiameseDetector, dict, dict]:
         net, report = fit_detector(budget, data=data, trunk_cfg=trunk_cfg, cfg=cfg)
         return {"detector": net}, {"report": report}
 
-    cache = ModelCache(CHECKPOINTS / budget)
+    cache = model_cache(budget)
     entry = cache.get_or_train("detector", config, DETECTOR_CODE, train, seed=cfg.seed)
     net = SiameseDetector(Trunk(trunk_cfg.channels), (cam.height, cam.width), cfg)
     entry.load_into(net, "detector")
@@ -163,7 +167,14 @@ def policy_config(method: str, budget: str, scenario: str, scenes: list[SearchSc
             "detector": detector_key}
 
 
-def _train_policy(root: Path, method: str, config: dict, scenes: list[SearchScene], budget: str, desc: str) -> dict:
+def model_cache(budget: str, scenario: str | None = None) -> ModelCache:
+    """The model cache of a budget (the detector) or of a scenario's policies, with the shipped
+    models of `data/models/reward_from_vision/` first (`vgpl_edu.utils.checkpoint`)."""
+    sub = Path(budget) / (scenario or "")
+    return ModelCache(CHECKPOINTS / sub, shipped=SHIPPED / sub)
+
+
+def _train_policy(scenario: str, method: str, config: dict, scenes: list[SearchScene], budget: str, desc: str) -> dict:
     """Train one policy into the model cache (or find it there); runs in a worker process too."""
     cfg = A2CConfig(**config["a2c"])
 
@@ -172,16 +183,16 @@ def _train_policy(root: Path, method: str, config: dict, scenes: list[SearchScen
         return {"net": net}, {"train_steps": cfg.total_steps, "train_episodes": len(history["success"]),
                               "train_success_last": round(float(np.mean(history["success"][-500:] or [0.0])), 4)}
 
-    return ModelCache(root).get_or_train(method, config, POLICY_CODE, train, seed=cfg.seed).extra
+    return model_cache(budget, scenario).get_or_train(method, config, POLICY_CODE, train, seed=cfg.seed).extra
 
 
 def policy(method: str, budget: str, scenario: str, scenes: list[SearchScene], detector_key: dict):
     """A trained method's network and its training record (with "train_seconds"): from the model
     cache if this config, these scenes, this detector and this code made it, else trained now."""
-    root, config = CHECKPOINTS / budget / scenario, policy_config(method, budget, scenario, scenes, detector_key)
-    cache = ModelCache(root)
+    config = policy_config(method, budget, scenario, scenes, detector_key)
+    cache = model_cache(budget, scenario)
     if cache.lookup(method, config, POLICY_CODE) is None:
-        _train_policy(root, method, config, scenes, budget, f"{scenario} {method}")
+        _train_policy(scenario, method, config, scenes, budget, f"{scenario} {method}")
     entry = cache.lookup(method, config, POLICY_CODE)
     cfg = A2CConfig(**config["a2c"])
     net = entry.load_into(make_net(cfg, scenes[0].feature_dim, len(scenes)))
@@ -196,12 +207,12 @@ def train_missing(budget: str, tables: dict[str, list[SearchScene]], detector_ke
     trained."""
     jobs = []
     for scenario, scenes in tables.items():
-        root = CHECKPOINTS / budget / scenario
+        cache = model_cache(budget, scenario)
         for method in TRAINED:
             config = policy_config(method, budget, scenario, scenes, detector_key)
-            if ModelCache(root).lookup(method, config, POLICY_CODE) is None:
+            if cache.lookup(method, config, POLICY_CODE) is None:
                 jobs.append((config["a2c"]["total_steps"] * len(scenes),
-                             (root, method, config, scenes, budget, f"{scenario} {method}")))
+                             (scenario, method, config, scenes, budget, f"{scenario} {method}")))
     jobs = [args for _, args in sorted(jobs, key=lambda j: -j[0])]
     run_jobs(_train_policy, jobs, executor, workers, desc="policy trainings")
     return len(jobs)

@@ -13,6 +13,19 @@ Both are written to a temporary file and renamed, the ``.json`` after the ``.pt`
 ``ModelCache.get_or_train(name, config, code, train)`` loads the model trained with this config
 by this code, or trains and saves it: ``code`` lists the modules whose source trains the model,
 so any edit to them retrains, and a rerun with the same code reuses the file.
+
+Shipped models. The models behind the committed tables (and the ``lesson`` models the notebooks
+use) are committed under ``data/models/<experiment>/<budget>/`` (``ship``): the same two files,
+the state dicts stored as float16, and the ``.json`` (the manifest) adding the file's sha256 and
+size. A cache made with ``shipped=`` a folder looks there first; where it looks is the *models
+source* (``get_models_source``, ``$VGPL_MODELS``, ``reproduce --models``):
+
+- ``auto`` (the default): a shipped model whose config and code match, else the local cache,
+  trained if missing; so a notebook finds trained agents at once, and a code change retrains;
+- ``shipped``: shipped models only, matched by config; a model trained by other code is used
+  with a warning, a missing one is an error, nothing trains (``reproduce --models shipped``
+  re-tests the committed tables in minutes);
+- ``train``: the local cache only (trained if missing), the shipped models ignored.
 """
 from __future__ import annotations
 
@@ -24,7 +37,9 @@ import json
 import os
 import tempfile
 import time
-from collections.abc import Callable, Mapping, Sequence
+import warnings
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
@@ -37,6 +52,38 @@ from torch import nn
 from .io import atomic_write_json, package_version, source_state
 
 EXTRA = "extra"  # the key of the training record in a .pt (not a network name)
+MODEL_SOURCES = ("auto", "shipped", "train")
+MODELS_ENV_VAR = "VGPL_MODELS"
+CHECKPOINTS_DIR = Path(__file__).resolve().parents[2] / "data" / "checkpoints"  # the local caches (git-ignored)
+SHIPPED_DIR = Path(__file__).resolve().parents[2] / "data" / "models"  # the committed models
+MAX_SHIPPED_BYTES = 5 * 2**20  # no shipped file over 5 MB
+
+
+def get_models_source(source: str | None = None) -> str:
+    """Where models come from: ``source`` if given, else ``$VGPL_MODELS``, else ``"auto"``
+    (see the module docstring); a ValueError names an unknown value."""
+    value = source if source is not None else (os.environ.get(MODELS_ENV_VAR, "").strip() or "auto")
+    name = value.strip().lower()
+    if name not in MODEL_SOURCES:
+        where = "argument" if source is not None else MODELS_ENV_VAR
+        raise ValueError(f"models must be one of {', '.join(map(repr, MODEL_SOURCES))}; got {value!r} (from {where})")
+    return name
+
+
+@contextmanager
+def models_source(source: str) -> Iterator[str]:
+    """``with models_source("shipped"):`` every cache in this process (and the worker processes
+    started inside) takes its models from there; the old setting comes back afterwards."""
+    name = get_models_source(source)
+    old = os.environ.get(MODELS_ENV_VAR)
+    os.environ[MODELS_ENV_VAR] = name
+    try:
+        yield name
+    finally:
+        if old is None:
+            os.environ.pop(MODELS_ENV_VAR, None)
+        else:
+            os.environ[MODELS_ENV_VAR] = old
 
 
 # ---------------------------------------------------------------- plain values
@@ -198,6 +245,7 @@ class CacheEntry:
     extra: dict  # the training record train() returned (curves, GRG counts, ...)
     meta: dict  # name, config, code_hash, code_modules, seed, train_seconds, commit, dirty, version, date
     trained: bool  # True if this call trained it, False if it was loaded
+    shipped: bool = False  # True if it was read from the shipped models (data/models)
 
     def load_into(self, net: nn.Module, key: str = "net") -> nn.Module:
         """``net.load_state_dict(state[key])``; returns ``net.eval()``. A ValueError names the
@@ -212,20 +260,59 @@ class CacheEntry:
         return net.eval()
 
 
+_USED: dict[str, "CacheEntry"] = {}  # the entries this process looked up or trained, by .pt path (for ship)
+
+
+def used_entries() -> list[CacheEntry]:
+    """The cache entries this process has returned since ``forget_used()`` (what ``reproduce --ship`` ships)."""
+    return list(_USED.values())
+
+
+def forget_used() -> None:
+    """Start a new record of the entries used (``reproduce`` calls it at the start of a run)."""
+    _USED.clear()
+
+
+def shipped_folder(cache_folder: str | Path) -> Path:
+    """Where a local cache folder's models are shipped: ``data/checkpoints/X`` -> ``data/models/X``;
+    a ValueError for a folder outside ``CHECKPOINTS_DIR``."""
+    try:
+        return SHIPPED_DIR / Path(cache_folder).resolve().relative_to(CHECKPOINTS_DIR.resolve())
+    except ValueError:
+        raise ValueError(f"only models of the package's caches (under {CHECKPOINTS_DIR}) are shipped; "
+                         f"got {cache_folder}") from None
+
+
+def sha256_file(path: str | Path) -> str:
+    """The sha256 hex digest of a file."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _as_float32(state: dict) -> dict:
+    """A shipped (float16) state dict back in float32, as the networks were trained."""
+    return {k: v.float() if isinstance(v, torch.Tensor) and v.dtype == torch.float16 else v for k, v in state.items()}
+
+
 class ModelCache:
     """Trained models under one folder, each ``name.pt`` + ``name.json``, keyed by config and code.
 
-    ``cache = ModelCache("data/checkpoints/goalgrid/lesson")``;
+    ``cache = ModelCache("data/checkpoints/goalgrid/lesson", shipped="data/models/goalgrid/lesson")``;
     ``entry = cache.get_or_train("dqn", cfg, [dqn_module], lambda: ({"net": net}, {"returns": curve}))``.
+    With ``shipped``, the committed models there come first (module docstring: the models source).
     Two processes that miss the same name at once both train; the last rename wins, and each
     file stays whole.
     """
 
-    def __init__(self, root: str | Path) -> None:
+    def __init__(self, root: str | Path, shipped: str | Path | None = None) -> None:
         self.root = Path(root)
+        self.shipped = None if shipped is None else Path(shipped)
 
     def __repr__(self) -> str:
-        return f"ModelCache({str(self.root)!r})"
+        return f"ModelCache({str(self.root)!r}, shipped={None if self.shipped is None else str(self.shipped)!r})"
 
     def path(self, name: str) -> Path:
         """root/name.pt (a ValueError for a name that is not a plain file name)."""
@@ -237,8 +324,8 @@ class ModelCache:
         """What a cached model must match: ``{"config": json_form(config), "code_hash": code_hash(code)}``."""
         return {"config": json_form(config), "code_hash": code_hash(code)}
 
-    def _meta(self, name: str) -> dict | None:
-        meta_path = self.path(name).with_suffix(".json")
+    def _meta(self, name: str, folder: Path | None = None) -> dict | None:
+        meta_path = ((folder or self.root) / self.path(name).name).with_suffix(".json")
         if not meta_path.exists():
             return None
         meta = read_checkpoint_config(meta_path)
@@ -246,21 +333,53 @@ class ModelCache:
             raise ValueError(f"checkpoint config {meta_path} is not a JSON object; delete it and its .pt to retrain")
         return meta
 
-    def lookup(self, name: str, config: Any, code: Sequence[ModuleType | str]) -> CacheEntry | None:
-        """The cached entry trained with this config and code; None if absent or stale.
+    def _shipped_entry(self, name: str, key: dict, match_code: bool) -> CacheEntry | None:
+        """The shipped model of this name and config (and code, if ``match_code``), its hash checked."""
+        meta = self._meta(name, self.shipped)
+        if meta is None or meta.get("config") != key["config"]:
+            return None
+        if meta.get("code_hash") != key["code_hash"]:
+            if match_code:
+                return None
+            warnings.warn(f"shipped model {name!r} ({self.shipped}) was trained by other code than this checkout's "
+                          f"(code hash {meta.get('code_hash')} vs {key['code_hash']}); its results are that code's",
+                          stacklevel=3)
+        path = self.shipped / f"{name}.pt"
+        check_shipped(path, meta)
+        obj = load_checkpoint(path)
+        state = {k: _as_float32(v) for k, v in obj.items() if k != EXTRA}
+        return CacheEntry(path, state, obj.get(EXTRA, {}), meta, trained=False, shipped=True)
 
-        A corrupt file raises a ValueError naming it (delete it to retrain).
+    def lookup(self, name: str, config: Any, code: Sequence[ModuleType | str]) -> CacheEntry | None:
+        """The model trained with this config and code, from the models source in force
+        (``get_models_source``): shipped first, then the local cache; None if absent or stale.
+
+        A corrupt file raises a ValueError naming it (delete it to retrain); so does a shipped
+        model whose hash does not match its manifest, and, with ``--models shipped``, a
+        missing one.
         """
+        source = get_models_source()
+        key = self.key(config, code)
+        self.path(name)  # checks the name
+        if source != "train" and self.shipped is not None:
+            entry = self._shipped_entry(name, key, match_code=source == "auto")
+            if entry is not None:
+                _USED[str(self.path(name))] = entry
+                return entry
+        if source == "shipped":
+            raise ValueError(f"models 'shipped': no shipped model {name!r} with this config under "
+                             f"{self.shipped or '(no shipped folder)'}; train it with --models auto (the default)")
         path = self.path(name)
         if not path.exists():
             return None
         meta = self._meta(name)
-        key = self.key(config, code)
         if meta is None or {k: meta.get(k) for k in key} != key:
             return None
         obj = load_checkpoint(path)
         extra = obj.get(EXTRA, {})
-        return CacheEntry(path, {k: v for k, v in obj.items() if k != EXTRA}, extra, meta, trained=False)
+        entry = CacheEntry(path, {k: v for k, v in obj.items() if k != EXTRA}, extra, meta, trained=False)
+        _USED[str(path)] = entry
+        return entry
 
     def get_or_train(self, name: str, config: Any, code: Sequence[ModuleType | str],
                      train: Callable[[], tuple[dict, dict]], seed: int | None = None) -> CacheEntry:
@@ -293,10 +412,76 @@ class ModelCache:
         atomic_write_json(path.with_suffix(".json"), meta)
         # read back: a trained entry is exactly what a later lookup returns
         saved = load_checkpoint(path)
-        return CacheEntry(path, {k: v for k, v in saved.items() if k != EXTRA}, saved[EXTRA], meta, trained=True)
+        entry = CacheEntry(path, {k: v for k, v in saved.items() if k != EXTRA}, saved[EXTRA], meta, trained=True)
+        _USED[str(path)] = entry
+        return entry
 
     def train_seconds(self, name: str) -> float | None:
-        """The training wall time recorded for ``name``; None if it has no meta."""
-        meta = self._meta(name)
-        seconds = None if meta is None else meta.get("train_seconds")
-        return None if seconds is None else float(seconds)
+        """The training wall time recorded for ``name`` (its shipped manifest, else the local
+        cache's meta); None if neither has one."""
+        for folder in (self.shipped, self.root):
+            meta = None if folder is None else self._meta(name, folder)
+            if meta is not None and meta.get("train_seconds") is not None:
+                return float(meta["train_seconds"])
+        return None
+
+
+# ---------------------------------------------------------------- shipping
+MANIFEST_FIELDS = ("name", "config", "code_hash", "seed", "train_seconds", "commit", "dirty", "sha256", "bytes")
+
+
+def check_shipped(path: str | Path, meta: dict | None = None) -> dict:
+    """A shipped model's manifest (``path``'s ``.json``) checked against its ``.pt``: every
+    field of ``MANIFEST_FIELDS`` present, the size and the sha256 equal. Returns the manifest;
+    a ValueError names the file and what is wrong."""
+    path = Path(path)
+    meta = read_checkpoint_config(path) if meta is None else meta
+    missing = [f for f in MANIFEST_FIELDS if f not in meta]
+    if missing:
+        raise ValueError(f"shipped model {path}: its manifest {path.with_suffix('.json').name} lacks {missing}")
+    if not path.exists():
+        raise ValueError(f"shipped model {path} is missing (its manifest stands alone)")
+    size = path.stat().st_size
+    if size != meta["bytes"] or sha256_file(path) != meta["sha256"]:
+        raise ValueError(f"shipped model {path} does not match its manifest (bytes {size} vs {meta['bytes']}, "
+                         "or sha256): the file changed since it was shipped; restore it with git or ship it again")
+    return meta
+
+
+def ship(entry: CacheEntry, dest: str | Path) -> Path:
+    """Copy a cache entry to the shipped folder ``dest``: state dicts as float16 (the training
+    record as it is), the manifest = its meta + sha256 + bytes. Returns the ``.pt`` path; a
+    ValueError if the file would exceed ``MAX_SHIPPED_BYTES``. An entry already shipped there
+    with the same config and code hash is left as it is (git keeps every version)."""
+    dest = Path(dest)
+    out = dest / entry.path.name
+    if entry.shipped and entry.path == out:
+        return out
+    if out.with_suffix(".json").exists():
+        old = read_checkpoint_config(out.with_suffix(".json"))
+        if old.get("config") == entry.meta.get("config") and old.get("code_hash") == entry.meta.get("code_hash"):
+            return out
+    half = {name: {k: v.half() if isinstance(v, torch.Tensor) and v.is_floating_point() else v for k, v in state.items()}
+            for name, state in entry.state.items()}
+    dest.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=dest, prefix=f".{out.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        torch.save(half | {EXTRA: entry.extra}, tmp)
+        size = Path(tmp).stat().st_size
+        if size > MAX_SHIPPED_BYTES:
+            raise ValueError(f"{entry.path.name}: {size / 2**20:.1f} MB as float16, over the {MAX_SHIPPED_BYTES >> 20} MB "
+                             "a shipped model may take")
+        meta = {k: v for k, v in entry.meta.items() if k not in ("sha256", "bytes", "dtype")}
+        meta |= {"sha256": sha256_file(tmp), "bytes": size, "dtype": "float16"}
+        out.with_suffix(".json").unlink(missing_ok=True)  # no old manifest stands next to the new .pt
+        os.replace(tmp, out)
+    finally:
+        Path(tmp).unlink(missing_ok=True)
+    atomic_write_json(out.with_suffix(".json"), meta)
+    return out
+
+
+def shipped_manifests(root: str | Path = SHIPPED_DIR) -> list[Path]:
+    """The ``.pt`` files of every shipped model under ``root`` (those with a manifest beside them)."""
+    return sorted(p.with_suffix(".pt") for p in Path(root).rglob("*.json"))

@@ -1,0 +1,51 @@
+"""The shipped models (data/models/): every file matches its manifest and loads; re-testing
+from shipped models gives exactly the rows the shipping run wrote."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import torch
+
+import vgpl_edu.utils.checkpoint as checkpoint
+from vgpl_edu.experiments import RunOptions, goal_grid, reproduce
+from vgpl_edu.utils.checkpoint import SHIPPED_DIR, check_shipped, shipped_manifests
+
+SHIPPED = shipped_manifests()
+
+
+def test_the_shipped_models_stay_within_the_size_limits():
+    sizes = [p.stat().st_size for p in SHIPPED]
+    assert all(s <= checkpoint.MAX_SHIPPED_BYTES for s in sizes)
+    assert sum(p.stat().st_size for p in SHIPPED_DIR.rglob("*") if p.is_file()) <= 40 * 2**20
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=[str(p.relative_to(SHIPPED_DIR)) for p in SHIPPED])
+def test_every_shipped_model_matches_its_manifest_and_loads(path):
+    meta = check_shipped(path)  # fields, bytes and sha256
+    assert meta["name"] == path.stem and not meta["dirty"] and meta["commit"] not in (None, "unknown")
+    assert meta["train_seconds"] > 0 and meta["dtype"] == "float16"
+    obj = torch.load(path, weights_only=True)
+    nets = {k: v for k, v in obj.items() if k != checkpoint.EXTRA}
+    for state in nets.values():
+        assert all(t.dtype != torch.float32 for t in state.values() if isinstance(t, torch.Tensor))
+
+
+def test_reproduce_ship_then_shipped_gives_the_same_rows(tmp_path, monkeypatch):
+    """table5.1 at smoke: train, ship (float16), re-test; then re-test from the shipped files
+    alone, in an empty cache: the same JSON rows, and nothing trained the second time."""
+    monkeypatch.setattr(checkpoint, "CHECKPOINTS_DIR", tmp_path / "checkpoints")
+    monkeypatch.setattr(checkpoint, "SHIPPED_DIR", tmp_path / "models")
+    monkeypatch.setattr(goal_grid, "CHECKPOINTS", tmp_path / "checkpoints" / "goalgrid")
+    monkeypatch.setattr(goal_grid, "SHIPPED", tmp_path / "models" / "goalgrid")
+    first = reproduce("table5.1", "smoke", tmp_path / "a", RunOptions(workers=1), ship=True)
+    shipped = sorted(p.name for p in (tmp_path / "models" / "goalgrid" / "smoke").glob("*.pt"))
+    assert shipped == ["dqn-seed1.pt", "dqn_full-seed1.pt", "dqn_onehot-seed1.pt", "low_level-seed1.pt"]
+    assert first["provenance"]["models"] == "shipped"
+    monkeypatch.setattr(goal_grid, "CHECKPOINTS", tmp_path / "empty")
+    again = reproduce("table5.1", "smoke", tmp_path / "b", RunOptions(workers=1, models="shipped"))
+    assert again["rows"] == first["rows"] and not (tmp_path / "empty").exists()
+    assert json.loads((tmp_path / "b" / "table5.1.json").read_text())["rows"] == first["rows"]
+    with pytest.raises(ValueError, match="ship: the models must come from training"):
+        reproduce("table5.1", "smoke", tmp_path / "c", RunOptions(workers=1, models="shipped"), ship=True)
