@@ -73,10 +73,11 @@ class GridScale(Scale):
                   "num_envs": 8},
         "lesson": {"low_episodes": 1000, "flat_episodes": 300, "hier_episodes": 300, "tasks": 30, "train_seeds": (1, 5),
                    "num_envs": 64},
-        # five seeds of every model within the 90-minute limit for the three tables on 2 cores, from the
-        # engine's measured rates (data/bench/head_to_head.json): an estimated 65 min of training;
+        # five seeds of every model in about an hour for the three tables on 2 cores (the limit: 90 min):
+        # at 1000 episodes per model, the 45 trainings took 2,835 s on one core each (about 24 min on
+        # two) and the tests of 500 tasks per split about 10 min, so 2000 episodes take about an hour;
         # 500 tasks per split, so that the seeds, not the task draw, make the interval
-        "paper": {"low_episodes": 2000, "flat_episodes": 1000, "hier_episodes": 1000, "tasks": 500, "train_seeds": SEEDS,
+        "paper": {"low_episodes": 2000, "flat_episodes": 2000, "hier_episodes": 2000, "tasks": 500, "train_seeds": SEEDS,
                   "num_envs": 64},
         # the dissertation's sizes (Table 5.2): 100,000 episodes per model, epsilon annealed and the
         # curriculum over the first 10,000; for a cluster (README: the estimated core-hours)
