@@ -1,6 +1,7 @@
 """Chapter 5 agents and experiments: the low level learns, the two-level loop's options follow
 section 5.3, -relation uses no relation value, the tables' claims are judged from intervals."""
 import copy
+from json import dumps as json_dumps
 
 import numpy as np
 import pytest
@@ -310,3 +311,60 @@ def ch5_options(**kw):
     from vgpl_edu.experiments import RunOptions
 
     return RunOptions(**kw)
+
+
+def test_chapter_5_figures_draw_what_the_agent_recorded_and_sees():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from vgpl_edu.plotting import plot_candidate_maps, plot_grg_matrices, plot_grid_episode
+
+    agent = HierarchicalAgent(HRLConfig(method="hrl-grg"), QNetwork(2, 4))
+    agent.grg.record(0, {1: 1})
+    agent.grg.record(1, {2: 2})
+    fig, axes = plot_grg_matrices(agent.grg, random_node=RANDOM)
+    w, c = (ax.images[0].get_array() for ax in axes)
+    assert np.allclose(w, agent.grg.weights()) and np.allclose(c, agent.grg.relations())
+    assert c[0, 2] >= w[0, 2] and c[0, 2] > 0  # planning through g1 reaches g2
+    plt.close(fig)
+
+    tasks = ch5.test_tasks("unseen", 2)
+    run = evaluate_hierarchical(agent, tasks, seed=1, records=True)
+    episode = run.traces[0]
+    fig, ax = plot_grid_episode(load_maps()[episode["map"]], episode)
+    drawn = [line for line in ax.lines if line.get_label().startswith("sub-goal")]
+    assert len(drawn) == len({o["subgoal"] for o in episode["options"]})  # one legend entry per sub-goal
+    assert sum(len(line.get_xdata()) for line in ax.lines[:-1]) == sum(o["last"] - o["first"] + 1
+                                                                      for o in episode["options"])
+    plt.close(fig)
+
+    import gymnasium as gym
+
+    obs, _ = gym.make("vgpl/GoalGrid-v0", maps="test").reset(seed=0, options=tasks[0])
+    window = obs["window"]
+    in_view = int(window[2:].any(axis=(1, 2)).sum())
+    fig, axes = plot_candidate_maps(agent, window, tasks[0]["goal"])
+    assert len(axes) == in_view + 2  # obstacles, each goal in view, the random sub-goal
+    titles = [ax.get_title() for ax in axes[1:]]
+    assert titles[-1].startswith("random") and all("Q = " in t for t in titles)
+    plt.close(fig)
+
+
+def test_full_estimate_scales_the_paper_training_times(tmp_path, monkeypatch):
+    monkeypatch.setattr(ch5, "SHIPPED", tmp_path)
+    folder = tmp_path / "paper"
+    folder.mkdir()
+    for seed in ch5.SEEDS:
+        for key in ("low_level", "dqn", "h-dqn", "hrl-grg"):
+            name = ch5.cache_key(key, "paper", seed)[0]
+            (folder / f"{name}.json").write_text(json_dumps({"train_seconds": 36.0}))
+    est = ch5.TABLE_5_3.full_estimate()
+    paper, full = ch5.GridScale.at("paper"), ch5.GridScale.at("full")
+    assert est["trainings"] == 20 and est["paper_core_hours"] == 0.2  # 20 x 36 s
+    expected = 5 * 36 * (full.low_episodes / paper.low_episodes + 3 * full.hier_episodes / paper.hier_episodes) / 3600
+    assert est["full_core_hours"] == round(expected, 1)
+    (folder / "hrl-grg-seed99.json").unlink()
+    with pytest.raises(ValueError, match="no paper model 'hrl-grg' of seed 99"):
+        ch5.TABLE_5_3.full_estimate()

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import vgpl_edu.exercises as exercises
-from vgpl_edu.exercises import check_planner, check_posterior_weight
-from vgpl_edu.exercises.grg import _plan_cases, _reference_weight, _weight_cases, brute_force_plan
+from vgpl_edu.exercises import check_option_target, check_planner, check_posterior_weight
+from vgpl_edu.exercises.grg import _plan_cases, _reference_weight, _target_cases, _weight_cases, brute_force_plan
 from vgpl_edu.graphs.grg import GoalsRelationalGraph
 
 
@@ -195,8 +195,58 @@ def test_check_planner_names_the_path_problem(capsys):
     assert "must start at" in capsys.readouterr().out
 
 
-# ---------------------------------------------------------------------------- both
+# ---------------------------------------------------------------------------- Eq. 5.2's target
+def target(reward, discount, done, online, target_q):
+    best = np.argmax(online, axis=1)
+    return reward + discount * (1 - done) * target_q[np.arange(len(best)), best]
+
+
+def target_loop(reward, discount, done, online, target_q):
+    out = []
+    for r, d, e, q, qt in zip(reward, discount, done, online, target_q):
+        best = max(range(len(q)), key=lambda a: q[a])
+        out.append(r if e else r + d * qt[best])
+    return out
+
+
+def target_vanilla_dqn(reward, discount, done, online, target_q):  # max over the target net: not Double DQN
+    return reward + discount * (1 - done) * np.where(np.isfinite(online), target_q, -np.inf).max(axis=1)
+
+
+def target_ignores_done(reward, discount, done, online, target_q):
+    return reward + discount * target_q[np.arange(len(reward)), np.argmax(online, axis=1)]
+
+
+def target_online_values(reward, discount, done, online, target_q):  # values with the online net
+    return reward + discount * (1 - done) * online.max(axis=1)
+
+
+def target_one_step_gamma(reward, discount, done, online, target_q):  # gamma instead of gamma^N_t
+    return reward + 0.99 * (1 - done) * target_q[np.arange(len(reward)), np.argmax(online, axis=1)]
+
+
+def test_target_cases_hold_a_candidate_each():
+    for name, reward, discount, done, online, target_q in _target_cases():
+        assert np.isfinite(online).any(axis=1).all(), name
+        assert reward.shape == discount.shape == done.shape == (len(online),), name
+
+
+@pytest.mark.parametrize("fn", [target, target_loop])
+def test_check_option_target_accepts_correct(fn, capsys):
+    assert check_option_target(fn) is True
+    assert "correct" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("fn", [target_vanilla_dqn, target_ignores_done, target_online_values, target_one_step_gamma])
+def test_check_option_target_rejects_wrong_without_raising(fn, capsys):
+    assert check_option_target(fn) is False
+    assert "wrong on case" in capsys.readouterr().out
+
+
+# ---------------------------------------------------------------------------- all
 def test_checkers_handle_not_implemented(capsys):
+    assert check_option_target(not_implemented) is False
+    assert "not implemented yet" in capsys.readouterr().out
     assert check_posterior_weight(not_implemented) is False
     assert "not implemented yet" in capsys.readouterr().out
     assert check_planner(not_implemented) is False
@@ -216,4 +266,5 @@ def test_checkers_need_a_callable():
 
 
 def test_exported():
-    assert {"check_posterior_weight", "check_planner", "check_spl", "check_goal_poses"} <= set(exercises.__all__)
+    assert {"check_posterior_weight", "check_planner", "check_option_target", "check_spl",
+            "check_goal_poses"} <= set(exercises.__all__)

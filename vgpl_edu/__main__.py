@@ -41,6 +41,9 @@ def main(argv: list[str] | None = None) -> int:
                        help="where the trained models come from: auto (shipped ones that match this code, else the "
                             "local cache, trained if missing), shipped (the committed models only: nothing trains), "
                             "train (the local cache, trained if missing)")
+    p_rep.add_argument("--estimate", action="store_true",
+                       help="print the table's estimated core-hours at the full budget (from the paper training "
+                            "times) instead of running it")
     p_rep.add_argument("--ship", action="store_true",
                        help="afterwards, ship the models the run used to data/models/ (float16, with manifests) and "
                             "write the table as re-tested from them")
@@ -71,6 +74,13 @@ def main(argv: list[str] | None = None) -> int:
             if args.table == "list":
                 for name, module in sorted(EXPERIMENTS.items()):
                     print(f"{name:<24} {load(name).DESCRIPTION}")
+                return 0
+            if args.estimate:
+                from .experiments import full_estimate
+
+                est = full_estimate(args.table)
+                print(f"{est['table']} at full: {est['trainings']} trainings, about {est['full_core_hours']:,} core-hours "
+                      f"({est['paper_core_hours']} at paper; {est['basis']})")
                 return 0
             options = RunOptions(args.executor, args.workers, args.seeds, args.models)
             result = reproduce(args.table, args.budget, args.out, options, ship=args.ship)

@@ -293,6 +293,101 @@ def plot_grg(grg, ax=None, labels=None, threshold: float = 0.05, top_k: int = 2,
     return fig, ax
 
 
+def plot_grg_matrices(grg, axes=None, random_node: int | None = None, figsize=(12, 5.2)):
+    """Heat maps of a GRG's edge weights W (Eq. 5.1) and its relations C = C(tau*_ij) (the
+    max-product plans), row i = from g_i, column j = to g_j. Returns (fig, axes)."""
+    import matplotlib.pyplot as plt
+
+    if axes is None:
+        fig, axes = plt.subplots(1, 2, figsize=figsize, layout="constrained")
+    else:
+        fig = axes[0].figure
+    n = grg.num_goals
+    names = [("rand" if i == random_node else str(i)) for i in range(n)]
+    for ax, (matrix, title) in zip(axes, [(grg.weights(), "edge weights $w_{ij}$ (Eq. 5.1)"),
+                                          (grg.relations(), r"relations $\mathbb{C}(\tau^*_{ij})$ (planned)")]):
+        im = ax.imshow(matrix, cmap="viridis", vmin=0.0, vmax=1.0)
+        ax.set_xticks(range(n), names, fontsize=7)
+        ax.set_yticks(range(n), names, fontsize=7)
+        ax.set_xlabel("to goal $g_j$")
+        ax.set_ylabel("from goal $g_i$")
+        ax.set_title(title, fontsize=10)
+    fig.colorbar(im, ax=list(axes), shrink=0.8)
+    return fig, axes
+
+
+def plot_grid_episode(grid, episode: Mapping, ax=None, title: str | None = None, figsize=(6, 6)):
+    """Figure 5.4: one recorded hierarchical episode (`evaluate_hierarchical(..., records=True)`
+    traces) on its grid map, each option's cells in its sub-goal's colour, red for the designated
+    goal, the start as a green triangle. Returns (fig, ax)."""
+    from .agents.hrl_grg import RANDOM
+    from .world.gridworld import GRID_SIZE, draw_grid_map
+
+    fig, ax = _axes(ax, figsize)
+    goal = episode["goal"]
+    ax.imshow(draw_grid_map(grid, goal=goal), extent=(-0.5, GRID_SIZE - 0.5, GRID_SIZE - 0.5, -0.5))
+    import matplotlib.pyplot as plt
+
+    others = [c for i, c in enumerate(plt.get_cmap("tab10").colors) if i != 3]  # tab10 without its red
+    colours, labelled = {goal: "red"}, set()
+    for k, o in enumerate(episode["options"]):
+        sg = o["subgoal"]
+        colour = colours.setdefault(sg, others[(len(colours) - 1) % len(others)])
+        name = ("random" if sg == RANDOM else f"g{sg}") + (" (designated goal)" if sg == goal else "")
+        seg = np.array(episode["cells"][o["first"]:o["last"] + 1], dtype=float) + 0.08 * (k % 3 - 1)  # offset overlaps
+        ax.plot(seg[:, 1], seg[:, 0], "-o", color=colour, linewidth=2.5, markersize=3,
+                label=None if sg in labelled else f"sub-goal {name}")
+        labelled.add(sg)
+    ax.plot(episode["start"][1], episode["start"][0], "^", color="limegreen", markeredgecolor="black", markersize=13,
+            label="start")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    outcome = "success" if episode["success"] else "failure"
+    ax.set_title(title or f"map {episode['map']}, goal g{goal}: {outcome} in {episode['steps']} steps "
+                          f"(shortest {episode['min_steps']})", fontsize=9)
+    ax.set_axis_off()
+    return fig, ax
+
+
+def plot_candidate_maps(agent, window: np.ndarray, goal: int, axes=None, figsize=None):
+    """What HRL-GRG's high level sees at one step (section 5.3.3): for each candidate sub-goal sg
+    in view (and the random one), the obstacle map and sg's map scaled by C(tau*(sg, g)), with
+    the Q value the network gives it. `window`: one (18, 7, 7) observation window; `goal`: the
+    designated goal. Returns (fig, axes)."""
+    import matplotlib.pyplot as plt
+    import torch
+
+    from .agents.hrl_grg import NUM_NODES, RANDOM, candidate_mask, high_view
+
+    window = np.asarray(window, dtype=np.float32)[None]
+    mask = candidate_mask(window)[0]
+    weight = agent.grg.relations()[:, goal].astype(np.float32) if agent.cfg.use_relation else np.ones(NUM_NODES, np.float32)
+    candidates = np.flatnonzero(mask)
+    q = None
+    if agent.high is not None and agent.cfg.high_network == "candidate":
+        onehot = np.zeros((1, NUM_NODES - 1), np.float32)
+        onehot[0, goal] = 1.0
+        with torch.inference_mode():
+            q = agent.q_values(agent.high, torch.from_numpy(high_view(window)), torch.from_numpy(onehot),
+                               torch.from_numpy(weight[None]), torch.from_numpy(mask[None])).numpy()[0]
+    if axes is None:
+        fig, axes = plt.subplots(1, len(candidates) + 1, figsize=figsize or (2.2 * (len(candidates) + 1), 2.6),
+                                 layout="constrained")
+    else:
+        fig = np.ravel(axes)[0].figure
+    axes = np.ravel(axes)
+    axes[0].imshow(window[0, 0], cmap="Greys", vmin=0, vmax=1)
+    axes[0].set_title("obstacles", fontsize=8)
+    for ax, sg in zip(axes[1:], candidates):
+        loc = np.ones((7, 7), np.float32) if sg == RANDOM else window[0, 2 + sg]
+        ax.imshow(loc * weight[sg], cmap="viridis", vmin=0, vmax=1)
+        name = "random" if sg == RANDOM else f"g{sg}"
+        ax.set_title(f"{name}: C = {weight[sg]:.2f}" + ("" if q is None else f"\nQ = {q[sg]:.3f}"), fontsize=8)
+    for ax in axes:
+        ax.set_xticks([])
+        ax.set_yticks([])
+    return fig, axes
+
+
 def plot_precedence_graph(graph, ax=None, reduce: bool = True, figsize=(9, 6)):
     """Figure 6.4: a demonstration precedence graph, transitively reduced, in topological layers
     (left to right), edge width by how many demonstrations show it. Returns (fig, ax)."""

@@ -1,9 +1,9 @@
 """Homework checkers used by the notebooks: each `check_*` runs a student's function on
 hand-made and random cases against the library, prints what it found and returns True/False."""
-from .grg import check_planner, check_posterior_weight
+from .grg import check_option_target, check_planner, check_posterior_weight
 from .human_priors import check_edge_rule, check_ready_nodes
 from .reward_from_vision import check_detection_loss, check_incremental_reward
 from .world_tour import check_goal_poses, check_spl
 
-__all__ = ["check_detection_loss", "check_edge_rule", "check_goal_poses", "check_incremental_reward", "check_planner",
+__all__ = ["check_detection_loss", "check_edge_rule", "check_goal_poses", "check_incremental_reward", "check_option_target", "check_planner",
            "check_posterior_weight", "check_ready_nodes", "check_spl"]

@@ -1,4 +1,5 @@
-"""Exercises of notebook 04 (the Goals Relational Graph): Eq. 5.1 for one edge, and the planner.
+"""Exercises of notebook 04 (the Goals Relational Graph): Eq. 5.1 for one edge, the planner, and the
+high level's Double-DQN target (Eq. 5.2).
 
 A checker never raises on a wrong answer: it prints the first case that fails (inputs,
 expected, got) and returns False; it prints "correct" and returns True when every case
@@ -183,4 +184,71 @@ def check_planner(student_fn: Callable) -> bool:
                   f"along your path {path} is {product:.6f}{shown}")
             return False
     print(f"correct: your planner matches GoalsRelationalGraph.plan / brute force on all {len(cases)} cases")
+    return True
+
+
+# ---------------------------------------------------------------------------- Eq. 5.2's target
+def _target_cases() -> list[tuple[str, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+    """(name, reward, discount, done, next_online, next_target); -inf marks a sub-goal not in view."""
+    inf = -np.inf
+    F = lambda *rows: np.array(rows, dtype=float)  # noqa: E731
+    cases = [
+        ("one option, two candidates: the online net picks, the target net values",
+         F(0.0), F(0.9), F(0.0), F([1.0, 2.0]), F([5.0, 3.0])),
+        ("the option reached the goal: done, no bootstrap", F(1.0), F(0.9), F(1.0), F([1.0, 2.0]), F([5.0, 3.0])),
+        ("a 4-step option: discount gamma^4", F(0.5), F(0.99 ** 4), F(0.0), F([0.2, 0.7, 0.1]), F([1.0, 0.4, 2.0])),
+        ("sub-goals out of view are -inf in next_online: never chosen",
+         F(0.0), F(0.9), F(0.0), F([inf, 0.3, inf]), F([9.0, 0.5, 9.0])),
+        ("a batch of three options", F(0.0, 1.0, 0.2), F(0.9, 0.81, 0.729), F(0.0, 1.0, 0.0),
+         F([0.1, 0.9], [0.5, 0.4], [2.0, 1.0]), F([1.0, 2.0], [3.0, 4.0], [0.5, 0.25])),
+        ("only the random sub-goal left (node 16)", F(0.0), F(0.95), F(0.0), F([inf, inf, 0.4]), F([7.0, 7.0, 0.6])),
+    ]
+    rng = np.random.default_rng(57)
+    for k in range(6):
+        b, a = int(rng.integers(1, 6)), int(rng.integers(2, 18))
+        online = rng.normal(size=(b, a))
+        hidden = rng.random((b, a)) < 0.4
+        hidden[np.arange(b), rng.integers(a, size=b)] = False  # one candidate at least
+        online[hidden] = inf
+        steps = rng.integers(1, 11, size=b)
+        cases.append((f"random batch {k + 1} ({b} options, {a} nodes)", rng.random(b) * (rng.random(b) < 0.3),
+                      0.99 ** steps, (rng.random(b) < 0.3).astype(float), online, rng.normal(size=(b, a))))
+    return cases
+
+
+def check_option_target(student_fn: Callable) -> bool:
+    """Check `student_fn(reward, discount, done, next_online, next_target) -> y` against
+    `vgpl_edu.agents.common.double_dqn_targets`, the target R_1^e of Eq. 5.2 for one option each.
+
+    reward, discount, done: (B,) numpy arrays (the option's discounted extrinsic reward, gamma^N_t
+    for an option of N_t low-level steps, 1.0 where the episode ended); next_online, next_target:
+    (B, A) Q values of the next state from the online and the target networks, -inf in next_online
+    where a sub-goal is not a candidate. Return (B,) y = reward + discount * (1 - done) *
+    next_target[argmax next_online] (Double DQN: one network chooses, the other values).
+    """
+    import torch
+
+    from ..agents.common import double_dqn_targets
+
+    _require_callable(student_fn, "check_option_target")
+    cases = _target_cases()
+    for name, reward, discount, done, online, target in cases:
+        args = tuple(x.copy() for x in (reward, discount, done, online, target))
+        ok, got = _call(student_fn, args, {}, repr(name))
+        if not ok:
+            return False
+        expected = double_dqn_targets(*(torch.as_tensor(x, dtype=torch.float64)
+                                        for x in (reward, discount, done, online, target))).numpy()
+        try:
+            got = np.asarray(got, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            print(f"wrong on case {name!r}: expected an array of {len(reward)} targets, got {got!r}")
+            return False
+        if got.shape != expected.shape or not np.allclose(got, expected, rtol=1e-6, atol=1e-9):
+            print(f"wrong on case {name!r}: expected y = {np.round(expected, 6).tolist()}, got "
+                  f"{np.round(got, 6).tolist()}\n  reward = {reward.tolist()}, discount = {np.round(discount, 4).tolist()}, "
+                  f"done = {done.tolist()}\n  next_online = {np.round(online, 3).tolist()}\n"
+                  f"  next_target = {np.round(target, 3).tolist()}")
+            return False
+    print(f"correct: your targets match double_dqn_targets (Eq. 5.2's R_1^e, Double DQN) on all {len(cases)} cases")
     return True

@@ -11,6 +11,7 @@ Later chapters add their tables to `EXPERIMENTS`.
 from __future__ import annotations
 
 import importlib
+import json
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -110,6 +111,18 @@ def reproduce(name: str, budget: str | None = None, out_dir: str | Path | None =
     atomic_write_json(path, result)
     result["path"] = str(path)
     return result
+
+
+def full_estimate(name: str) -> dict:
+    """The estimated core-hours of a table at the `full` budget, from the measured `paper`
+    training times (the table module's `full_estimate`; `reproduce <table> --budget full
+    --estimate`). A ValueError for a table that does not train or has no estimate."""
+    module = load(name)
+    if not hasattr(module, "full_estimate"):
+        raise ValueError(f"{name} has no full-budget estimate (it trains nothing, or its paper sizes are the full ones)")
+    path = RESULTS_DIR / f"{name}.json"
+    result = json.loads(path.read_text()) if path.exists() else None
+    return module.full_estimate(result)
 
 
 def side_by_side(result: dict, columns: tuple[str, ...]) -> SummaryTable:

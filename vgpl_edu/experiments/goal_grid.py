@@ -409,6 +409,29 @@ class GridTable:
     methods: tuple[str, ...]
     DISSERTATION: tuple
 
+    def full_estimate(self, result: dict | None = None) -> dict:
+        """Estimated cost of this table at `full`: each model's `paper` training time (its shipped
+        manifest) times the ratio of the episodes, summed over the methods and seeds, the seeds'
+        low levels included (Tables 5.1, 5.3 and 5.4 share them). Training time grows about linearly
+        with the episodes at a fixed episode cap, so this is an estimate, not a measurement."""
+        paper, full = GridScale.at("paper"), GridScale.at("full")
+        ratio = {"low_level": full.low_episodes / paper.low_episodes, "flat": full.flat_episodes / paper.flat_episodes,
+                 "hier": full.hier_episodes / paper.hier_episodes}
+        cache, seconds, paper_seconds, trainings = model_cache("paper"), 0.0, 0.0, 0
+        keys = ["low_level"] + [METHOD_KEYS[m] for m in self.methods if m in METHOD_KEYS]
+        for seed in full.train_seeds:
+            for key in keys:
+                t = cache.train_seconds(cache_key(key, "paper", seed)[0])
+                if t is None:
+                    raise ValueError(f"no paper model {key!r} of seed {seed} to time: ship the paper models first "
+                                     f"(`reproduce {self.NAME} --budget paper --ship`)")
+                kind = "low_level" if key == "low_level" else "flat" if key in dqn.VARIANTS else "hier"
+                seconds, paper_seconds, trainings = seconds + t * ratio[kind], paper_seconds + t, trainings + 1
+        return {"table": self.NAME, "trainings": trainings, "paper_core_hours": round(paper_seconds / 3600, 2),
+                "full_core_hours": round(seconds / 3600, 1),
+                "basis": f"paper training times x episodes ratio ({full.hier_episodes:,} / {paper.hier_episodes:,} "
+                         "per model)"}
+
     def run(self, budget: str, options=None) -> tuple[list[dict], list[int]]:
         """Our rows: the missing models trained on `options`' executor, then every method tested."""
         train_missing(list(self.methods), budget, options)

@@ -110,6 +110,23 @@ class Table21Scale(Scale):
     }
 
 
+def full_estimate(result: dict, seeds: int = 5) -> dict:
+    """Estimated cost of Table 2.1 at `full`: each trained policy's `paper` training time (the
+    committed JSON's rows and ablation rows) times the ratio of the training steps, for `seeds`
+    training seeds (the detector's minutes left out). An estimate, not a measurement."""
+    paper, full = Table21Scale.at("paper"), Table21Scale.at("full")
+    if result["provenance"]["budget"] != "paper":
+        raise ValueError(f"full_estimate needs the paper table; got a {result['provenance']['budget']!r} one")
+    timed = [r for r in result["rows"] + result.get("ablation", [])
+             if r.get("train_seconds") is not None and r["scenario"] in paper.train_steps]  # "-shifted" reuses models
+    seconds = sum(r["train_seconds"] * full.train_steps[r["scenario"]] / paper.train_steps[r["scenario"]]
+                  for r in timed)
+    return {"table": NAME, "trainings": len(timed) * seeds,
+            "paper_core_hours": round(sum(r["train_seconds"] for r in timed) * seeds / 3600, 2),
+            "full_core_hours": round(seconds * seeds / 3600, 1),
+            "basis": f"paper training times x steps ratio (10x), {seeds} training seeds"}
+
+
 def a2c_config(method: str, budget: str, scenario: str) -> A2CConfig:
     """The A2C configuration of a trained method (the same hyperparameters for every reward)."""
     return A2CConfig(**TRAINED[method], total_steps=Table21Scale.at(budget).train_steps[scenario], seed=0)
