@@ -368,3 +368,18 @@ def test_full_estimate_scales_the_paper_training_times(tmp_path, monkeypatch):
     (folder / "hrl-grg-seed99.json").unlink()
     with pytest.raises(ValueError, match="no paper model 'hrl-grg' of seed 99"):
         ch5.TABLE_5_3.full_estimate()
+
+
+def test_option_outcomes_and_failed_min_steps():
+    traces = [{"options": [{"subgoal": 3, "ended": "sub-goal reached"}, {"subgoal": RANDOM, "ended": "10 low-level steps"},
+                           {"subgoal": 5, "ended": "10 low-level steps"}, {"subgoal": 2, "ended": "goal reached"}]},
+              {"options": [{"subgoal": 1, "ended": "a goal on its plan appeared"}, {"subgoal": 4}]}]  # the last: no end
+    out = ch5.option_outcomes(traces)
+    assert out == {"subgoal_reached": 0.5, "ended_by_cap": 0.4, "ended_early": 0.2}  # 2 of 4 towards goals; of 5 options
+    assert ch5.option_outcomes([]) == {"subgoal_reached": None, "ended_by_cap": None, "ended_early": None}
+    from vgpl_edu.evaluation import EpisodeRecord, EvaluationResult
+
+    rec = lambda ok, m: EpisodeRecord(episode=0, seed=0, target="g0", success=ok, steps=m, min_steps=m,  # noqa: E731
+                                      total_reward=float(ok), discounted_reward=float(ok))
+    assert ch5.failed_min_steps(EvaluationResult([rec(True, 4), rec(False, 10), rec(False, 13)])) == 11.5
+    assert ch5.failed_min_steps(EvaluationResult([rec(True, 4)])) is None

@@ -130,12 +130,14 @@ def _frame_image(value) -> np.ndarray:
 
 
 def plot_views(obs_or_frame: Mapping, axes=None, titles: Mapping[str, str] | None = None, keys=None,
-               max_depth: float = 10.0, legend: bool = True, panel_size: float = 3.0):
+               max_depth: float = 10.0, legend: bool = True, panel_size: float = 3.0, subtitle: str | None = None):
     """First-person panels of an observation or a camera frame, one per image key present.
 
     rgb and target images as they are; semantic labels in `SEMANTIC_PALETTE` with a legend of
     the classes present; depth in metres with a colour bar; masks in grey. A history stack
-    (k, H, W) or a batch shows its last frame. Returns (fig, axes).
+    (k, H, W) or a batch shows its last frame. Each panel is titled with its image kind
+    (`titles` overrides), and `subtitle` (e.g. the pose: heading and pitch) goes under every
+    title. Returns (fig, axes).
     """
     import matplotlib.pyplot as plt
     from matplotlib.patches import Patch
@@ -166,7 +168,7 @@ def plot_views(obs_or_frame: Mapping, axes=None, titles: Mapping[str, str] | Non
             ax.imshow(img, cmap="gray", vmin=0.0, vmax=1.0, interpolation="nearest")
         else:
             ax.imshow(img, interpolation="nearest")
-        ax.set_title(titles.get(key, key), fontsize=9)
+        ax.set_title(titles.get(key, key) + (f"\n{subtitle}" if subtitle else ""), fontsize=9)
         ax.set_xticks([])
         ax.set_yticks([])
     return axes[0].figure, axes[: len(keys)]

@@ -45,6 +45,7 @@ CHECKPOINTS = Path(__file__).resolve().parents[2] / "data" / "checkpoints" / "go
 SHIPPED = SHIPPED_DIR / "goalgrid"  # the committed models of the three tables (`reproduce ... --ship`)
 TEST_EPSILON = 0.1  # the authors' code tests with epsilon 0.1
 METRICS = ("SR", "SPL", "AS", "MS")
+OPTION_KEYS = ("subgoal_reached", "ended_by_cap", "ended_early")  # hierarchical rows: why the options ended
 CODE = (dqn, hrl_grg, common, goal_grid_env, vector_grid, grg_module)  # the source that trains the models
 
 
@@ -296,13 +297,34 @@ def evaluate_method(method: str, budget: str, tasks: list[dict], seed: int) -> E
         return evaluate(policy, env, episodes=len(tasks), seed=seed, tasks=tasks, method=method, progress=False)
     if key is None:
         raise ValueError(f"method must be one of Oracle, Random, {', '.join(METHOD_NAMES.values())}; got {method!r}")
-    run = evaluate_hierarchical(hierarchical(key, budget, seed), tasks, seed, epsilon=TEST_EPSILON)
+    run = evaluate_hierarchical(hierarchical(key, budget, seed), tasks, seed, epsilon=TEST_EPSILON, records=True)
     records = [EpisodeRecord(episode=i, seed=seed + i, target=f"g{t['goal']}", success=bool(run.success[i]),
                              steps=int(run.steps[i]), min_steps=int(run.min_steps[i]),
                              total_reward=float(run.returns[i]),
                              discounted_reward=0.99 ** int(run.steps[i]) if run.success[i] else 0.0)
                for i, t in enumerate(tasks)]
-    return EvaluationResult(records, method=method)
+    result = EvaluationResult(records, method=method)
+    result.options = option_outcomes(run.traces)  # why the options ended (the rows' "subgoal_reached", ...)
+    return result
+
+
+def option_outcomes(traces: list[dict]) -> dict[str, float]:
+    """Why the options of recorded hierarchical test episodes ended: `subgoal_reached`, the share
+    of options heading for a goal (not the random sub-goal) that reached it within N_max^l low-level
+    steps; `ended_by_cap`, the share of all options that ran out of those steps; `ended_early`, the
+    share that ended because a goal on the plan came into view (termination)."""
+    options = [o for t in traces for o in t["options"] if "ended" in o]
+    towards = [o for o in options if o["subgoal"] != hrl_grg.RANDOM]
+    share = lambda xs, cond: round(float(np.mean([cond(o) for o in xs])), 4) if xs else None  # noqa: E731
+    return {"subgoal_reached": share(towards, lambda o: o["ended"] in ("sub-goal reached", "goal reached")),
+            "ended_by_cap": share(options, lambda o: o["ended"].endswith("low-level steps")),
+            "ended_early": share(options, lambda o: o["ended"] == "a goal on its plan appeared")}
+
+
+def failed_min_steps(result: EvaluationResult) -> float | None:
+    """Mean shortest-path steps of the tasks a method failed (MS is the successful ones')."""
+    failed = [r.min_steps for r in result.records if not r.success]
+    return round(float(np.mean(failed)), 2) if failed else None
 
 
 @TorchThreads(1)  # small networks: one thread is the fastest on a few cores
@@ -310,14 +332,17 @@ def evaluate_methods(methods: list[str], budget: str, seeds: tuple[int, ...] | N
     """Rows (method, split) with each metric's mean over the training seeds, its 95% bootstrap
     interval over them (`SR_ci`, ...) and the per-seed values (`SR_seeds`, ...), and `n_seeds`.
     AS and MS are undefined for a seed without a success; their mean and interval use the seeds
-    that have one (`AS_seeds` keeps None for the others)."""
+    that have one (`AS_seeds` keeps None for the others). Also the means over the seeds of
+    `MS_failed` (`failed_min_steps`) and, for the hierarchical methods, of `option_outcomes`."""
     s = GridScale.at(budget)
     seeds = tuple(seeds) if seeds else s.train_seeds
     rows = []
     for method in methods:
         for split in SPLITS:
             tasks = test_tasks(split, s.tasks)
-            per_seed = {seed: evaluate_method(method, budget, tasks, seed).summary() for seed in seeds}
+            results = {seed: evaluate_method(method, budget, tasks, seed) for seed in seeds}
+            per_seed = {seed: r.summary() | {"MS_failed": failed_min_steps(r)} | getattr(r, "options", {})
+                        for seed, r in results.items()}
             row = {"method": method, "split": split}
             for k in METRICS:
                 values = [float(per_seed[seed][k]) for seed in seeds]
@@ -326,6 +351,10 @@ def evaluate_methods(methods: list[str], budget: str, seeds: tuple[int, ...] | N
                 row[f"{k}_ci"] = [round(v, 4) for v in bootstrap_ci(defined)] if defined else None
                 row[f"{k}_seeds"] = [round(v, 4) if v == v else None for v in values]
             row["n_seeds"] = len(seeds)
+            for k in ("MS_failed", *OPTION_KEYS):  # what the failures were, where the options fell short (means)
+                values = [per_seed[seed].get(k) for seed in seeds]
+                if any(v is not None for v in values):
+                    row[k] = round(float(np.mean([v for v in values if v is not None])), 4)
             rows.append(row)
     return rows
 
