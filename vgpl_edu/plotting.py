@@ -417,3 +417,35 @@ def plot_precedence_graph(graph, ax=None, reduce: bool = True, figsize=(9, 6)):
                            node_size=1800, edge_color="#555555")
     ax.set_axis_off()
     return fig, ax
+
+
+def plot_localisation(frame: np.ndarray, perceived: Mapping, true: Mapping | None = None, ax=None,
+                      title: str | None = None, figsize=(8, 5.6)):
+    """Section 6.2's object localiser on one tabletop camera frame, on table axes (metres): a cross
+    where `locate_objects` put each object (`perceived`, None: not visible) and, if given, a circle
+    where it truly is (`true`). Returns (fig, ax)."""
+    from .demos.perception import table_point
+
+    fig, ax = _axes(ax, figsize)
+    h, w = frame.shape[:2]
+    (left, bottom), (right, top) = table_point(-0.5, h - 0.5), table_point(w - 0.5, -0.5)  # pixel edges
+    ax.imshow(frame, extent=(left, right, bottom, top))
+    seen = {name: xy for name, xy in perceived.items() if xy is not None}
+    if true:
+        xy = np.array([true[name] for name in perceived])
+        ax.scatter(xy[:, 0], xy[:, 1], s=110, facecolors="none", edgecolors="white", linewidths=1.6,
+                   label="true position (simulator)")
+    if seen:
+        xy = np.array(list(seen.values()))
+        ax.scatter(xy[:, 0], xy[:, 1], s=70, marker="x", color="black", linewidths=2,
+                   label="perceived (locate_objects)")
+    for name, xy in seen.items():
+        ax.annotate(name, xy, xytext=(6, 6), textcoords="offset points", fontsize=8,
+                    bbox={"boxstyle": "round,pad=0.15", "fc": "white", "alpha": 0.7, "lw": 0})
+    hidden = [name for name, xy in perceived.items() if xy is None]
+    ax.set_title((title or "where the camera frame puts each object")
+                 + (f"\nnot visible: {', '.join(hidden)}" if hidden else ""), fontsize=9)
+    ax.set_xlabel("table x (m)")
+    ax.set_ylabel("table y (m)")
+    ax.legend(loc="upper right", fontsize=8)
+    return fig, ax

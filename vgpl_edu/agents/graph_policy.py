@@ -4,9 +4,11 @@ High level: at each decision the robot perceives every object's state (the objec
 on a crop of its current camera frame) and picks a *ready* node of the precedence graph: a node
 whose precondition (o, s) is the perceived state of o and whose graph predecessors are done
 (with an object in hand, only that object's nodes). Low level: the primitive's controller
-(vgpl_edu.demos.primitives.perform), which works for any object, aimed from where the robot
-sees the object and where the node's consequence puts it ("in bowl" -> the bowl). A node is
-done while its object is seen in the node's consequence or a later state of that object.
+(vgpl_edu.demos.primitives.perform), which works for any object, aimed where the robot's camera
+frame puts the object (`locate_objects`: colour masks -> blob centre -> table point) and where
+the node's consequence puts it ("in bowl" -> the bowl). A node is done while its object is seen
+in the node's consequence or a later state of that object. The ablation
+`GraphPolicyConfig(positions="true")` aims at the simulator's positions instead.
 
 Baseline: replay one demonstration's action sequence and positions step by step, the points
 taken relative to the arm, as a robot copying the demonstrator's motions would. On the
@@ -21,12 +23,14 @@ import networkx as nx
 import numpy as np
 
 from ..demos.demonstrator import Video
-from ..demos.perception import Perception, crop
-from ..demos.primitives import CARRY, ROBOT, approach, destination, perform
-from ..demos.tabletop import Tabletop
+from ..demos.perception import Perception, crop, locate_objects
+from ..demos.primitives import CARRY, ROBOT, approach, contact_point, destination, perform
+from ..demos.tabletop import Tabletop, support_of
 
 TIE_BREAKS = ("demo order", "random")
+POSITIONS = ("perceived", "true")
 PARK = np.array([0.0, 0.1])  # where the arm waits while the robot looks: off the table, out of view
+VOTES = 3  # camera frames the state module reads at each decision
 
 
 @dataclass
@@ -37,11 +41,14 @@ class GraphPolicyConfig:
     max_primitives: int = 30  # primitives tried before giving up
     max_tries: int = 3  # attempts at one node before the high level stops choosing it
     noise: float = 4.0  # pixel noise of the robot's camera frames
+    positions: str = "perceived"  # controllers aim where the camera frame puts objects, or "true" ones (ablation)
 
 
 @dataclass
 class EpisodeResult:
-    """One attempt at a task: success (goal reached in the true order), goal, violations, what was done."""
+    """One attempt at a task: success (goal reached in the true order), goal, violations, what was
+    done, and how far each aim was off: (object, distance in metres from the position a controller
+    aimed at to the object's true one) for every object aimed at (0 with true positions)."""
 
     success: bool
     goal: bool
@@ -49,22 +56,25 @@ class EpisodeResult:
     primitives: int
     done: list[str]
     frames: list[np.ndarray] = field(default_factory=list)
+    aims: list[tuple[str, float]] = field(default_factory=list)
 
 
-def perceived_states(world: Tabletop, perception: Perception | None, noise: float,
-                     rng: np.random.Generator, votes: int = 3) -> dict[str, str]:
-    """Every object's state as the robot sees it (ground truth without a perception module).
+def perceived_states(world: Tabletop, perception: Perception | None, frames: list[np.ndarray],
+                     positions: dict[str, np.ndarray]) -> dict[str, str]:
+    """The state of every object the robot has a position for, as it sees it (ground truth
+    without a perception module).
 
-    The state module scores a crop around each object in `votes` camera frames; the scores are
-    summed over frames, and the gripper's own sense of what it holds rules "in hand" in for the
-    held object and out for every other one.
+    The state module scores a crop around each object's position in each camera frame; the
+    scores are summed over frames, and the gripper's own sense of what it holds rules "in hand"
+    in for the held object and out for every other one.
     """
+    objects = [o for o in world.task.objects if o in positions]
     if perception is None:
-        return dict(world.state)
-    objects = list(world.task.objects)
-    frames = [world.render(noise, rng) for _ in range(votes)]
-    crops = np.stack([crop(f, world.position(o)) for f in frames for o in objects])
-    scores = perception.state_scores(crops).reshape(votes, len(objects), -1).sum(0)
+        return {o: world.state[o] for o in objects}
+    if not objects:
+        return {}
+    crops = np.stack([crop(f, positions[o]) for f in frames for o in objects])
+    scores = perception.state_scores(crops).reshape(len(frames), len(objects), -1).sum(0)
     if "in hand" in perception.states:
         k = perception.states.index("in hand")
         for i, o in enumerate(objects):
@@ -81,6 +91,8 @@ class GraphPolicy:
         self.config = config or GraphPolicyConfig()
         if self.config.tie_break not in TIE_BREAKS:
             raise ValueError(f"tie_break must be one of {TIE_BREAKS}; got {self.config.tie_break!r}")
+        if self.config.positions not in POSITIONS:
+            raise ValueError(f"positions must be one of {POSITIONS}; got {self.config.positions!r}")
         missing = [v for v in graph if "quad" not in graph.nodes[v]]
         if missing:
             raise ValueError(f"graph nodes without a quad (build it with build_precedence_graph): {missing}")
@@ -107,16 +119,33 @@ class GraphPolicy:
             return ready[int(rng.integers(len(ready)))]
         return min(ready, key=lambda v: (self.graph.nodes[v]["mean_rank"], v))
 
+    def look(self, world: Tabletop, rng: np.random.Generator, seen: dict[str, np.ndarray]
+             ) -> tuple[list[np.ndarray], dict[str, np.ndarray]]:
+        """The camera frames of one decision (VOTES of them with a state module) and where the
+        objects and fixtures are: localised in the first frame, or the simulator's positions
+        ("true"). An object not visible in it (under the arm or another object) keeps the last
+        position perceived, in `seen`; one never seen has no position yet."""
+        frames = [world.render(self.config.noise, rng) for _ in range(VOTES if self.perception is not None else 0)]
+        names = world.task.objects + world.task.fixtures
+        if self.config.positions == "true":
+            return frames, {o: world.position(o) for o in names}
+        frame = frames[0] if frames else world.render(self.config.noise, rng)
+        seen.update({o: xy for o, xy in locate_objects(frame, names, near=seen).items() if xy is not None})
+        return frames, dict(seen)
+
     def run(self, world: Tabletop, rng: np.random.Generator, record: bool = False) -> EpisodeResult:
         """Do the task in `world` until no node is ready or the primitive budget is spent.
 
         Before each decision the arm parks out of the camera's view (unless it holds something)
         and the robot looks. What is done is read from what it sees, not remembered: a node is
         done while its object is seen in the node's consequence or a state that later nodes on
-        that object lead to (`beyond`), so one wrong sighting is corrected by the next.
+        that object lead to (`beyond`), so one wrong sighting is corrected by the next. Where an
+        object is, is remembered (`look`): the last place seen, or the support the robot put it
+        on; a node is ready only when the robot has a position for what it aims at.
         """
         tries: dict[str, int] = {}
-        frames, n = [], 0
+        seen: dict[str, np.ndarray] = {}  # where the robot last saw (or put) each object
+        frames, aims, n = [], [], 0
 
         def act(steps) -> None:
             for _ in steps:
@@ -126,18 +155,25 @@ class GraphPolicy:
         for n in range(self.config.max_primitives + 1):
             if world.held is None:
                 act(approach(world, world.base + PARK, ROBOT, rng))
-            states = perceived_states(world, self.perception, self.config.noise, rng)
+            looked, positions = self.look(world, rng, seen)
+            states = perceived_states(world, self.perception, looked, positions)
             done = {v for v in self.graph if states.get(self.graph.nodes[v]["quad"][0]) in self.beyond[v]}
-            ready = [v for v in self.ready(states, done, world.held) if tries.get(v, 0) < self.config.max_tries]
+            ready = [v for v in self.ready(states, done, world.held) if tries.get(v, 0) < self.config.max_tries
+                     and all(o in positions for o in aimed_at(self.graph.nodes[v]["quad"]))]
             if not ready or n == self.config.max_primitives:
                 break
             node = self.choose(ready, rng)
             tries[node] = tries.get(node, 0) + 1
-            obj, _, action, after = self.graph.nodes[node]["quad"]
-            contact = world.hand if world.held == obj else world.contact_point(obj)
-            dest = destination(world, after) if action in CARRY else None
+            obj, _, action, after = quad = self.graph.nodes[node]["quad"]
+            contact = world.hand if world.held == obj else contact_point(world, positions[obj])
+            dest = destination(world, after, positions) if action in CARRY else None
+            # scored against the simulator's positions, never acted on
+            aims += [(o, float(np.linalg.norm(positions[o] - world.position(o))))
+                     for o in aimed_at(quad) if o != world.held]
             act(perform(world, action, contact, dest, ROBOT, rng))
-        return _result(world, n, frames)
+            if action in CARRY:
+                seen[obj] = positions[support_of(after)]  # it went where the robot put it
+        return _result(world, n, frames, aims)
 
 
 class ReplayPolicy:
@@ -157,6 +193,15 @@ class ReplayPolicy:
         return _result(world, len(self.video.script), frames)
 
 
-def _result(world: Tabletop, primitives: int, frames: list[np.ndarray]) -> EpisodeResult:
+def aimed_at(quad: tuple[str, str, str, str]) -> tuple[str, ...]:
+    """What a node's controller aims at: its object and, for a carry, the support it goes onto or into."""
+    obj, _, action, after = quad
+    support = support_of(after) if action in CARRY else None
+    return (obj,) if support is None else (obj, support)
+
+
+def _result(world: Tabletop, primitives: int, frames: list[np.ndarray],
+            aims: list[tuple[str, float]] | None = None) -> EpisodeResult:
     goal = world.is_goal()
-    return EpisodeResult(goal and world.violations == 0, goal, world.violations, primitives, list(world.done), frames)
+    return EpisodeResult(goal and world.violations == 0, goal, world.violations, primitives, list(world.done),
+                         frames, list(aims or []))

@@ -9,11 +9,15 @@
 - Object-state perception (after Yang et al., 2013): the same CNN shape names the object's state
   in the crops at the segment's first frame (state before) and last frame (state after).
 
+The robot's low level also looks: `locate_objects` finds every object of the scene in a camera
+frame by its known colours (opencv masks, as the hand tracker), and the controllers aim there.
+
 All three are trained on the ground truth kept beside training videos and scored on held-out
 ones (`evaluate_perception`).
 """
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 
 import cv2
@@ -25,7 +29,7 @@ from ..budget import progress
 from ..utils import TorchThreads, seed_everything
 from .demonstrator import Video
 from .primitives import HOLD, NO_ACTION, PRIMITIVES
-from .tabletop import GRIP, PX_PER_M, ROBOT_RGB, SKIN_RGB, SLEEVE_RGB, TABLE, TABLE_RGB
+from .tabletop import FRAME_SHAPE, GRIP, LOOKS, PX_PER_M, ROBOT_RGB, SKIN_RGB, SLEEVE_RGB, TABLE, TABLE_RGB
 
 ACTION_LABELS = (NO_ACTION,) + PRIMITIVES
 CROP = 40  # pixels (0.2 m) around the hand or an object
@@ -43,11 +47,22 @@ class PerceptionConfig:
     seed: int = 0  # initial weights and crop sampling
 
 
-# --- the hand tracker (opencv) --------------------------------------------------------------
+# --- the hand tracker and the object localiser (opencv) ------------------------------------
 def _mask(frame: np.ndarray, rgb, tol: int = 24) -> np.ndarray:
     lo = np.clip(np.array(rgb) - tol, 0, 255).astype(np.uint8)
     hi = np.clip(np.array(rgb) + tol, 0, 255).astype(np.uint8)
     return cv2.inRange(frame, lo, hi)
+
+
+def _hand_mask(frame: np.ndarray) -> np.ndarray:
+    """The pixels of a hand, its sleeve or the robot's arm (255) in a frame or a crop."""
+    return _mask(frame, SKIN_RGB) | _mask(frame, SLEEVE_RGB) | _mask(frame, ROBOT_RGB, 12)
+
+
+def table_point(u: float, v: float) -> np.ndarray:
+    """Image pixel (column u, row v) -> table point (x, y) in metres: the inverse of the renderer's
+    mapping (`Tabletop._px`: x -> x * PX_PER_M, y -> (TABLE[1] - y) * PX_PER_M; y = 0 at the bottom)."""
+    return np.array([u / PX_PER_M, TABLE[1] - v / PX_PER_M])
 
 
 _KERNEL = np.ones((3, 3), np.uint8)
@@ -64,9 +79,75 @@ def track_hand(frames: np.ndarray) -> np.ndarray:
         skin = cv2.morphologyEx(_mask(frame, SKIN_RGB), cv2.MORPH_OPEN, _KERNEL)  # drop lone noisy pixels
         m = cv2.moments(skin, binaryImage=True)
         if m["m00"] > 5:
-            last = np.array([m["m10"] / m["m00"] / PX_PER_M, TABLE[1] - m["m01"] / m["m00"] / PX_PER_M])
+            last = table_point(m["m10"] / m["m00"], m["m01"] / m["m00"])
         track.append(last)
     return np.array(track)
+
+
+MIN_BLOB = 12  # pixels of area: the smallest blob taken for an object (the ball, the smallest, covers about 50)
+RIMS = {"bowl": (150, 150, 150)}  # the bowl's grey rim (as Tabletop draws it), unbroken around what is in it
+_PIECES = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (9, 9))  # joins the pieces of a chopped object
+_NEAR_HAND = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (11, 11))  # 5 px around the arm: its edge, the gripper
+
+
+def object_colours(name: str) -> tuple[tuple[int, int, int], ...]:
+    """The colours an object can show: its own, its flesh (produce peeled or chopped), its rim."""
+    look = LOOKS[name]
+    return (look.rgb,) + ((look.flesh,) if look.flesh else ()) + ((RIMS[name],) if name in RIMS else ())
+
+
+def _check_frame(frame) -> None:
+    if not isinstance(frame, np.ndarray) or frame.shape != FRAME_SHAPE or frame.dtype != np.uint8:
+        got = f"{frame.shape} {frame.dtype}" if isinstance(frame, np.ndarray) else type(frame).__name__
+        raise ValueError(f"frame must be a uint8 RGB camera frame of shape {FRAME_SHAPE}; got {got}")
+
+
+def locate_objects(frame: np.ndarray, objects: Iterable[str], near: Mapping[str, object] | None = None
+                   ) -> dict[str, np.ndarray | None]:
+    """Where a camera frame puts each object: {name: (x, y) table metres, or None where not visible}.
+
+    An object's pixels are those of its known colours (`object_colours`); an opening drops lone
+    noisy pixels and a closing joins a chopped object's pieces into one blob. A blob's centre is
+    that of its outer contour, filled, so what lies on or in it (a box on a box, the pieces in the
+    bowl, a cup's inside) does not move it. Of several blobs of its colours (a peeled cucumber
+    and chopped lettuce share a flesh colour) the object is the one nearest `near[name]`, where
+    the caller last saw or put it, and without that the largest.
+
+    Not visible, reported None: no blob of its colours of MIN_BLOB pixels (off the frame, under
+    another object), or the blob comes within 5 px of the hand or the arm (their blurred edge,
+    the gripper), which may hide part of it: its centre would be off (a held object, under the
+    gripper, almost always is). The caller decides where an unseen object is; `GraphPolicy`
+    keeps the last position it perceived (or the place it put the object).
+    """
+    _check_frame(frame)
+    objects = list(objects)
+    unknown = [o for o in objects if o not in LOOKS]
+    if unknown:
+        raise ValueError(f"unknown object {unknown[0]!r}; known: {', '.join(LOOKS)}")
+    near = near or {}
+    hand = cv2.dilate(cv2.morphologyEx(_hand_mask(frame), cv2.MORPH_OPEN, _KERNEL), _NEAR_HAND)
+    found: dict[str, np.ndarray | None] = {}
+    for name in objects:
+        mask = np.zeros(frame.shape[:2], np.uint8)
+        for rgb in object_colours(name):
+            mask |= _mask(frame, rgb)
+        mask = cv2.morphologyEx(cv2.morphologyEx(mask, cv2.MORPH_OPEN, _KERNEL), cv2.MORPH_CLOSE, _PIECES)
+        contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+        blobs = []  # (area, centre, contour)
+        for c in contours:
+            m = cv2.moments(c)
+            if m["m00"] >= MIN_BLOB:
+                blobs.append((m["m00"], table_point(m["m10"] / m["m00"], m["m01"] / m["m00"]), c))
+        if not blobs:
+            found[name] = None
+            continue
+        if name in near:
+            _, centre, contour = min(blobs, key=lambda b: float(np.linalg.norm(b[1] - np.asarray(near[name]))))
+        else:
+            _, centre, contour = max(blobs, key=lambda b: b[0])
+        filled = cv2.drawContours(np.zeros_like(mask), [contour], -1, 255, cv2.FILLED)
+        found[name] = None if (filled & hand).any() else centre
+    return found
 
 
 def reach_points(frames: np.ndarray, track: np.ndarray) -> np.ndarray:
@@ -93,8 +174,7 @@ def crop(frame: np.ndarray, xy, size: int = CROP, hide_hand: bool = True) -> np.
     pad[:size], pad[-size:], pad[:, :size], pad[:, -size:] = TABLE_RGB, TABLE_RGB, TABLE_RGB, TABLE_RGB
     out = pad[c[1] + size - size // 2: c[1] + size + size // 2, c[0] + size - size // 2: c[0] + size + size // 2].copy()
     if hide_hand:
-        hide = _mask(out, SKIN_RGB) | _mask(out, SLEEVE_RGB) | _mask(out, ROBOT_RGB, 12)
-        out[hide > 0] = TABLE_RGB
+        out[_hand_mask(out) > 0] = TABLE_RGB
     return out
 
 

@@ -5,17 +5,19 @@ A controller moves the hand to a contact point, acts there with the primitive's 
 to a destination and let go) and leaves the outcome to the tabletop's geometry. It is a
 generator: it yields one frame label per simulation tick ("none" while approaching, the action's
 name while acting), so a caller can render and record every frame. The demonstrator's hand and
-the robot's gripper use the same controllers; only where they aim differs.
+the robot's gripper use the same controllers; only where they aim differs: the demonstrator
+sees the table as it is, the robot where its camera puts the objects (`contact_point` and
+`destination` take the position an object is seen at).
 """
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
-from .tabletop import Tabletop, support_of
+from .tabletop import GRIP, Tabletop, support_of
 
 NO_ACTION = "none"  # the frame label while the hand only moves
 IN_PLACE = ("peel", "cut", "mix")  # act where the object is
@@ -51,12 +53,25 @@ def approach(world: Tabletop, target, style: Style, rng: np.random.Generator, la
         yield label
 
 
-def destination(world: Tabletop, after: str) -> np.ndarray:
-    """Where to hold the hand so a carried object lands in state `after` ("in bowl", "on cup")."""
+def contact_point(world: Tabletop, xy) -> np.ndarray:
+    """Where the hand takes hold of an object seen at table point `xy`: GRIP short of it, on the
+    side of the arm's base (`Tabletop.contact_point`, at a position the caller perceived)."""
+    xy = np.asarray(xy, float)
+    d = xy - world.base
+    return xy - GRIP * d / (np.linalg.norm(d) + 1e-9)
+
+
+def destination(world: Tabletop, after: str, positions: Mapping[str, object] | None = None) -> np.ndarray:
+    """Where to hold the hand so a carried object lands in state `after` ("in bowl", "on cup"):
+    the contact point of its support, seen at `positions[support]` (default: where it truly is)."""
     support = support_of(after)
     if support is None:
         raise ValueError(f"state {after!r} names no place to carry an object to")
-    return world.contact_point(support)
+    if positions is None:
+        return contact_point(world, world.position(support))
+    if support not in positions:
+        raise ValueError(f"no position for {support!r}, where state {after!r} puts an object")
+    return contact_point(world, positions[support])
 
 
 def perform(world: Tabletop, action: str, contact, dest=None, style: Style = ROBOT,
