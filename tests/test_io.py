@@ -93,3 +93,26 @@ def test_torch_threads_block_and_decorator():
     # importing vgpl_edu.utils stays light: no torch
     code = "import sys, vgpl_edu.utils; assert 'torch' not in sys.modules, 'torch imported'"
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_source_state_ignores_the_package_outputs(tmp_path, monkeypatch):
+    import subprocess
+
+    import vgpl_edu.utils.io as io
+
+    repo = tmp_path / "repo"
+    (repo / "data" / "results").mkdir(parents=True)
+    run = lambda *a: subprocess.run(["git", *a], cwd=repo, check=True, capture_output=True)  # noqa: E731
+    run("init", "-q")
+    (repo / "code.py").write_text("x = 1\n")
+    (repo / "data" / "results" / "t.json").write_text("{}\n")
+    run("add", "-A")
+    run("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "c")
+    monkeypatch.setattr(io, "_REPO_DIR", repo)
+    assert io.source_state()[1] is False
+    (repo / "data" / "results" / "t.json").write_text('{"rows": []}\n')  # a result rewritten
+    (repo / "data" / "models").mkdir()
+    (repo / "data" / "models" / "m.pt").write_bytes(b"x")  # a model shipped
+    assert io.source_state()[1] is False
+    (repo / "code.py").write_text("x = 2\n")  # the code changed
+    assert io.source_state()[1] is True

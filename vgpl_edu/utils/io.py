@@ -67,9 +67,16 @@ def _git(*args: str) -> str | None:
     return out.stdout.strip()
 
 
+OUTPUTS = ("data/results", "data/models")  # what the package itself writes: not "uncommitted changes" of the code
+
+
 def source_state() -> tuple[str | None, bool]:
-    """The git commit of the checkout and whether its tree has uncommitted changes."""
-    return _git("rev-parse", "HEAD"), bool(_git("status", "--porcelain"))
+    """The git commit of the checkout and whether its tree has uncommitted changes outside the
+    package's own outputs (`OUTPUTS`: the result JSONs and the shipped models that `reproduce`
+    writes, so that the second table of a run, or a model trained after one was shipped, still
+    reads as coming from a clean tree)."""
+    excludes = [f":(exclude){path}" for path in OUTPUTS]
+    return _git("rev-parse", "HEAD"), bool(_git("status", "--porcelain", "--", ".", *excludes))
 
 
 def provenance(budget: str, seeds: list[int] | int, wall_time_s: float,
