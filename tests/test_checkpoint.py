@@ -140,9 +140,12 @@ def test_missing_half_is_a_miss(tmp_path):
 
 
 def test_interrupted_save_leaves_nothing(tmp_path, monkeypatch):
-    def broken_save(obj, f, *args, **kwargs):
-        with open(f, "wb") as out:
-            out.write(b"half a checkpoint")
+    def broken_save(obj, f, *args, **kwargs):  # f: a path or a buffer
+        if hasattr(f, "write"):
+            f.write(b"half a checkpoint")
+        else:
+            with open(f, "wb") as out:
+                out.write(b"half a checkpoint")
         raise KeyboardInterrupt
 
     monkeypatch.setattr(torch, "save", broken_save)
@@ -274,6 +277,8 @@ def test_ship_writes_float16_and_a_manifest(tmp_path):
     assert checkpoint.check_shipped(out) == meta
     assert checkpoint.shipped_manifests(tmp_path / "shipped") == [out]
     assert checkpoint.ship(entry, tmp_path / "shipped") == out and checkpoint.sha256_file(out) == meta["sha256"]
+    again = checkpoint.ship(entry, tmp_path / "elsewhere")  # the same model shipped anew: the same bytes
+    assert again.read_bytes() == out.read_bytes()
 
 
 def test_auto_prefers_a_matching_shipped_model(tmp_path, monkeypatch):

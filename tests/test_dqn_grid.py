@@ -266,7 +266,7 @@ def test_claims_from_results():
         "table5.1": {"rows": _rows({"DQN": [0.3, 0.35], "DQN_ONEHOT": [0.0, 0.05], "DQN_FULL": [0.3, 0.4]})},
         "table5.3": {"rows": _rows({"HRL-GRG": [0.6, 0.7], "H-DQN": [0.1, 0.2], "DQN": [0.6, 0.65]})
                      + [{"method": "HRL-GRG", "split": "seen", "SR_per_seed": [0.5], "grg_chain_fraction": 0.9}]},  # old key
-        "table5.4": {"rows": _rows({"HRL-GRG": [0.6, 0.7], "-relation": [0.1, 0.15], "-termination": [0.5, 0.6],
+        "table5.4": {"rows": _rows({"HRL-GRG": [0.6, 0.7], "-relation": [0.1, 0.15], "-termination": [0.4, 0.5],
                                     "-high-level": [0.55, 0.6]})},
     }
     verdicts = {c["claim"]: c["verdict"] for c in ch5.claims(results)}
@@ -275,6 +275,9 @@ def test_claims_from_results():
     assert verdicts["HRL-GRG above H-DQN on unseen goals (SR)"] == "holds"
     assert verdicts["HRL-GRG above DQN on unseen goals (SR)"] == "not separated at this budget"
     assert verdicts["-relation is the most harmful ablation on unseen goals (SR)"] == "holds"
+    assert verdicts["HRL-GRG above -relation on unseen goals (SR)"] == "holds"
+    assert verdicts["HRL-GRG above -termination on unseen goals (SR)"] == "holds"
+    assert verdicts["HRL-GRG above -high-level on unseen goals (SR)"] == "not separated at this budget"
     assert any(c.startswith("the GRG finds the goal chains (chain fraction 0.90") and v == "holds"
                for c, v in verdicts.items())
     results["table5.4"]["rows"] = _rows({"HRL-GRG": [0.6], "-relation": [0.5, 0.55], "-termination": [0.1, 0.15],

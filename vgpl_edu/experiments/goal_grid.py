@@ -421,8 +421,9 @@ def claims(results: dict[str, dict]) -> list[dict]:
                 else DOES_NOT_HOLD if DOES_NOT_HOLD in verdicts else NOT_SEPARATED)
         out.append({"table": "table5.4", "claim": "-relation is the most harmful ablation on unseen goals (SR)",
                     "verdict": word})
-        out.append({"table": "table5.4", "claim": "HRL-GRG above -relation on unseen goals (SR)",
-                    "verdict": above(_sr(rows, "HRL-GRG", "unseen"), _sr(rows, "-relation", "unseen"))})
+        for other in ("-relation", "-termination", "-high-level"):  # each role of the GRG and the high level helps
+            out.append({"table": "table5.4", "claim": f"HRL-GRG above {other} on unseen goals (SR)",
+                        "verdict": above(_sr(rows, "HRL-GRG", "unseen"), _sr(rows, other, "unseen"))})
     return out
 
 

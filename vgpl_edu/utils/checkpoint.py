@@ -33,6 +33,7 @@ import dataclasses
 import datetime
 import hashlib
 import importlib.util
+import io
 import json
 import os
 import tempfile
@@ -126,13 +127,21 @@ def plain(obj: Any, where: str = "extra") -> Any:
 
 
 # ---------------------------------------------------------------- the files
+def _torch_bytes(obj: Any) -> bytes:
+    """``torch.save`` of ``obj`` into memory: the same object gives the same bytes (saved to a file,
+    the archive's inner folder is named after the file, so a temporary name changes the bytes)."""
+    buffer = io.BytesIO()
+    torch.save(obj, buffer)
+    return buffer.getvalue()
+
+
 def _atomic_torch_save(obj: Any, path: Path) -> None:
     """``torch.save`` to a temporary file in the same directory, then a rename."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
     try:
-        torch.save(obj, tmp)
+        with os.fdopen(fd, "wb") as f:
+            f.write(_torch_bytes(obj))
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -463,17 +472,17 @@ def ship(entry: CacheEntry, dest: str | Path) -> Path:
             return out
     half = {name: {k: v.half() if isinstance(v, torch.Tensor) and v.is_floating_point() else v for k, v in state.items()}
             for name, state in entry.state.items()}
+    data = _torch_bytes(half | {EXTRA: entry.extra})  # the same model, the same bytes and sha256
+    if len(data) > MAX_SHIPPED_BYTES:
+        raise ValueError(f"{entry.path.name}: {len(data) / 2**20:.1f} MB as float16, over the {MAX_SHIPPED_BYTES >> 20} MB "
+                         "a shipped model may take")
+    meta = {k: v for k, v in entry.meta.items() if k not in ("sha256", "bytes", "dtype")}
+    meta |= {"sha256": hashlib.sha256(data).hexdigest(), "bytes": len(data), "dtype": "float16"}
     dest.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=dest, prefix=f".{out.name}.", suffix=".tmp")
-    os.close(fd)
     try:
-        torch.save(half | {EXTRA: entry.extra}, tmp)
-        size = Path(tmp).stat().st_size
-        if size > MAX_SHIPPED_BYTES:
-            raise ValueError(f"{entry.path.name}: {size / 2**20:.1f} MB as float16, over the {MAX_SHIPPED_BYTES >> 20} MB "
-                             "a shipped model may take")
-        meta = {k: v for k, v in entry.meta.items() if k not in ("sha256", "bytes", "dtype")}
-        meta |= {"sha256": sha256_file(tmp), "bytes": size, "dtype": "float16"}
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
         out.with_suffix(".json").unlink(missing_ok=True)  # no old manifest stands next to the new .pt
         os.replace(tmp, out)
     finally:
