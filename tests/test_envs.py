@@ -450,7 +450,7 @@ BAD_INPUT = {
     "bad resize key": (lambda f: Resize10(f.make(observation=("rgb",)), keys=("rgb",)), r"keys: cannot resize 'rgb'"),
     # budget
     "bad VGPL_BUDGET": (lambda f: (f.monkeypatch.setenv("VGPL_BUDGET", "huge"), get_budget()),
-                        r"budget must be one of 'smoke', 'lesson', 'paper'; got 'huge' \(from VGPL_BUDGET\)"),
+                        r"budget must be one of 'smoke', 'lesson', 'paper', 'full'; got 'huge' \(from VGPL_BUDGET\)"),
     # generator
     "bad preset": (lambda f: generate_house(0, preset="castle"),
                    r"preset must be one of 'multi_room', 'single_room'; got 'castle'"),

@@ -191,8 +191,10 @@ def model_cache(budget: str, scenario: str | None = None) -> ModelCache:
     return ModelCache(CHECKPOINTS / sub, shipped=SHIPPED / sub)
 
 
-def _train_policy(scenario: str, method: str, config: dict, scenes: list[SearchScene], budget: str, desc: str) -> dict:
-    """Train one policy into the model cache (or find it there); runs in a worker process too."""
+def _train_policy(folders: tuple[Path, Path], method: str, config: dict, scenes: list[SearchScene], budget: str,
+                  desc: str) -> dict:
+    """Train one policy into the model cache of `folders` (its local and shipped folders), or find
+    it there; runs in a worker process too (so the folders are given, not looked up)."""
     cfg = A2CConfig(**config["a2c"])
 
     def train():
@@ -200,7 +202,7 @@ def _train_policy(scenario: str, method: str, config: dict, scenes: list[SearchS
         return {"net": net}, {"train_steps": cfg.total_steps, "train_episodes": len(history["success"]),
                               "train_success_last": round(float(np.mean(history["success"][-500:] or [0.0])), 4)}
 
-    return model_cache(budget, scenario).get_or_train(method, config, POLICY_CODE, train, seed=cfg.seed).extra
+    return ModelCache(*folders).get_or_train(method, config, POLICY_CODE, train, seed=cfg.seed).extra
 
 
 def policy(method: str, budget: str, scenario: str, scenes: list[SearchScene], detector_key: dict):
@@ -209,7 +211,7 @@ def policy(method: str, budget: str, scenario: str, scenes: list[SearchScene], d
     config = policy_config(method, budget, scenario, scenes, detector_key)
     cache = model_cache(budget, scenario)
     if cache.lookup(method, config, POLICY_CODE) is None:
-        _train_policy(scenario, method, config, scenes, budget, f"{scenario} {method}")
+        _train_policy((cache.root, cache.shipped), method, config, scenes, budget, f"{scenario} {method}")
     entry = cache.lookup(method, config, POLICY_CODE)
     cfg = A2CConfig(**config["a2c"])
     net = entry.load_into(make_net(cfg, scenes[0].feature_dim, len(scenes)))
@@ -229,7 +231,7 @@ def train_missing(budget: str, tables: dict[str, list[SearchScene]], detector_ke
             config = policy_config(method, budget, scenario, scenes, detector_key)
             if cache.lookup(method, config, POLICY_CODE) is None:
                 jobs.append((config["a2c"]["total_steps"] * len(scenes),
-                             (scenario, method, config, scenes, budget, f"{scenario} {method}")))
+                             ((cache.root, cache.shipped), method, config, scenes, budget, f"{scenario} {method}")))
     jobs = [args for _, args in sorted(jobs, key=lambda j: -j[0])]
     run_jobs(_train_policy, jobs, executor, workers, desc="policy trainings")
     return len(jobs)
