@@ -221,7 +221,7 @@ def test_grid_scale_budgets():
     hrl = ch5.hierarchical_config("hrl-grg", full, 1)
     assert hrl.eps_episodes == hrl.curriculum_episodes == 10_000 and hrl.episodes == 100_000
     paper = ch5.flat_config("dqn", ch5.GridScale.at("paper"), 1)  # paper: a third and a half of the training
-    assert (paper.eps_episodes, paper.curriculum_episodes) == (1000 // 3, 500)
+    assert (paper.eps_episodes, paper.curriculum_episodes) == (paper.episodes // 3, paper.episodes // 2)
     assert set(ch5.GridScale.fields_doc()) >= {"low_episodes", "num_envs"}
     assert all(ch5.GridScale.fields_doc().values())
     low = ch5.low_level_config(ch5.GridScale.at("lesson"), seed=5)
