@@ -24,7 +24,7 @@ def test_the_shipped_models_stay_within_the_size_limits():
 @pytest.mark.parametrize("path", SHIPPED, ids=[str(p.relative_to(SHIPPED_DIR)) for p in SHIPPED])
 def test_every_shipped_model_matches_its_manifest_and_loads(path):
     meta = check_shipped(path)  # fields, bytes and sha256
-    assert meta["name"] == path.stem and isinstance(meta["dirty"], bool) and meta["commit"] not in (None, "unknown")
+    assert meta["name"] == path.stem and meta["dirty"] is False and meta["commit"] not in (None, "unknown")
     assert meta["train_seconds"] > 0 and meta["dtype"] == "float16"
     obj = torch.load(path, weights_only=True)
     nets = {k: v for k, v in obj.items() if k != checkpoint.EXTRA}
