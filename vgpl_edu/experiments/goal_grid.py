@@ -9,7 +9,9 @@ Oracle and Random, which do not train, are run with the same seeds for their ran
 Trained models live in the package's model cache (`vgpl_edu.utils.checkpoint.ModelCache`)
 under `data/checkpoints/goalgrid/<budget>/`, keyed by their config (with the low level's, for
 the models built on it) and by the source of the code that trains them, so the three tables
-share the pre-trained low level, DQN and HRL-GRG, and a code change retrains.
+share the pre-trained low level, DQN and HRL-GRG, and a code change retrains. The `lesson` and
+`paper` models are shipped in `data/models/goalgrid/<budget>/` and used first where they match
+(`reproduce --models auto | shipped | train`).
 """
 from __future__ import annotations
 
