@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 import torch
 
-from vgpl_edu.agents.a2c import (A2CConfig, A2CPolicy, SearchPolicyNet, a2c_loss, make_net, n_step_returns,
-                                 search_env, search_reward, target_table, train_a2c)
+from vgpl_edu.agents.a2c import (A2CConfig, A2CPolicy, SearchPolicyNet, a2c_loss, learning_curve, make_net,
+                                 n_step_returns, search_env, search_reward, target_table, train_a2c)
 from vgpl_edu.agents.baselines import RandomPolicy
 from vgpl_edu.envs.object_search import ObjectSearchEnv
 from vgpl_edu.evaluation import evaluate
@@ -112,7 +112,8 @@ def test_network_shapes_and_scene_specific_heads():
     (l0.sum() + v0.sum()).backward()
     assert net.heads[0].fc.weight.grad is not None and net.fusion.weight.grad is not None
     assert net.heads[1].fc.weight.grad is None and net.heads[2].policy.weight.grad is None
-    assert "target_features" in net.state_dict() and not net.target_features.requires_grad  # saved, not trained
+    # rebuilt from the scenes (`target_table`), neither trained nor saved with the weights
+    assert "target_features" not in net.state_dict() and not net.target_features.requires_grad
 
 
 def test_location_maps_by_hand():
@@ -155,7 +156,7 @@ def test_rewards_of_the_vector_env_are_the_single_envs(tables):
     """Every reward of Table 2.1 in `search_env` gives what the single env gives with the same hook."""
     rng = np.random.default_rng(0)
     actions = rng.integers(8, size=(60, 4))
-    for reward in ("ours", "RF2", "RF1", "RF1-true"):
+    for reward in ("ours", "RF2", "RF1", "RF1-detector"):
         venv = search_env([tables], num_envs=4, reward=reward, k=3.0, max_steps=60, autoreset_mode="next_step")
         ref = gym.vector.SyncVectorEnv([lambda: ObjectSearchEnv(
             tiny_room(), target=list(tables.targets), action_set="search8", backend="tabulated", observation=(),
@@ -170,26 +171,26 @@ def test_rewards_of_the_vector_env_are_the_single_envs(tables):
 
 
 def test_rf1_pays_where_the_detector_sees_a_goal(tables):
-    """RF1 pays +10 at the detector's goal states, not at the true ones (RF1-true does), and an
-    episode ends at a true goal only."""
+    """The RF1-detector ablation pays +10 at the detector's goal states, not at the true ones (RF1,
+    the dissertation's, does), and an episode ends at a true goal only."""
     low = dataclasses.replace(tables, goal_area=np.full(len(tables.targets), np.float32(1.0)))  # any box is a goal
     env = ObjectSearchEnv(tiny_room(), target="tv", action_set="search8", backend="tabulated", observation=("depth10",))
     next_pose, true = env.lattice.next_pose, env.ctx.goals("tv")[1]
     detected = low.detected_goal[0]
     only_detected = np.flatnonzero(detected & ~true)
     assert only_detected.size and np.flatnonzero(true).size
-    for target_pose, expect in ((int(only_detected[0]), {"RF1": 10.0, "RF1-true": -0.01}),
+    for target_pose, expect in ((int(only_detected[0]), {"RF1-detector": 10.0, "RF1": -0.01}),
                                 (int(np.flatnonzero(true)[0]), None)):
         moves = np.argwhere(next_pose == target_pose)  # (pose, action) pairs that lead there
         moves = moves[(moves[:, 0] != target_pose) & ~true[moves[:, 0]]]
         assert moves.size, target_pose
         prev, action = map(int, moves[0])
-        for reward in ("RF1", "RF1-true"):
+        for reward in ("RF1-detector", "RF1"):
             venv = search_env([low.select("tv")], num_envs=1, reward=reward, max_steps=10)
             venv.reset(seed=0, options={"target": "tv", "start": prev})
             _, r, term, _, _ = venv.step(np.array([action]))
-            if expect is None:  # the true goal: RF1-true pays, RF1 pays only if the detector agrees
-                assert r[0] == (10.0 if reward == "RF1-true" or detected[target_pose] else -0.01) and term[0]
+            if expect is None:  # the true goal: RF1 pays, RF1-detector only if the detector agrees
+                assert r[0] == (10.0 if reward == "RF1" or detected[target_pose] else -0.01) and term[0]
             else:
                 assert r[0] == pytest.approx(expect[reward]) and not term[0]
 
@@ -222,6 +223,9 @@ def test_a2c_learns_on_a_tiny_room(tables):
     cfg = A2CConfig(total_steps=100_000, num_envs=16, max_steps=200, proj_dim=64, fusion_dim=64, head_dim=64, seed=0)
     net, history = train_a2c(cfg, [truth], budget="smoke")
     assert len(history["success"]) > 100 and history["train_seconds"] > 0
+    assert len(history["end_step"]) == len(history["success"]) and history["end_step"][-1] <= cfg.total_steps
+    curve = learning_curve(history, cfg.total_steps, points=5)
+    assert curve["SR"][-1] > curve["SR"][0]  # it learns: later training episodes succeed more often
     test = search_env([truth], num_envs=40, reward="none", max_steps=200, autoreset_mode="next_step")
     ours = evaluate(A2CPolicy(net, seed=1), test, episodes=40, seed=1).summary()
     rand = evaluate(RandomPolicy.for_env(test, seed=1), test, episodes=40, seed=1).summary()
@@ -233,6 +237,18 @@ def test_a2c_learns_on_a_tiny_room(tables):
                                               "scene": np.zeros(truth.num_poses, np.int64)}, max_steps=200)
     result = evaluate(A2CPolicy(net), env, episodes=10, seed=0, progress=False)
     assert result.summary()["SR"] >= 0.7
+
+
+def test_learning_curve_by_hand():
+    """Episodes ending at steps 10, 20 | 60 | (none) | 100 of a 100-step training in 4 windows."""
+    history = {"end_step": [10, 20, 60, 100], "success": [True, False, True, True], "length": [10, 20, 40, 5]}
+    curve = learning_curve(history, 100, points=4)
+    assert curve["steps"] == [25, 50, 75, 100] and curve["episodes"] == [2, 0, 1, 1]
+    assert curve["SR"] == [0.5, None, 1.0, 1.0] and curve["AL"] == [10.0, None, 40.0, 5.0]
+    with pytest.raises(ValueError, match="one entry per training episode"):
+        learning_curve(history | {"length": [1]}, 100)
+    with pytest.raises(ValueError, match="positive"):
+        learning_curve(history, 100, points=0)
 
 
 def test_network_round_trip_through_the_cache(tmp_path):
@@ -269,30 +285,47 @@ def test_bad_scene_input(tables):
 def test_table_2_1_at_smoke(tmp_path, monkeypatch):
     from vgpl_edu.experiments import reproduce
     from vgpl_edu.experiments import reward_from_vision as exp
+    from vgpl_edu.experiments import RunOptions
 
     monkeypatch.setattr(exp, "CHECKPOINTS", tmp_path / "checkpoints")
+    monkeypatch.setattr(exp, "SHIPPED", tmp_path / "shipped")  # nothing shipped: everything trains here
     # two scenes stand in for the four of 16obj-4scene (each scene costs ~5 s to tabulate);
-    # `python -m vgpl_edu reproduce table2.1 --budget smoke` runs all four (~45 s)
+    # `python -m vgpl_edu reproduce table2.1 --budget smoke` runs all four (~1 min)
     two = dict(list(exp.SCENES.items())[:2])
     monkeypatch.setitem(exp.SCENARIOS, "16obj-4scene", {k: v[:2] for k, v in two.items()})
-    result = reproduce("table2.1", "smoke", out_dir=tmp_path)
+    result = reproduce("table2.1", "smoke", out_dir=tmp_path, options=RunOptions(seeds=(1, 2)))
     saved = json.loads((tmp_path / "table2.1.json").read_text())
     assert saved["rows"] == result["rows"] and saved["provenance"]["budget"] == "smoke"
+    assert saved["provenance"]["seeds"] == [1, 2]
     keys = {(r["method"], r["scenario"]) for r in saved["rows"]}
     assert keys >= {(m, s) for m in exp.METHODS for s in exp.SCENARIOS}
     assert keys >= {(m, exp.SHIFTED) for m in exp.SHIFTED_METHODS}
-    for r in saved["rows"]:
-        assert {"method", "scenario", "AL", "SR"} <= set(r) and 0 <= r["SR"] <= 1
-    assert {(r["method"], r["scenario"]) for r in saved["dissertation"]} >= {(m, s) for m in exp.METHODS
-                                                                              for s in exp.SCENARIOS}
+    for r in saved["rows"] + saved["ablation"]:
+        assert {"method", "scenario", "AL", "SR", "SR_ci", "SR_seeds", "n_seeds"} <= set(r) and 0 <= r["SR"] <= 1
+        assert r["n_seeds"] == len(r["SR_seeds"]) == 2 and r["SR_ci"][0] <= r["SR"] <= r["SR_ci"][1]
+        assert r["SR"] == pytest.approx(np.mean(r["SR_seeds"]), abs=1e-4)
+        if r["method"] in exp.TRAINED and r["scenario"] != exp.SHIFTED:  # the training curve, per seed too
+            curve = r["curve"]
+            assert len(curve["steps"]) == len(curve["SR"]) == exp.CURVE_POINTS and len(curve["SR_seeds"]) == 2
+            assert curve["steps"][-1] == r["train_steps"]
+    assert {(r["method"], r["scenario"]) for r in saved["dissertation"]} >= {
+        (m, s) for m in exp.METHODS for s in ("1obj-1scene", "4obj-1scene", "16obj-4scene")}
     assert {r["method"] for r in saved["rows"]} == set(exp.METHODS)  # the ablation stays out of the table
-    assert {(r["method"], r["scenario"]) for r in saved["ablation"]} == {("RF1-true", s) for s in exp.SCENARIOS}
+    assert {(r["method"], r["scenario"]) for r in saved["ablation"]} == {("RF1-detector", s) for s in exp.SCENARIOS}
     goals = {(g["scene"], g["target"]): g for g in saved["rf1_goals"]}
     assert set(goals) == {(k, t) for k, ts in exp.SCENARIOS["16obj-4scene"].items() for t in ts}
     for g in goals.values():
         assert 0 <= g["detected_and_true"] <= min(g["detected_goals"], g["true_goals"]) and g["goal_area"] > 0
+    splits = saved["detector"]["splits"]  # the held-out scores are in the JSON
+    assert set(splits) == {"train", "held_out_houses", "unseen_instances"}
+    assert all(0 <= v["accuracy"] <= 1 and v["n"] > 0 for v in splits.values())
+    assert set(exp.HOUSES) <= set(saved["detector"]["train_houses"])
     text = exp.format(saved)
-    assert "ours-low" in text and "Ablation: RF1-true" in text
+    assert "ours-low" in text and "Ablation: RF1-detector" in text and "held_out_houses" in text
+    assert "Claims, on the 95% intervals" in text
+    # the two seeds' policies are two trainings: other weights, and the cache has one file per seed
+    assert {p.name for p in (tmp_path / "checkpoints" / "smoke" / "1obj-1scene").glob("ours-low-seed*.pt")} == {
+        "ours-low-seed1.pt", "ours-low-seed2.pt"}
 
 
 def test_worker_processes_train_what_one_process_trains(tables, tmp_path, monkeypatch):
@@ -302,32 +335,50 @@ def test_worker_processes_train_what_one_process_trains(tables, tmp_path, monkey
     weights = {}
     for workers in (1, 2):
         monkeypatch.setattr(exp, "CHECKPOINTS", tmp_path / f"workers{workers}")
+        monkeypatch.setattr(exp, "SHIPPED", tmp_path / "shipped")
         assert exp.train_missing("smoke", {"1obj-1scene": [tables]}, {"id": "test"}, workers=workers) == len(exp.TRAINED)
         assert exp.train_missing("smoke", {"1obj-1scene": [tables]}, {"id": "test"}, workers=workers) == 0  # cached
-        weights[workers] = {m: exp.policy(m, "smoke", "1obj-1scene", [tables], {"id": "test"})[0] for m in exp.TRAINED}
+        weights[workers] = {m: exp.policy(m, "smoke", "1obj-1scene", [tables], {"id": "test"}, seed=1)[0]
+                            for m in exp.TRAINED}
     for m in exp.TRAINED:
         one, two = weights[1][m].state_dict(), weights[2][m].state_dict()
         assert all(torch.equal(one[k], two[k]) for k in one), m
 
 
 def test_claims_are_read_off_a_result():
-    """The claims cell of notebook 01 is this function: verdicts follow the numbers given."""
+    """The claims cell of notebook 01 is this function: verdicts follow the intervals given."""
     from vgpl_edu.experiments import reward_from_vision as exp
 
-    def row(method, scenario, al, sr):
-        return {"method": method, "scenario": scenario, "AL": al, "SR": sr}
+    def row(method, scenario, al, sr, al_ci=None, sr_ci=None):
+        return {"method": method, "scenario": scenario, "AL": al, "SR": sr, "AL_ci": al_ci, "SR_ci": sr_ci}
 
-    rows = [row("random walk", "1obj-1scene", 1500.0, 0.3), row("ours-low", "1obj-1scene", 30.0, 1.0),
-            row("ours-high", "1obj-1scene", 40.0, 1.0), row("RF1", "1obj-1scene", 1600.0, 0.2),
-            row("RF2", "1obj-1scene", None, 0.0), row("random walk", exp.SHIFTED, 1400.0, 0.3),
-            row("ours-low", exp.SHIFTED, 200.0, 1.0), row("ours-high", exp.SHIFTED, 45.0, 1.0)]
-    result = {"rows": rows, "ablation": [row("RF1-true", "1obj-1scene", 20.0, 1.0)], "dissertation": []}
-    text = "\n".join(exp.claims(result))
-    assert "ours-low: AL far shorter than random walk (1500 / 30 = 50.0x) at no lower SR" in text
-    assert "RF1: AL 1600.0, SR 20%; no better than random walk" in text
-    assert "RF2: AL -, SR 0%; never reached the target: trapped" in text
-    assert "RF1-true (paid at the true goals): AL 20.0, SR 100%; it learns" in text
-    assert "4obj-1scene: not in this result" in text
-    sensor = "\n".join(exp.sensor_claims(result))
-    assert "ours-low: AL 30.0, SR 100% with the training camera, AL 200.0, SR 100% with the shifted one: worse" in sensor
-    assert "ours-high: AL 40.0, SR 100% with the training camera, AL 45.0, SR 100% with the shifted one: not hurt" in sensor
+    s, sh = "1obj-1scene", exp.SHIFTED
+    curve = lambda *sr: {"curve": {"SR_seeds": [list(x) for x in sr]}}  # noqa: E731
+    rows = [row("random walk", s, 1500.0, 0.3, [1200, 1800], [0.2, 0.4]),
+            row("ours-low", s, 30.0, 1.0, [25, 35], [1.0, 1.0]) | curve((0.2, 0.9), (0.3, 0.8)),
+            row("ours-high", s, 40.0, 0.35, [36, 50], [0.3, 0.4]),
+            row("RF1", s, 1600.0, 0.2, [1000, 2000], [0.0, 0.5]) | curve((0.0, 0.1), (0.0, 0.0)),
+            row("RF2", s, None, 0.0, None, [0.0, 0.0]),
+            row("random walk", sh, 1500.0, 0.3, [1200, 1800], [0.2, 0.4]),
+            row("ours-low", sh, 200.0, 1.0, [150, 250], [1.0, 1.0]),
+            row("ours-high", sh, 45.0, 0.35, [20, 60], [0.3, 0.4])]
+    result = {"rows": rows, "ablation": [row("RF1-detector", s, 20.0, 0.0, [20, 20], [0.0, 0.0])],
+              "dissertation": []}
+    found = {c["claim"]: c for c in exp.claims(result)}
+    assert {c["scenario"] for c in found.values()} == {s}  # no other scenario has rows
+    assert found["ours-low: shorter AL than random walk"]["verdict"] == "holds"
+    assert found["ours-high: higher SR than random walk"]["verdict"] == "not separated at this budget"
+    assert found["RF1: higher SR than random walk"] == {
+        "scenario": s, "claim": "RF1: higher SR than random walk", "verdict": "not separated at this budget",
+        "dissertation": "does not hold"}
+    assert found["RF2: higher SR than random walk"]["verdict"] == "does not hold"
+    assert found["ours-high: longer AL than ours-low"]["verdict"] == "holds"
+    assert found["RF1: higher SR than RF1-detector (the ablation)"]["verdict"] == "not separated at this budget"
+    assert found["ours-low: learns faster than RF1 (mean success of the training episodes)"]["verdict"] == "holds"
+    # a method that never succeeds has the longer AL
+    assert exp._compare(row("a", s, None, 0.0), row("b", s, 10.0, 1.0, [9, 11]), "AL", higher=False) == "does not hold"
+    sensor = {c["method"]: c["verdict"] for c in exp.sensor_claims(result)}
+    assert sensor == {"random walk": "not separated at this budget", "ours-low": "holds",
+                      "ours-high": "not separated at this budget"}
+    text = exp.format_claims(exp.claims(result))
+    assert "1obj-1scene: RF2: higher SR than random walk: does not hold (dissertation: does not hold)" in text

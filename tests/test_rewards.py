@@ -206,7 +206,8 @@ def test_goal_area_threshold_by_hand():
 
 
 def test_rf1_from_the_detector(single_house):
-    """RF1 with a goal size reads the area source, not the env's success flag."""
+    """RF1 with a goal size (the "RF1-detector" ablation) reads the area source, not the env's
+    success flag; "RF1" itself is the env's goal test."""
     env = gym.make("vgpl/ObjectSearch-v0", house=single_house, target="toilet", backend="tabulated",
                    observation=("depth10",))
     ctx = env.unwrapped.ctx
@@ -218,14 +219,15 @@ def test_rf1_from_the_detector(single_house):
     assert reward.tolist() == [-0.01, -0.01, 10.0, 10.0]
     per_target = RF1(goal_area={"toilet": 60.0}, area_source=DetectorAreaTable({"toilet": areas}))
     assert per_target.inputs(ctx, "toilet")["at_goal"][:4].tolist() == [False, False, False, True]
-    true_goal = make_reward("RF1-true")
+    true_goal = make_reward("RF1")  # the dissertation's RF1: the env's goal test
     assert true_goal.inputs(ctx, "toilet") == {}
     assert true_goal({}, np.array([True, False]), None)[0].tolist() == [10.0, -0.01]
-    assert isinstance(make_reward("RF1", goal_area=50.0), RF1)
+    detector = make_reward("RF1-detector", goal_area=50.0, area_source=DetectorAreaTable({"toilet": areas}))
+    assert detector.inputs(ctx, "toilet")["at_goal"][:4].tolist() == [False, False, True, True]
     with pytest.raises(ValueError, match="goal_area"):
         RF1(goal_area=0.0)
     with pytest.raises(ValueError, match="needs goal_area"):
-        make_reward("RF1")
+        make_reward("RF1-detector")
 
 
 def test_bad_hook_input():

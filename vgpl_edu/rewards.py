@@ -4,8 +4,10 @@ Each reward is built on the size a_t of the target's bounding box in the robot's
 t, as the object recognition module reports it:
 
 - RF1 ("reward function 1"): +10 at a goal state, -0.01 at every other state. A goal state is
-  one where the detected box is at least the goal size: the 5th largest ground-truth box of
-  the target over the scene (Sec. 2.3.2, `goal_area_threshold`).
+  one of the task's goal states, the env's goal test (the dissertation's definition). Its
+  ablation "RF1-detector" takes the goal test from the detector instead: a goal state is one
+  where the detected box is at least the goal size, the 5th largest ground-truth box of the
+  target over the scene (Sec. 2.3.2, `goal_area_threshold`).
 - RF2 ("reward function 2"): r_t = k * a_t at every step, larger or not than before.
 - ours (the incremental area reward): r_t = k * a_t if and only if a_t > a_{t-1}, ..., a_0,
   otherwise 0, so the discounted return is gamma^i1 k a_i1 + ... + gamma^it k a_it over the
@@ -232,11 +234,12 @@ class SparseGoalReward(Reward):
 class RF1(Reward):
     """Reward function 1: +10 at a goal state, -0.01 at every other state (`rf1_reward`).
 
-    With `goal_area` (pixels: one number, or {target: number} / {(house name, target): number},
-    e.g. `goal_area_threshold` of the true boxes), a state is a goal where `area_source` (the
-    detector's box area, `DetectorAreaTable`) is at least the goal size: the reward then comes
-    from the detector, as at train time in Table 2.1. Without it, the goal test is the env's
-    success flag (the simulator's ground truth, where an episode ends): "RF1-true".
+    Without `goal_area`, the goal test is the env's success flag (the task's goal states, where an
+    episode ends): RF1 as the dissertation defines it, Table 2.1's "RF1". With `goal_area`
+    (pixels: one number, or {target: number} / {(house name, target): number}, e.g.
+    `goal_area_threshold` of the true boxes), a state is a goal where `area_source` (the
+    detector's box area, `DetectorAreaTable`) is at least the goal size: the goal test then
+    comes from the detector, Table 2.1's ablation "RF1-detector".
     """
 
     def __init__(self, goal_reward: float = 10.0, step_reward: float = -0.01,
@@ -304,19 +307,21 @@ class IncrementalAreaReward(Reward):
         return incremental_area_reward(x["area"], state, self.k)
 
 
-REWARD_NAMES = ("ours", "RF1", "RF2", "RF1-true")
+REWARD_NAMES = ("ours", "RF1", "RF2", "RF1-detector")
 
 
 def make_reward(name: str, k: float = 1.0, area_source: AreaSource | None = None,
                 goal_area: float | Mapping[Any, float] | None = None) -> Reward:
-    """Table 2.1's reward functions by name: "ours", "RF2", "RF1" (goal where `area_source` reaches
-    `goal_area`) or "RF1-true" (RF1 at the env's true goal poses). `k` is not RF1's."""
+    """Table 2.1's reward functions by name: "ours", "RF2", "RF1" (+10 at the env's goal states,
+    the dissertation's RF1) or "RF1-detector" (its ablation: a goal where `area_source` reaches
+    `goal_area`). `k` is not RF1's."""
     if name not in REWARD_NAMES:
         raise ValueError(f"reward name must be one of {', '.join(map(repr, REWARD_NAMES))}; got {name!r}")
-    if name == "RF1":
+    if name == "RF1-detector":
         if goal_area is None:
-            raise ValueError("reward 'RF1' needs goal_area, the goal size in pixels ('RF1-true' uses the env's goal test)")
+            raise ValueError("reward 'RF1-detector' needs goal_area, the goal size in pixels ('RF1' uses the env's "
+                             "goal test)")
         return RF1(goal_area=goal_area, area_source=area_source)
-    if name == "RF1-true":
+    if name == "RF1":
         return RF1()
     return (IncrementalAreaReward if name == "ours" else RF2)(k=k, area_source=area_source)

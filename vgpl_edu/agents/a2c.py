@@ -19,8 +19,12 @@ V(s, g), one such head per scene.
 
 Exploration: the entropy weight beta; "high" and "low" exploration (Table 2.1) are two values
 of it (`A2CConfig.entropy_high` / `entropy_low`). The reward is chosen by name: "ours" (the
-incremental area reward), "RF1" or "RF2", each computed from the detector's boxes, or
-"RF1-true", RF1 at the simulator's goal poses (an ablation).
+incremental area reward) and "RF2", computed from the detector's boxes; "RF1", +10 at the
+task's goal states (the env's goal test, as the dissertation defines it); or its ablation
+"RF1-detector", +10 where the detector's box reaches the goal size.
+
+The training history records when each training episode ended, so `learning_curve` gives the
+success rate and the average length of the training episodes against environment steps.
 """
 from __future__ import annotations
 
@@ -49,7 +53,8 @@ class A2CConfig:
     """Hyperparameters of the A2C object-search agent (the trainer builds its env from them)."""
 
     reward: str = "ours"
-    """reward function: "ours" (incremental area), "RF1", "RF2" or "RF1-true" (RF1 at the true goals)"""
+    """reward function: "ours" (incremental area), "RF1" (at the task's goals), "RF2" or "RF1-detector"
+    (RF1 where the detector's box reaches the goal size)"""
     exploration: str = "low"
     """"high" or "low": which entropy weight the training uses"""
     entropy_high: float = 0.1
@@ -76,11 +81,12 @@ class A2CConfig:
     """lambda of L = L_p + lambda L_v (0.5 in the dissertation)"""
     max_grad_norm: float = 40.0
     """gradient clipping norm"""
-    proj_dim: int = 256
-    """width of the view and target FC layers (512 in Zhu et al.)"""
-    fusion_dim: int = 256
+    proj_dim: int = 64
+    """width of the view and target FC layers (512 in Zhu et al.; 64 keeps a shipped model near
+    0.15 MB, and Table 2.1 ships five training seeds of 17 policies)"""
+    fusion_dim: int = 64
     """width of the fusion layer"""
-    head_dim: int = 128
+    head_dim: int = 32
     """width of each scene-specific layer"""
     seed: int = 0
     """seed of weights, episode starts (env seeds seed + i) and action sampling"""
@@ -109,14 +115,14 @@ class A2CConfig:
 
 # ---------------------------------------------------------------- the env of chapter 2
 def search_reward(name: str, scenes: Sequence[SearchScene], k: float = 10.0):
-    """Table 2.1's reward `name` ("ours", "RF1", "RF2", "RF1-true" or "none") on the detector's
+    """Table 2.1's reward `name` ("ours", "RF1", "RF2", "RF1-detector" or "none") on the detector's
     box areas of the scenes (`vgpl_edu.rewards`); k per unit of image share."""
     if name == "none":
         return SparseGoalReward()
     # keyed by (house name, target): scenes may share a target category
     areas = DetectorAreaTable({(s.house.name, t): s.areas[j] for s in scenes for j, t in enumerate(s.targets)})
     goal = {(s.house.name, t): float(s.goal_area[j]) for s in scenes for j, t in enumerate(s.targets)}
-    return make_reward(name, k=k / scenes[0].image_pixels, area_source=areas, goal_area=goal if name == "RF1" else None)
+    return make_reward(name, k=k / scenes[0].image_pixels, area_source=areas, goal_area=goal if name == "RF1-detector" else None)
 
 
 def search_env(scenes: Sequence[SearchScene], num_envs: int, reward: str = "ours", k: float = 10.0,
@@ -163,13 +169,14 @@ class SearchPolicyNet(nn.Module):
     """Figure 2.4: unshared view / target FC layers, fusion with the location map, one head per scene.
 
     The target-image features are a frozen table (one row per catalog category, `target_table`),
-    looked up by the env's one-hot "target".
+    looked up by the env's one-hot "target"; it is rebuilt from the scenes, not saved with the
+    weights (a non-persistent buffer: `make_net(..., target_features=target_table(scenes))`).
     """
 
     def __init__(self, feature_dim: int, num_scenes: int = 1, num_actions: int = 8, proj_dim: int = 256,
                  fusion_dim: int = 256, head_dim: int = 128, location_dim: int = GRID * GRID) -> None:
         super().__init__()
-        self.register_buffer("target_features", torch.zeros(len(CATEGORY_NAMES), feature_dim))
+        self.register_buffer("target_features", torch.zeros(len(CATEGORY_NAMES), feature_dim), persistent=False)
         self.view_fc = nn.Linear(feature_dim, proj_dim)
         self.target_fc = nn.Linear(feature_dim, proj_dim)  # not shared with view_fc
         self.fusion = nn.Linear(2 * proj_dim + location_dim, fusion_dim)
@@ -244,14 +251,16 @@ def train_a2c(cfg: A2CConfig, scenes: Sequence[SearchScene], budget: str | None 
     same-step autoreset: an episode that ends at step t (a true goal, or the training cap,
     counted as an end: no bootstrap across it, a common simplification) is replaced in the
     same step, and done_t cuts the n-step return there. Returns the network and a history: per
-    finished training episode its "success" and "length"; per update the losses and entropy;
-    "train_seconds".
+    finished training episode its "success", "length" and "end_step" (the environment steps
+    of the whole training when it ended, for `learning_curve`); per update the losses and
+    entropy; "train_seconds".
     """
     seed_everything(cfg.seed)
     env = search_env(scenes, cfg.num_envs, cfg.reward, cfg.k, cfg.max_steps)
     net = make_net(cfg, scenes[0].feature_dim, len(scenes), env.single_action_space.n, target_table(scenes))
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr)
-    history: dict[str, Any] = {"success": [], "length": [], "policy_loss": [], "value_loss": [], "entropy": []}
+    history: dict[str, Any] = {"success": [], "length": [], "end_step": [], "policy_loss": [], "value_loss": [],
+                               "entropy": []}
     updates = max(1, cfg.total_steps // (cfg.num_envs * cfg.n_steps))
     start = time.perf_counter()
     obs, _ = env.reset(seed=cfg.seed)
@@ -262,7 +271,7 @@ def train_a2c(cfg: A2CConfig, scenes: Sequence[SearchScene], budget: str | None 
                 group["lr"] = cfg.lr * (1.0 - u / updates)
         # rollout: n steps of N envs with the current policy (no gradient)
         inputs, actions, rewards, dones = [], [], [], []
-        for _ in range(cfg.n_steps):
+        for t in range(cfg.n_steps):
             with torch.no_grad():
                 logits, _ = net(**x)
             a = torch.multinomial(torch.softmax(logits, dim=1), 1).squeeze(1)  # a ~ pi(. | s, g)
@@ -275,6 +284,7 @@ def train_a2c(cfg: A2CConfig, scenes: Sequence[SearchScene], budget: str | None 
             if done.any():
                 history["success"] += terminated[done].tolist()
                 history["length"] += info["final_info"]["steps"][done].tolist()
+                history["end_step"] += [(u * cfg.n_steps + t + 1) * cfg.num_envs] * int(done.sum())
             x = as_tensors(obs)  # where done: the new episode's first state
         with torch.no_grad():
             _, bootstrap = net(**x)
@@ -293,6 +303,31 @@ def train_a2c(cfg: A2CConfig, scenes: Sequence[SearchScene], budget: str | None 
     env.close()
     history["train_seconds"] = time.perf_counter() - start
     return net.eval(), history
+
+
+def learning_curve(history: dict[str, Any], total_steps: int, points: int = 20) -> dict[str, list]:
+    """The training episodes' success rate and average length against environment steps: the
+    training's steps cut into `points` equal windows, and per window the episodes that ended in
+    it. Returns {"steps": the window ends, "SR": success rate, "AL": mean length of the
+    successful ones (None where none succeeded), "episodes": how many ended}; None where no
+    episode ended in a window."""
+    if points < 1 or total_steps < 1:
+        raise ValueError(f"points and total_steps must be positive; got {points}, {total_steps}")
+    end = np.asarray(history["end_step"], dtype=np.int64)
+    success = np.asarray(history["success"], dtype=bool)
+    length = np.asarray(history["length"], dtype=np.float64)
+    if not len(end) == len(success) == len(length):
+        raise ValueError("history: 'end_step', 'success' and 'length' must have one entry per training episode")
+    edges = np.linspace(0, total_steps, points + 1)
+    window = np.clip(np.searchsorted(edges, end, side="left") - 1, 0, points - 1)
+    out: dict[str, list] = {"steps": [int(round(e)) for e in edges[1:]], "SR": [], "AL": [], "episodes": []}
+    for w in range(points):
+        here = window == w
+        won = here & success
+        out["episodes"].append(int(here.sum()))
+        out["SR"].append(round(float(success[here].mean()), 4) if here.any() else None)
+        out["AL"].append(round(float(length[won].mean()), 1) if won.any() else None)
+    return out
 
 
 # ---------------------------------------------------------------- acting

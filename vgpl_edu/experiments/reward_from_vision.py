@@ -1,31 +1,41 @@
 """Table 2.1 (and a stand-in for Table 2.2): rewards from visual understanding, chapter 2.
 
 Scenes are single-room houses, two living rooms and two kitchens (the dissertation's
-AI2-THOR scenes are kitchens and living rooms), each with four targets. Three scenarios:
+AI2-THOR scenes are kitchens and living rooms), each with four targets, and one multi-room
+house. Four scenarios:
 
 - 1obj-1scene: the first target of the first scene;
 - 4obj-1scene: the four targets of the first scene, one model;
-- 16obj-4scene: the 16 targets of the four scenes, one model with four scene-specific heads.
+- 16obj-4scene: the 16 targets of the four scenes, one model with four scene-specific heads;
+- 1obj-multiroom (ours, not the dissertation's): the armchair of a four-room house, where a
+  random walk meets a goal in about 2 of 100 training episodes (1000 steps), so the claim
+  "RF1 is too sparse to beat a random walk" is tested by the world, not by the detector.
 
-Five methods: random walk; A2C with reward function 1 (+10 at a goal, -0.01 elsewhere);
-with reward function 2 (k a_t every step); with ours (k a_t when a_t beats the episode's
-record) at high and at low exploration (two entropy weights). Every reward comes from the
-detector (the object recognition module): a_t is its box area, and RF1's goal is where its
-box is at least the goal size (the 5th largest true box of the target, Sec. 2.3.2). The
-detector is trained once per budget on rendered houses that include these scenes (as the
-dissertation trained its detector on its scenes' images) and cached under
-data/checkpoints/reward_from_vision/<budget>/ with the policies. Success, and the end of a
-training episode, is the ground-truth goal test (the target's visible area at least the 5th
-largest).
+Five methods: random walk; A2C with reward function 1 (+10 at the task's goal states, -0.01
+elsewhere, as the dissertation defines it); with reward function 2 (k a_t every step); with
+ours (k a_t when a_t beats the episode's record) at high and at low exploration (two entropy
+weights). a_t is the detector's box area (the object recognition module's). The detector is
+trained once per budget on rendered houses that include these scenes (as the dissertation
+trained its detector on its scenes' images); its held-out scores (houses never rendered in
+training; target images of instances never rendered in training) are in the JSON
+("detector"). Success, and the end of a training episode, is the task's goal test (the
+target's visible area at least the 5th largest over the house).
 
-Ablation ("ablation" in the JSON): "RF1-true", RF1 paid at the true goal poses (the
-simulator's goal test, which a real robot does not have), in the three scenarios: whether
-RF1's trouble is its sparsity or the detector's goal test.
+Training seeds (Table21Scale.train_seeds, `reproduce --seeds`): one policy per (method,
+scenario, seed); a row has each metric's mean over the seeds, its 95% bootstrap interval over
+them (`SR_ci`, `AL_ci`) and the per-seed values (`SR_seeds`, `AL_seeds`), and the training
+curve (`curve`: the training episodes' success rate and AL against environment steps, the mean
+over seeds and `SR_seeds`). The models are cached under data/checkpoints/reward_from_vision/
+and shipped under data/models/reward_from_vision/ (`reproduce table2.1 --ship`).
 
-Test (Sec. 2.4.2): 10 episodes per target from random starts (the same starts for every
-method), an episode ends at a goal pose or after 5000 steps; AL = average length of the
-successful episodes, SR = success rate. The smoke budget cuts the cap to 200 steps and the
-episodes to 2 per target; lesson and paper keep 10 episodes and the 5000-step cap.
+Ablation ("ablation" in the JSON): "RF1-detector", RF1 paid where the detector's box is at
+least the goal size (the 5th largest true box, Sec. 2.3.2) instead of at the task's goal
+states, in every scenario: whether a goal test from the detector is enough for RF1.
+
+Test (Sec. 2.4.2): `episodes_per_target` episodes per target from random starts (the same
+starts for every method and seed: episode i starts where the env seeded EVAL_SEED + i draws
+it), an episode ends at a goal pose or after 5000 steps; AL = average length of the successful
+episodes, SR = success rate. The smoke budget cuts the cap to 200 steps.
 
 Table 2.2 stand-in ("1obj-1scene-shifted"): the 1obj-1scene models tested in the same scene
 seen through a camera with a shifted palette and pixel noise (`vgpl_edu.world.sensor`),
@@ -38,13 +48,14 @@ from pathlib import Path
 
 import numpy as np
 
-from ..agents.a2c import A2CConfig, A2CPolicy, make_net, search_env, train_a2c
+from ..agents.a2c import A2CConfig, A2CPolicy, learning_curve, make_net, search_env, target_table, train_a2c
 from ..agents.baselines import RandomPolicy
 from ..budget import Scale, get_budget
 from ..envs.object_search import ObjectSearchEnv
 from ..evaluation import EvaluationResult, SummaryTable, evaluate
 from ..utils.checkpoint import SHIPPED_DIR, ModelCache
 from ..utils.executor import run_jobs
+from ..utils.stats import DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, bootstrap_ci, verdict
 from ..vision.dataset import DatasetConfig, house_from_key
 from ..vision.detector import DetectorConfig, SiameseDetector, Trunk, TrunkConfig, fit_detector, roc_auc
 from ..vision.search_scene import SearchScene, build_search_scene
@@ -54,7 +65,9 @@ from ..world.sensor import SensorShift
 
 NAME = "table2.1"
 DESCRIPTION = ("Object search with rewards from the detector: random walk, RF1, RF2, ours (high / low "
-               "exploration) in 1 / 4 / 16 objects and 1 / 4 scenes (AL, SR); '-shifted': Table 2.2 stand-in")
+               "exploration) in 1 / 4 / 16 objects and 1 / 4 scenes and in a multi-room house (AL, SR, five "
+               "training seeds); '-shifted': Table 2.2 stand-in")
+TRAINING_SEEDS = True  # `reproduce table2.1 --seeds` sets the training seeds
 CHECKPOINTS = Path(__file__).resolve().parents[2] / "data" / "checkpoints" / "reward_from_vision"
 SHIPPED = SHIPPED_DIR / "reward_from_vision"  # the committed models (`reproduce table2.1 --ship`)
 
@@ -64,21 +77,27 @@ SCENES: dict[str, tuple[str, ...]] = {  # house key -> its four targets
     "single_room-1": ("fridge", "stove", "microwave", "toaster"),  # kitchen
     "single_room-6": ("fridge", "stove", "kitchen_sink", "microwave"),  # kitchen
 }
+MULTIROOM = "multi_room-0"  # four rooms, 10,572 lattice poses (a single room has about 1,000-2,000)
+HOUSES: dict[str, tuple[str, ...]] = SCENES | {MULTIROOM: ("armchair",)}  # every house searched, its targets
 _FIRST = next(iter(SCENES))
 SCENARIOS: dict[str, dict[str, tuple[str, ...]]] = {
     "1obj-1scene": {_FIRST: SCENES[_FIRST][:1]},
     "4obj-1scene": {_FIRST: SCENES[_FIRST]},
     "16obj-4scene": dict(SCENES),
+    # the armchair: a random walk's SR within 1000 steps is about 0.02 (100 walks), the goal 29 steps away
+    "1obj-multiroom": {MULTIROOM: HOUSES[MULTIROOM]},
 }
 SHIFTED = "1obj-1scene-shifted"
 METHODS = ("random walk", "RF1", "RF2", "ours-high", "ours-low")
 TRAINED = {"RF1": dict(reward="RF1"), "RF2": dict(reward="RF2"),
            "ours-high": dict(reward="ours", exploration="high"), "ours-low": dict(reward="ours", exploration="low"),
-           "RF1-true": dict(reward="RF1-true")}
-ABLATION = ("RF1-true",)  # RF1 at the simulator's goal poses, beside the table
+           "RF1-detector": dict(reward="RF1-detector")}
+ABLATION = ("RF1-detector",)  # RF1 with the detector's goal test, beside the table
 SHIFTED_METHODS = ("random walk", "ours-high", "ours-low")  # Table 2.2's methods
 SENSOR = SensorShift(hue_deg=40.0, saturation=0.7, brightness=0.85, noise_std=10.0, seed=0)
 EVAL_SEED = 2024  # test episode i starts from the env seeded EVAL_SEED + i: the same starts for every method
+SEEDS = (1, 5, 13, 45, 99)  # the dissertation's training seeds (chapter 5 names them)
+CURVE_POINTS = 20  # windows of a training curve
 # the modules whose source trains a model: an edit to any of them retrains it (the model cache's key)
 DETECTOR_CODE = ("vgpl_edu.vision.detector", "vgpl_edu.vision.dataset", "vgpl_edu.world.camera",
                  "vgpl_edu.world.generate")
@@ -96,47 +115,68 @@ class Table21Scale(Scale):
     """test episodes per target, from random starts (10 in the dissertation)"""
     max_steps: int
     """test episode cap (5000 in the dissertation)"""
+    train_seeds: tuple[int, ...]
+    """training seeds: one policy per (method, scenario, seed)"""
 
     BUDGETS = {
-        "smoke": {"train_steps": {"1obj-1scene": 2_000, "4obj-1scene": 2_000, "16obj-4scene": 4_000},
-                  "episodes_per_target": 2, "max_steps": 200},
-        "lesson": {"train_steps": {"1obj-1scene": 200_000, "4obj-1scene": 300_000, "16obj-4scene": 500_000},
-                   "episodes_per_target": 10, "max_steps": 5000},
-        "paper": {"train_steps": {"1obj-1scene": 1_000_000, "4obj-1scene": 1_500_000, "16obj-4scene": 3_000_000},
-                  "episodes_per_target": 10, "max_steps": 5000},
-        # the dissertation gives no training length for chapter 2: ten times paper, for a cluster
-        "full": {"train_steps": {"1obj-1scene": 10_000_000, "4obj-1scene": 15_000_000, "16obj-4scene": 30_000_000},
-                 "episodes_per_target": 10, "max_steps": 5000},
+        "smoke": {"train_steps": {"1obj-1scene": 2_000, "4obj-1scene": 2_000, "16obj-4scene": 4_000,
+                                  "1obj-multiroom": 2_000},
+                  "episodes_per_target": 2, "max_steps": 200, "train_seeds": (1,)},
+        "lesson": {"train_steps": {"1obj-1scene": 100_000, "4obj-1scene": 150_000, "16obj-4scene": 300_000,
+                                   "1obj-multiroom": 200_000},
+                   "episodes_per_target": 20, "max_steps": 5000, "train_seeds": (1, 5)},
+        # five seeds of the 17 policies in about an hour on 2 cores (85 trainings)
+        "paper": {"train_steps": {"1obj-1scene": 500_000, "4obj-1scene": 750_000, "16obj-4scene": 1_500_000,
+                                  "1obj-multiroom": 1_000_000},
+                  "episodes_per_target": 50, "max_steps": 5000, "train_seeds": SEEDS},
+        # the dissertation gives no training length for chapter 2: twenty times paper, for a cluster
+        "full": {"train_steps": {"1obj-1scene": 10_000_000, "4obj-1scene": 15_000_000, "16obj-4scene": 30_000_000,
+                                 "1obj-multiroom": 20_000_000},
+                 "episodes_per_target": 50, "max_steps": 5000, "train_seeds": SEEDS},
     }
+
+
+def train_seeds(budget: str, options=None) -> tuple[int, ...]:
+    """The training seeds of a run: `options.seeds` (`reproduce --seeds`) or the budget's."""
+    seeds = getattr(options, "seeds", None)
+    return tuple(seeds) if seeds else Table21Scale.at(budget).train_seeds
 
 
 def full_estimate(result: dict, seeds: int = 5) -> dict:
     """Estimated cost of Table 2.1 at `full`: each trained policy's `paper` training time (the
-    committed JSON's rows and ablation rows) times the ratio of the training steps, for `seeds`
-    training seeds (the detector's minutes left out). An estimate, not a measurement."""
+    committed JSON's rows and ablation rows: the mean over their seeds) times the ratio of the
+    training steps, for `seeds` training seeds (the detector's minutes left out). An estimate,
+    not a measurement."""
     paper, full = Table21Scale.at("paper"), Table21Scale.at("full")
-    if result["provenance"]["budget"] != "paper":
-        raise ValueError(f"full_estimate needs the paper table; got a {result['provenance']['budget']!r} one")
+    if result is None or result["provenance"]["budget"] != "paper":
+        got = None if result is None else result["provenance"]["budget"]
+        raise ValueError(f"full_estimate needs the paper table (data/results/table2.1.json); got {got!r}")
     timed = [r for r in result["rows"] + result.get("ablation", [])
              if r.get("train_seconds") is not None and r["scenario"] in paper.train_steps]  # "-shifted" reuses models
     seconds = sum(r["train_seconds"] * full.train_steps[r["scenario"]] / paper.train_steps[r["scenario"]]
                   for r in timed)
+    ratio = full.train_steps["1obj-1scene"] / paper.train_steps["1obj-1scene"]
     return {"table": NAME, "trainings": len(timed) * seeds,
             "paper_core_hours": round(sum(r["train_seconds"] for r in timed) * seeds / 3600, 2),
             "full_core_hours": round(seconds * seeds / 3600, 1),
-            "basis": f"paper training times x steps ratio (10x), {seeds} training seeds"}
+            "basis": f"paper training times x steps ratio ({ratio:.0f}x), {seeds} training seeds"}
 
 
-def a2c_config(method: str, budget: str, scenario: str) -> A2CConfig:
+def a2c_config(method: str, budget: str, scenario: str, seed: int) -> A2CConfig:
     """The A2C configuration of a trained method (the same hyperparameters for every reward)."""
-    return A2CConfig(**TRAINED[method], total_steps=Table21Scale.at(budget).train_steps[scenario], seed=0)
+    return A2CConfig(**TRAINED[method], total_steps=Table21Scale.at(budget).train_steps[scenario], seed=seed)
+
+
+def checkpoint_name(method: str, seed: int) -> str:
+    """A policy's file name in the model cache, e.g. "ours-low-seed5"."""
+    return f"{method}-seed{seed}"
 
 
 # ---------------------------------------------------------------- the detector, once per budget
 def detector_configs(budget: str) -> tuple[DatasetConfig, TrunkConfig, DetectorConfig]:
-    """The detector's data (the budget's houses plus the four scenes), trunk and training."""
+    """The detector's data (the budget's houses plus the searched ones), trunk and training."""
     base = DatasetConfig.at_budget(budget)
-    houses = tuple(dict.fromkeys(base.train_houses + tuple(SCENES)))
+    houses = tuple(dict.fromkeys(base.train_houses + tuple(HOUSES)))
     return (DatasetConfig.at_budget(budget, train_houses=houses), TrunkConfig.at_budget(budget),
             DetectorConfig.at_budget(budget))
 
@@ -162,26 +202,42 @@ def detector(budget: str) -> tuple[SiameseDetector, dict, dict]:
     return net.eval(), entry.extra["report"], cache.key(config, DETECTOR_CODE)
 
 
+def detector_scores(report: dict, houses: tuple[str, ...]) -> dict:
+    """The detector's scores for the JSON: per split ("train"; "held_out_houses", houses never
+    rendered in training; "unseen_instances", target images of instances never rendered in
+    training) presence AUC, accuracy, precision, recall, box IoU and area correlation, rounded;
+    the sizes, seconds and training houses."""
+    def rounded(d: dict) -> dict:
+        return {k: (round(v, 4) if isinstance(v, float) and v == v else None if isinstance(v, float) else v)
+                for k, v in d.items()}
+
+    return {"splits": {k: rounded(v) for k, v in report["splits"].items()}, "sizes": report["sizes"],
+            "crop_accuracy": round(float(report["crop_accuracy"]), 4),
+            "seconds": {k: round(float(v), 1) for k, v in report["seconds"].items()}, "train_houses": list(houses)}
+
+
 # ---------------------------------------------------------------- scenes and policies
 def scene_tables(net: SiameseDetector, scenario: str, cache: dict | None = None) -> list[SearchScene]:
     """The tables of a scenario's scenes and targets; the "-shifted" scenario's views are seen
-    through the shifted sensor. Each scene is built once per `cache` (with all its targets)."""
+    through the shifted sensor. Each house is built once per `cache` (with all its targets)."""
     shifted = scenario == SHIFTED
     cache = {} if cache is None else cache
     out = []
     for key, targets in SCENARIOS["1obj-1scene" if shifted else scenario].items():
         if (key, shifted) not in cache:
-            cache[key, shifted] = build_search_scene(net, house_from_key(key), SCENES[key], name=key,
+            cache[key, shifted] = build_search_scene(net, house_from_key(key), HOUSES[key], name=key,
                                                      view_transform=SENSOR if shifted else None)
         out.append(cache[key, shifted].select(targets))
     return out
 
 
-def policy_config(method: str, budget: str, scenario: str, scenes: list[SearchScene], detector_key: dict) -> dict:
-    """What a trained policy is keyed by in the model cache (with `POLICY_CODE`): its A2C config,
-    the scenes and targets it trains on, and the detector whose outputs it sees."""
-    return {"a2c": asdict(a2c_config(method, budget, scenario)), "scenes": {s.name: list(s.targets) for s in scenes},
-            "detector": detector_key}
+def policy_config(method: str, budget: str, scenario: str, scenes: list[SearchScene], detector_key: dict,
+                  seed: int) -> dict:
+    """What a trained policy is keyed by in the model cache (with `POLICY_CODE`): its A2C config
+    (its training seed included), the scenes and targets it trains on, and the detector whose
+    outputs it sees."""
+    return {"a2c": asdict(a2c_config(method, budget, scenario, seed)),
+            "scenes": {s.name: list(s.targets) for s in scenes}, "detector": detector_key}
 
 
 def model_cache(budget: str, scenario: str | None = None) -> ModelCache:
@@ -194,44 +250,50 @@ def model_cache(budget: str, scenario: str | None = None) -> ModelCache:
 def _train_policy(folders: tuple[Path, Path], method: str, config: dict, scenes: list[SearchScene], budget: str,
                   desc: str) -> dict:
     """Train one policy into the model cache of `folders` (its local and shipped folders), or find
-    it there; runs in a worker process too (so the folders are given, not looked up)."""
+    it there; runs in a worker process too (so the folders are given, not looked up). The
+    training record keeps the learning curve (`learning_curve`), not every episode."""
     cfg = A2CConfig(**config["a2c"])
 
     def train():
         net, history = train_a2c(cfg, scenes, budget, desc=desc)
         return {"net": net}, {"train_steps": cfg.total_steps, "train_episodes": len(history["success"]),
-                              "train_success_last": round(float(np.mean(history["success"][-500:] or [0.0])), 4)}
+                              "curve": learning_curve(history, cfg.total_steps, CURVE_POINTS)}
 
-    return ModelCache(*folders).get_or_train(method, config, POLICY_CODE, train, seed=cfg.seed).extra
+    name = checkpoint_name(method, cfg.seed)
+    return ModelCache(*folders).get_or_train(name, config, POLICY_CODE, train, seed=cfg.seed).extra
 
 
-def policy(method: str, budget: str, scenario: str, scenes: list[SearchScene], detector_key: dict):
-    """A trained method's network and its training record (with "train_seconds"): from the model
-    cache if this config, these scenes, this detector and this code made it, else trained now."""
-    config = policy_config(method, budget, scenario, scenes, detector_key)
-    cache = model_cache(budget, scenario)
-    if cache.lookup(method, config, POLICY_CODE) is None:
-        _train_policy((cache.root, cache.shipped), method, config, scenes, budget, f"{scenario} {method}")
-    entry = cache.lookup(method, config, POLICY_CODE)
+def policy(method: str, budget: str, scenario: str, scenes: list[SearchScene], detector_key: dict, seed: int):
+    """A trained method's network of one training seed and its training record (with
+    "train_seconds"): from the model cache if this config, these scenes, this detector and this
+    code made it, else trained now."""
+    config = policy_config(method, budget, scenario, scenes, detector_key, seed)
+    cache, name = model_cache(budget, scenario), checkpoint_name(method, seed)
+    if cache.lookup(name, config, POLICY_CODE) is None:
+        _train_policy((cache.root, cache.shipped), method, config, scenes, budget, f"{scenario} {name}")
+    entry = cache.lookup(name, config, POLICY_CODE)
     cfg = A2CConfig(**config["a2c"])
-    net = entry.load_into(make_net(cfg, scenes[0].feature_dim, len(scenes)))
+    net = entry.load_into(make_net(cfg, scenes[0].feature_dim, len(scenes), target_features=target_table(scenes)))
     return net, entry.extra | {"train_seconds": round(entry.meta["train_seconds"], 1)}
 
 
 def train_missing(budget: str, tables: dict[str, list[SearchScene]], detector_key: dict,
-                  workers: int | None = None, executor: str = "local") -> int:
-    """Train every policy of the table that the model cache lacks, on `executor`
-    (`vgpl_edu.utils.executor.run_jobs`: `workers` processes, by default one per core, at most
-    2, each training on one thread; or Ray tasks), the longest first. Returns how many were
-    trained."""
+                  seeds: tuple[int, ...] | None = None, workers: int | None = None, executor: str = "local") -> int:
+    """Train every policy of the table (each method, scenario and training seed) that the model
+    cache lacks, on `executor` (`vgpl_edu.utils.executor.run_jobs`: `workers` processes, by
+    default one per core, at most 2, each training on one thread; or Ray tasks), the longest
+    first. Returns how many were trained."""
+    seeds = tuple(seeds) if seeds else Table21Scale.at(budget).train_seeds
     jobs = []
     for scenario, scenes in tables.items():
         cache = model_cache(budget, scenario)
-        for method in TRAINED:
-            config = policy_config(method, budget, scenario, scenes, detector_key)
-            if cache.lookup(method, config, POLICY_CODE) is None:
-                jobs.append((config["a2c"]["total_steps"] * len(scenes),
-                             ((cache.root, cache.shipped), method, config, scenes, budget, f"{scenario} {method}")))
+        for seed in seeds:
+            for method in TRAINED:
+                config = policy_config(method, budget, scenario, scenes, detector_key, seed)
+                if cache.lookup(checkpoint_name(method, seed), config, POLICY_CODE) is None:
+                    jobs.append((config["a2c"]["total_steps"] * len(scenes),
+                                 ((cache.root, cache.shipped), method, config, scenes, budget,
+                                  f"{scenario} {checkpoint_name(method, seed)}")))
     jobs = [args for _, args in sorted(jobs, key=lambda j: -j[0])]
     run_jobs(_train_policy, jobs, executor, workers, desc="policy trainings")
     return len(jobs)
@@ -265,56 +327,95 @@ def test_tasks(scenes: list[SearchScene], episodes_per_target: int) -> list[dict
             for _ in range(episodes_per_target)]
 
 
-def evaluate_method(method: str, net, scenes: list[SearchScene], budget: str, seed: int = EVAL_SEED) -> EvaluationResult:
-    """One method on the fixed test list, all episodes at once in one vector env (`evaluate`)."""
+def evaluate_method(method: str, net, scenes: list[SearchScene], budget: str, seed: int = 0) -> EvaluationResult:
+    """One method (the policy of one training seed, or the random walk) on the fixed test list,
+    all episodes at once in one vector env (`evaluate`): the starts are the same for every
+    method and seed (EVAL_SEED), the actions are sampled with the training seed."""
     s = Table21Scale.at(budget)
     tasks = test_tasks(scenes, s.episodes_per_target)
     env = search_env(scenes, num_envs=len(tasks), reward="none", max_steps=s.max_steps, autoreset_mode="next_step")
     actor = RandomPolicy.for_env(env, seed=seed) if method == "random walk" else A2CPolicy(net, seed=seed)
-    result = evaluate(actor, env, episodes=len(tasks), seed=seed, tasks=tasks, method=method, progress=False)
+    result = evaluate(actor, env, episodes=len(tasks), seed=EVAL_SEED, tasks=tasks, method=method, progress=False)
     env.close()
     return result
 
 
 def summarize(result: EvaluationResult) -> dict:
-    """AL (average length of the successful episodes) and SR of an evaluation, rounded."""
+    """AL (average length of the successful episodes, None if none succeeded) and SR of an evaluation."""
     s = result.summary()
     al = s["AS"]
-    return {"AL": None if al != al else round(float(al), 1), "SR": round(float(s["SR"]), 4),
-            "episodes": int(s["episodes"])}
+    return {"AL": None if al != al else float(al), "SR": float(s["SR"]), "episodes": int(s["episodes"])}
+
+
+def seed_row(per_seed: list[dict]) -> dict:
+    """A row's numbers from one `summarize` per training seed: AL and SR as the mean over the
+    seeds, their 95% bootstrap intervals over them (`AL_ci`, `SR_ci`) and the per-seed values
+    (`AL_seeds`, `SR_seeds`); AL over the seeds with a success (None for the others)."""
+    row = {}
+    for k in ("AL", "SR"):
+        values = [r[k] for r in per_seed]
+        defined = [v for v in values if v is not None]
+        digits = 1 if k == "AL" else 4
+        row[k] = round(float(np.mean(defined)), digits) if defined else None
+        row[f"{k}_ci"] = [round(v, digits) for v in bootstrap_ci(defined)] if defined else None
+        row[f"{k}_seeds"] = [None if v is None else round(v, digits) for v in values]
+    row["episodes"] = per_seed[0]["episodes"]  # per seed: the fixed test list
+    row["n_seeds"] = len(per_seed)
+    return row
+
+
+def mean_curve(curves: list[dict]) -> dict:
+    """The training curves of the seeds as one: per window the mean SR and AL over the seeds
+    that have a value there, plus each seed's SR (`SR_seeds`)."""
+    def mean(values):
+        values = [v for v in values if v is not None]
+        return round(float(np.mean(values)), 4) if values else None
+
+    return {"steps": curves[0]["steps"], "SR": [mean(v) for v in zip(*(c["SR"] for c in curves))],
+            "AL": [mean(v) for v in zip(*(c["AL"] for c in curves))], "SR_seeds": [c["SR"] for c in curves]}
 
 
 def run(budget: str | None = None, options=None) -> tuple[list[dict], list[int], dict]:
-    """Rows (method, scenario, AL, SR, ...) of Table 2.1 and of the shifted-sensor stand-in, and
-    {"ablation": rows of the RF1-true ablation, "rf1_goals": RF1's goal states per target,
-    "detector": the detector's report}. The policies train on `options`' executor."""
+    """Rows (method, scenario, AL, SR with intervals over the training seeds, ...) of Table 2.1
+    and of the shifted-sensor stand-in, and {"ablation": rows of the RF1-detector ablation,
+    "rf1_goals": the detector's goal states per target, "detector": its held-out scores}. The
+    policies train on `options`' executor."""
     budget = get_budget(budget)
+    seeds = train_seeds(budget, options)
     net, report, detector_key = detector(budget)
-    rows, ablation, agents, cache = [], [], {}, {}
+    rows, ablation, cache = [], [], {}
     where = {} if options is None else {"executor": options.executor, "workers": options.workers}
-    train_missing(budget, {scenario: scene_tables(net, scenario, cache) for scenario in SCENARIOS}, detector_key,
-                  **where)
+    tables = {scenario: scene_tables(net, scenario, cache) for scenario in SCENARIOS}
+    train_missing(budget, tables, detector_key, seeds, **where)
     for scenario in (*SCENARIOS, SHIFTED):
         shifted = scenario == SHIFTED
         scenes = scene_tables(net, scenario, cache)
         auc = detector_auc(scenes)
         for method in SHIFTED_METHODS if shifted else METHODS + ABLATION:
-            row, agent = {"method": method, "scenario": scenario}, None
-            if method in TRAINED:
-                trained_on = "1obj-1scene" if shifted else scenario  # the shifted scene is only tested
-                if (trained_on, method) not in agents:
-                    agents[trained_on, method] = policy(method, budget, trained_on, scenes, detector_key)
-                agent, extra = agents[trained_on, method]
-                row |= {"train_steps": extra.get("train_steps"), "train_seconds": extra.get("train_seconds")}
-            (ablation if method in ABLATION else rows).append(
-                _ordered(summarize(evaluate_method(method, agent, scenes, budget)) | row | {"detector_auc": auc}))
-    return rows, [0], {"ablation": ablation, "rf1_goals": rf1_goals(scene_tables(net, "16obj-4scene", cache)),
-                       "detector": report}
+            row, per_seed, records = {"method": method, "scenario": scenario}, [], []
+            for seed in seeds:
+                agent = None
+                if method in TRAINED:
+                    trained_on = "1obj-1scene" if shifted else scenario  # the shifted scene is only tested
+                    agent, extra = policy(method, budget, trained_on, tables[trained_on], detector_key, seed)
+                    records.append(extra)
+                per_seed.append(summarize(evaluate_method(method, agent, scenes, budget, seed)))
+            row |= seed_row(per_seed) | {"detector_auc": auc}
+            if records:
+                row |= {"train_steps": records[0]["train_steps"],
+                        "train_seconds": round(float(np.mean([r["train_seconds"] for r in records])), 1)}
+                if not shifted:
+                    row["curve"] = mean_curve([r["curve"] for r in records])
+            (ablation if method in ABLATION else rows).append(_ordered(row))
+    data, _, _ = detector_configs(budget)
+    return rows, list(seeds), {"ablation": ablation,
+                               "rf1_goals": rf1_goals(scene_tables(net, "16obj-4scene", cache)),
+                               "detector": detector_scores(report, data.train_houses)}
 
 
 def rf1_goals(scenes: list[SearchScene]) -> list[dict]:
-    """Per target: its true goal poses, RF1's goal states as the detector sees them (box at least
-    the goal size) and how many of those are true goals."""
+    """Per target: its true goal poses, the RF1-detector ablation's goal states (the detector's
+    box at least the goal size) and how many of those are true goals."""
     out = []
     for sc in scenes:
         ctx = _context(sc)
@@ -327,8 +428,9 @@ def rf1_goals(scenes: list[SearchScene]) -> list[dict]:
 
 
 def _ordered(row: dict) -> dict:
-    keys = ("method", "scenario", "AL", "SR", "episodes", "train_steps", "train_seconds", "detector_auc")
-    return {k: row[k] for k in keys if k in row}
+    first = ("method", "scenario", "AL", "AL_ci", "SR", "SR_ci", "episodes", "n_seeds", "AL_seeds", "SR_seeds",
+             "train_steps", "train_seconds", "detector_auc")
+    return {k: row[k] for k in first if k in row} | {k: v for k, v in row.items() if k not in first}
 
 
 # ---------------------------------------------------------------- the dissertation's numbers
@@ -348,111 +450,140 @@ DISSERTATION = tuple(
     + _diss(SHIFTED, {"random walk": (820.9, 0.990), "ours-high": (176.8, 1.000), "ours-low": (63.3, 1.000)}))
 
 
+def _interval(row: dict | None, key: str) -> str:
+    if row is None:
+        return "not run"
+    value, ci = row.get(key), row.get(f"{key}_ci")
+    if value is None:
+        return "-"
+    fmt = "{:.0f}" if key == "AL" else "{:.2f}"
+    text = fmt.format(value)
+    return text if not ci or ci[0] == ci[1] else f"{text} [{fmt.format(ci[0])}, {fmt.format(ci[1])}]"
+
+
 def format(result: dict) -> str:
-    """Our table beside the dissertation's, one block per scenario."""
+    """Our table (means over the training seeds with 95% intervals) beside the dissertation's,
+    the ablation, the detector's goal states and its held-out scores."""
     theirs = {(r["method"], r["scenario"]): r for r in result["dissertation"]}
     rows = []
     for r in result["rows"]:
         d = theirs.get((r["method"], r["scenario"]), {})
-        rows.append({"scenario": r["scenario"], "method": r["method"], "AL": r["AL"], "AL (diss.)": d.get("AL"),
-                     "SR": r["SR"], "SR (diss.)": d.get("SR"), "train steps": r.get("train_steps"),
-                     "train s": r.get("train_seconds"), "detector AUC": r.get("detector_auc")})
-    note = ("(diss.) '-' for RF1 / RF2 beyond 1 obj in 1 scene: not tested there; for RF2 AL: never succeeded. "
-            f"{SHIFTED}: ours in the shifted-palette, noisy scene beside Table 2.2 (a real robot).")
+        rows.append({"scenario": r["scenario"], "method": r["method"], "AL [95% CI]": _interval(r, "AL"),
+                     "AL (diss.)": d.get("AL"), "SR [95% CI]": _interval(r, "SR"), "SR (diss.)": d.get("SR"),
+                     "seeds": r.get("n_seeds"), "train s": r.get("train_seconds")})
+    note = ("(diss.) '-' for RF1 / RF2 beyond 1 obj in 1 scene: not tested there; for RF2 AL: never succeeded; "
+            "1obj-multiroom is ours. "
+            f"{SHIFTED}: ours in the shifted-palette, noisy scene beside Table 2.2 (a real robot). "
+            "train s: seconds per training (mean over the seeds).")
     out = f"{SummaryTable(rows)}\n{note}"
     if result.get("ablation"):
-        abl = [{"scenario": r["scenario"], "method": r["method"], "AL": r["AL"], "SR": r["SR"],
-                "train steps": r.get("train_steps"), "train s": r.get("train_seconds")} for r in result["ablation"]]
-        out += ("\n\nAblation: RF1-true = RF1 paid at the true goal poses (the simulator's goal test), not where "
-                f"the detector's box reaches the goal size\n{SummaryTable(abl)}")
+        abl = [{"scenario": r["scenario"], "method": r["method"], "AL [95% CI]": _interval(r, "AL"),
+                "SR [95% CI]": _interval(r, "SR"), "seeds": r.get("n_seeds"), "train s": r.get("train_seconds")}
+               for r in result["ablation"]]
+        out += ("\n\nAblation: RF1-detector = RF1 paid where the detector's box reaches the goal size (the 5th "
+                f"largest true box), not at the task's goal states\n{SummaryTable(abl)}")
     if result.get("rf1_goals"):
         g = result["rf1_goals"]
         hit = sum(r["detected_and_true"] > 0 for r in g)
-        out += (f"\nRF1's goal test through the detector: {sum(r['detected_goals'] > 0 for r in g)} of {len(g)} "
-                f"targets have a detected goal state at all, {hit} of them one that is a true goal")
+        out += (f"\nRF1-detector's goal test: {sum(r['detected_goals'] > 0 for r in g)} of {len(g)} targets of "
+                f"16obj-4scene have a detected goal state at all, {hit} of them one that is a true goal")
+    det = result.get("detector", {}).get("splits")
+    if det:
+        out += "\nThe detector (presence AUC / accuracy): " + "; ".join(
+            f"{name} {v['auc']:.2f} / {v['accuracy']:.2f} ({v['n']} pairs)" for name, v in det.items())
+    found = claims(result)
+    if found:
+        out += "\n\nClaims, on the 95% intervals over the training seeds:\n" + format_claims(found)
+    sensor = sensor_claims(result)
+    if sensor:
+        out += "\n" + format_claims(sensor)
     return out
 
 
 # ---------------------------------------------------------------- the claims of Sec. 2.4.2, read off a result
-def _al(row: dict | None) -> float:
-    """AL of a row, infinite where it never succeeded (or was not run)."""
-    return float("inf") if row is None or row["AL"] is None else row["AL"]
+def _ci_of(row: dict | None, key: str) -> list[float] | None:
+    """A row's 95% interval of `key` (the value twice for a row without one), None if undefined."""
+    if row is None or row.get(key) is None:
+        return None
+    return row.get(f"{key}_ci") or [row[key], row[key]]
 
 
-def _show(row: dict | None) -> str:
-    if row is None:
-        return "not run"
-    al = "-" if row["AL"] is None else f"{row['AL']:.1f}"
-    return f"AL {al}, SR {row['SR']:.0%}"
+def _curve_means(row: dict) -> list[float]:
+    """Per training seed: the mean success rate of its training episodes over the curve's windows."""
+    return [float(np.mean([v for v in sr if v is not None] or [0.0])) for sr in row["curve"]["SR_seeds"]]
 
 
-def claims(result: dict) -> list[str]:
-    """The chapter's claims, judged on a table2.1 result (so they are true of whatever run it is):
-    ours-low far shorter AL than random walk at no lower SR; RF1 no better than random walk; RF2
-    trapped; RF1-true (the ablation) learns; high exploration the longer AL. One line each."""
-    rows = {(r["method"], r["scenario"]): r for r in result["rows"]}
-    ablation = {(r["method"], r["scenario"]): r for r in result.get("ablation", [])}
-    theirs = {(r["method"], r["scenario"]): r for r in result["dissertation"]}
-    lines = []
+def _compare(a: dict | None, b: dict | None, key: str, higher: bool = True) -> str | None:
+    """`verdict` of "a's `key` above b's" (below, with higher=False) on the rows' intervals. AL is
+    undefined where nothing succeeded: a method that never succeeds is the longer."""
+    if a is None or b is None:
+        return None
+    ca, cb = _ci_of(a, key), _ci_of(b, key)
+    if key == "AL" and (ca is None or cb is None):
+        if ca is None and cb is None:
+            return NOT_SEPARATED
+        a_longer = ca is None
+        return HOLDS if a_longer == higher else DOES_NOT_HOLD
+    return verdict(ca, cb, higher_is_better=higher)
+
+
+# the claims: (name, method a, method b, metric, a above b?, the dissertation's word); AL "below" is shorter
+CLAIMS = (
+    ("ours-low: shorter AL than random walk", "ours-low", "random walk", "AL", False, HOLDS),
+    ("ours-high: higher SR than random walk", "ours-high", "random walk", "SR", True, HOLDS),
+    ("ours-low: shorter AL than RF1", "ours-low", "RF1", "AL", False, HOLDS),
+    ("RF1: higher SR than random walk", "RF1", "random walk", "SR", True, DOES_NOT_HOLD),
+    ("RF2: higher SR than random walk", "RF2", "random walk", "SR", True, DOES_NOT_HOLD),
+    ("ours-high: longer AL than ours-low", "ours-high", "ours-low", "AL", True, HOLDS),
+    ("RF1: higher SR than RF1-detector (the ablation)", "RF1", "RF1-detector", "SR", True, None),
+    ("ours-low: learns faster than RF1 (mean success of the training episodes)", "ours-low", "RF1", "curve", True,
+     None),
+)
+
+
+def claims(result: dict) -> list[dict]:
+    """The chapter's claims (Sec. 2.4.2: ours beats the baselines with fewer steps and a higher
+    SR; RF1 and RF2 no better than random walk; high exploration the longer AL) judged per
+    scenario on the intervals over the training seeds of a table2.1 result: each {"scenario",
+    "claim", "verdict" ("holds", "not separated at this budget", "does not hold"),
+    "dissertation" (its word on the claim; None where it says nothing)}. A scenario missing a
+    row gives no claim on it."""
+    rows = {(r["method"], r["scenario"]): r for r in result["rows"] + result.get("ablation", [])}
+    out = []
     for scenario in SCENARIOS:
-        rw, low, high = (rows.get((m, scenario)) for m in ("random walk", "ours-low", "ours-high"))
-        if rw is None or low is None or high is None:
-            lines.append(f"{scenario}: not in this result")
-            continue
-        lines.append(f"{scenario}: random walk {_show(rw)} (dissertation {_show(theirs.get(('random walk', scenario)))}); "
-                     f"ours-high {_show(high)}; ours-low {_show(low)}")
-        if low["SR"] == 0:
-            lines.append("  ours-low never reached the target: the claim 'far shorter AL than random walk' is not shown here")
-        else:
-            ratio = _al(rw) / _al(low)
-            shorter = ("far shorter" if ratio >= 3 else "shorter" if ratio >= 1.1 else
-                       "about as long as" if ratio > 1 / 1.1 else "longer")
-            sr = "no lower" if low["SR"] >= rw["SR"] else "a LOWER"
-            than = "that of" if shorter == "about as long as" else "than"
-            lines.append(f"  ours-low: AL {shorter} {than} random walk ({_al(rw):.0f} / {_al(low):.0f} = {ratio:.1f}x) "
-                         f"at {sr} SR ({low['SR']:.0%} vs {rw['SR']:.0%})")
-        for method in ("RF1", "RF2"):
-            row = rows.get((method, scenario))
-            if row is None:
+        for name, a, b, key, higher, theirs in CLAIMS:
+            ra, rb = rows.get((a, scenario)), rows.get((b, scenario))
+            if ra is None or rb is None:
                 continue
-            better = row["SR"] > rw["SR"] and _al(row) < _al(rw)
-            if method == "RF1":
-                verdict = ("better than random walk (unlike the dissertation)" if better else
-                           "no better than random walk (as in the dissertation)")
-            elif row["SR"] == 0:
-                verdict = "never reached the target: trapped (as in the dissertation, SR 0%)"
+            if key == "curve":
+                if "curve" not in ra or "curve" not in rb:
+                    continue
+                word = verdict(bootstrap_ci(_curve_means(ra)), bootstrap_ci(_curve_means(rb)))
             else:
-                trapped = row["SR"] < rw["SR"] or _al(row) > _al(rw)
-                verdict = ("trapped: lower SR or longer AL than random walk (as in the dissertation)" if trapped else
-                           "not trapped here: SR and AL at least as good as random walk (unlike the dissertation)")
-            lines.append(f"  {method}: {_show(row)}; {verdict}")
-        true_goal = ablation.get(("RF1-true", scenario))
-        if true_goal is not None:
-            learns = true_goal["SR"] >= rw["SR"] + 0.2 and _al(true_goal) < _al(rw)
-            lines.append(f"  RF1-true (paid at the true goals): {_show(true_goal)}; "
-                         + ("it learns: with a goal test it can trust, RF1's sparse reward is enough here" if learns else
-                            "it does not learn either: RF1's sparse reward is the trouble here"))
-        if high["SR"] > 0 and low["SR"] > 0:
-            lines.append(f"  high vs low exploration: AL {_al(high):.0f} vs {_al(low):.0f}, SR {high['SR']:.0%} vs "
-                         f"{low['SR']:.0%} (dissertation: high exploration always the longer AL)")
-    return lines
+                word = _compare(ra, rb, key, higher)
+            out.append({"scenario": scenario, "claim": name, "verdict": word, "dissertation": theirs})
+    return out
 
 
-def sensor_claims(result: dict) -> list[str]:
-    """Table 2.2's stand-in, judged on a table2.1 result: is each method hurt by the shifted sensor?"""
+def sensor_claims(result: dict) -> list[dict]:
+    """Table 2.2's stand-in, judged on a table2.1 result: is each method's AL longer through the
+    shifted sensor than through the training camera, on the intervals over the seeds?"""
     rows = {(r["method"], r["scenario"]): r for r in result["rows"]}
-    lines = []
+    out = []
     for method in SHIFTED_METHODS:
         before, after = rows.get((method, "1obj-1scene")), rows.get((method, SHIFTED))
         if before and after:
-            hurt = after["SR"] < before["SR"] or _al(after) > 1.2 * _al(before)
-            verdict = ("it does not look at the images" if method == "random walk" else
-                       "no success with either camera" if before["SR"] == after["SR"] == 0 else
-                       "worse through the shifted sensor" if hurt else "not hurt by the shifted sensor")
-            lines.append(f"{method}: {_show(before)} with the training camera, {_show(after)} with the shifted one: "
-                         f"{verdict}")
-    auc = [rows.get(("random walk", sc), {}).get("detector_auc") for sc in ("1obj-1scene", SHIFTED)]
-    if None not in auc:
-        lines.append(f"the experiment's detector in this scene: presence AUC {auc[0]:.2f} with the training camera, "
-                     f"{auc[1]:.2f} with the shifted one")
-    return lines
+            out.append({"method": method, "claim": f"{method}: longer AL through the shifted sensor",
+                        "verdict": _compare(after, before, "AL", True),
+                        "AL": [before["AL"], after["AL"]], "SR": [before["SR"], after["SR"]]})
+    return out
+
+
+def format_claims(items: list[dict]) -> str:
+    """One line per claim: scenario, claim, our verdict, the dissertation's word."""
+    lines = []
+    for c in items:
+        where = f"{c['scenario']}: " if "scenario" in c else ""
+        theirs = "" if c.get("dissertation") is None else f" (dissertation: {c['dissertation']})"
+        lines.append(f"{where}{c['claim']}: {c['verdict']}{theirs}")
+    return "\n".join(lines)
