@@ -9,8 +9,8 @@ import pytest
 import torch
 
 import vgpl_edu.exercises as exercises
-from vgpl_edu.exercises import check_detection_loss, check_incremental_reward
-from vgpl_edu.exercises.reward_from_vision import _loss_cases, _reference_loss, _reward_cases
+from vgpl_edu.exercises import check_detection_loss, check_incremental_reward, check_n_step_returns
+from vgpl_edu.exercises.reward_from_vision import _loss_cases, _reference_loss, _return_cases, _reward_cases
 
 
 def _area(a):
@@ -233,6 +233,83 @@ def test_check_detection_loss_explains(capsys):
     assert "expected L = " in capsys.readouterr().out
 
 
+# ---------------------------------------------------------------------------- n-step returns
+def returns_loop(rewards, dones, bootstrap, gamma):
+    out, running = torch.zeros_like(rewards), bootstrap
+    for t in reversed(range(len(rewards))):
+        running = rewards[t] + gamma * (1 - dones[t]) * running
+        out[t] = running
+    return out
+
+
+def returns_by_the_sum(rewards, dones, bootstrap, gamma):
+    """R_t = sum_i gamma^i r_{t+i} up to the first end, + gamma^(n-t) V(s_n) if no end: numpy, per env."""
+    r, d, v = rewards.numpy(), dones.numpy(), bootstrap.numpy()
+    n, N = r.shape
+    out = np.zeros((n, N))
+    for j in range(N):
+        for t in range(n):
+            total, ended = 0.0, False
+            for i in range(t, n):
+                total += gamma ** (i - t) * r[i, j]
+                if d[i, j]:
+                    ended = True
+                    break
+            out[t, j] = total if ended else total + gamma ** (n - t) * v[j]
+    return out.tolist()  # a list is accepted too
+
+
+def returns_ignoring_dones(rewards, dones, bootstrap, gamma):
+    return returns_loop(rewards, torch.zeros_like(dones), bootstrap, gamma)
+
+
+def returns_no_bootstrap(rewards, dones, bootstrap, gamma):
+    return returns_loop(rewards, dones, torch.zeros_like(bootstrap), gamma)
+
+
+def returns_forward(rewards, dones, bootstrap, gamma):  # accumulates in the wrong direction
+    out, running = torch.zeros_like(rewards), torch.zeros_like(bootstrap)
+    for t in range(len(rewards)):
+        running = rewards[t] + gamma * (1 - dones[t]) * running
+        out[t] = running
+    return out
+
+
+def returns_transposed(rewards, dones, bootstrap, gamma):
+    return returns_loop(rewards, dones, bootstrap, gamma).T
+
+
+def test_return_cases_by_hand():
+    name, r, d, v, gamma = _return_cases()[0]
+    assert returns_loop(torch.tensor(r), torch.tensor(d), torch.tensor(v), gamma)[:, 0].tolist() == [
+        1 + 0.5 ** 2 * 2 + 0.5 ** 3 * 10, 0.5 * 2 + 0.25 * 10, 2 + 0.5 * 10]
+    name, r, d, v, gamma = _return_cases()[1]  # the end at the last step: no bootstrap
+    assert returns_loop(torch.tensor(r), torch.tensor(d), torch.tensor(v), gamma)[:, 0].tolist() == [1.5, 1.0, 2.0]
+
+
+@pytest.mark.parametrize("fn", [returns_loop, returns_by_the_sum])
+def test_check_n_step_returns_accepts_correct(fn, capsys):
+    assert check_n_step_returns(fn) is True
+    assert "correct" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("fn", [returns_ignoring_dones, returns_no_bootstrap, returns_forward, returns_transposed])
+def test_check_n_step_returns_rejects_wrong_without_raising(fn, capsys):
+    assert check_n_step_returns(fn) is False
+    assert "wrong on case" in capsys.readouterr().out
+
+
+def test_check_n_step_returns_explains(capsys):
+    assert check_n_step_returns(returns_ignoring_dones) is False
+    assert "does done_t cut the sum at step t?" in capsys.readouterr().out
+    assert check_n_step_returns(returns_transposed) is False
+    assert "expected shape" in capsys.readouterr().out
+    assert check_n_step_returns(not_implemented) is False
+    assert "not implemented yet" in capsys.readouterr().out
+    with pytest.raises(TypeError, match="check_n_step_returns expects a function"):
+        check_n_step_returns(1.0)
+
+
 # ---------------------------------------------------------------------------- both
 def test_checkers_handle_not_implemented(capsys):
     assert check_incremental_reward(not_implemented) is False
@@ -254,4 +331,4 @@ def test_checkers_need_a_callable():
 
 
 def test_exported():
-    assert {"check_incremental_reward", "check_detection_loss"} <= set(exercises.__all__)
+    assert {"check_incremental_reward", "check_detection_loss", "check_n_step_returns"} <= set(exercises.__all__)

@@ -214,6 +214,43 @@ def plot_training_curves(curves: Mapping[str, object], ax=None, smooth: int = 1,
     return fig, ax
 
 
+def plot_search_curves(result: Mapping, scenario: str, axes=None, figsize=(12, 3.6)):
+    """Table 2.1's learning curves of one scenario: the training episodes' success rate (the mean
+    over the training seeds, a band from the lowest to the highest seed) and average length of
+    the successful ones, against environment steps, one line per trained method and the
+    ablation (a `table2.1` result's `curve` fields)."""
+    import matplotlib.pyplot as plt
+
+    rows = [r for r in list(result["rows"]) + list(result.get("ablation", []))
+            if r["scenario"] == scenario and "curve" in r]
+    if not rows:
+        raise ValueError(f"no training curves for scenario {scenario!r} in this result")
+    if axes is None:
+        fig, axes = plt.subplots(1, 2, figsize=figsize, layout="constrained")
+    else:
+        fig = axes[0].figure
+    as_float = lambda v: np.array([np.nan if x is None else x for x in v], dtype=float)  # noqa: E731
+    for r in rows:
+        c = r["curve"]
+        x = np.asarray(c["steps"], dtype=float)
+        style = "--" if r["method"].startswith("RF1-") else "-"
+        (line,) = axes[0].plot(x, as_float(c["SR"]), style, label=f"{r['method']} ({len(c['SR_seeds'])} seeds)")
+        per_seed = np.array([as_float(v) for v in c["SR_seeds"]])
+        if len(per_seed) > 1 and np.isfinite(per_seed).any(axis=0).all():
+            axes[0].fill_between(x, np.nanmin(per_seed, 0), np.nanmax(per_seed, 0), color=line.get_color(),
+                                 alpha=0.15, linewidth=0)
+        axes[1].plot(x, as_float(c["AL"]), style, color=line.get_color(), label=r["method"])
+    axes[0].set_ylabel("success rate of the training episodes")
+    axes[1].set_ylabel("AL of the successful training episodes")
+    axes[1].set_yscale("log")
+    for ax in axes:
+        ax.set_xlabel("environment steps")
+        ax.grid(alpha=0.3)
+        ax.set_title(f"{scenario}, budget {result.get('provenance', {}).get('budget', '?')}", fontsize=10)
+    axes[0].legend(fontsize=8, frameon=False)
+    return fig, axes
+
+
 def plot_goal_poses(house: House, lattice, goal_ids, target: str | None = None, camera=None, views: int = 6,
                     figsize=(10.5, 6)):
     """The goal poses of a target on the map, and the RGB views from up to `views` of them."""

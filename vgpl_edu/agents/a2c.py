@@ -83,7 +83,7 @@ class A2CConfig:
     """gradient clipping norm"""
     proj_dim: int = 64
     """width of the view and target FC layers (512 in Zhu et al.; 64 keeps a shipped model near
-    0.15 MB, and Table 2.1 ships five training seeds of 17 policies)"""
+    0.15 MB, and Table 2.1 ships five training seeds of 20 policies)"""
     fusion_dim: int = 64
     """width of the fusion layer"""
     head_dim: int = 32
@@ -344,12 +344,12 @@ class A2CPolicy:
     def __call__(self, obs: dict[str, np.ndarray], info: dict) -> np.ndarray | int:
         single = np.ndim(obs["scene"]) == 0
         batch = {k: np.asarray(v)[None] for k, v in obs.items()} if single else obs
-        with TorchThreads(1):
+        with TorchThreads(1):  # every torch op on one thread: a second thread waiting on a busy core costs ms
             logits, _ = self.net(**as_tensors(batch))
-        if self.greedy:
-            actions = logits.argmax(1).numpy()
-        else:
-            p = torch.softmax(logits.double(), 1).numpy()
-            u = self.rng.random((len(p), 1))  # inverse-CDF sampling from the seeded numpy generator
-            actions = np.minimum((p.cumsum(1) < u).sum(1), p.shape[1] - 1)
+            if self.greedy:
+                actions = logits.argmax(1).numpy()
+            else:
+                p = torch.softmax(logits.double(), 1).numpy()
+                u = self.rng.random((len(p), 1))  # inverse-CDF sampling from the seeded numpy generator
+                actions = np.minimum((p.cumsum(1) < u).sum(1), p.shape[1] - 1)
         return int(actions[0]) if single else actions

@@ -1,4 +1,5 @@
-"""Exercises of notebook 01 (rewards from visual understanding): our reward and the Eq. 2.1 loss.
+"""Exercises of notebook 01 (rewards from visual understanding): our reward, the Eq. 2.1 loss and
+the n-step returns of the A2C update.
 
 A checker never raises on a wrong answer: it prints the first case that fails (inputs,
 expected, got) and returns False; it prints "correct" and returns True when every case
@@ -211,4 +212,71 @@ def check_detection_loss(student_fn: Callable) -> bool:
                 return False
     print(f"correct: your loss matches vgpl_edu.vision.detector.detection_loss (Eq. 2.1) and its gradients "
           f"on all {len(cases)} cases")
+    return True
+
+
+# ---------------------------------------------------------------------------- the n-step returns of A2C
+def _return_cases() -> list[tuple[str, list, list, list, float]]:
+    """(name, rewards (n, N), dones (n, N), bootstrap (N,), gamma)."""
+    cases = [
+        ("one env, no episode end: r + gamma r' + ... + gamma^n V", [[1.0], [0.0], [2.0]], [[0.0], [0.0], [0.0]],
+         [10.0], 0.5),
+        ("one env, the episode ends at the last step: no bootstrap", [[1.0], [0.0], [2.0]], [[0.0], [0.0], [1.0]],
+         [10.0], 0.5),
+        ("one env, the episode ends at the first step: later rewards belong to the next episode",
+         [[1.0], [3.0], [2.0]], [[1.0], [0.0], [0.0]], [10.0], 0.9),
+        ("gamma = 1: plain sums", [[1.0, -1.0], [1.0, 0.0]], [[0.0, 0.0], [0.0, 1.0]], [5.0, 7.0], 1.0),
+        ("RF1's -0.01 steps and a +10 at the goal", [[-0.01], [-0.01], [10.0], [-0.01]],
+         [[0.0], [0.0], [1.0], [0.0]], [2.0], 0.95),
+        ("a single step", [[0.3, 0.0]], [[0.0, 1.0]], [1.0, 1.0], 0.95),
+    ]
+    rng = np.random.default_rng(20)
+    for i, (n, N) in enumerate(((5, 3), (20, 16), (8, 1), (20, 4))):
+        rewards = np.round(rng.normal(size=(n, N)), 3).tolist()
+        dones = (rng.random((n, N)) < 0.15).astype(float).tolist()
+        cases.append((f"random {i + 1} (n = {n} steps of N = {N} envs)", rewards, dones,
+                      np.round(rng.normal(size=N), 3).tolist(), float(rng.choice([0.9, 0.95, 0.99]))))
+    return cases
+
+
+def check_n_step_returns(student_fn: Callable) -> bool:
+    """Check `student_fn(rewards, dones, bootstrap, gamma) -> returns` against
+    `vgpl_edu.agents.a2c.n_step_returns`, the targets R_t of the A2C update (Sec. 2.3.2).
+
+    rewards, dones: float64 torch tensors (n, N), n steps of N envs, done_t = 1.0 where the
+    episode ended at step t; bootstrap: (N,), V(s_n) of the state after the last step. Return
+    (n, N): R_t = r_t + gamma (1 - done_t) R_{t+1}, with R_n = bootstrap, so an episode's end
+    cuts the sum there.
+    """
+    from ..agents.a2c import n_step_returns
+
+    _require_callable(student_fn, "check_n_step_returns")
+    cases = _return_cases()
+    for name, rewards, dones, bootstrap, gamma in cases:
+        r, d, v = (torch.tensor(x, dtype=torch.float64) for x in (rewards, dones, bootstrap))
+        expected = n_step_returns(r, d, v, gamma)
+        ok, got = _call(student_fn, (r.clone(), d.clone(), v.clone(), gamma), {}, repr(name))
+        if not ok:
+            return False
+        try:
+            got_t = torch.as_tensor(got, dtype=torch.float64)
+        except (TypeError, ValueError, RuntimeError):
+            print(f"wrong on case {name!r}: expected a tensor of shape {tuple(expected.shape)}, got {got!r}")
+            return False
+        if got_t.shape != expected.shape:
+            print(f"wrong on case {name!r}: expected shape {tuple(expected.shape)} (n steps, N envs), "
+                  f"got {tuple(got_t.shape)}")
+            return False
+        bad = torch.nonzero(~torch.isclose(got_t, expected, rtol=1e-9, atol=1e-9))
+        if len(bad):
+            t, j = (int(x) for x in bad[0])
+            small = r.numel() <= 8
+            shown = (f"\n  rewards = {rewards}, dones = {dones}, bootstrap = {bootstrap}, gamma = {gamma}"
+                     f"\n  expected {np.round(expected.numpy(), 5).tolist()}\n  got      "
+                     f"{np.round(got_t.numpy(), 5).tolist()}") if small else ""
+            hint = " (does done_t cut the sum at step t?)" if bool(d[t:, j].any()) else ""
+            print(f"wrong on case {name!r}: R at step t = {t} of env {j}: expected {float(expected[t, j]):.6g}, "
+                  f"got {float(got_t[t, j]):.6g}{hint}{shown}")
+            return False
+    print(f"correct: your returns match vgpl_edu.agents.a2c.n_step_returns on all {len(cases)} cases")
     return True

@@ -80,7 +80,8 @@ def reproduce(name: str, budget: str | None = None, out_dir: str | Path | None =
     `options.models` says where the trained models come from (`RunOptions`). With `ship`, the
     models the run used are then shipped (`checkpoint.ship`: float16, under `data/models/`) and
     the table is tested again from the shipped files, so the JSON written is exactly what
-    `--models shipped` writes later."""
+    `--models shipped` writes later (a module with `train_models(budget, options)` only trains
+    before shipping, so its table is tested once)."""
     module = load(name)
     budget = get_budget(budget)
     options = options or RunOptions()
@@ -93,7 +94,10 @@ def reproduce(name: str, budget: str | None = None, out_dir: str | Path | None =
     start = time.perf_counter()
     checkpoint.forget_used()
     with checkpoint.models_source(options.models):
-        rows, seeds, *extra = module.run(budget, options)  # an optional third item: more keys for the JSON
+        if ship and hasattr(module, "train_models"):  # train (or find) every model; the test runs once, below
+            module.train_models(budget, options)
+        else:
+            rows, seeds, *extra = module.run(budget, options)  # an optional third item: more keys for the JSON
     models = options.models
     if ship:
         shipped = [checkpoint.ship(e, checkpoint.shipped_folder(e.path.parent)) for e in checkpoint.used_entries()

@@ -125,14 +125,14 @@ class Table21Scale(Scale):
         "lesson": {"train_steps": {"1obj-1scene": 100_000, "4obj-1scene": 150_000, "16obj-4scene": 300_000,
                                    "1obj-multiroom": 200_000},
                    "episodes_per_target": 20, "max_steps": 5000, "train_seeds": (1, 5)},
-        # five seeds of the 17 policies in about an hour on 2 cores (85 trainings)
+        # five seeds of the 20 policies (100 trainings) in about an hour on 2 cores
         "paper": {"train_steps": {"1obj-1scene": 500_000, "4obj-1scene": 750_000, "16obj-4scene": 1_500_000,
                                   "1obj-multiroom": 1_000_000},
-                  "episodes_per_target": 50, "max_steps": 5000, "train_seeds": SEEDS},
+                  "episodes_per_target": 30, "max_steps": 5000, "train_seeds": SEEDS},
         # the dissertation gives no training length for chapter 2: twenty times paper, for a cluster
         "full": {"train_steps": {"1obj-1scene": 10_000_000, "4obj-1scene": 15_000_000, "16obj-4scene": 30_000_000,
                                  "1obj-multiroom": 20_000_000},
-                 "episodes_per_target": 50, "max_steps": 5000, "train_seeds": SEEDS},
+                 "episodes_per_target": 30, "max_steps": 5000, "train_seeds": SEEDS},
     }
 
 
@@ -375,6 +375,22 @@ def mean_curve(curves: list[dict]) -> dict:
             "AL": [mean(v) for v in zip(*(c["AL"] for c in curves))], "SR_seeds": [c["SR"] for c in curves]}
 
 
+def train_models(budget: str | None = None, options=None) -> int:
+    """Train (or find in the model cache) the detector and every policy of the table, each looked
+    up once so that `reproduce --ship` ships them all; nothing is tested. Returns how many trained."""
+    budget = get_budget(budget)
+    seeds = train_seeds(budget, options)
+    net, _, detector_key = detector(budget)
+    where = {} if options is None else {"executor": options.executor, "workers": options.workers}
+    tables = {scenario: scene_tables(net, scenario, {}) for scenario in SCENARIOS}
+    trained = train_missing(budget, tables, detector_key, seeds, **where)
+    for scenario, scenes in tables.items():
+        for seed in seeds:
+            for method in TRAINED:
+                policy(method, budget, scenario, scenes, detector_key, seed)
+    return trained
+
+
 def run(budget: str | None = None, options=None) -> tuple[list[dict], list[int], dict]:
     """Rows (method, scenario, AL, SR with intervals over the training seeds, ...) of Table 2.1
     and of the shifted-sensor stand-in, and {"ablation": rows of the RF1-detector ablation,
@@ -461,27 +477,30 @@ def _interval(row: dict | None, key: str) -> str:
     return text if not ci or ci[0] == ci[1] else f"{text} [{fmt.format(ci[0])}, {fmt.format(ci[1])}]"
 
 
-def format(result: dict) -> str:
-    """Our table (means over the training seeds with 95% intervals) beside the dissertation's,
-    the ablation, the detector's goal states and its held-out scores."""
+def summary_table(result: dict, key: str = "rows") -> SummaryTable:
+    """A result's rows (`key` "rows", or "ablation") as a table: AL and SR with their 95% intervals
+    over the training seeds beside the dissertation's, the seeds and the training seconds."""
     theirs = {(r["method"], r["scenario"]): r for r in result["dissertation"]}
     rows = []
-    for r in result["rows"]:
+    for r in result.get(key, []):
         d = theirs.get((r["method"], r["scenario"]), {})
         rows.append({"scenario": r["scenario"], "method": r["method"], "AL [95% CI]": _interval(r, "AL"),
                      "AL (diss.)": d.get("AL"), "SR [95% CI]": _interval(r, "SR"), "SR (diss.)": d.get("SR"),
                      "seeds": r.get("n_seeds"), "train s": r.get("train_seconds")})
+    return SummaryTable(rows)
+
+
+def format(result: dict) -> str:
+    """Our table (means over the training seeds with 95% intervals) beside the dissertation's,
+    the ablation, the detector's goal states and its held-out scores, and the claims."""
     note = ("(diss.) '-' for RF1 / RF2 beyond 1 obj in 1 scene: not tested there; for RF2 AL: never succeeded; "
             "1obj-multiroom is ours. "
             f"{SHIFTED}: ours in the shifted-palette, noisy scene beside Table 2.2 (a real robot). "
             "train s: seconds per training (mean over the seeds).")
-    out = f"{SummaryTable(rows)}\n{note}"
+    out = f"{summary_table(result)}\n{note}"
     if result.get("ablation"):
-        abl = [{"scenario": r["scenario"], "method": r["method"], "AL [95% CI]": _interval(r, "AL"),
-                "SR [95% CI]": _interval(r, "SR"), "seeds": r.get("n_seeds"), "train s": r.get("train_seconds")}
-               for r in result["ablation"]]
         out += ("\n\nAblation: RF1-detector = RF1 paid where the detector's box reaches the goal size (the 5th "
-                f"largest true box), not at the task's goal states\n{SummaryTable(abl)}")
+                f"largest true box), not at the task's goal states\n{summary_table(result, 'ablation')}")
     if result.get("rf1_goals"):
         g = result["rf1_goals"]
         hit = sum(r["detected_and_true"] > 0 for r in g)
