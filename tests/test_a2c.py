@@ -287,15 +287,28 @@ def test_table_2_1_at_smoke(tmp_path, monkeypatch):
     from vgpl_edu.experiments import reward_from_vision as exp
     from vgpl_edu.experiments import RunOptions
 
-    monkeypatch.setattr(exp, "CHECKPOINTS", tmp_path / "checkpoints")
-    monkeypatch.setattr(exp, "SHIPPED", tmp_path / "shipped")  # nothing shipped: everything trains here
+    import vgpl_edu.utils.checkpoint as checkpoint
+
+    monkeypatch.setattr(checkpoint, "CHECKPOINTS_DIR", tmp_path / "checkpoints")
+    monkeypatch.setattr(checkpoint, "SHIPPED_DIR", tmp_path / "models")
+    monkeypatch.setattr(exp, "CHECKPOINTS", tmp_path / "checkpoints" / "reward_from_vision")
+    monkeypatch.setattr(exp, "SHIPPED", tmp_path / "models" / "reward_from_vision")  # nothing shipped yet
     # two scenes stand in for the four of 16obj-4scene (each scene costs ~5 s to tabulate);
     # `python -m vgpl_edu reproduce table2.1 --budget smoke` runs all four (~1 min)
     two = dict(list(exp.SCENES.items())[:2])
     monkeypatch.setitem(exp.SCENARIOS, "16obj-4scene", {k: v[:2] for k, v in two.items()})
-    result = reproduce("table2.1", "smoke", out_dir=tmp_path, options=RunOptions(seeds=(1, 2)))
+    # train, ship (float16) and test from the shipped files ...
+    result = reproduce("table2.1", "smoke", out_dir=tmp_path, options=RunOptions(seeds=(1, 2)), ship=True)
     saved = json.loads((tmp_path / "table2.1.json").read_text())
     assert saved["rows"] == result["rows"] and saved["provenance"]["budget"] == "smoke"
+    assert saved["provenance"]["models"] == "shipped"
+    shipped = tmp_path / "models" / "reward_from_vision" / "smoke"
+    assert (shipped / "detector.pt").exists() and len(list(shipped.rglob("*-seed*.pt"))) == 2 * len(exp.TRAINED) * 4
+    # ... then from the shipped files alone, in an empty cache: the same rows, nothing trained
+    monkeypatch.setattr(exp, "CHECKPOINTS", tmp_path / "empty")
+    again = reproduce("table2.1", "smoke", out_dir=tmp_path / "b", options=RunOptions(seeds=(1, 2), models="shipped"))
+    assert again["rows"] == saved["rows"] and again["ablation"] == saved["ablation"]
+    assert not (tmp_path / "empty").exists()
     assert saved["provenance"]["seeds"] == [1, 2]
     keys = {(r["method"], r["scenario"]) for r in saved["rows"]}
     assert keys >= {(m, s) for m in exp.METHODS for s in exp.SCENARIOS}
@@ -323,8 +336,8 @@ def test_table_2_1_at_smoke(tmp_path, monkeypatch):
     text = exp.format(saved)
     assert "ours-low" in text and "Ablation: RF1-detector" in text and "held_out_houses" in text
     assert "Claims, on the 95% intervals" in text
-    # the two seeds' policies are two trainings: other weights, and the cache has one file per seed
-    assert {p.name for p in (tmp_path / "checkpoints" / "smoke" / "1obj-1scene").glob("ours-low-seed*.pt")} == {
+    # the two seeds' policies are two trainings, one file per seed
+    assert {p.name for p in (shipped / "1obj-1scene").glob("ours-low-seed*.pt")} == {
         "ours-low-seed1.pt", "ours-low-seed2.pt"}
 
 

@@ -14,8 +14,8 @@ import pytest  # noqa: E402
 
 from vgpl_edu.evaluation import EpisodeRecord, spl  # noqa: E402
 from vgpl_edu.exercises import check_goal_poses, check_spl  # noqa: E402
-from vgpl_edu.plotting import (_smooth, plot_goal_poses, plot_house, plot_training_curves,  # noqa: E402
-                               plot_views)
+from vgpl_edu.plotting import (_smooth, plot_goal_poses, plot_house, plot_search_curves,  # noqa: E402
+                               plot_training_curves, plot_views)
 from vgpl_edu.world import CameraConfig, SEMANTIC_CLASSES, Scene, render  # noqa: E402
 from vgpl_edu.world.lattice import Lattice, goal_poses  # noqa: E402
 
@@ -112,6 +112,23 @@ def test_plot_training_curves():
     assert len(ax.collections) == 1  # the min-max band of the runs
     assert ax.get_ylabel() == "SPL"
     assert [t.get_text() for t in ax.get_legend().get_texts()] == ["a", "b", "seeds (mean of 3)"]
+
+
+def test_plot_search_curves():
+    """Table 2.1's curves: one SR and one AL line per trained row of the scenario, a band over the seeds."""
+    curve = {"steps": [10, 20, 30], "SR": [0.1, None, 0.5], "AL": [None, 40.0, 20.0],
+             "SR_seeds": [[0.1, None, 0.4], [0.1, None, 0.6]]}
+    result = {"rows": [{"method": "random walk", "scenario": "s"}, {"method": "ours-low", "scenario": "s", "curve": curve},
+                       {"method": "RF1", "scenario": "other", "curve": curve}],
+              "ablation": [{"method": "RF1-detector", "scenario": "s", "curve": curve}], "provenance": {"budget": "smoke"}}
+    fig, axes = plot_search_curves(result, "s")
+    assert [len(ax.lines) for ax in axes] == [2, 2]  # ours-low and the ablation, not the other scenario's RF1
+    np.testing.assert_allclose(axes[0].lines[0].get_ydata(), [0.1, np.nan, 0.5])  # None: no episode ended there
+    assert axes[0].lines[1].get_linestyle() == "--"  # the ablation dashed
+    assert [t.get_text() for t in axes[0].get_legend().get_texts()] == ["ours-low (2 seeds)", "RF1-detector (2 seeds)"]
+    with pytest.raises(ValueError, match="no training curves for scenario 'x'"):
+        plot_search_curves(result, "x")
+    plt.close("all")
 
 
 def test_smooth_is_a_trailing_moving_average():
