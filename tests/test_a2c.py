@@ -319,8 +319,8 @@ def test_table_2_1_at_smoke(tmp_path, monkeypatch):
         assert r["SR"] == pytest.approx(np.mean(r["SR_seeds"]), abs=1e-4)
         if r["method"] in exp.TRAINED and r["scenario"] != exp.SHIFTED:  # the training curve, per seed too
             curve = r["curve"]
-            assert len(curve["steps"]) == len(curve["SR"]) == exp.CURVE_POINTS and len(curve["SR_seeds"]) == 2
-            assert curve["steps"][-1] == r["train_steps"]
+            assert len(curve["steps"]) == len(curve["SR"]) <= exp.CURVE_POINTS and len(curve["SR_seeds"]) == 2
+            assert curve["warmup_steps"] == 16 * 1000 and all(s > curve["warmup_steps"] for s in curve["steps"])
     assert {(r["method"], r["scenario"]) for r in saved["dissertation"]} >= {
         (m, s) for m in exp.METHODS for s in ("1obj-1scene", "4obj-1scene", "16obj-4scene")}
     assert {r["method"] for r in saved["rows"]} == set(exp.METHODS)  # the ablation stays out of the table
@@ -356,6 +356,18 @@ def test_worker_processes_train_what_one_process_trains(tables, tmp_path, monkey
     for m in exp.TRAINED:
         one, two = weights[1][m].state_dict(), weights[2][m].state_dict()
         assert all(torch.equal(one[k], two[k]) for k in one), m
+
+
+def test_mean_curve_over_seeds_after_the_warmup():
+    """Windows that start before the warmup are left out (only successes can have ended there)."""
+    from vgpl_edu.experiments import reward_from_vision as exp
+
+    a = {"steps": [10, 20, 30, 40], "SR": [1.0, 0.2, None, 0.6], "AL": [5.0, 50.0, None, 30.0]}
+    b = {"steps": [10, 20, 30, 40], "SR": [1.0, 0.4, 0.5, 0.8], "AL": [6.0, None, 20.0, 10.0]}
+    curve = exp.mean_curve([a, b], warmup=10)
+    assert curve["steps"] == [20, 30, 40] and curve["SR"] == [0.3, 0.5, 0.7] and curve["AL"] == [50.0, 20.0, 20.0]
+    assert curve["SR_seeds"] == [[0.2, None, 0.6], [0.4, 0.5, 0.8]] and curve["warmup_steps"] == 10
+    assert exp.mean_curve([a], warmup=0)["steps"] == [10, 20, 30, 40]
 
 
 def test_claims_are_read_off_a_result():

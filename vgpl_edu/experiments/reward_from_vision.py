@@ -364,15 +364,22 @@ def seed_row(per_seed: list[dict]) -> dict:
     return row
 
 
-def mean_curve(curves: list[dict]) -> dict:
+def mean_curve(curves: list[dict], warmup: int) -> dict:
     """The training curves of the seeds as one: per window the mean SR and AL over the seeds
-    that have a value there, plus each seed's SR (`SR_seeds`)."""
+    that have a value there, plus each seed's SR (`SR_seeds`). Windows that start before
+    `warmup` environment steps are left out: until every env has run one capped episode
+    (num_envs x max_steps steps), only successes can have ended, so their success rate is 1 by
+    construction."""
     def mean(values):
         values = [v for v in values if v is not None]
         return round(float(np.mean(values)), 4) if values else None
 
-    return {"steps": curves[0]["steps"], "SR": [mean(v) for v in zip(*(c["SR"] for c in curves))],
-            "AL": [mean(v) for v in zip(*(c["AL"] for c in curves))], "SR_seeds": [c["SR"] for c in curves]}
+    steps = curves[0]["steps"]
+    keep = [i for i in range(len(steps)) if (steps[i - 1] if i else 0) >= warmup]
+    pick = lambda values: [values[i] for i in keep]  # noqa: E731
+    return {"steps": pick(steps), "SR": pick([mean(v) for v in zip(*(c["SR"] for c in curves))]),
+            "AL": pick([mean(v) for v in zip(*(c["AL"] for c in curves))]),
+            "SR_seeds": [pick(c["SR"]) for c in curves], "warmup_steps": warmup}
 
 
 def train_models(budget: str | None = None, options=None) -> int:
@@ -421,7 +428,8 @@ def run(budget: str | None = None, options=None) -> tuple[list[dict], list[int],
                 row |= {"train_steps": records[0]["train_steps"],
                         "train_seconds": round(float(np.mean([r["train_seconds"] for r in records])), 1)}
                 if not shifted:
-                    row["curve"] = mean_curve([r["curve"] for r in records])
+                    cfg = a2c_config(method, budget, scenario, seeds[0])
+                    row["curve"] = mean_curve([r["curve"] for r in records], cfg.num_envs * cfg.max_steps)
             (ablation if method in ABLATION else rows).append(_ordered(row))
     data, _, _ = detector_configs(budget)
     return rows, list(seeds), {"ablation": ablation,
