@@ -77,7 +77,7 @@ SCENES: dict[str, tuple[str, ...]] = {  # house key -> its four targets
     "single_room-1": ("fridge", "stove", "microwave", "toaster"),  # kitchen
     "single_room-6": ("fridge", "stove", "kitchen_sink", "microwave"),  # kitchen
 }
-MULTIROOM = "multi_room-0"  # four rooms, 10,572 lattice poses (a single room has about 1,000-2,000)
+MULTIROOM = "multi_room-0"  # four rooms, 10,572 lattice poses (the single rooms: 6,540-7,056), the goal behind doors
 HOUSES: dict[str, tuple[str, ...]] = SCENES | {MULTIROOM: ("armchair",)}  # every house searched, its targets
 _FIRST = next(iter(SCENES))
 SCENARIOS: dict[str, dict[str, tuple[str, ...]]] = {
@@ -124,7 +124,7 @@ class Table21Scale(Scale):
                   "episodes_per_target": 2, "max_steps": 200, "train_seeds": (1,)},
         "lesson": {"train_steps": {"1obj-1scene": 100_000, "4obj-1scene": 150_000, "16obj-4scene": 300_000,
                                    "1obj-multiroom": 200_000},
-                   "episodes_per_target": 20, "max_steps": 5000, "train_seeds": (1, 5)},
+                   "episodes_per_target": 10, "max_steps": 5000, "train_seeds": (1, 5)},
         # five seeds of the 20 policies (100 trainings) in about an hour on 2 cores
         "paper": {"train_steps": {"1obj-1scene": 500_000, "4obj-1scene": 750_000, "16obj-4scene": 1_500_000,
                                   "1obj-multiroom": 1_000_000},
