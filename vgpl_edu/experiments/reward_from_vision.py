@@ -474,7 +474,10 @@ DISSERTATION = tuple(
     + _diss(SHIFTED, {"random walk": (820.9, 0.990), "ours-high": (176.8, 1.000), "ours-low": (63.3, 1.000)}))
 
 
-def _interval(row: dict | None, key: str) -> str:
+def interval(row: dict | None, key: str) -> str:
+    """A row's `key` ("AL" or "SR") as text with its 95% interval over the seeds, e.g. "0.93 [0.88,
+    0.97]"; "-" where it is undefined (AL with no success), the value alone where the interval is
+    a point, "not run" for no row."""
     if row is None:
         return "not run"
     value, ci = row.get(key), row.get(f"{key}_ci")
@@ -492,8 +495,8 @@ def summary_table(result: dict, key: str = "rows") -> SummaryTable:
     rows = []
     for r in result.get(key, []):
         d = theirs.get((r["method"], r["scenario"]), {})
-        rows.append({"scenario": r["scenario"], "method": r["method"], "AL [95% CI]": _interval(r, "AL"),
-                     "AL (diss.)": d.get("AL"), "SR [95% CI]": _interval(r, "SR"), "SR (diss.)": d.get("SR"),
+        rows.append({"scenario": r["scenario"], "method": r["method"], "AL [95% CI]": interval(r, "AL"),
+                     "AL (diss.)": d.get("AL"), "SR [95% CI]": interval(r, "SR"), "SR (diss.)": d.get("SR"),
                      "seeds": r.get("n_seeds"), "train s": r.get("train_seconds")})
     return SummaryTable(rows)
 
