@@ -4,7 +4,7 @@ import itertools
 import numpy as np
 import pytest
 
-from vgpl_edu.utils.stats import DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, bootstrap_ci, seed_summary, verdict
+from vgpl_edu.utils.stats import DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, bootstrap_ci, seed_fields, seed_summary, verdict
 
 
 def test_bootstrap_of_equal_values_is_that_value():
@@ -54,3 +54,11 @@ def test_verdict_words():
     # lower is better (a path length): A's interval below B's is a win
     assert verdict([10, 20], [30, 40], higher_is_better=False) == HOLDS
     assert verdict([30, 40], [10, 20], higher_is_better=False) == DOES_NOT_HOLD
+
+
+def test_seed_fields_leave_undefined_seeds_out():
+    row = seed_fields("AL", [10.0, None, float("nan"), 20.0], digits=1)
+    assert row["AL"] == 15.0 and row["AL_seeds"] == [10.0, None, None, 20.0]
+    assert 10.0 <= row["AL_ci"][0] <= row["AL_ci"][1] <= 20.0
+    assert seed_fields("SR", [None, None]) == {"SR": None, "SR_ci": None, "SR_seeds": [None, None]}
+    assert seed_fields("SR", [0.123456])["SR"] == 0.1235

@@ -5,6 +5,6 @@ from .human_priors import check_edge_rule, check_ready_nodes
 from .reward_from_vision import check_detection_loss, check_incremental_reward, check_n_step_returns
 from .world_tour import check_goal_poses, check_spl
 
-__all__ = ["check_detection_loss", "check_edge_rule", "check_goal_poses", "check_incremental_reward", "check_n_step_returns",
-           "check_option_target", "check_planner",
-           "check_posterior_weight", "check_ready_nodes", "check_spl"]
+__all__ = ["check_detection_loss", "check_edge_rule", "check_goal_poses", "check_incremental_reward",
+           "check_n_step_returns", "check_option_target", "check_planner", "check_posterior_weight",
+           "check_ready_nodes", "check_spl"]

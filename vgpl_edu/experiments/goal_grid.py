@@ -38,7 +38,7 @@ from ..graphs.grg import GoalsRelationalGraph
 from ..utils import TorchThreads
 from ..utils.checkpoint import SHIPPED_DIR, CacheEntry, ModelCache
 from ..utils.executor import run_jobs
-from ..utils.stats import DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, bootstrap_ci, verdict
+from ..utils.stats import DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, bootstrap_ci, seed_fields, verdict
 from ..world.gridworld import NUM_GOALS, TEST_MAPS, TRAIN_GOALS, UNSEEN_GOALS, load_maps
 
 SEEDS = (1, 5, 13, 45, 99)
@@ -347,11 +347,7 @@ def evaluate_methods(methods: list[str], budget: str, seeds: tuple[int, ...] | N
                         for seed, r in results.items()}
             row = {"method": method, "split": split}
             for k in METRICS:
-                values = [float(per_seed[seed][k]) for seed in seeds]
-                defined = [v for v in values if v == v]
-                row[k] = round(float(np.mean(defined)), 4) if defined else None
-                row[f"{k}_ci"] = [round(v, 4) for v in bootstrap_ci(defined)] if defined else None
-                row[f"{k}_seeds"] = [round(v, 4) if v == v else None for v in values]
+                row |= seed_fields(k, [float(per_seed[seed][k]) for seed in seeds])
             row["n_seeds"] = len(seeds)
             for k in ("MS_failed", *OPTION_KEYS):  # what the failures were, where the options fell short (means)
                 values = [per_seed[seed].get(k) for seed in seeds]

@@ -55,7 +55,7 @@ from ..envs.object_search import ObjectSearchEnv
 from ..evaluation import EvaluationResult, SummaryTable, evaluate
 from ..utils.checkpoint import SHIPPED_DIR, ModelCache
 from ..utils.executor import run_jobs
-from ..utils.stats import DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, bootstrap_ci, verdict
+from ..utils.stats import DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, bootstrap_ci, seed_fields, verdict
 from ..vision.dataset import DatasetConfig, house_from_key
 from ..vision.detector import DetectorConfig, SiameseDetector, Trunk, TrunkConfig, fit_detector, roc_auc
 from ..vision.search_scene import SearchScene, build_search_scene
@@ -351,14 +351,7 @@ def seed_row(per_seed: list[dict]) -> dict:
     """A row's numbers from one `summarize` per training seed: AL and SR as the mean over the
     seeds, their 95% bootstrap intervals over them (`AL_ci`, `SR_ci`) and the per-seed values
     (`AL_seeds`, `SR_seeds`); AL over the seeds with a success (None for the others)."""
-    row = {}
-    for k in ("AL", "SR"):
-        values = [r[k] for r in per_seed]
-        defined = [v for v in values if v is not None]
-        digits = 1 if k == "AL" else 4
-        row[k] = round(float(np.mean(defined)), digits) if defined else None
-        row[f"{k}_ci"] = [round(v, digits) for v in bootstrap_ci(defined)] if defined else None
-        row[f"{k}_seeds"] = [None if v is None else round(v, digits) for v in values]
+    row = seed_fields("AL", [r["AL"] for r in per_seed], digits=1) | seed_fields("SR", [r["SR"] for r in per_seed])
     row["episodes"] = per_seed[0]["episodes"]  # per seed: the fixed test list
     row["n_seeds"] = len(per_seed)
     return row
@@ -382,15 +375,22 @@ def mean_curve(curves: list[dict], warmup: int) -> dict:
             "SR_seeds": [pick(c["SR"]) for c in curves], "warmup_steps": warmup}
 
 
+def _trained(budget: str, options, cache: dict) -> tuple:
+    """What `train_models` and `run` share: the training seeds, the budget's detector (its
+    network, report and cache key), every scenario's scene tables (built into `cache`), and the
+    policies the model cache lacked trained on `options`' executor (how many: the last item)."""
+    seeds = train_seeds(budget, options)
+    net, report, detector_key = detector(budget)
+    where = {} if options is None else {"executor": options.executor, "workers": options.workers}
+    tables = {scenario: scene_tables(net, scenario, cache) for scenario in SCENARIOS}
+    return seeds, net, report, detector_key, tables, train_missing(budget, tables, detector_key, seeds, **where)
+
+
 def train_models(budget: str | None = None, options=None) -> int:
     """Train (or find in the model cache) the detector and every policy of the table, each looked
     up once so that `reproduce --ship` ships them all; nothing is tested. Returns how many trained."""
     budget = get_budget(budget)
-    seeds = train_seeds(budget, options)
-    net, _, detector_key = detector(budget)
-    where = {} if options is None else {"executor": options.executor, "workers": options.workers}
-    tables = {scenario: scene_tables(net, scenario, {}) for scenario in SCENARIOS}
-    trained = train_missing(budget, tables, detector_key, seeds, **where)
+    seeds, _, _, detector_key, tables, trained = _trained(budget, options, {})
     for scenario, scenes in tables.items():
         for seed in seeds:
             for method in TRAINED:
@@ -404,12 +404,8 @@ def run(budget: str | None = None, options=None) -> tuple[list[dict], list[int],
     "rf1_goals": the detector's goal states per target, "detector": its held-out scores}. The
     policies train on `options`' executor."""
     budget = get_budget(budget)
-    seeds = train_seeds(budget, options)
-    net, report, detector_key = detector(budget)
     rows, ablation, cache = [], [], {}
-    where = {} if options is None else {"executor": options.executor, "workers": options.workers}
-    tables = {scenario: scene_tables(net, scenario, cache) for scenario in SCENARIOS}
-    train_missing(budget, tables, detector_key, seeds, **where)
+    seeds, net, report, detector_key, tables, _ = _trained(budget, options, cache)
     for scenario in (*SCENARIOS, SHIFTED):
         shifted = scenario == SHIFTED
         scenes = scene_tables(net, scenario, cache)

@@ -64,6 +64,17 @@ def seed_summary(per_seed: Mapping[int, Mapping[str, float]], metrics: Sequence[
     return row
 
 
+def seed_fields(name: str, values: Sequence[float | None], digits: int = 4) -> dict:
+    """A metric's row fields from its per-seed values, rounded to `digits`: `name` the mean over
+    the seeds, `name_ci` its 95% bootstrap interval and `name_seeds` the values. A value that is
+    undefined for a seed (None or NaN, e.g. an average length with no success) is left out of the
+    mean and the interval and kept as None; with no defined value, mean and interval are None."""
+    defined = [float(v) for v in values if v is not None and v == v]
+    return {name: round(float(np.mean(defined)), digits) if defined else None,
+            f"{name}_ci": [round(v, digits) for v in bootstrap_ci(defined)] if defined else None,
+            f"{name}_seeds": [round(float(v), digits) if v is not None and v == v else None for v in values]}
+
+
 def verdict(a_ci: Sequence[float], b_ci: Sequence[float], higher_is_better: bool = True) -> str:
     """Does "A beats B" hold? `holds` where A's interval lies entirely on the better side of B's,
     `does not hold` where B's lies entirely on the better side of A's, otherwise `not separated
