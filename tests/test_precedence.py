@@ -5,7 +5,8 @@ matplotlib.use("Agg")
 import networkx as nx  # noqa: E402
 import pytest  # noqa: E402
 
-from vgpl_edu.graphs.precedence import build_precedence_graph, demo_edges, edge_precision_recall, layers  # noqa: E402
+from vgpl_edu.graphs.precedence import (build_precedence_graph, demo_edges, edge_precision_recall,  # noqa: E402
+                                        graph_from_record, graph_record, layers)
 from vgpl_edu.plotting import plot_precedence_graph  # noqa: E402
 
 SALAD_A = [
@@ -105,3 +106,27 @@ def test_break_cycles_drops_the_least_seen_edge():
     graph = build_precedence_graph([good, good, bad], break_cycles=True)
     assert set(graph.edges) == {("cut cucumber", "place cucumber")}
     assert graph.graph["dropped"] == [("place cucumber", "cut cucumber")]
+
+
+def test_a_graph_record_gives_the_same_graph_back():
+    """What a shipped demo-graph model stores: nodes with their quad, count and mean rank, the
+    edges with their counts, the dropped edges; plain lists, read back into the same graph."""
+    good = [("cucumber", "whole", "cut", "chopped"), ("cucumber", "chopped", "place", "in bowl")]
+    bad = [("cucumber", "chopped", "place", "whole"), ("cucumber", "whole", "cut", "chopped")]
+    graph = build_precedence_graph([SALAD_A, SALAD_B, good, good, bad], break_cycles=True)
+    record = graph_record(graph)
+    assert record["dropped"] == [["place cucumber", "cut cucumber"]]
+    assert all(isinstance(x, (str, int, float, list)) for n in record["nodes"] for x in n)
+    back = graph_from_record(record)
+    assert list(back.nodes(data=True)) == list(graph.nodes(data=True))  # quads as tuples again
+    assert list(back.edges(data=True)) == list(graph.edges(data=True))
+    assert back.graph["dropped"] == graph.graph["dropped"]
+    with pytest.raises(ValueError, match="not a precedence-graph record"):
+        graph_from_record({"nodes": []})
+    with pytest.raises(ValueError, match="names a node the record does not hold"):
+        graph_from_record({"nodes": record["nodes"][:1], "edges": record["edges"]})
+    cyclic = {"nodes": record["nodes"], "edges": record["edges"] + [[v, u, 1] for u, v, _ in record["edges"][:1]]}
+    with pytest.raises(ValueError, match="form a cycle"):
+        graph_from_record(cyclic)
+    with pytest.raises(ValueError, match="without count / quad / mean_rank"):
+        graph_record(nx.DiGraph([("a", "b")]))

@@ -1,48 +1,80 @@
-"""Section 6.2: perception accuracy, the precedence graph from perceived quads, and the policy table.
+"""Section 6.2: perception accuracy, the precedence graph from perceived quads, and the policy table,
+over training seeds.
 
-`python -m vgpl_edu reproduce demo-graph`. Per task (salad, stacking):
-1. render training demonstrations (seeds 0..n-1) and held-out ones (seeds 10000..), train the
-   three perception modules on the training videos' ground truth and score them on held-out ones;
-2. build the precedence graph from the training videos' *perceived* quads (nodes and edges seen
-   in at least MIN_SHARE of them; a cycle left by perception errors loses its least-seen edge) and compare it with the graph from their ground-truth quads
-   and with the task's true order (edge precision / recall);
-3. run the graph-driven policy (perceiving states with the trained module, its controllers
-   aiming where the camera frames put the objects), its random-tie ablation, its true-position
-   ablation (aiming at the simulator's positions) and the replay baseline, each in the same
-   worlds: the replayed demonstration's own table and hand, a new layout (all objects moved), the
-   other hand, and both. The rows of the policies that localise the objects carry the
-   localisation error of their aims (`localisation_error`: mean and max distance in metres from
-   the position aimed at to the true one, over every object the controllers aimed at, and the
-   aims that missed the object: farther off than its radius).
+`python -m vgpl_edu reproduce demo-graph [--seeds 1 5 ...]`. Per task (salad, stacking):
+
+1. Training, once per training seed (the budget's, the dissertation's 1, 5, 13, 45, 99 at `paper`):
+   render the seed's own training demonstrations (`train_demo_seeds`: no two seeds share one), train
+   the three perception modules on their ground truth (initial weights and crop sampling seeded by
+   the training seed), and build two precedence graphs from them: from their *perceived* quads
+   (nodes and edges seen in at least MIN_SHARE of them; a cycle left by perception errors loses its
+   least-seen edge) and from their ground-truth quads. The modules and both graphs are one model
+   (`trained`): in the model cache, and shipped under `data/models/demo_graph/<budget>/`
+   (`<task>-seed<N>`), so `--models shipped` re-tests without rendering a training video.
+2. Testing on one fixed list, the same for every seed and method: perception scored on the
+   held-out demonstrations (seeds from HELD_OUT_SEED); the perceived graph against the
+   ground-truth one and the task's true order (edge precision / recall); the graph-driven policy
+   (perceiving states with the trained module, its controllers aiming where the camera frames put
+   the objects), its random-tie ablation and its true-position ablation (aiming at the simulator's
+   positions) in the same worlds: the replayed demonstration's own table and hand, a new layout
+   (all objects moved), the other hand, and both. The replay baseline learns nothing: it runs once
+   per task in the same worlds. The rows of the policies that localise the objects carry the
+   localisation error of their aims over every seed (`localisation_error`: mean and max distance in
+   metres from the position aimed at to the true one, and the aims that missed the object: farther
+   off than its radius).
+
+Rows of trained things give the mean over the training seeds under the metric's key (`SR`,
+`quads`, `recall`, ...), its 95% bootstrap interval over the seeds (`SR_ci`) and the per-seed
+values (`SR_seeds`), with `n_seeds`. The trainings and the tests run on the `reproduce`
+executor (`--executor local|ray`), one job per (task, seed).
+
 The dissertation reports no numbers for section 6.2 (only Figure 6.4), so there is no
 dissertation column: what the run must show is the claim of the section, that replay works only
-where the demonstration was made and the graph policy works anywhere.
+where the demonstration was made and the graph policy works anywhere (`claims`).
 """
 from __future__ import annotations
 
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from pathlib import Path
 
+import networkx as nx
 import numpy as np
 
 from ..agents.graph_policy import GraphPolicy, GraphPolicyConfig, ReplayPolicy
-from ..budget import Scale, progress
+from ..budget import Scale, get_budget, progress
 from ..demos import TASKS
-from ..demos.demonstrator import demonstrate, record
-from ..demos.perception import PerceptionConfig, evaluate_perception, train_perception
+from ..demos.demonstrator import Video, demonstrate, record
+from ..demos.perception import ActionTCN, CropNet, Perception, PerceptionConfig, evaluate_perception, train_perception
 from ..demos.tabletop import LOOKS, Tabletop, random_layout
 from ..evaluation import SummaryTable
-from ..graphs.precedence import build_precedence_graph, edge_precision_recall
+from ..graphs.precedence import build_precedence_graph, edge_precision_recall, graph_from_record, graph_record
 from ..utils import TorchThreads
+from ..utils.checkpoint import CHECKPOINTS_DIR, SHIPPED_DIR, CacheEntry, ModelCache
+from ..utils.executor import run_jobs
+from ..utils.seeding import DISSERTATION_SEEDS
+from ..utils.stats import HOLDS, interval_text, seed_fields, verdict
 
 NAME = "demo-graph"
-DESCRIPTION = "Section 6.2: perception accuracy, graph from perceived quads, graph policy vs replay (SR, violations)"
+DESCRIPTION = ("Section 6.2: perception accuracy, graph from perceived quads, graph policy vs replay "
+               "(SR, violations), over training seeds")
 DISSERTATION: list[dict] = []  # section 6.2 has no table
+TRAINING_SEEDS = True  # `reproduce demo-graph --seeds` sets the training seeds
 MIN_SHARE = 0.2  # a node or edge must show in this share of the perceived demonstrations
 HELD_OUT_SEED = 10_000  # held-out demonstrations start here
+TRAIN_DEMO_STRIDE = 100_000  # training seed s renders the demonstrations (s + 1) * stride + i
 EPISODE_SEED = 20_000  # layouts of the evaluation worlds
 SETTINGS = ("demo table, same hand", "new layout", "other hand", "new layout, other hand")
+AWAY = SETTINGS[1:]  # the settings the demonstration was not made in
 METHODS = ("replay", "graph policy", "graph policy, random ties", "graph policy (true positions)")
+LEARNED = METHODS[1:]  # the methods that use the trained modules and graph
+PERCEPTION_METRICS = ("action_frames", "segments_precision", "segments_recall", "object", "state_before",
+                      "state_after", "quads", "videos_exact")
+# the modules whose source makes a model (training videos, perception, graphs): an edit retrains it
+MODEL_CODE = ("vgpl_edu.demos.perception", "vgpl_edu.demos.demonstrator", "vgpl_edu.demos.primitives",
+              "vgpl_edu.demos.tabletop", "vgpl_edu.demos.tasks", "vgpl_edu.graphs.precedence")
+CHECKPOINTS = CHECKPOINTS_DIR / "demo_graph"
+SHIPPED = SHIPPED_DIR / "demo_graph"  # the committed models (`reproduce demo-graph --ship`)
 
 
 @dataclass(frozen=True)
@@ -50,19 +82,142 @@ class DemoGraphScale(Scale):
     """How much section 6.2's experiment demonstrates, trains and tests at a budget."""
 
     train_demos: int
-    """demonstrations per task, to train perception and build the graph"""
+    """demonstrations per task and training seed, to train perception and build the graph"""
     held_out: int
     """held-out demonstrations per task, to score perception (and the demonstrations replayed)"""
     episodes: int
-    """evaluation episodes per task, method and setting"""
+    """evaluation worlds per task and setting, the same for every method and seed"""
+    train_seeds: tuple[int, ...]
+    """training seeds: one model (perception modules + graphs) per (task, seed)"""
 
-    BUDGETS = {"smoke": {"train_demos": 6, "held_out": 2, "episodes": 2},
-               "lesson": {"train_demos": 50, "held_out": 10, "episodes": 10},
-               "paper": {"train_demos": 100, "held_out": 20, "episodes": 50}}
+    BUDGETS = {"smoke": {"train_demos": 6, "held_out": 2, "episodes": 2, "train_seeds": (1,)},
+               "lesson": {"train_demos": 50, "held_out": 10, "episodes": 10, "train_seeds": (1, 5)},
+               "paper": {"train_demos": 100, "held_out": 20, "episodes": 30, "train_seeds": DISSERTATION_SEEDS}}
+
+
+def train_seeds(budget: str, options=None) -> tuple[int, ...]:
+    """The training seeds of a run: `options.seeds` (`reproduce --seeds`) or the budget's."""
+    seeds = getattr(options, "seeds", None)
+    return tuple(seeds) if seeds else DemoGraphScale.at(budget).train_seeds
+
+
+def train_demo_seeds(seed: int, n: int) -> range:
+    """The demonstration seeds training seed `seed` renders: n of them from (seed + 1) * TRAIN_DEMO_STRIDE,
+    apart from every other training seed's and from the held-out ones."""
+    if n > TRAIN_DEMO_STRIDE - HELD_OUT_SEED:
+        raise ValueError(f"at most {TRAIN_DEMO_STRIDE - HELD_OUT_SEED} training demonstrations per seed; got {n}")
+    first = (seed + 1) * TRAIN_DEMO_STRIDE
+    return range(first, first + n)
 
 
 def other(hand: str) -> str:
     return "left" if hand == "right" else "right"
+
+
+# ---------------------------------------------------------------- the model of one (task, seed)
+@dataclass
+class DemoModel:
+    """What one training seed learns of a task: the perception modules and the two graphs."""
+
+    task: str
+    seed: int
+    perception: Perception
+    graph: nx.DiGraph
+    """the precedence graph from the training videos' perceived quads (what the policy follows)"""
+    truth_graph: nx.DiGraph
+    """the graph from the same videos' ground-truth quads (the reference of the perceived one)"""
+    train_seconds: float
+
+
+def checkpoint_name(task: str, seed: int) -> str:
+    return f"{task}-seed{seed}"
+
+
+def model_config(task: str, budget: str, seed: int) -> dict:
+    """What makes a model: the task, its training demonstrations, the perception settings, MIN_SHARE."""
+    demos = train_demo_seeds(seed, DemoGraphScale.at(budget).train_demos)
+    return {"task": task, "demo_seeds": [demos.start, demos.stop - 1],
+            "perception": asdict(PerceptionConfig(seed=seed)), "min_share": MIN_SHARE}
+
+
+def model_cache(budget: str) -> ModelCache:
+    """The model cache of a budget, with its shipped models (data/models/demo_graph/<budget>) first."""
+    return ModelCache(CHECKPOINTS / budget, shipped=SHIPPED / budget)
+
+
+@TorchThreads(1)  # small networks: one thread is the fastest on 2 cores (restored on return)
+def _train(folders: tuple[Path, Path], name: str, config: dict, budget: str) -> None:
+    """Train one model into the cache of `folders` (its local and shipped folders), or find it
+    there; runs in a worker process too (so the folders are given, not looked up)."""
+    task, (first, last) = config["task"], config["demo_seeds"]
+
+    def train():
+        videos = [record(demonstrate(task, s)) for s in progress(range(first, last + 1), budget, desc=f"{name} demos")]
+        perception = train_perception(videos, PerceptionConfig(**config["perception"]))
+        min_count = max(1, round(config["min_share"] * len(videos)))
+        graph = build_precedence_graph([perception.perceive(v.frames)[0] for v in videos], min_count=min_count,
+                                       break_cycles=True)
+        truth = build_precedence_graph([v.quads for v in videos])
+        nets = {"action": perception.action_net, "object": perception.object_net, "state": perception.state_net}
+        return nets, {"objects": list(perception.objects), "states": list(perception.states), "min_count": min_count,
+                      "graph": graph_record(graph), "truth_graph": graph_record(truth)}
+
+    ModelCache(*folders).get_or_train(name, config, MODEL_CODE, train, seed=config["perception"]["seed"])
+
+
+def _model(entry: CacheEntry) -> DemoModel:
+    config = entry.meta["config"]
+    objects, states = tuple(entry.extra["objects"]), tuple(entry.extra["states"])
+    perception = Perception(entry.load_into(ActionTCN(), "action"), entry.load_into(CropNet(len(objects)), "object"),
+                            entry.load_into(CropNet(len(states)), "state"), objects, states,
+                            PerceptionConfig(**config["perception"]))
+    return DemoModel(config["task"], config["perception"]["seed"], perception,
+                     graph_from_record(entry.extra["graph"]), graph_from_record(entry.extra["truth_graph"]),
+                     round(float(entry.meta["train_seconds"]), 1))
+
+
+def trained(task: str, budget: str | None = None, seed: int = 1) -> DemoModel:
+    """The model of one task and training seed at a budget: the shipped one (notebook 05 loads the
+    `lesson` models), else the local cache's, else trained now (a few minutes at `lesson`)."""
+    budget = get_budget(budget)
+    if task not in TASKS:
+        raise ValueError(f"unknown task {task!r}; known: {', '.join(TASKS)}")
+    cache, name, config = model_cache(budget), checkpoint_name(task, seed), model_config(task, budget, seed)
+    if cache.lookup(name, config, MODEL_CODE) is None:
+        _train((cache.root, cache.shipped), name, config, budget)
+    return _model(cache.lookup(name, config, MODEL_CODE))
+
+
+def train_missing(budget: str, seeds: tuple[int, ...], executor: str = "local", workers: int | None = None) -> int:
+    """Train every model of the table (each task and training seed) the model cache lacks, on
+    `executor` (`vgpl_edu.utils.executor.run_jobs`). Returns how many were trained."""
+    cache = model_cache(budget)
+    jobs = [((cache.root, cache.shipped), checkpoint_name(task, seed), model_config(task, budget, seed), budget)
+            for seed in seeds for task in TASKS
+            if cache.lookup(checkpoint_name(task, seed), model_config(task, budget, seed), MODEL_CODE) is None]
+    run_jobs(_train, jobs, executor, workers, desc="perception trainings")
+    return len(jobs)
+
+
+def _models(budget: str, options) -> tuple[tuple[int, ...], dict[tuple[str, int], DemoModel], int]:
+    """The training seeds, every (task, seed) model (each looked up here, so `reproduce --ship`
+    ships them all) and how many had to be trained."""
+    seeds = train_seeds(budget, options)
+    where = {} if options is None else {"executor": options.executor, "workers": options.workers}
+    n = train_missing(budget, seeds, **where)
+    return seeds, {(task, seed): trained(task, budget, seed) for seed in seeds for task in TASKS}, n
+
+
+def train_models(budget: str | None = None, options=None) -> int:
+    """Train (or find) every model of the table, nothing tested (`reproduce --ship` trains, ships,
+    then tests once from the shipped files). Returns how many trained."""
+    return _models(get_budget(budget), options)[2]
+
+
+# ---------------------------------------------------------------- the fixed test list
+def held_out_videos(task: str, n: int) -> list[Video]:
+    """The held-out demonstrations of a task (seeds HELD_OUT_SEED ...), the same for every seed and method."""
+    return [record(demonstrate(task, HELD_OUT_SEED + s)) for s in range(n)]
 
 
 def worlds(task: str, videos, episodes: int):
@@ -77,47 +232,40 @@ def worlds(task: str, videos, episodes: int):
             yield setting, e, (lambda layout=layout, hand=hand: Tabletop(task, layout, hand=hand, human=False)), video
 
 
-@TorchThreads(1)  # small networks: one thread is the fastest on 2 cores (restored on return)
-def run_task(task: str, budget: str, scale: DemoGraphScale) -> list[dict]:
-    train = [record(demonstrate(task, s)) for s in progress(range(scale.train_demos), budget, desc=f"{task} demos")]
-    held = [record(demonstrate(task, HELD_OUT_SEED + s)) for s in range(scale.held_out)]
-    perception = train_perception(train, PerceptionConfig())
-    accuracy = evaluate_perception(perception, held)
-    rows = [{"part": "perception", "method": "perception", "task": task, "videos": len(held),
-             **{k: round(v, 3) for k, v in accuracy.items()}}]
+def policies(model: DemoModel | None) -> dict:
+    """The methods tested with a model (the three graph policies), or the replay baseline (None)."""
+    if model is None:
+        return {"replay": None}
+    return {"graph policy": GraphPolicy(model.graph, model.perception, GraphPolicyConfig()),
+            "graph policy, random ties": GraphPolicy(model.graph, model.perception, GraphPolicyConfig(tie_break="random")),
+            "graph policy (true positions)": GraphPolicy(model.graph, model.perception, GraphPolicyConfig(positions="true"))}
 
-    perceived = [perception.perceive(v.frames)[0] for v in train]
-    truth_graph = build_precedence_graph([v.quads for v in train])
-    min_count = max(1, round(MIN_SHARE * len(train)))
-    graph = build_precedence_graph(perceived, min_count=min_count, break_cycles=True)
-    for reference, against in ((truth_graph, "ground-truth quads"), (TASKS[task].true_order(), "true order")):
-        p, r = edge_precision_recall(graph, reference)
-        rows.append({"part": "graph", "method": "graph from perceived quads", "task": task, "against": against,
-                     "precision": round(p, 3), "recall": round(r, 3), "edges": graph.number_of_edges(),
-                     "reference_edges": reference.number_of_edges(), "min_count": min_count,
-                     "dropped": [list(e) for e in graph.graph["dropped"]]})
 
-    policies = {"replay": None,
-                "graph policy": GraphPolicy(graph, perception, GraphPolicyConfig()),
-                "graph policy, random ties": GraphPolicy(graph, perception, GraphPolicyConfig(tie_break="random")),
-                "graph policy (true positions)": GraphPolicy(graph, perception, GraphPolicyConfig(positions="true"))}
-    results: dict[tuple[str, str], list] = {}
-    for setting, e, make, video in progress(list(worlds(task, held, scale.episodes)), budget, desc=f"{task} episodes"):
-        for method, policy in policies.items():
+@TorchThreads(1)
+def _test(task: str, budget: str, model: DemoModel | None) -> dict:
+    """One job of the test: a model's perception, graphs and three policies on the fixed list, or
+    (model None) the replay baseline. Plain results: {"perception": {...}, "graph": {against:
+    {...}}, "policy": {(method, setting): [(success, goal, violations), ...]}, "aims": {...}}."""
+    scale = DemoGraphScale.at(budget)
+    held = held_out_videos(task, scale.held_out)
+    out: dict = {"policy": {}, "aims": {}}
+    if model is not None:
+        out["perception"] = evaluate_perception(model.perception, held)
+        out["graph"] = {}
+        for reference, against in ((model.truth_graph, "ground-truth quads"), (TASKS[task].true_order(), "true order")):
+            p, r = edge_precision_recall(model.graph, reference)
+            out["graph"][against] = {"precision": p, "recall": r, "edges": model.graph.number_of_edges(),
+                                     "reference_edges": reference.number_of_edges(),
+                                     "dropped": [list(e) for e in model.graph.graph.get("dropped", [])]}
+    desc = f"{task} {'replay' if model is None else f'seed {model.seed}'} episodes"
+    for setting, e, make, video in progress(list(worlds(task, held, scale.episodes)), budget, desc=desc):
+        for method, policy in policies(model).items():
             policy = ReplayPolicy(video) if policy is None else policy
-            outcome = policy.run(make(), np.random.default_rng([EPISODE_SEED, e, 1]))
-            results.setdefault((method, setting), []).append(outcome)
-    for (method, setting), outs in results.items():
-        row = {"part": "policy", "method": method, "task": task, "scenario": setting,
-               "SR": round(float(np.mean([o.success for o in outs])), 3),
-               "goal": round(float(np.mean([o.goal for o in outs])), 3),
-               "violations": round(float(np.mean([o.violations for o in outs])), 3),
-               "episodes": len(outs)}
-        policy = policies[method]
-        if policy is not None and policy.config.positions == "perceived":
-            row["localisation_error"] = localisation_error([aim for o in outs for aim in o.aims])
-        rows.append(row)
-    return rows
+            o = policy.run(make(), np.random.default_rng([EPISODE_SEED, e, 1]))
+            out["policy"].setdefault((method, setting), []).append((bool(o.success), bool(o.goal), int(o.violations)))
+            if method != "replay" and policy.config.positions == "perceived":
+                out["aims"].setdefault((method, setting), []).extend(o.aims)
+    return out
 
 
 def localisation_error(aims: list[tuple[str, float]]) -> dict:
@@ -132,23 +280,84 @@ def localisation_error(aims: list[tuple[str, float]]) -> dict:
             "off_target": dict(sorted(off.items()))}
 
 
-def run(budget: str, options=None) -> tuple[list[dict], list[int]]:
-    """Both tasks' rows (perception, graph, policies); their perception modules train in this
-    process (`options` unused: two small trainings, one after the other)."""
+def _rates(outcomes: list[tuple[bool, bool, int]]) -> dict:
+    return {"SR": float(np.mean([o[0] for o in outcomes])), "goal": float(np.mean([o[1] for o in outcomes])),
+            "violations": float(np.mean([o[2] for o in outcomes]))}
+
+
+def task_rows(task: str, seeds: tuple[int, ...], models: dict, results: dict, replay: dict, scale) -> list[dict]:
+    """One task's rows from its test results: `results[seed]` per trained model, `replay` the baseline's."""
+    per = [results[s] for s in seeds]
+    n = {"n_seeds": len(seeds)}
+    perception = {"part": "perception", "method": "perception", "task": task, "videos": scale.held_out}
+    for m in PERCEPTION_METRICS:
+        perception |= seed_fields(m, [r["perception"][m] for r in per], digits=3)
+    rows = [perception | n]
+    for against in ("ground-truth quads", "true order"):
+        g = [r["graph"][against] for r in per]
+        row = {"part": "graph", "method": "graph from perceived quads", "task": task, "against": against}
+        for m, digits in (("precision", 3), ("recall", 3), ("edges", 2), ("reference_edges", 2)):
+            row |= seed_fields(m, [x[m] for x in g], digits=digits)
+        rows.append(row | {"min_count": max(1, round(MIN_SHARE * scale.train_demos)),
+                           "dropped_seeds": [x["dropped"] for x in g]} | n)
+    train_seconds = round(float(np.mean([models[task, s].train_seconds for s in seeds])), 1)
+    for setting in SETTINGS:
+        outs = replay["policy"]["replay", setting]
+        rows.append({"part": "policy", "method": "replay", "task": task, "scenario": setting,
+                     **{k: round(v, 3) for k, v in _rates(outs).items()}, "episodes": len(outs)})
+        for method in LEARNED:
+            rates = [_rates(r["policy"][method, setting]) for r in per]
+            row = {"part": "policy", "method": method, "task": task, "scenario": setting}
+            for m in ("SR", "goal", "violations"):
+                row |= seed_fields(m, [x[m] for x in rates], digits=3)
+            row |= {"episodes": len(per[0]["policy"][method, setting]), **n, "train_seconds": train_seconds}
+            if (method, setting) in per[0]["aims"]:
+                row["localisation_error"] = localisation_error([a for r in per for a in r["aims"][method, setting]])
+            rows.append(row)
+    return rows
+
+
+def run(budget: str | None = None, options=None) -> tuple[list[dict], list[int], dict]:
+    """Both tasks' rows (perception, graph, policies) over the training seeds, and {"test": the
+    fixed test list, "train_demo_seeds": each seed's training demonstrations}. Trainings and
+    tests run on `options`' executor."""
+    budget = get_budget(budget)
     scale = DemoGraphScale.at(budget)
-    rows = [r for task in TASKS for r in run_task(task, budget, scale)]
-    seeds = [0, scale.train_demos - 1, HELD_OUT_SEED, HELD_OUT_SEED + scale.held_out - 1, EPISODE_SEED]
-    return rows, seeds
+    seeds, models, _ = _models(budget, options)
+    jobs = [(task, budget, models[task, s]) for task in TASKS for s in seeds] + [(task, budget, None) for task in TASKS]
+    where = {} if options is None else {"executor": options.executor, "workers": options.workers}
+    done = iter(run_jobs(_test, jobs, desc="tests", **where))
+    results = {(task, s): next(done) for task in TASKS for s in seeds}
+    replay = {task: next(done) for task in TASKS}
+    rows = [r for task in TASKS for r in task_rows(task, seeds, models, {s: results[task, s] for s in seeds},
+                                                    replay[task], scale)]
+    first = {s: train_demo_seeds(s, scale.train_demos) for s in seeds}
+    return rows, list(seeds), {
+        "test": {"held_out_seeds": [HELD_OUT_SEED, HELD_OUT_SEED + scale.held_out - 1], "episode_seed": EPISODE_SEED,
+                 "episodes_per_setting": scale.episodes},
+        "train_demo_seeds": {str(s): [r.start, r.stop - 1] for s, r in first.items()}}
+
+
+# ---------------------------------------------------------------- tables, claims, the report
+def _text(row: dict, key: str, fmt: str = "{:.2f}") -> str:
+    return interval_text(row.get(key), row.get(f"{key}_ci"), fmt)
 
 
 def tables(result: dict) -> dict[str, SummaryTable]:
-    """The tables of a result: perception accuracy, graph edges, the policies, and (in results
-    made since the controllers localise the objects) the localisation error of their aims, in cm."""
+    """The tables of a result: perception accuracy, graph edges, the policies (means over the
+    training seeds with their 95% intervals), and (in results made since the controllers localise
+    the objects) the localisation error of their aims, in cm, over every seed's aims."""
     rows = result["rows"]
-    perception = [{k: v for k, v in r.items() if k not in ("part", "method")} for r in rows if r["part"] == "perception"]
-    graph = [{k: r[k] for k in ("task", "against", "precision", "recall", "edges", "reference_edges")}
+    perception = [{"task": r["task"], "videos": r.get("videos"),
+                   **{m: _text(r, m) for m in PERCEPTION_METRICS if m in r}, "seeds": r.get("n_seeds")}
+                  for r in rows if r["part"] == "perception"]
+    graph = [{"task": r["task"], "against": r["against"], "precision": _text(r, "precision"),
+              "recall": _text(r, "recall"), "edges": _text(r, "edges", "{:.1f}"),
+              "reference_edges": _text(r, "reference_edges", "{:.1f}"), "seeds": r.get("n_seeds")}
              for r in rows if r["part"] == "graph"]
-    policy = [{k: r[k] for k in ("task", "scenario", "method", "SR", "goal", "violations", "episodes")}
+    policy = [{"task": r["task"], "scenario": r["scenario"], "method": r["method"], "SR": _text(r, "SR"),
+               "goal": _text(r, "goal"), "violations": _text(r, "violations"), "episodes": r["episodes"],
+               "seeds": r.get("n_seeds", "-")}
               for r in rows if r["part"] == "policy"]
     aims = [{"task": r["task"], "scenario": r["scenario"], "method": r["method"],
              "mean_cm": None if e["mean"] is None else round(100 * e["mean"], 2),
@@ -163,13 +372,64 @@ def tables(result: dict) -> dict[str, SummaryTable]:
     return out
 
 
+def _ci(row: dict, key: str) -> list[float]:
+    """A row's interval of `key`; the value twice for a row without one (the replay baseline, one seed)."""
+    return row.get(f"{key}_ci") or [row[key], row[key]]
+
+
+# the claims: (name, method a, method b, settings, metric, a above b?, the dissertation's word)
+CLAIMS = (
+    ("graph policy: higher SR than replay away from the demonstration", "graph policy", "replay", AWAY, "SR",
+     True, HOLDS),
+    ("replay: higher SR than the graph policy on the demonstrated table", "replay", "graph policy", SETTINGS[:1],
+     "SR", True, None),
+    ("graph policy: higher SR than with random ties (the demonstrations' order keeps the cross-object waits)",
+     "graph policy", "graph policy, random ties", SETTINGS, "SR", True, None),
+    ("graph policy (true positions): higher SR than aiming at the perceived positions",
+     "graph policy (true positions)", "graph policy", SETTINGS, "SR", True, None),
+)
+
+
+def claims(result: dict) -> list[dict]:
+    """The section's claim (replay works only where the demonstration was made, the graph policy
+    anywhere) and our ablations' claims, judged per task and setting on the 95% intervals over
+    the training seeds (the replay baseline, which learns nothing, at its value): each {"task",
+    "scenario", "claim", "verdict" ("holds", "not separated at this budget", "does not hold"),
+    "dissertation" (its word; None where it says nothing)}."""
+    rows = {(r["task"], r["method"], r["scenario"]): r for r in result["rows"] if r["part"] == "policy"}
+    out = []
+    for task in TASKS:
+        for name, a, b, settings, key, higher, theirs in CLAIMS:
+            for setting in settings:
+                ra, rb = rows.get((task, a, setting)), rows.get((task, b, setting))
+                if ra is None or rb is None:
+                    continue
+                out.append({"task": task, "scenario": setting, "claim": name,
+                            "verdict": verdict(_ci(ra, key), _ci(rb, key), higher_is_better=higher),
+                            "dissertation": theirs})
+    return out
+
+
+def format_claims(items: list[dict]) -> str:
+    """One line per claim: task, setting, claim, our verdict, the dissertation's word."""
+    return "\n".join(f"{c['task']}, {c['scenario']}: {c['claim']}: {c['verdict']}"
+                     + ("" if c["dissertation"] is None else f" (dissertation: {c['dissertation']})") for c in items)
+
+
 def format(result: dict) -> str:
-    """The printed report of `reproduce demo-graph`."""
+    """The printed report of `reproduce demo-graph`: the tables and the claims."""
     t = tables(result)
-    return "\n\n".join([
-        "Perception on held-out demonstrations (shares right)", str(t["perception"]),
-        "Precedence graph from perceived quads: edge precision / recall", str(t["graph"]),
-        "Policies (SR: goal reached in the true order; goal: reached at all; violations per episode)",
-        str(t["policy"])] + ([
-        "Localisation error of the controllers' aims (cm from the position aimed at to the true one)",
-        str(t["localisation"])] if "localisation" in t else []))
+    seeds = result.get("provenance", {}).get("seeds")
+    out = [f"Means over the training seeds {seeds} with 95% bootstrap intervals over them (replay learns nothing: "
+           "one run per world)",
+           "Perception on held-out demonstrations (shares right)", str(t["perception"]),
+           "Precedence graph from perceived quads: edge precision / recall", str(t["graph"]),
+           "Policies (SR: goal reached in the true order; goal: reached at all; violations per episode)",
+           str(t["policy"])]
+    if "localisation" in t:
+        out += ["Localisation error of the controllers' aims (cm from the position aimed at to the true one, "
+                "every seed's aims)", str(t["localisation"])]
+    found = claims(result)
+    if found:
+        out += ["Claims, on the 95% intervals over the training seeds:\n" + format_claims(found)]
+    return "\n\n".join(out)

@@ -38,10 +38,11 @@ from ..graphs.grg import GoalsRelationalGraph
 from ..utils import TorchThreads
 from ..utils.checkpoint import SHIPPED_DIR, CacheEntry, ModelCache
 from ..utils.executor import run_jobs
+from ..utils.seeding import DISSERTATION_SEEDS
 from ..utils.stats import DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, bootstrap_ci, seed_fields, verdict
 from ..world.gridworld import NUM_GOALS, TEST_MAPS, TRAIN_GOALS, UNSEEN_GOALS, load_maps
 
-SEEDS = (1, 5, 13, 45, 99)
+SEEDS = DISSERTATION_SEEDS  # the dissertation's training seeds (chapter 5 names them)
 SPLITS = {"seen": TRAIN_GOALS, "unseen": UNSEEN_GOALS, "overall": tuple(range(NUM_GOALS))}
 CHECKPOINTS = Path(__file__).resolve().parents[2] / "data" / "checkpoints" / "goalgrid"
 SHIPPED = SHIPPED_DIR / "goalgrid"  # the committed models of the three tables (`reproduce ... --ship`)

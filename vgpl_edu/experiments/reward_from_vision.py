@@ -55,7 +55,8 @@ from ..envs.object_search import ObjectSearchEnv
 from ..evaluation import EvaluationResult, SummaryTable, evaluate
 from ..utils.checkpoint import SHIPPED_DIR, ModelCache
 from ..utils.executor import run_jobs
-from ..utils.stats import DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, bootstrap_ci, seed_fields, verdict
+from ..utils.seeding import DISSERTATION_SEEDS
+from ..utils.stats import DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, bootstrap_ci, interval_text, seed_fields, verdict
 from ..vision.dataset import DatasetConfig, house_from_key
 from ..vision.detector import DetectorConfig, SiameseDetector, Trunk, TrunkConfig, fit_detector, roc_auc
 from ..vision.search_scene import SearchScene, build_search_scene
@@ -96,7 +97,7 @@ ABLATION = ("RF1-detector",)  # RF1 with the detector's goal test, beside the ta
 SHIFTED_METHODS = ("random walk", "ours-high", "ours-low")  # Table 2.2's methods
 SENSOR = SensorShift(hue_deg=40.0, saturation=0.7, brightness=0.85, noise_std=10.0, seed=0)
 EVAL_SEED = 2024  # test episode i starts from the env seeded EVAL_SEED + i: the same starts for every method
-SEEDS = (1, 5, 13, 45, 99)  # the dissertation's training seeds (chapter 5 names them)
+SEEDS = DISSERTATION_SEEDS  # the dissertation's training seeds (chapter 5 names them)
 CURVE_POINTS = 20  # windows of a training curve
 # the modules whose source trains a model: an edit to any of them retrains it (the model cache's key)
 DETECTOR_CODE = ("vgpl_edu.vision.detector", "vgpl_edu.vision.dataset", "vgpl_edu.world.camera",
@@ -476,12 +477,7 @@ def interval(row: dict | None, key: str) -> str:
     a point, "not run" for no row."""
     if row is None:
         return "not run"
-    value, ci = row.get(key), row.get(f"{key}_ci")
-    if value is None:
-        return "-"
-    fmt = "{:.0f}" if key == "AL" else "{:.2f}"
-    text = fmt.format(value)
-    return text if not ci or ci[0] == ci[1] else f"{text} [{fmt.format(ci[0])}, {fmt.format(ci[1])}]"
+    return interval_text(row.get(key), row.get(f"{key}_ci"), "{:.0f}" if key == "AL" else "{:.2f}")
 
 
 def summary_table(result: dict, key: str = "rows") -> SummaryTable:

@@ -111,3 +111,33 @@ def edge_precision_recall(predicted: nx.DiGraph, truth: nx.DiGraph) -> tuple[flo
 def layers(graph: nx.DiGraph) -> list[list[str]]:
     """Topological generations (the layered layout of Figure 6.4), each sorted by name."""
     return [sorted(g) for g in nx.topological_generations(graph)]
+
+
+def graph_record(graph: nx.DiGraph) -> dict:
+    """A precedence graph as plain lists (to store beside a trained model, in JSON or a checkpoint):
+    {"nodes": [[name, count, quad, mean_rank], ...], "edges": [[u, v, count], ...], "dropped": [[u, v], ...]},
+    in the graph's own node and edge order. `graph_from_record` gives the same graph back."""
+    missing = [v for v in graph if not {"count", "quad", "mean_rank"} <= set(graph.nodes[v])]
+    if missing:
+        raise ValueError(f"graph nodes without count / quad / mean_rank (build it with build_precedence_graph): {missing}")
+    return {"nodes": [[v, int(d["count"]), list(d["quad"]), float(d["mean_rank"])] for v, d in graph.nodes(data=True)],
+            "edges": [[u, v, int(c)] for u, v, c in graph.edges(data="count")],
+            "dropped": [list(e) for e in graph.graph.get("dropped", [])]}
+
+
+def graph_from_record(record: dict) -> nx.DiGraph:
+    """The precedence graph a `graph_record` holds (quads as tuples again); a ValueError names a
+    record that is not one, or whose edges form a cycle."""
+    if not isinstance(record, dict) or not {"nodes", "edges"} <= set(record):
+        raise ValueError(f"not a precedence-graph record (a dict with 'nodes' and 'edges'): {type(record).__name__}")
+    graph = nx.DiGraph()
+    for name, count, quad, mean_rank in record["nodes"]:
+        graph.add_node(name, count=int(count), quad=_check_quad(quad, 0, len(graph)), mean_rank=float(mean_rank))
+    for u, v, count in record["edges"]:
+        if u not in graph or v not in graph:
+            raise ValueError(f"graph record: edge {u} -> {v} names a node the record does not hold")
+        graph.add_edge(u, v, count=int(count))
+    if not nx.is_directed_acyclic_graph(graph):
+        raise ValueError("graph record: its edges form a cycle; a precedence graph is a DAG")
+    graph.graph["dropped"] = [tuple(e) for e in record.get("dropped", [])]
+    return graph

@@ -6,6 +6,8 @@ import random
 
 import numpy as np
 
+DISSERTATION_SEEDS = (1, 5, 13, 45, 99)  # the training seeds chapter 5 names; every table's default at `paper`
+
 
 def seed_everything(seed: int) -> np.random.Generator:
     """Seed ``random``, numpy's legacy global generator and torch; return ``default_rng(seed)``.

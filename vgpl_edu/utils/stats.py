@@ -88,3 +88,12 @@ def verdict(a_ci: Sequence[float], b_ci: Sequence[float], higher_is_better: bool
     if a_high < b_low:
         return DOES_NOT_HOLD
     return NOT_SEPARATED
+
+
+def interval_text(value: float | None, ci: Sequence[float] | None, fmt: str = "{:.2f}") -> str:
+    """A mean and its 95% interval as text, e.g. "0.93 [0.88, 0.97]": the value alone where the
+    interval is missing or a point (one seed, or all seeds equal), "-" where the value is undefined."""
+    if value is None:
+        return "-"
+    text = fmt.format(value)
+    return text if not ci or ci[0] == ci[1] else f"{text} [{fmt.format(ci[0])}, {fmt.format(ci[1])}]"
