@@ -85,3 +85,56 @@ def test_reproduce_seeds_option(tmp_path, capsys):
             RunOptions(seeds=bad)
     assert main(["reproduce", "table3.1-baselines", "--budget", "smoke", "--out", str(tmp_path), "--seeds", "1,5"]) == 2
     assert "does not take training seeds yet" in capsys.readouterr().err
+
+
+ORPHAN_SCRIPT = '''
+import os, sys, time
+
+def job(folder):
+    open(os.path.join(folder, f"{os.getpid()}.pid"), "w").close()
+    time.sleep(120)
+
+if __name__ == "__main__":
+    from vgpl_edu.utils.executor import run_jobs
+    run_jobs(job, [(sys.argv[1],), (sys.argv[1],)], workers=2)
+'''
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"  # a zombie has ended
+    except FileNotFoundError:
+        return False
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="reads /proc to see the workers")
+def test_workers_end_when_the_process_that_started_them_is_killed(tmp_path):
+    """`kill -9` of a `reproduce` leaves no worker training on alone (each watches its parent)."""
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    (tmp_path / "orphan_job.py").write_text(ORPHAN_SCRIPT)
+    root = Path(__file__).resolve().parents[1]
+    env = os.environ | {"PYTHONPATH": os.pathsep.join([str(tmp_path), str(root), os.environ.get("PYTHONPATH", "")])}
+    parent = subprocess.Popen([sys.executable, str(tmp_path / "orphan_job.py"), str(tmp_path)], env=env,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 60
+        while len(list(tmp_path.glob("*.pid"))) < 2 and time.monotonic() < deadline:
+            time.sleep(0.2)
+        workers = [int(p.stem) for p in tmp_path.glob("*.pid")]
+        assert len(workers) == 2 and all(_alive(w) for w in workers)
+    finally:
+        parent.send_signal(signal.SIGKILL)
+        parent.wait()
+    deadline = time.monotonic() + 15
+    while any(_alive(w) for w in workers) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    left = [w for w in workers if _alive(w)]
+    for w in left:
+        os.kill(w, signal.SIGKILL)
+    assert not left, f"workers {left} outlived their parent"

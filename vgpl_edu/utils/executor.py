@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import threading
+import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
@@ -52,7 +54,8 @@ def run_jobs(fn: Callable[..., Any], jobs: Sequence[tuple], executor: str = "loc
     if workers == 1:
         return [fn(*args) for args in jobs]
     print(f"running {len(jobs)} {desc}, {workers} at a time in worker processes", flush=True)
-    pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+    pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_watch_parent, initargs=(os.getpid(),))
     try:
         futures = [pool.submit(fn, *args) for args in jobs]
         results = [f.result() for f in futures]
@@ -61,6 +64,18 @@ def run_jobs(fn: Callable[..., Any], jobs: Sequence[tuple], executor: str = "loc
         raise
     pool.shutdown()
     return results
+
+
+def _watch_parent(parent: int, every: float = 1.0) -> None:
+    """A worker's initializer: a daemon thread that ends the worker once the process that started
+    it is gone (killed, say, by Ctrl-C twice or `kill -9`), instead of leaving it training alone."""
+    def watch() -> None:
+        while True:
+            if os.getppid() != parent:
+                os._exit(1)
+            time.sleep(every)
+
+    threading.Thread(target=watch, name="watch-parent", daemon=True).start()
 
 
 def _run_ray(fn: Callable[..., Any], jobs: list[tuple], workers: int | None, desc: str) -> list[Any]:
