@@ -411,9 +411,20 @@ def claims(result: dict) -> list[dict]:
 
 
 def format_claims(items: list[dict]) -> str:
-    """One line per claim: task, setting, claim, our verdict, the dissertation's word."""
-    return "\n".join(f"{c['task']}, {c['scenario']}: {c['claim']}: {c['verdict']}"
-                     + ("" if c["dissertation"] is None else f" (dissertation: {c['dissertation']})") for c in items)
+    """One line per (task, claim): our verdict in each setting (once, where all settings agree) and
+    the dissertation's word."""
+    groups: dict[tuple[str, str], list[dict]] = {}
+    for c in items:
+        groups.setdefault((c["task"], c["claim"]), []).append(c)
+    lines = []
+    for (task, claim), cs in groups.items():
+        words = {c["verdict"] for c in cs}
+        where = "every setting" if len(cs) == len(SETTINGS) else "; ".join(c["scenario"] for c in cs)
+        said = (f"{words.pop()} ({where})" if len(words) == 1 else
+                "; ".join(f"{c['scenario']}: {c['verdict']}" for c in cs))
+        theirs = cs[0]["dissertation"]
+        lines.append(f"{task}: {claim}: {said}" + ("" if theirs is None else f" (dissertation: {theirs})"))
+    return "\n".join(lines)
 
 
 def format(result: dict) -> str:
