@@ -399,35 +399,53 @@ def train_models(budget: str | None = None, options=None) -> int:
     return trained
 
 
+def _test_seeds(method: str, nets: list | None, scenes: list[SearchScene], budget: str, seeds: tuple[int, ...]
+                ) -> list[dict]:
+    """One row's test, a job of `run`: `summarize` of each training seed's policy (`nets`, None for
+    the random walk) on the fixed test list of `scenes`."""
+    nets = nets or [None] * len(seeds)
+    return [summarize(evaluate_method(method, net, scenes, budget, seed)) for net, seed in zip(nets, seeds)]
+
+
 def run(budget: str | None = None, options=None) -> tuple[list[dict], list[int], dict]:
     """Rows (method, scenario, AL, SR with intervals over the training seeds, ...) of Table 2.1
     and of the shifted-sensor stand-in, and {"ablation": rows of the RF1-detector ablation,
     "rf1_goals": the detector's goal states per target, "detector": its held-out scores}. The
-    policies train on `options`' executor."""
+    policies train, and the rows are tested (a job per row, the largest first), on `options'`
+    executor; the rows do not depend on where."""
     budget = get_budget(budget)
     rows, ablation, cache = [], [], {}
     seeds, net, report, detector_key, tables, _ = _trained(budget, options, cache)
+    where = {} if options is None else {"executor": options.executor, "workers": options.workers}
+    todo = []  # (row, records, job arguments)
     for scenario in (*SCENARIOS, SHIFTED):
         shifted = scenario == SHIFTED
         scenes = scene_tables(net, scenario, cache)
         auc = detector_auc(scenes)
         for method in SHIFTED_METHODS if shifted else METHODS + ABLATION:
-            row, per_seed, records = {"method": method, "scenario": scenario}, [], []
-            for seed in seeds:
-                agent = None
-                if method in TRAINED:
-                    trained_on = "1obj-1scene" if shifted else scenario  # the shifted scene is only tested
+            nets, records = None, []
+            if method in TRAINED:
+                trained_on = "1obj-1scene" if shifted else scenario  # the shifted scene is only tested
+                nets = []
+                for seed in seeds:
                     agent, extra = policy(method, budget, trained_on, tables[trained_on], detector_key, seed)
+                    nets.append(agent)
                     records.append(extra)
-                per_seed.append(summarize(evaluate_method(method, agent, scenes, budget, seed)))
-            row |= seed_row(per_seed) | {"detector_auc": auc}
-            if records:
-                row |= {"train_steps": records[0]["train_steps"],
-                        "train_seconds": round(float(np.mean([r["train_seconds"] for r in records])), 1)}
-                if not shifted:
-                    cfg = a2c_config(method, budget, scenario, seeds[0])
-                    row["curve"] = mean_curve([r["curve"] for r in records], cfg.num_envs * cfg.max_steps)
-            (ablation if method in ABLATION else rows).append(_ordered(row))
+            todo.append(({"method": method, "scenario": scenario, "detector_auc": auc}, records,
+                         (method, nets, scenes, budget, seeds)))
+    size = lambda i: -len(test_tasks(todo[i][2][2], 1))  # noqa: E731  (the most test episodes first)
+    order = sorted(range(len(todo)), key=size)
+    results = dict(zip(order, run_jobs(_test_seeds, [todo[i][2] for i in order], desc="row tests", **where)))
+    for i, (head, records, _) in enumerate(todo):
+        method, scenario = head["method"], head["scenario"]
+        row = {"method": method, "scenario": scenario} | seed_row(results[i]) | {"detector_auc": head["detector_auc"]}
+        if records:
+            row |= {"train_steps": records[0]["train_steps"],
+                    "train_seconds": round(float(np.mean([r["train_seconds"] for r in records])), 1)}
+            if scenario != SHIFTED:
+                cfg = a2c_config(method, budget, scenario, seeds[0])
+                row["curve"] = mean_curve([r["curve"] for r in records], cfg.num_envs * cfg.max_steps)
+        (ablation if method in ABLATION else rows).append(_ordered(row))
     data, _, _ = detector_configs(budget)
     return rows, list(seeds), {"ablation": ablation,
                                "rf1_goals": rf1_goals(scene_tables(net, "16obj-4scene", cache)),
