@@ -144,3 +144,14 @@ def test_scale_fields_doc():
     assert WithHorizon.fields_doc() == GridScale.fields_doc() | {"horizon": "Steps per episode."}
     assert WithHorizon.at("smoke").horizon == 10
     assert Scale.fields_doc() == {} and Scale.at.__doc__
+
+
+def test_vgpl_quiet_silences_progress_at_any_budget(monkeypatch):
+    from vgpl_edu.budget import is_quiet
+
+    monkeypatch.delenv("VGPL_QUIET", raising=False)
+    assert is_quiet("smoke") and not is_quiet("paper")
+    monkeypatch.setenv("VGPL_QUIET", "1")
+    assert is_quiet("paper") and is_quiet("lesson")
+    monkeypatch.setenv("VGPL_QUIET", "0")
+    assert not is_quiet("paper")

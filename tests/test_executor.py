@@ -138,3 +138,15 @@ def test_workers_end_when_the_process_that_started_them_is_killed(tmp_path):
     for w in left:
         os.kill(w, signal.SIGKILL)
     assert not left, f"workers {left} outlived their parent"
+
+
+def quiet_here(budget: str) -> bool:
+    from vgpl_edu.budget import is_quiet
+
+    return is_quiet(budget)
+
+
+def test_worker_processes_show_no_progress_bars_of_their_own(monkeypatch):
+    monkeypatch.delenv("VGPL_QUIET", raising=False)
+    assert run_jobs(quiet_here, [("paper",), ("paper",)], workers=2) == [True, True]
+    assert run_jobs(quiet_here, [("paper",)], workers=1) == [False]  # this process keeps its bars

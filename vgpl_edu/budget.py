@@ -54,9 +54,13 @@ def pick(smoke: T, lesson: T, paper: T, budget: str | None = None, *, full: T | 
             "full": paper if full is None else full}[get_budget(budget)]
 
 
+QUIET_ENV_VAR = "VGPL_QUIET"  # set (to anything but "" or "0"): no progress bars at any budget
+
+
 def is_quiet(budget: str | None = None) -> bool:
-    """True at the smoke budget, where progress bars stay silent."""
-    return get_budget(budget) == "smoke"
+    """True where progress bars stay silent: at the smoke budget, and wherever `VGPL_QUIET` is set
+    (the executor's worker processes set it: their caller shows one bar over the jobs)."""
+    return get_budget(budget) == "smoke" or os.environ.get(QUIET_ENV_VAR, "").strip() not in ("", "0")
 
 
 def progress(iterable: Iterable[T], budget: str | None = None, **tqdm_kwargs: Any) -> Iterable[T]:

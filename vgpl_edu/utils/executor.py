@@ -20,8 +20,10 @@ import os
 import threading
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
+
+from ..budget import QUIET_ENV_VAR, progress
 
 EXECUTORS = ("local", "ray")
 
@@ -55,10 +57,12 @@ def run_jobs(fn: Callable[..., Any], jobs: Sequence[tuple], executor: str = "loc
         return [fn(*args) for args in jobs]
     print(f"running {len(jobs)} {desc}, {workers} at a time in worker processes", flush=True)
     pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
-                               initializer=_watch_parent, initargs=(os.getpid(),))
+                               initializer=_start_worker, initargs=(os.getpid(),))
     try:
-        futures = [pool.submit(fn, *args) for args in jobs]
-        results = [f.result() for f in futures]
+        futures = {pool.submit(fn, *args): i for i, args in enumerate(jobs)}
+        results: list[Any] = [None] * len(jobs)
+        for f in progress(as_completed(futures), total=len(jobs), desc=desc):  # one bar here, none in the workers
+            results[futures[f]] = f.result()
     except BaseException:
         pool.shutdown(cancel_futures=True)  # the queued jobs do not start; the running ones finish
         raise
@@ -66,9 +70,16 @@ def run_jobs(fn: Callable[..., Any], jobs: Sequence[tuple], executor: str = "loc
     return results
 
 
+def _start_worker(parent: int) -> None:
+    """A worker's initializer: no progress bars of its own (`VGPL_QUIET`; the caller shows one over
+    the jobs), and it ends once its parent is gone (`_watch_parent`)."""
+    os.environ[QUIET_ENV_VAR] = "1"
+    _watch_parent(parent)
+
+
 def _watch_parent(parent: int, every: float = 1.0) -> None:
-    """A worker's initializer: a daemon thread that ends the worker once the process that started
-    it is gone (killed, say, by Ctrl-C twice or `kill -9`), instead of leaving it training alone."""
+    """A daemon thread that ends this worker once the process that started it is gone (killed,
+    say, by Ctrl-C twice or `kill -9`), instead of leaving it training alone."""
     def watch() -> None:
         while True:
             if os.getppid() != parent:
