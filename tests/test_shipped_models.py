@@ -52,7 +52,7 @@ def test_reproduce_ship_then_shipped_gives_the_same_rows(tmp_path, monkeypatch):
 
 
 @pytest.mark.paper
-@pytest.mark.parametrize("table", ["table2.1", "table5.1", "table5.3", "table5.4"])
+@pytest.mark.parametrize("table", ["table2.1", "table5.1", "table5.3", "table5.4", "demo-graph"])
 def test_the_committed_tables_are_what_the_shipped_models_give(table, tmp_path):
     """`reproduce <table> --budget paper --models shipped` writes exactly the committed rows (minutes each;
     run with `-m paper`)."""
