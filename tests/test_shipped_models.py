@@ -63,3 +63,21 @@ def test_the_committed_tables_are_what_the_shipped_models_give(table, tmp_path):
     again = reproduce(table, "paper", tmp_path, RunOptions(models="shipped"))
     assert again["rows"] == committed["rows"]
     assert again.get("ablation") == committed.get("ablation")
+
+
+def _lesson_results():
+    from vgpl_edu.experiments import committed_path
+
+    return sorted(committed_path("x", "lesson").parent.glob("*.json"))
+
+
+@pytest.mark.paper
+@pytest.mark.parametrize("path", _lesson_results(), ids=lambda p: p.stem)
+def test_the_committed_lesson_results_are_what_the_shipped_lesson_models_give(path, tmp_path):
+    """The `lesson` results notebooks 01 and 05 show by default (data/results/lesson/) are what a re-test
+    from the shipped `lesson` models writes (minutes each; run with `-m paper`)."""
+    committed = json.loads(path.read_text())
+    assert committed["provenance"]["budget"] == "lesson" and committed["provenance"]["models"] == "shipped"
+    assert not committed["provenance"]["dirty"]
+    again = reproduce(committed["table"], "lesson", tmp_path, RunOptions(models="shipped"))
+    assert again["rows"] == committed["rows"] and again.get("ablation") == committed.get("ablation")

@@ -29,7 +29,8 @@ def main(argv: list[str] | None = None) -> int:
     p_rep = sub.add_parser("reproduce", help="re-run one of the dissertation's tables")
     p_rep.add_argument("table", help="table name (see `reproduce list`)")
     p_rep.add_argument("--budget", default=None, help="smoke | lesson | paper | full (default: VGPL_BUDGET or lesson)")
-    p_rep.add_argument("--out", default=None, help="folder for <table>.json (default: data/results)")
+    p_rep.add_argument("--out", default=None,
+                       help="folder for <table>.json (default: data/results at paper, data/results/<budget> otherwise)")
     p_rep.add_argument("--executor", default="local", choices=("local", "ray"),
                        help="where the trainings run: local worker processes, or Ray tasks (RAY_ADDRESS or a local "
                             "Ray instance; needs the [ray] extra)")

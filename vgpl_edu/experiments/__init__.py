@@ -5,7 +5,9 @@ and `run(budget, options) -> (rows, seeds)` (our rows; a third item, a dict, add
 e.g. an ablation's rows; `options`, a `RunOptions`, gives the training seeds and where the
 trainings run), and may define `format(result) -> str` for its printed report (else ours beside
 the dissertation's, `side_by_side`). `reproduce()` times it, writes `data/results/<name>.json`
-with provenance, and returns our table beside the dissertation's.
+(`paper`; `data/results/<budget>/<name>.json` at another budget) with provenance, and returns our
+table beside the dissertation's; `shown_result` is what a notebook shows (the committed result of
+its budget unless asked to re-test).
 Later chapters add their tables to `EXPERIMENTS`.
 """
 from __future__ import annotations
@@ -75,7 +77,8 @@ def load(name: str):
 
 def reproduce(name: str, budget: str | None = None, out_dir: str | Path | None = None,
               options: RunOptions | None = None, ship: bool = False) -> dict:
-    """Run one table at a budget, write its JSON (atomically) and return it.
+    """Run one table at a budget, write its JSON (atomically; into `out_dir`, by default where the
+    committed result of that budget lies, `committed_path`) and return it.
 
     `options.models` says where the trained models come from (`RunOptions`). With `ship`, the
     models the run used are then shipped (`checkpoint.ship`: float16, under `data/models/`) and
@@ -111,10 +114,46 @@ def reproduce(name: str, budget: str | None = None, out_dir: str | Path | None =
     result = {"table": name, "description": module.DESCRIPTION, "rows": rows, **(extra[0] if extra else {}),
               "dissertation": module.DISSERTATION,
               "provenance": provenance(budget, seeds, round(wall, 2), state) | {"models": models}}
-    path = Path(out_dir or RESULTS_DIR) / f"{name}.json"
+    path = Path(out_dir) / f"{name}.json" if out_dir else committed_path(name, budget)
     atomic_write_json(path, result)
     result["path"] = str(path)
     return result
+
+
+def committed_path(name: str, budget: str | None = None) -> Path:
+    """Where the committed result of a table at a budget lies: `data/results/<name>.json` for
+    `paper` (the tables the README quotes), `data/results/<budget>/<name>.json` for another budget
+    (the `lesson` results the notebooks show, re-tested from the shipped `lesson` models)."""
+    budget = get_budget(budget)
+    return RESULTS_DIR / f"{name}.json" if budget == "paper" else RESULTS_DIR / budget / f"{name}.json"
+
+
+def shown_result(name: str, budget: str | None = None, retest: bool = False) -> tuple[dict | None, str]:
+    """The result a notebook shows for a table, and a line saying which it is.
+
+    - `smoke` (the tests): the committed `paper` result, nothing run;
+    - `lesson` or `paper`: the committed result of that budget (`committed_path`: written by
+      `reproduce --models shipped` from the shipped models, so a re-test gives the same rows), or,
+      with `retest` or where none is committed, the table run now into a temporary folder (from the
+      shipped models where they match this code, else trained);
+    - `full`: run now.
+    """
+    import tempfile
+
+    budget = get_budget(budget)
+    path = committed_path(name, "paper" if budget == "smoke" else budget)
+    if budget == "smoke" or (budget != "full" and not retest and path.exists()):
+        if not path.exists():
+            return None, f"budget {budget!r}: NOTHING WAS RUN NOW, and there is no committed result ({path})"
+        result = json.loads(path.read_text())
+        p = result["provenance"]
+        return result, (f"budget {budget!r}: NOTHING WAS RUN NOW; showing the committed result "
+                        f"{path.relative_to(RESULTS_DIR.parent)} (budget {p['budget']}, models {p.get('models')}, "
+                        f"commit {str(p.get('commit'))[:7]})"
+                        + ("" if budget == "smoke" else "; retest=True runs it now"))
+    start = time.perf_counter()
+    result = reproduce(name, budget, out_dir=tempfile.mkdtemp())
+    return result, f"run now at budget {budget!r} in {time.perf_counter() - start:.0f} s"
 
 
 def full_estimate(name: str) -> dict:
