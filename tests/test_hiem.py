@@ -1,0 +1,88 @@
+"""HIEM's pieces (chapter 3, `vgpl_edu.agents.hiem`): the variants' flags, alpha's schedule, Eq. 3.2's
+target, the termination loss of Eq. 3.5, Eq. 3.6's target and the networks of Figure 3.2, by hand."""
+import math
+
+import pytest
+import torch
+
+from vgpl_edu.agents.hiem import (VARIANTS, HIEMConfig, HighLevelNet, LowLevelNet, alpha_schedule,
+                                  best_option_value, extrinsic_target, intrinsic_target, termination_loss)
+
+
+def test_alpha_schedule_is_the_public_codes():
+    # max((10000 - max(episode - 100, 0)) / 10000, 0)
+    assert alpha_schedule(0, 10_000, 100) == 1.0 and alpha_schedule(100, 10_000, 100) == 1.0
+    assert alpha_schedule(101, 10_000, 100) == pytest.approx(1 - 1e-4)
+    assert alpha_schedule(5_100, 10_000, 100) == 0.5
+    assert alpha_schedule(10_100, 10_000, 100) == 0.0 and alpha_schedule(50_000, 10_000, 100) == 0.0
+    with pytest.raises(ValueError, match="decay_episodes must be positive"):
+        alpha_schedule(0, 0, 100)
+
+
+def test_the_ablations_change_exactly_what_they_name():
+    assert set(VARIANTS) == {"HIEM", "HIEM-term", "HIEM-low", "HIEM-proxy", "h-DQN"}
+    hdqn, proxy, low, term, full = (HIEMConfig(variant=v) for v in ("h-DQN", "HIEM-proxy", "HIEM-low", "HIEM-term",
+                                                                     "HIEM"))
+    assert not hdqn.learns_termination and all(hdqn.alpha(e) == 1.0 for e in (0, 5_000, 10**6))  # never Q_l^e
+    assert proxy.learns_termination and all(proxy.alpha(e) == 0.0 for e in (0, 10**6))  # never the proxy
+    assert low.learns_termination and low.alpha(10**6) == 1.0
+    assert not term.learns_termination and term.alpha(5_100) == full.alpha(5_100) == 0.5
+    assert full.learns_termination and full.alpha(0) == 1.0 and full.alpha(10**6) == 0.0
+    with pytest.raises(ValueError, match="variant must be one of"):
+        HIEMConfig(variant="HIEM-fast")
+    with pytest.raises(ValueError, match="gamma must lie in"):
+        HIEMConfig(gamma=0.0)
+
+
+def test_extrinsic_target_is_eq_3_2_with_the_greedy_high_level():
+    reward, done = torch.tensor([0.0, 1.0]), torch.tensor([0.0, 1.0])
+    beta, q_option, q_best = torch.tensor([0.25, 0.5]), torch.tensor([2.0, 5.0]), torch.tensor([4.0, 7.0])
+    # 0 + 0.9 * (0.75 * 2 + 0.25 * 4) = 2.25; the goal reached: the reward alone
+    got = extrinsic_target(reward, done, 0.9, beta, q_option, q_best)
+    assert torch.allclose(got, torch.tensor([2.25, 1.0]))
+    # never terminating (h-DQN, HIEM-term): the option's own value; always: the best one's
+    assert torch.allclose(extrinsic_target(reward[:1], done[:1], 0.9, torch.zeros(1), q_option[:1], q_best[:1]),
+                          torch.tensor([1.8]))
+    assert torch.allclose(extrinsic_target(reward[:1], done[:1], 0.9, torch.ones(1), q_option[:1], q_best[:1]),
+                          torch.tensor([3.6]))
+
+
+def test_the_best_option_is_valued_the_double_dqn_way():
+    online = torch.tensor([[1.0, 3.0, -math.inf], [5.0, 2.0, 0.0], [-math.inf, -math.inf, -math.inf]])
+    target = torch.tensor([[10.0, 20.0, 30.0], [7.0, 8.0, 9.0], [1.0, 2.0, 3.0]])
+    # online picks (sub-goal 1, sub-goal 0), target values; no sub-goal available: 0
+    assert best_option_value(online, target).tolist() == [20.0, 7.0, 0.0]
+
+
+def test_termination_loss_raises_term_only_where_the_option_is_worse_by_more_than_the_margin():
+    term = torch.tensor([0.5, 0.5, 0.5], requires_grad=True)
+    q_option = torch.tensor([1.0, 2.0, 1.998], requires_grad=True)
+    v = torch.tensor([2.0, 2.0, 2.0])
+    loss = termination_loss(term, q_option, v, margin=0.005)
+    loss.backward()
+    # d/dterm of mean(term * (q - v + 0.005)) = (q - v + 0.005) / 3
+    assert torch.allclose(term.grad, torch.tensor([-0.995, 0.005, 0.003]) / 3)
+    assert q_option.grad is None or torch.all(q_option.grad == 0)  # stopgrad: the values get no gradient
+    # a descent step raises term for the bad option and lowers it for the others
+    stepped = term.detach() - 1.0 * term.grad
+    assert stepped[0] > 0.5 and stepped[1] < 0.5 and stepped[2] < 0.5
+
+
+def test_intrinsic_target_is_eq_3_6():
+    q_next = torch.tensor([[1.0, 4.0], [2.0, 0.5]])
+    got = intrinsic_target(torch.tensor([0.0, 1.0]), torch.tensor([0.0, 1.0]), 0.9, q_next)
+    assert torch.allclose(got, torch.tensor([3.6, 1.0]))
+
+
+def test_the_networks_of_figure_3_2():
+    torch.manual_seed(0)
+    high = HighLevelNet(n_classes=12, n_targets=6, n_subgoals=13)
+    semantic, depth, target = torch.rand(2, 4, 12, 10, 10), torch.rand(2, 4, 10, 10), torch.eye(6)[:2]
+    q, term = high(semantic, depth, target)
+    assert q.shape == term.shape == (2, 13) and torch.all((term > 0) & (term < 1))
+    assert high.reduce.out_channels == 1 and high.reduce.kernel_size == (1, 1)  # the 1 x 1 convolution
+    extrinsic, proxy = LowLevelNet(n_actions=6, n_targets=6), LowLevelNet(n_actions=6)
+    mask = torch.rand(2, 4, 10, 10)
+    assert extrinsic(mask, depth, target).shape == proxy(mask, depth).shape == (2, 6)
+    with pytest.raises(ValueError, match="needs the target one-hot"):
+        extrinsic(mask, depth)
