@@ -86,3 +86,32 @@ def test_the_networks_of_figure_3_2():
     assert extrinsic(mask, depth, target).shape == proxy(mask, depth).shape == (2, 6)
     with pytest.raises(ValueError, match="needs the target one-hot"):
         extrinsic(mask, depth)
+
+
+def test_the_subgoal_space_of_a_house():
+    import numpy as np
+
+    from vgpl_edu.agents.hiem import RANDOM, SubgoalSpace
+    from vgpl_edu.envs.object_search import ObjectSearchEnv
+    from vgpl_edu.world import generate_house
+    from vgpl_edu.world.catalog import label_of
+
+    ctx = ObjectSearchEnv(generate_house(3, preset="single_room", room_types=("living_room",)), action_set="nav6",
+                          backend="tabulated", observation=("depth10",)).ctx
+    space = SubgoalSpace(ctx)
+    assert space.names[-1] == RANDOM and set(space.names[:-1]) == set(ctx.searchable) and len(space) == len(space.names)
+    poses = np.arange(len(ctx.lattice))
+    avail = space.available(poses)
+    for k, name in enumerate(space.names[:-1]):  # in view exactly where the camera sees some of it
+        assert np.array_equal(avail[:, k], ctx.table.areas[:, label_of(name)] > 0)
+    assert avail[:, -1].all()  # random is always available
+    sofa = space.index("sofa")
+    goals = ctx.goals("sofa")[0]
+    reward = space.intrinsic_reward(poses, np.full(len(poses), sofa))
+    assert set(np.flatnonzero(reward)) == set(goals.tolist()) and reward.dtype == np.float32
+    assert not space.intrinsic_reward(goals, np.full(len(goals), space.index(RANDOM))).any()  # random never pays
+    assert avail[goals, sofa].all()  # a goal pose of an object sees it
+    with pytest.raises(ValueError, match="without a reachable goal pose"):
+        SubgoalSpace(ctx, ["toaster"])
+    with pytest.raises(ValueError, match="unknown sub-goal"):
+        space.index("dragon")

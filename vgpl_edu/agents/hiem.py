@@ -2,7 +2,8 @@
 
 Reading order, as section 3.3:
 
-1. the variants of Tables 3.1 and 3.2 as flags of one agent (`VARIANTS`, `HIEMConfig`);
+1. the variants of Tables 3.1 and 3.2 as flags of one agent (`VARIANTS`, `HIEMConfig`), and the
+   sub-goals of a house with their intrinsic reward (`SubgoalSpace`);
 2. the networks of Figure 3.2: the high level Q_h^e(s, g, sg) with the termination head
    term(s, g, sg) on its trunk (`HighLevelNet`), the extrinsic low level Q_l^e(s, g, sg, a) and the
    proxy Q_l^i(s, sg, a) (`LowLevelNet`, with or without the target input);
@@ -18,11 +19,14 @@ Option-Critic) and the experiments of Tables 3.1 and 3.2 build on it.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numpy as np
 import torch
 from torch import nn
 
+from ..world.catalog import label_of
 from .common import double_dqn_targets
 
 # variant -> (termination learned?, how alpha behaves): the ablations of Table 3.1 are flags
@@ -81,6 +85,52 @@ def alpha_schedule(episode: int, decay_episodes: int, delay_episodes: int) -> fl
     if decay_episodes < 1:
         raise ValueError(f"decay_episodes must be positive; got {decay_episodes}")
     return max((decay_episodes - max(episode - delay_episodes, 0)) / decay_episodes, 0.0)
+
+
+# ---------------------------------------------------------------- the sub-goals (section 3.3.1)
+RANDOM = "random"  # the sub-goal that acts at random
+
+
+class SubgoalSpace:
+    """The sub-goals of one house: "approach <category>" for each searchable category of the house
+    (one with a reachable goal pose), plus RANDOM, which always acts at random.
+
+    A category is an **available** sub-goal at a pose where it is in view (its visible area is
+    above 0; RANDOM always is), and it is **reached** at its goal poses, the same test as a final
+    goal's (the area at least the 5th largest, `WorldContext.goals`): the intrinsic reward of
+    section 3.3.2 is 1 there. Everything is a lookup over the house's tabulated poses.
+    """
+
+    def __init__(self, ctx, categories: Sequence[str] | None = None) -> None:
+        categories = tuple(ctx.searchable if categories is None else categories)
+        unknown = [c for c in categories if c not in ctx.searchable]
+        if unknown:
+            raise ValueError(f"sub-goal categories without a reachable goal pose in {ctx.house.name}: {unknown}; "
+                             f"the house has {', '.join(ctx.searchable)}")
+        if not categories:
+            raise ValueError(f"house {ctx.house.name} has no searchable category to approach")
+        self.names: tuple[str, ...] = categories + (RANDOM,)
+        self.labels = np.array([label_of(c) for c in categories], dtype=np.int64)
+        always = np.ones((len(ctx.lattice), 1), dtype=bool)
+        self._available = np.concatenate([ctx.table.areas[:, self.labels] > 0, always], axis=1)
+        never = np.zeros((len(ctx.lattice), 1), dtype=bool)
+        self._reached = np.concatenate([np.stack([ctx.goals(c)[1] for c in categories], axis=1), never], axis=1)
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    def index(self, name: str) -> int:
+        if name not in self.names:
+            raise ValueError(f"unknown sub-goal {name!r}; this house has {', '.join(self.names)}")
+        return self.names.index(name)
+
+    def available(self, pose_ids) -> np.ndarray:
+        """(B, K) bool: which sub-goals the high level may propose at each pose."""
+        return self._available[np.asarray(pose_ids)]
+
+    def intrinsic_reward(self, pose_ids, subgoals) -> np.ndarray:
+        """(B,) float32 r^i(s', sg): 1 where pose s' is a goal pose of sub-goal sg's category, else 0."""
+        return self._reached[np.asarray(pose_ids), np.asarray(subgoals)].astype(np.float32)
 
 
 # ---------------------------------------------------------------- the networks (Figure 3.2)
