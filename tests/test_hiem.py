@@ -115,3 +115,32 @@ def test_the_subgoal_space_of_a_house():
         SubgoalSpace(ctx, ["toaster"])
     with pytest.raises(ValueError, match="unknown sub-goal"):
         space.index("dragon")
+
+
+def test_the_inputs_history_and_channels():
+    import numpy as np
+
+    from vgpl_edu.agents.hiem import FrameHistory, SubgoalSpace, semantic_channels, subgoal_channel
+    from vgpl_edu.envs.object_search import ObjectSearchEnv
+    from vgpl_edu.world import generate_house
+
+    history = FrameHistory(num_envs=2, history=3, size=2)
+    history.reset([0, 1], np.array([np.full((2, 2), 1.0), np.full((2, 2), 2.0)]))
+    assert history.frames[0].tolist() == [[[1, 1], [1, 1]]] * 3  # the first frame repeated
+    out = history.push(np.array([np.full((2, 2), 5.0), np.full((2, 2), 6.0)]))
+    assert out[:, :, 0, 0].tolist() == [[1, 1, 5], [2, 2, 6]]  # oldest first
+    history.reset([1], np.array([np.full((2, 2), 9.0)]))  # one env's new episode leaves the other alone
+    assert history.frames[:, :, 0, 0].tolist() == [[1, 1, 5], [9, 9, 9]]
+    with pytest.raises(ValueError, match="must be positive"):
+        FrameHistory(0)
+
+    labels10 = np.array([[[3, 4], [4, 0]]])  # one 2 x 2 frame
+    masks = semantic_channels(labels10, np.array([4, 3, 7]))
+    assert masks.shape == (1, 3, 2, 2) and masks[0, 0].tolist() == [[0, 1], [1, 0]] and not masks[0, 2].any()
+
+    ctx = ObjectSearchEnv(generate_house(3, preset="single_room", room_types=("living_room",)), action_set="nav6",
+                          backend="tabulated", observation=("depth10",)).ctx
+    space = SubgoalSpace(ctx)
+    frames = np.stack([np.full((4, 10, 10), space.labels[0]), np.full((4, 10, 10), space.labels[0])])
+    got = subgoal_channel(frames, space, [0, len(space) - 1])  # the first category, and random
+    assert got.shape == (2, 4, 10, 10) and got[0].all() and not got[1].any()

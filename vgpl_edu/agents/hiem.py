@@ -3,7 +3,8 @@
 Reading order, as section 3.3:
 
 1. the variants of Tables 3.1 and 3.2 as flags of one agent (`VARIANTS`, `HIEMConfig`), and the
-   sub-goals of a house with their intrinsic reward (`SubgoalSpace`);
+   sub-goals of a house with their intrinsic reward (`SubgoalSpace`), and the networks' inputs
+   (`FrameHistory`, `semantic_channels`, `subgoal_channel`);
 2. the networks of Figure 3.2: the high level Q_h^e(s, g, sg) with the termination head
    term(s, g, sg) on its trunk (`HighLevelNet`), the extrinsic low level Q_l^e(s, g, sg, a) and the
    proxy Q_l^i(s, sg, a) (`LowLevelNet`, with or without the target input);
@@ -131,6 +132,44 @@ class SubgoalSpace:
     def intrinsic_reward(self, pose_ids, subgoals) -> np.ndarray:
         """(B,) float32 r^i(s', sg): 1 where pose s' is a goal pose of sub-goal sg's category, else 0."""
         return self._reached[np.asarray(pose_ids), np.asarray(subgoals)].astype(np.float32)
+
+
+# ---------------------------------------------------------------- the inputs (section 3.3.4)
+HISTORY = 4  # observations fed to the networks: the current one and the 3 before it
+
+
+class FrameHistory:
+    """The last `history` 10 x 10 frames of each of `num_envs` envs, oldest first (an episode
+    starts with its first frame repeated, as the public code does)."""
+
+    def __init__(self, num_envs: int, history: int = HISTORY, size: int = 10, dtype=np.float32) -> None:
+        if num_envs < 1 or history < 1:
+            raise ValueError(f"num_envs and history must be positive; got {num_envs}, {history}")
+        self.frames = np.zeros((num_envs, history, size, size), dtype=dtype)
+
+    def reset(self, envs, frames: np.ndarray) -> None:
+        """Start the episodes of `envs` (indices) with their first frames (len(envs), size, size)."""
+        self.frames[np.asarray(envs)] = np.asarray(frames)[:, None]
+
+    def push(self, frames: np.ndarray) -> np.ndarray:
+        """Append every env's new frame (num_envs, size, size); returns the history (num_envs, H, size, size)."""
+        self.frames[:, :-1] = self.frames[:, 1:]
+        self.frames[:, -1] = frames
+        return self.frames
+
+
+def semantic_channels(labels10: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """(..., 10, 10) semantic labels -> (..., K, 10, 10) float32: one mask per category label in
+    `labels` (the high level's segmentation input, whose K channels its 1 x 1 convolution reduces)."""
+    return (np.asarray(labels10)[..., None, :, :] == np.asarray(labels)[:, None, None]).astype(np.float32)
+
+
+def subgoal_channel(labels10: np.ndarray, space: SubgoalSpace, subgoals) -> np.ndarray:
+    """(B, H, 10, 10) labels and one sub-goal per env -> (B, H, 10, 10) float32: the sub-goal's
+    channel of the segmentation (the low levels' input; all zeros for RANDOM)."""
+    labels10, subgoals = np.asarray(labels10), np.asarray(subgoals)
+    wanted = np.append(space.labels, -1)[subgoals]  # RANDOM is the last sub-goal: no label matches -1
+    return (labels10 == wanted[:, None, None, None]).astype(np.float32)
 
 
 # ---------------------------------------------------------------- the networks (Figure 3.2)
