@@ -66,6 +66,13 @@ class RunOptions:
             object.__setattr__(self, "seeds", seeds)
 
 
+def training_seeds(scale, budget: str, options: RunOptions | None = None) -> tuple[int, ...]:
+    """The training seeds of a run: `options.seeds` (`reproduce --seeds`), else the budget's
+    (`scale.at(budget).train_seeds`, a table's `Scale`)."""
+    seeds = getattr(options, "seeds", None)
+    return tuple(seeds) if seeds else tuple(scale.at(budget).train_seeds)
+
+
 def load(name: str):
     """The experiment module of a table name; a clear ValueError for an unknown one."""
     if name not in EXPERIMENTS:

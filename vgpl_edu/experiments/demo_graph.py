@@ -54,6 +54,7 @@ from ..utils.checkpoint import CHECKPOINTS_DIR, SHIPPED_DIR, CacheEntry, ModelCa
 from ..utils.executor import run_jobs
 from ..utils.seeding import DISSERTATION_SEEDS
 from ..utils.stats import HOLDS, interval_text, seed_fields, verdict
+from . import training_seeds
 
 NAME = "demo-graph"
 DESCRIPTION = ("Section 6.2: perception accuracy, graph from perceived quads, graph policy vs replay "
@@ -97,8 +98,7 @@ class DemoGraphScale(Scale):
 
 def train_seeds(budget: str, options=None) -> tuple[int, ...]:
     """The training seeds of a run: `options.seeds` (`reproduce --seeds`) or the budget's."""
-    seeds = getattr(options, "seeds", None)
-    return tuple(seeds) if seeds else DemoGraphScale.at(budget).train_seeds
+    return training_seeds(DemoGraphScale, budget, options)
 
 
 def train_demo_seeds(seed: int, n: int) -> range:

@@ -41,6 +41,7 @@ from ..utils.executor import run_jobs
 from ..utils.seeding import DISSERTATION_SEEDS
 from ..utils.stats import DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, bootstrap_ci, seed_fields, verdict
 from ..world.gridworld import NUM_GOALS, TEST_MAPS, TRAIN_GOALS, UNSEEN_GOALS, load_maps
+from . import training_seeds
 
 SEEDS = DISSERTATION_SEEDS  # the dissertation's training seeds (chapter 5 names them)
 SPLITS = {"seen": TRAIN_GOALS, "unseen": UNSEEN_GOALS, "overall": tuple(range(NUM_GOALS))}
@@ -161,8 +162,7 @@ def _key(cfg, scale: GridScale) -> dict:
 
 def train_seeds(budget: str, options=None) -> tuple[int, ...]:
     """The training seeds of a run: `options.seeds` (`reproduce --seeds`) or the budget's."""
-    seeds = getattr(options, "seeds", None)
-    return tuple(seeds) if seeds else GridScale.at(budget).train_seeds
+    return training_seeds(GridScale, budget, options)
 
 
 def _seed(budget: str, seed: int | None) -> int:

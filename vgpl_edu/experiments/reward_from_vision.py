@@ -63,6 +63,7 @@ from ..vision.search_scene import SearchScene, build_search_scene
 from ..world.camera import CameraConfig
 from ..world.catalog import label_of
 from ..world.sensor import SensorShift
+from . import training_seeds
 
 NAME = "table2.1"
 DESCRIPTION = ("Object search with rewards from the detector: random walk, RF1, RF2, ours (high / low "
@@ -139,8 +140,7 @@ class Table21Scale(Scale):
 
 def train_seeds(budget: str, options=None) -> tuple[int, ...]:
     """The training seeds of a run: `options.seeds` (`reproduce --seeds`) or the budget's."""
-    seeds = getattr(options, "seeds", None)
-    return tuple(seeds) if seeds else Table21Scale.at(budget).train_seeds
+    return training_seeds(Table21Scale, budget, options)
 
 
 def full_estimate(result: dict, seeds: int = 5) -> dict:
