@@ -120,9 +120,10 @@ def test_the_subgoal_space_of_a_house():
 def test_the_inputs_history_and_channels():
     import numpy as np
 
-    from vgpl_edu.agents.hiem import FrameHistory, SubgoalSpace, semantic_channels, subgoal_channel
-    from vgpl_edu.envs.object_search import ObjectSearchEnv
-    from vgpl_edu.world import generate_house
+    from vgpl_edu.agents.hiem import SubgoalSpace
+    from vgpl_edu.agents.search import FrameHistory, SearchTables, semantic_channels, subgoal_inputs, to_tensors
+    from vgpl_edu.envs.observations import resize_area
+    from vgpl_edu.world.catalog import label_of
 
     history = FrameHistory(num_envs=2, history=3, size=2)
     history.reset([0, 1], np.array([np.full((2, 2), 1.0), np.full((2, 2), 2.0)]))
@@ -133,14 +134,145 @@ def test_the_inputs_history_and_channels():
     assert history.frames[:, :, 0, 0].tolist() == [[1, 1, 5], [9, 9, 9]]
     with pytest.raises(ValueError, match="must be positive"):
         FrameHistory(0)
+    poses = FrameHistory(num_envs=2, history=4, size=None, dtype=np.int64)  # pose ids: one number per frame
+    poses.reset([0, 1], np.array([7, 8]))
+    assert poses.push(np.array([9, 10])).tolist() == [[7, 7, 7, 9], [8, 8, 8, 10]]
 
     labels10 = np.array([[[3, 4], [4, 0]]])  # one 2 x 2 frame
     masks = semantic_channels(labels10, np.array([4, 3, 7]))
     assert masks.shape == (1, 3, 2, 2) and masks[0, 0].tolist() == [[0, 1], [1, 0]] and not masks[0, 2].any()
 
-    ctx = ObjectSearchEnv(generate_house(3, preset="single_room", room_types=("living_room",)), action_set="nav6",
-                          backend="tabulated", observation=("depth10",)).ctx
-    space = SubgoalSpace(ctx)
-    frames = np.stack([np.full((4, 10, 10), space.labels[0]), np.full((4, 10, 10), space.labels[0])])
-    got = subgoal_channel(frames, space, [0, len(space) - 1])  # the first category, and random
-    assert got.shape == (2, 4, 10, 10) and got[0].all() and not got[1].any()
+    task = _task()
+    tables, space = SearchTables(task), SubgoalSpace(task.context)
+    sofa = tables.channel("sofa")
+    pose = int(np.argmax(task.context.table.areas[:, label_of("sofa")]))  # where the sofa fills the view most
+    expected = resize_area((task.context.table.semantic[pose] == label_of("sofa")).astype(np.float32))
+    assert np.allclose(tables.channels[pose, sofa], expected) and expected.max() > 0.5  # the share of each cell
+    state = {"poses": np.array([[pose] * 4, [pose] * 4]), "target": np.zeros((2, 3), np.float32)}
+    semantic, depth, target = to_tensors(state, tables)
+    assert semantic.shape == (2, 4, len(task.house.categories), 10, 10) and depth.shape == (2, 4, 10, 10)
+    assert float(depth.max()) <= 1.0  # metres / 10
+    mask, _ = subgoal_inputs(state, tables, space.channels(tables)[[space.index("sofa"), len(space) - 1]])
+    assert np.allclose(mask[0, -1].numpy(), expected) and not mask[1].any()  # random: no channel
+    with pytest.raises(ValueError, match="unknown category"):
+        tables.channel("dragon")
+
+
+def _task():
+    from vgpl_edu.experiments.hiem import HOUSE_3_1, search_task
+
+    return search_task(HOUSE_3_1)
+
+
+def _agent(variant: str, num_envs: int = 4, with_proxy: bool = True):
+    import numpy as np
+
+    from vgpl_edu.agents.hiem import NUM_ACTIONS, HIEMAgent, HIEMConfig, LowLevelNet, SubgoalSpace, build_nets
+    from vgpl_edu.agents.search import SearchTables
+
+    task = _task()
+    cfg = HIEMConfig(variant=variant, alpha_decay_episodes=10, alpha_delay_episodes=0)
+    high, low = build_nets(task, cfg)
+    proxy = LowLevelNet(NUM_ACTIONS) if with_proxy else None
+    space, tables = SubgoalSpace(task.context), SearchTables(task)
+    return task, cfg, space, HIEMAgent(cfg, space, tables, high, low, proxy, num_envs, np.random.default_rng(0))
+
+
+def test_the_ablation_flags_change_how_the_agent_acts():
+    import numpy as np
+
+    from vgpl_edu.agents.hiem import EXTRINSIC, PROXY, RANDOM_ACTS, build_nets
+    from vgpl_edu.world.catalog import label_of
+
+    # h-DQN: no Q_l^e at all, the proxy acts for every option, term never ends one early
+    task, cfg, space, agent = _agent("h-DQN")
+    assert build_nets(task, cfg)[1] is None and agent.low is None
+    sofa = space.index("sofa")
+    ctx = task.context
+    seen = np.flatnonzero((ctx.table.areas[:, label_of("sofa")] > 0) & ~ctx.goals("sofa")[1])[:4]
+    state = {"poses": np.repeat(seen[:, None], 4, axis=1), "target": np.zeros((4, task.target_dim), np.float32)}
+    from vgpl_edu.agents.search import to_tensors
+
+    for _ in range(5):
+        agent.needs_option[:] = True
+        agent.propose(state, agent.high(*to_tensors(state, agent.tables))[0], epsilon=1.0,
+                      alpha=np.full(4, cfg.alpha(10**6)))
+        assert set(agent.actor.tolist()) <= {PROXY, RANDOM_ACTS}
+    agent.subgoal[:], agent.option_steps[:], agent.needs_option[:] = sofa, 0, False
+    import torch
+
+    always = torch.ones(4, len(space))  # term(s') = 1 everywhere: ignored, h-DQN learns no termination
+    forced = agent.end_options(seen, np.zeros(4, bool))
+    agent.draw_terminations(always)
+    assert not forced.any() and not agent.needs_option.any()  # the sofa still in view, not reached, 1 step
+    agent.option_steps[:] = cfg.max_option_steps - 1
+    assert agent.end_options(seen, np.zeros(4, bool)).all()  # the 25-step cap forces the end
+    agent.needs_option[:], agent.option_steps[:] = False, 0
+    agent.end_options(seen, np.ones(4, bool))  # the episode ended: a new option, though nothing forced it
+    assert agent.needs_option.all()
+    # HIEM: the same term(s') = 1 ends every option at once
+    _, _, _, full = _agent("HIEM")
+    full.subgoal[:], full.needs_option[:] = sofa, False
+    assert not full.end_options(seen, np.zeros(4, bool)).any() and not full.needs_option.any()
+    full.draw_terminations(always)
+    assert full.needs_option.all()
+    full.needs_option[:] = False
+    full.draw_terminations(torch.zeros(4, len(space)))  # term = 0: every option goes on
+    assert not full.needs_option.any()
+    # reaching the sub-goal's goal pose or losing it from view is forced for every variant
+    goal = ctx.goals("sofa")[0][:1]
+    agent.subgoal[:], agent.option_steps[:] = sofa, 0
+    assert agent.end_options(np.repeat(goal, 4), np.zeros(4, bool)).all()
+    # HIEM-proxy: no proxy needed, the extrinsic low level acts for every non-random option
+    _, pcfg, _, pagent = _agent("HIEM-proxy", with_proxy=False)
+    pagent.propose(state, pagent.high(*to_tensors(state, pagent.tables))[0], epsilon=1.0, alpha=np.full(4, pcfg.alpha(0)))
+    assert set(pagent.actor.tolist()) <= {EXTRINSIC, RANDOM_ACTS}
+    with pytest.raises(ValueError, match="needs the pre-trained proxy"):
+        _agent("HIEM", with_proxy=False)
+
+
+def _tiny_task():
+    from vgpl_edu.agents.search import SearchTask
+    from vgpl_edu.world import Box, House, PlacedObject, RobotStart, Room, Wall
+
+    size, t = 2.4, 0.06
+    walls = [Wall(Box(0.0, 0.0, size, t), "living_room"), Wall(Box(0.0, size - t, size, size), "living_room"),
+             Wall(Box(0.0, t, t, size - t), "living_room"), Wall(Box(size - t, t, size, size - t), "living_room")]
+    objects = [PlacedObject("tv", size - 0.25, size / 2, 180), PlacedObject("houseplant", 0.35, 0.35, 0)]
+    house = House(size, size, [Room("room", "living_room", Box(0.0, 0.0, size, size))], walls, objects,
+                  RobotStart(size / 2, size / 2, 0), name="tiny").validate()
+    return SearchTask(house, ("tv", "houseplant"))
+
+
+def test_the_proxy_learns_to_approach_a_visible_object():
+    """Learning test: after a short pre-training (Eq. 3.6) the proxy approaches a visible object
+    within one option's 25 steps far more often than random actions do, on the same starts."""
+    import torch
+
+    from vgpl_edu.agents.baselines import RandomPolicy
+    from vgpl_edu.agents.hiem import NUM_ACTIONS, ProxyPolicy, TrainConfig, approach_env, train_proxy
+    from vgpl_edu.evaluation import evaluate
+
+    torch.set_num_threads(1)
+    task = _tiny_task()
+    proxy, record = train_proxy(task, TrainConfig(steps=12_000, num_envs=16, seed=3, learning_starts=500))
+    assert not any(p.requires_grad for p in proxy.parameters())  # frozen after pre-training
+    env = approach_env(task, 100)
+    learned = evaluate(ProxyPolicy(task, proxy, epsilon=0.05, seed=0), env, 200, seed=100, progress=False).summary()
+    random = evaluate(RandomPolicy(NUM_ACTIONS, seed=0), env, 200, seed=100, progress=False).summary()
+    assert learned["SR"] > random["SR"] + 0.25, (learned, random, record["curve"][-3:])
+
+
+def test_the_extrinsic_low_level_can_start_as_the_proxy():
+    import torch
+
+    from vgpl_edu.agents.hiem import LowLevelNet
+
+    torch.manual_seed(0)
+    proxy, low = LowLevelNet(6), LowLevelNet(6, n_targets=5)
+    mask, depth, target = torch.rand(3, 4, 10, 10), torch.rand(3, 4, 10, 10), torch.eye(5)[:3]
+    assert not torch.allclose(low(mask, depth, target), proxy(mask, depth))
+    low.start_from(proxy)
+    assert torch.allclose(low(mask, depth, target), proxy(mask, depth), atol=1e-6)  # Q_l^e = Q_l^i at the start
+    with pytest.raises(ValueError, match="copies a proxy"):
+        proxy.start_from(low)

@@ -3,8 +3,8 @@
 Reading order, as section 3.3:
 
 1. the variants of Tables 3.1 and 3.2 as flags of one agent (`VARIANTS`, `HIEMConfig`), and the
-   sub-goals of a house with their intrinsic reward (`SubgoalSpace`), and the networks' inputs
-   (`FrameHistory`, `semantic_channels`, `subgoal_channel`);
+   sub-goals of a house with their intrinsic reward (`SubgoalSpace`); the networks' inputs are
+   `agents.search`'s (4 frames of the 10 x 10 segmentation and depth, the target's one-hot);
 2. the networks of Figure 3.2: the high level Q_h^e(s, g, sg) with the termination head
    term(s, g, sg) on its trunk (`HighLevelNet`), the extrinsic low level Q_l^e(s, g, sg, a) and the
    proxy Q_l^i(s, sg, a) (`LowLevelNet`, with or without the target input);
@@ -27,8 +27,13 @@ import numpy as np
 import torch
 from torch import nn
 
+import gymnasium as gym
+
+from ..utils.seeding import seed_everything
 from ..world.catalog import label_of
-from .common import double_dqn_targets
+from .common import Learner, ReplayBuffer, double_dqn_targets, linear_epsilon
+from .search import (HISTORY, SearchInputs, SearchTables, SearchTask, SearchTrunk, state_spec, subgoal_inputs,
+                     to_tensors)
 
 # variant -> (termination learned?, how alpha behaves): the ablations of Table 3.1 are flags
 VARIANTS: dict[str, tuple[bool, str]] = {
@@ -55,6 +60,9 @@ class HIEMConfig:
     """episodes before alpha starts to fall (the public code: 100)"""
     max_option_steps: int = 25
     """low-level steps before an option is ended whatever term() says"""
+    low_from_proxy: bool = True
+    """Q_l^e starts as a copy of the pre-trained proxy (`LowLevelNet.start_from`), not from random
+    weights: our choice at laptop scale, where alpha reaches 0 after a few hundred episodes"""
 
     def __post_init__(self) -> None:
         if self.variant not in VARIANTS:
@@ -129,47 +137,13 @@ class SubgoalSpace:
         """(B, K) bool: which sub-goals the high level may propose at each pose."""
         return self._available[np.asarray(pose_ids)]
 
+    def channels(self, tables: SearchTables) -> np.ndarray:
+        """(K,) the segmentation channel of each sub-goal's category in `tables` (-1 for RANDOM)."""
+        return np.array([tables.channel(c) for c in self.names[:-1]] + [-1], dtype=np.int64)
+
     def intrinsic_reward(self, pose_ids, subgoals) -> np.ndarray:
         """(B,) float32 r^i(s', sg): 1 where pose s' is a goal pose of sub-goal sg's category, else 0."""
         return self._reached[np.asarray(pose_ids), np.asarray(subgoals)].astype(np.float32)
-
-
-# ---------------------------------------------------------------- the inputs (section 3.3.4)
-HISTORY = 4  # observations fed to the networks: the current one and the 3 before it
-
-
-class FrameHistory:
-    """The last `history` 10 x 10 frames of each of `num_envs` envs, oldest first (an episode
-    starts with its first frame repeated, as the public code does)."""
-
-    def __init__(self, num_envs: int, history: int = HISTORY, size: int = 10, dtype=np.float32) -> None:
-        if num_envs < 1 or history < 1:
-            raise ValueError(f"num_envs and history must be positive; got {num_envs}, {history}")
-        self.frames = np.zeros((num_envs, history, size, size), dtype=dtype)
-
-    def reset(self, envs, frames: np.ndarray) -> None:
-        """Start the episodes of `envs` (indices) with their first frames (len(envs), size, size)."""
-        self.frames[np.asarray(envs)] = np.asarray(frames)[:, None]
-
-    def push(self, frames: np.ndarray) -> np.ndarray:
-        """Append every env's new frame (num_envs, size, size); returns the history (num_envs, H, size, size)."""
-        self.frames[:, :-1] = self.frames[:, 1:]
-        self.frames[:, -1] = frames
-        return self.frames
-
-
-def semantic_channels(labels10: np.ndarray, labels: np.ndarray) -> np.ndarray:
-    """(..., 10, 10) semantic labels -> (..., K, 10, 10) float32: one mask per category label in
-    `labels` (the high level's segmentation input, whose K channels its 1 x 1 convolution reduces)."""
-    return (np.asarray(labels10)[..., None, :, :] == np.asarray(labels)[:, None, None]).astype(np.float32)
-
-
-def subgoal_channel(labels10: np.ndarray, space: SubgoalSpace, subgoals) -> np.ndarray:
-    """(B, H, 10, 10) labels and one sub-goal per env -> (B, H, 10, 10) float32: the sub-goal's
-    channel of the segmentation (the low levels' input; all zeros for RANDOM)."""
-    labels10, subgoals = np.asarray(labels10), np.asarray(subgoals)
-    wanted = np.append(space.labels, -1)[subgoals]  # RANDOM is the last sub-goal: no label matches -1
-    return (labels10 == wanted[:, None, None, None]).astype(np.float32)
 
 
 # ---------------------------------------------------------------- the networks (Figure 3.2)
@@ -178,31 +152,26 @@ def _mlp(n_in: int, n_out: int) -> nn.Sequential:
 
 
 class HighLevelNet(nn.Module):
-    """Q_h^e(s, g, sg) and term(s, g, sg) over every sub-goal, on one trunk (Figure 3.2).
+    """Q_h^e(s, g, sg) and term(s, g, sg) over every sub-goal, on one trunk (Figure 3.2): the
+    `SearchTrunk` (the segmentation's channels reduced by a 1 x 1 convolution; segmentation, depth
+    and target through their own layers, fused), then one layer to Q_h^e per sub-goal and a
+    second one (sigmoid) to term. Inputs: `semantic` (B, H, C, 10, 10), `depth` (B, H, 10, 10),
+    `target` (B, T) one-hot."""
 
-    Inputs: `semantic` (B, H, C, 10, 10), the history of H frames of C per-category masks, each
-    frame's C channels reduced to one by a 1 x 1 convolution; `depth` (B, H, 10, 10); `target`
-    (B, T) one-hot. Each goes through its own fully connected layer, the three are concatenated
-    and fused by another; a last layer gives Q_h^e per sub-goal, a second one (sigmoid) term.
-    """
-
-    def __init__(self, n_classes: int, n_targets: int, n_subgoals: int, history: int = 4, size: int = 10,
+    def __init__(self, n_classes: int, n_targets: int, n_subgoals: int, history: int = HISTORY, size: int = 10,
                  hidden: int = 128) -> None:
         super().__init__()
-        self.reduce = nn.Conv2d(n_classes, 1, kernel_size=1)  # the segmentation's channels -> 1
-        self.semantic_fc = _mlp(history * size * size, hidden)
-        self.depth_fc = _mlp(history * size * size, hidden)
-        self.target_fc = _mlp(n_targets, hidden)
-        self.fusion = nn.Sequential(nn.Linear(3 * hidden, hidden), nn.ReLU())
+        self.trunk = SearchTrunk(n_classes, n_targets, history, size, hidden)
         self.q_head = nn.Linear(hidden, n_subgoals)
         self.term_head = nn.Linear(hidden, n_subgoals)
 
+    @property
+    def reduce(self) -> nn.Conv2d:
+        return self.trunk.reduce
+
     def forward(self, semantic: torch.Tensor, depth: torch.Tensor, target: torch.Tensor
                 ) -> tuple[torch.Tensor, torch.Tensor]:
-        b, h, c, y, x = semantic.shape
-        reduced = self.reduce(semantic.reshape(b * h, c, y, x)).reshape(b, h, y, x)
-        joint = torch.cat([self.semantic_fc(reduced), self.depth_fc(depth), self.target_fc(target)], dim=1)
-        z = self.fusion(joint)
+        z = self.trunk(semantic, depth, target)
         return self.q_head(z), torch.sigmoid(self.term_head(z))
 
 
@@ -214,7 +183,7 @@ class LowLevelNet(nn.Module):
     through its own fully connected layer, concatenated, fused, then one layer to the action values.
     """
 
-    def __init__(self, n_actions: int, n_targets: int | None = None, history: int = 4, size: int = 10,
+    def __init__(self, n_actions: int, n_targets: int | None = None, history: int = HISTORY, size: int = 10,
                  hidden: int = 128) -> None:
         super().__init__()
         self.mask_fc = _mlp(history * size * size, hidden)
@@ -223,6 +192,20 @@ class LowLevelNet(nn.Module):
         n_in = (2 if n_targets is None else 3) * hidden
         self.fusion = nn.Sequential(nn.Linear(n_in, hidden), nn.ReLU())
         self.q_head = nn.Linear(hidden, n_actions)
+
+    def start_from(self, proxy: "LowLevelNet") -> "LowLevelNet":
+        """Make this extrinsic low level compute exactly the proxy's values (the target's weights in
+        the fusion layer zero): Q_l^e starts as Q_l^i and learns from there. Returns self."""
+        if self.target_fc is None or proxy.target_fc is not None:
+            raise ValueError("start_from copies a proxy (no target input) into an extrinsic low level (with one)")
+        with torch.no_grad():
+            for mine, theirs in ((self.mask_fc, proxy.mask_fc), (self.depth_fc, proxy.depth_fc), (self.q_head, proxy.q_head)):
+                mine.load_state_dict(theirs.state_dict())
+            n = proxy.fusion[0].in_features
+            self.fusion[0].weight[:, :n] = proxy.fusion[0].weight
+            self.fusion[0].weight[:, n:] = 0.0
+            self.fusion[0].bias.copy_(proxy.fusion[0].bias)
+        return self
 
     def forward(self, subgoal_mask: torch.Tensor, depth: torch.Tensor, target: torch.Tensor | None = None
                 ) -> torch.Tensor:
@@ -262,7 +245,368 @@ def termination_loss(term_next: torch.Tensor, q_next_option: torch.Tensor, v_nex
     return (term_next * advantage).mean()
 
 
-def intrinsic_target(reward: torch.Tensor, done: torch.Tensor, gamma: float, q_next: torch.Tensor) -> torch.Tensor:
+def intrinsic_target(reward: torch.Tensor, done: torch.Tensor, gamma: float, q_next: torch.Tensor,
+                     q_next_online: torch.Tensor | None = None) -> torch.Tensor:
     """R_1^i of Eq. 3.6: r^i(s', sg) + gamma (1 - done) max_a Q_l^i(s', sg, a); `done` where the
-    sub-goal was reached (or the episode ended). `q_next`: (B, A) from the target network."""
-    return reward + gamma * (1.0 - done) * q_next.max(dim=1).values
+    sub-goal was reached (or the episode ended). `q_next`: (B, A) from the target network; with
+    `q_next_online` the max is taken the Double-DQN way (the online net picks a, the target values it)."""
+    if q_next_online is None:
+        return reward + gamma * (1.0 - done) * q_next.max(dim=1).values
+    return double_dqn_targets(reward, torch.full_like(reward, gamma), done, q_next_online, q_next)
+
+
+# ---------------------------------------------------------------- training (section 3.3.3)
+NUM_ACTIONS = 6  # nav6
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """How long and how fast a learner trains (HIEM, the proxy, every baseline): our laptop scale."""
+
+    steps: int = 100_000
+    """atomic env steps of training (all envs together)"""
+    num_envs: int = 16
+    lr: float = 1e-3
+    """Adam (the dissertation: RMSProp 1e-4 over 2 days)"""
+    batch_size: int = 64
+    buffer: int = 100_000
+    learning_starts: int = 1_000
+    updates_per_step: int = 1
+    """gradient steps per vector step of num_envs transitions (the dissertation: one every 100 steps)"""
+    target_update: int = 500
+    """gradient steps between target-network syncs"""
+    epsilon_fraction: float = 0.3
+    """epsilon falls from 1 to `epsilon_end` over this share of the steps (the dissertation: 10,000 steps)"""
+    epsilon_end: float = 0.1
+    proxy_epsilon: float = 0.1
+    """the frozen proxy's share of random actions (the public code: 0.1)"""
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name in ("steps", "num_envs", "batch_size", "buffer", "updates_per_step", "target_update"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be positive; got {getattr(self, name)}")
+
+    def epsilon(self, step: int) -> float:
+        return float(linear_epsilon(step, 1.0, self.epsilon_end, int(self.epsilon_fraction * self.steps)))
+
+
+def _greedy(q: torch.Tensor, epsilon: float, rng: np.random.Generator, allowed: np.ndarray | None = None) -> np.ndarray:
+    """Epsilon-greedy choices over the rows of q (B, K), among `allowed` (B, K) where given."""
+    q = q.detach().numpy().copy()
+    if allowed is not None:
+        q[~allowed] = -np.inf
+    choice = q.argmax(axis=1)
+    for i in np.flatnonzero(rng.random(len(q)) < epsilon).tolist():
+        options = np.flatnonzero(allowed[i]) if allowed is not None else np.arange(q.shape[1])
+        choice[i] = options[rng.integers(options.size)]
+    return choice
+
+
+def _curve_point(curve: list, step: int, successes: list[bool], every: int, *more: float) -> None:
+    """Append (step, success rate of the last 100 episodes, ...) every `every` steps."""
+    if successes and step % every == 0:
+        curve.append((step, float(np.mean(successes[-100:])), *more))
+
+
+def train_proxy(task: SearchTask, train: TrainConfig, max_option_steps: int = 25,
+                desc: str = "proxy") -> tuple[LowLevelNet, dict]:
+    """Pre-train the proxy Q_l^i(s, sg, a) by Eq. 3.6: approach a sub-goal object from where it is
+    in view, within an option's `max_option_steps`; r^i = 1 at the object's goal poses. Returns
+    the net (frozen: the public code fixes it after pre-training) and its training record."""
+    from .. import budget as _budget
+
+    seed_everything(train.seed)
+    rng = np.random.default_rng(train.seed)
+    space, tables = SubgoalSpace(task.context), SearchTables(task)
+    env = approach_env(task, train.num_envs, max_option_steps)
+    net = LowLevelNet(NUM_ACTIONS)
+    learner = Learner(net, train.lr, "adam", clip=10.0, target_update=train.target_update)
+    spec = state_spec(0)
+    replay = ReplayBuffer(train.buffer, {**spec, **{"next_" + k: v for k, v in spec.items()}, "channel": ((), np.int64),
+                                         "action": ((), np.int64), "reward": ((), np.float32), "done": ((), np.float32)})
+    inputs = SearchInputs(train.num_envs, tables)
+    obs, info = env.reset(seed=train.seed)
+    no_target = np.zeros((train.num_envs, 0), np.float32)  # the proxy does not see the final goal
+    inputs.start(np.arange(train.num_envs), info["pose_id"], no_target)
+    channel = np.array([tables.channel(t) for t in info["target"]])
+    successes: list[bool] = []
+    curve: list[tuple] = []
+    bar = _budget.progress(None, total=train.steps, desc=desc, unit="step")
+    for step in range(0, train.steps, train.num_envs):
+        state = inputs.state()
+        with torch.no_grad():
+            q = net(*subgoal_inputs(state, tables, channel))
+        actions = _greedy(q, train.epsilon(step), rng)
+        obs, reward, terminated, truncated, info = env.step(actions)
+        ended = terminated | truncated
+        nxt = inputs.step({"target": no_target}, info)
+        replay.add_batch(**state, **{"next_" + k: v for k, v in nxt.items()}, channel=channel, action=actions,
+                         reward=reward.astype(np.float32), done=terminated.astype(np.float32))
+        channel = np.where(ended, [tables.channel(t) for t in info["target"]], channel)  # new episodes' sub-goals
+        successes.extend(terminated[ended].tolist())
+        if len(replay) >= train.learning_starts:
+            for _ in range(train.updates_per_step):
+                b = replay.sample(train.batch_size, rng)
+                x = subgoal_inputs(b, tables, b["channel"].numpy())
+                x_next = subgoal_inputs({"poses": b["next_poses"]}, tables, b["channel"].numpy())
+                q_taken = net(*x).gather(1, b["action"][:, None]).squeeze(1)
+                with torch.no_grad():  # Eq. 3.6, the max taken the Double-DQN way
+                    y = intrinsic_target(b["reward"], b["done"], 0.99, learner.q_target(*x_next), net(*x_next))
+                learner.step(q_taken, y)
+        _curve_point(curve, step, successes, 100 * train.num_envs)
+        bar.update(train.num_envs)
+    bar.close()
+    env.close()
+    for p in net.parameters():
+        p.requires_grad_(False)
+    return net.eval(), {"curve": curve, "episodes": len(successes)}
+
+
+# ---------------------------------------------------------------- who acts when (Figure 3.1)
+PROXY, EXTRINSIC, RANDOM_ACTS = 0, 1, 2  # which low-level policy acts for an option
+ACTORS = ("proxy", "extrinsic", "random")
+
+
+class HIEMAgent:
+    """HIEM (or an ablation) acting in N envs at once, in training and in testing.
+
+    Where an option ended, the high level proposes a sub-goal among those available (in view),
+    epsilon-greedy on Q_h^e. The low level that acts for it is drawn once per option: the proxy
+    pi_l^p with probability alpha (acting with `proxy_epsilon` random actions), else the extrinsic
+    low level pi_l (epsilon-greedy on Q_l^e); the RANDOM sub-goal always acts at random. After
+    each step the option ends at s' if it is forced to (sub-goal reached, out of view, or
+    `max_option_steps` done) or, for a variant that learns termination, with probability
+    term(s', g, sg); and always where the episode ended.
+    """
+
+    def __init__(self, cfg: HIEMConfig, space: SubgoalSpace, tables: SearchTables, high: HighLevelNet,
+                 low: LowLevelNet | None, proxy: LowLevelNet | None, num_envs: int, rng: np.random.Generator) -> None:
+        if proxy is None and VARIANTS[cfg.variant][1] != "zero":
+            raise ValueError(f"variant {cfg.variant} needs the pre-trained proxy low level (only HIEM-proxy has none)")
+        if low is None and VARIANTS[cfg.variant][1] != "one":
+            raise ValueError(f"variant {cfg.variant} needs the extrinsic low level Q_l^e")
+        self.cfg, self.space, self.tables, self.rng = cfg, space, tables, rng
+        self.high, self.low, self.proxy = high, low, proxy
+        self.channel_of = space.channels(tables)
+        self.subgoal = np.full(num_envs, len(space) - 1, np.int64)
+        self.option_steps = np.zeros(num_envs, np.int64)
+        self.actor = np.full(num_envs, RANDOM_ACTS, np.int64)
+        self.needs_option = np.ones(num_envs, bool)
+
+    def propose(self, state: dict, q: torch.Tensor, epsilon: float, alpha: np.ndarray) -> None:
+        """New options where needed: sg epsilon-greedy on Q_h^e(s, g, .) (`q`, (N, K)) among the
+        available sub-goals, and who acts for it (the proxy with probability alpha)."""
+        idx = np.flatnonzero(self.needs_option)
+        if idx.size == 0:
+            return
+        sg = _greedy(q[idx], epsilon, self.rng, self.space.available(state["poses"][idx, -1]))
+        self.subgoal[idx], self.option_steps[idx] = sg, 0
+        by_proxy = self.rng.random(idx.size) < np.asarray(alpha)[idx]
+        self.actor[idx] = np.where(by_proxy, PROXY, EXTRINSIC)
+        self.actor[idx[sg == len(self.space) - 1]] = RANDOM_ACTS
+        self.needs_option[idx] = False
+
+    def act(self, state: dict, epsilon: float, proxy_epsilon: float) -> np.ndarray:
+        """One atomic action per env from the low level acting for its option."""
+        actions = self.rng.integers(NUM_ACTIONS, size=len(self.subgoal))
+        mask, depth = subgoal_inputs(state, self.tables, self.channel_of[self.subgoal])
+        target = torch.from_numpy(state["target"])
+        for who, eps in ((PROXY, proxy_epsilon), (EXTRINSIC, epsilon)):
+            rows = np.flatnonzero(self.actor == who)
+            if rows.size:
+                with torch.no_grad():
+                    q = self.proxy(mask[rows], depth[rows]) if who == PROXY else self.low(mask[rows], depth[rows], target[rows])
+                actions[rows] = _greedy(q, eps, self.rng)
+        return actions
+
+    def end_options(self, next_pose_ids, episode_ended: np.ndarray) -> np.ndarray:
+        """After a step: count it and end the options that must end at s': sub-goal reached, out of
+        view, `max_option_steps` done, or the episode over. Returns `forced` (N,) bool (where the
+        option had to end whatever term says: Eq. 3.2's target then takes beta' = 1)."""
+        self.option_steps += 1
+        rows, next_pose_ids = np.arange(len(self.subgoal)), np.asarray(next_pose_ids)
+        reached = self.space.intrinsic_reward(next_pose_ids, self.subgoal) > 0
+        out_of_view = ~self.space.available(next_pose_ids)[rows, self.subgoal]
+        forced = reached | out_of_view | (self.option_steps >= self.cfg.max_option_steps)
+        self.needs_option |= forced | np.asarray(episode_ended, bool)
+        return forced
+
+    def draw_terminations(self, term: torch.Tensor) -> None:
+        """The learned termination at the current state s' of the options that go on: each ends
+        with probability term(s', g, sg) (`term` (N, K)); nothing for a variant with term = 0."""
+        if not self.cfg.learns_termination:
+            return
+        rows = np.flatnonzero(~self.needs_option)
+        beta = term.detach().numpy()[rows, self.subgoal[rows]]
+        self.needs_option[rows[self.rng.random(rows.size) < beta]] = True
+
+
+def build_nets(task: SearchTask, cfg: HIEMConfig) -> tuple[HighLevelNet, LowLevelNet | None]:
+    """The variant's untrained networks: the high level (with term) and, unless alpha = 1, Q_l^e."""
+    n_sub = len(SubgoalSpace(task.context))
+    high = HighLevelNet(len(task.house.categories), task.target_dim, n_sub)
+    return high, (LowLevelNet(NUM_ACTIONS, task.target_dim) if VARIANTS[cfg.variant][1] != "one" else None)
+
+
+def train_hiem(task: SearchTask, cfg: HIEMConfig, train: TrainConfig, proxy: LowLevelNet | None,
+               desc: str | None = None) -> tuple[dict[str, nn.Module], dict]:
+    """Train HIEM (or the ablation `cfg.variant`) on `task` with the frozen proxy: Q_h^e and term by
+    Eq. 3.3 and 3.5, Q_l^e by Eq. 3.4, Double DQN on one replay of atomic transitions. Returns the
+    nets {"high", "low"} and the training record (success-rate curve with alpha, episodes)."""
+    from .. import budget as _budget
+
+    seed_everything(train.seed)
+    rng = np.random.default_rng(train.seed)
+    N = train.num_envs
+    env = task.env(N)
+    space, tables = SubgoalSpace(task.context), SearchTables(task)
+    high, low = build_nets(task, cfg)
+    if low is not None and proxy is not None and cfg.low_from_proxy:
+        low.start_from(proxy)
+    high_learner = Learner(high, train.lr, "adam", clip=10.0, target_update=train.target_update)
+    term_opt = torch.optim.Adam(high.term_head.parameters(), lr=train.lr) if cfg.learns_termination else None
+    low_learner = None if low is None else Learner(low, train.lr, "adam", clip=10.0, target_update=train.target_update)
+    agent = HIEMAgent(cfg, space, tables, high, low, proxy, N, rng)
+    inputs = SearchInputs(N, tables)
+    obs, info = env.reset(seed=train.seed)
+    inputs.start(np.arange(N), info["pose_id"], obs["target"])
+    spec = state_spec(obs["target"].shape[1])
+    replay = ReplayBuffer(train.buffer, {**spec, **{"next_" + k: v for k, v in spec.items()}, "subgoal": ((), np.int64),
+                                         "action": ((), np.int64), "reward": ((), np.float32), "done": ((), np.float32),
+                                         "forced": ((), bool), "next_available": ((len(space),), bool)})
+    episode, started = np.arange(N), N  # each env's episode index: alpha's schedule counts episodes
+    successes: list[bool] = []
+    curve: list[tuple] = []
+    bar = _budget.progress(None, total=train.steps, desc=desc or cfg.variant, unit="step")
+    for step in range(0, train.steps, N):
+        state = inputs.state()
+        eps, alpha = train.epsilon(step), np.array([cfg.alpha(int(e)) for e in episode])
+        with torch.no_grad():  # one forward pass: term(s) ends the options that go on, Q_h^e(s) proposes new ones
+            q, term = high(*inputs.tensors(state))
+        agent.draw_terminations(term)
+        agent.propose(state, q, eps, alpha)
+        subgoal = agent.subgoal.copy()
+        actions = agent.act(state, eps, train.proxy_epsilon)
+        obs, reward, terminated, truncated, info = env.step(actions)
+        ended = terminated | truncated
+        nxt = inputs.step(obs, info)
+        forced = agent.end_options(nxt["poses"][:, -1], ended)
+        replay.add_batch(**state, **{"next_" + k: v for k, v in nxt.items()}, subgoal=subgoal, action=actions,
+                         reward=reward.astype(np.float32), done=terminated.astype(np.float32), forced=forced,
+                         next_available=space.available(nxt["poses"][:, -1]))
+        for i in np.flatnonzero(ended).tolist():
+            episode[i], started = started, started + 1
+        successes.extend(terminated[ended].tolist())
+        if len(replay) >= train.learning_starts:
+            for _ in range(train.updates_per_step):
+                _update(replay.sample(train.batch_size, rng), cfg, space, tables, high_learner, term_opt, low_learner)
+        _curve_point(curve, step, successes, 100 * N, float(alpha.mean()))
+        bar.update(N)
+    bar.close()
+    env.close()
+    nets = {"high": high} | ({"low": low} if low is not None else {})
+    return nets, {"curve": curve, "episodes": started, "alpha_end": cfg.alpha(started)}
+
+
+def _update(b: dict[str, torch.Tensor], cfg: HIEMConfig, space: SubgoalSpace, tables: SearchTables,
+            high_learner: Learner, term_opt: torch.optim.Optimizer | None, low_learner: Learner | None) -> None:
+    """One batch: Q_h^e (Eq. 3.3), then term (Eq. 3.5: only its last layer, on the trunk Q_h^e learns), then
+    Q_l^e (Eq. 3.4), all toward the same R_1^e of Eq. 3.2."""
+    high, high_target = high_learner.q, high_learner.q_target
+    x = to_tensors(b, tables)
+    x_next = to_tensors({"poses": b["next_poses"], "target": b["next_target"]}, tables)
+    sg, rows = b["subgoal"], torch.arange(len(b["subgoal"]))
+    q, _ = high(*x)
+    with torch.no_grad():
+        z_next = high.trunk(*x_next)
+        q_next = high.q_head(z_next)
+        q_next_target, _ = high_target(*x_next)
+        q_next_masked = q_next.detach().masked_fill(~b["next_available"], -np.inf)
+        q_next_best = best_option_value(q_next_masked, q_next_target)  # V_h^e(s', g), Double-DQN evaluated
+        beta_next = (torch.sigmoid(high.term_head(z_next))[rows, sg] if cfg.learns_termination
+                     else torch.zeros_like(q_next_best))
+        beta_next = torch.where(b["forced"], torch.ones_like(beta_next), beta_next)
+        target = extrinsic_target(b["reward"], b["done"], cfg.gamma, beta_next, q_next_target[rows, sg], q_next_best)
+    high_learner.step(q[rows, sg], target)  # Eq. 3.3
+    free = (~b["forced"]) & (b["done"] == 0)  # where term(s') decided whether the option goes on
+    if term_opt is not None and free.any():  # Eq. 3.5 on theta_t, term's own last layer on the trunk's features
+        term_next = torch.sigmoid(high.term_head(z_next))
+        loss = termination_loss(term_next[rows, sg][free], q_next[rows, sg][free], q_next_masked.max(dim=1).values[free],
+                                cfg.termination_margin)
+        term_opt.zero_grad()
+        loss.backward()
+        term_opt.step()
+    acted = sg != len(space) - 1  # the RANDOM sub-goal's actions are random, not Q_l^e's
+    if low_learner is not None and acted.any():  # Eq. 3.4: Q_l^e(s, g, sg, a) regresses to the same R_1^e
+        mask, depth = subgoal_inputs(b, tables, space.channels(tables)[sg.numpy()])
+        q_low = low_learner.q(mask, depth, b["target"]).gather(1, b["action"][:, None]).squeeze(1)
+        low_learner.step(q_low[acted], target[acted])
+
+
+class HIEMPolicy:
+    """A trained HIEM (or ablation) as a test policy for `evaluate` on `task.env(N)`: alpha is that
+    of the end of training, every choice epsilon-greedy with `epsilon`. `log` keeps, per step,
+    each env's sub-goal and which low level acted (`ACTORS`; Figure 3.3's colours)."""
+
+    def __init__(self, task: SearchTask, cfg: HIEMConfig, high: HighLevelNet, low: LowLevelNet | None,
+                 proxy: LowLevelNet | None, alpha: float, epsilon: float = 0.05, seed: int = 0) -> None:
+        self.task, self.cfg, self.alpha, self.epsilon = task, cfg, float(alpha), float(epsilon)
+        self.space, self.tables = SubgoalSpace(task.context), SearchTables(task)
+        self.nets = tuple(None if n is None else n.eval() for n in (high, low, proxy))
+        self.rng = np.random.default_rng(seed)
+        self.log: list[tuple[np.ndarray, np.ndarray]] = []
+
+    def reset(self, obs: dict, info: dict) -> None:
+        n = len(info["pose_id"])
+        self.inputs = SearchInputs(n, self.tables)
+        self.inputs.start(np.arange(n), info["pose_id"], obs["target"])
+        self.agent = HIEMAgent(self.cfg, self.space, self.tables, *self.nets, n, self.rng)
+        self.first, self.log = True, []
+
+    def __call__(self, obs: dict, info: dict) -> np.ndarray:
+        n = len(info["pose_id"])
+        if not self.first:  # the step just taken: s' is this state
+            nxt = self.inputs.step(obs, info)
+            self.agent.end_options(nxt["poses"][:, -1], np.zeros(n, bool))
+        self.first = False
+        state = self.inputs.state()
+        with torch.no_grad():
+            q, term = self.nets[0](*self.inputs.tensors(state))
+        self.agent.draw_terminations(term)
+        self.agent.propose(state, q, self.epsilon, np.full(n, self.alpha))
+        actions = self.agent.act(state, self.epsilon, self.epsilon)
+        self.log.append((self.agent.subgoal.copy(), self.agent.actor.copy()))
+        return actions
+
+
+class ProxyPolicy:
+    """The proxy pi_l^p(a | s, sg) alone as a test policy for `evaluate` on the approach env of
+    `approach_env`: it approaches each episode's target as its sub-goal (epsilon-greedy)."""
+
+    def __init__(self, task: SearchTask, proxy: LowLevelNet, epsilon: float = 0.05, seed: int = 0) -> None:
+        self.tables, self.proxy, self.epsilon = SearchTables(task), proxy.eval(), float(epsilon)
+        self.rng = np.random.default_rng(seed)
+
+    def reset(self, obs: dict, info: dict) -> None:
+        n = len(info["pose_id"])
+        self.inputs = SearchInputs(n, self.tables)
+        self.inputs.start(np.arange(n), info["pose_id"], np.zeros((n, 0), np.float32))
+        self.first = True
+
+    def __call__(self, obs: dict, info: dict) -> np.ndarray:
+        if not self.first:
+            self.inputs.step({"target": np.zeros((len(info["pose_id"]), 0), np.float32)}, info)
+        self.first = False
+        channel = np.array([self.tables.channel(t) for t in info["target"]])
+        with torch.no_grad():
+            q = self.proxy(*subgoal_inputs(self.inputs.state(), self.tables, channel))
+        return _greedy(q, self.epsilon, self.rng)
+
+
+def approach_env(task: SearchTask, num_envs: int, max_option_steps: int = 25):
+    """The proxy's task as a vector env: approach a sub-goal category from where it is in view,
+    within one option's steps (the env the proxy pre-trains in)."""
+    return gym.make_vec("vgpl/ObjectApproach-v0", num_envs=num_envs, house=task.house,
+                        target=list(SubgoalSpace(task.context).names[:-1]), observation=("depth10",),
+                        max_steps=max_option_steps, autoreset_mode="same_step")

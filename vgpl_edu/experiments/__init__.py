@@ -26,7 +26,9 @@ from ..utils.io import atomic_write_json, provenance, source_state
 
 EXPERIMENTS: dict[str, str] = {  # table name -> "module" or "module:object" with NAME, DESCRIPTION, DISSERTATION, run
     "table2.1": "vgpl_edu.experiments.reward_from_vision",
-    "table3.1-baselines": "vgpl_edu.experiments.world_tour",
+    "table3.1-baselines": "vgpl_edu.experiments.world_tour",  # the tour's Oracle / Random check in house 0
+    "table3.1": "vgpl_edu.experiments.hiem:TABLE_3_1",
+    "table3.2": "vgpl_edu.experiments.hiem:TABLE_3_2",
     "table5.1": "vgpl_edu.experiments.goal_grid:TABLE_5_1",
     "table5.3": "vgpl_edu.experiments.goal_grid:TABLE_5_3",
     "table5.4": "vgpl_edu.experiments.goal_grid:TABLE_5_4",

@@ -1,0 +1,152 @@
+"""The flat learners of Table 3.1 on the high level's trunk: DQN (Mnih et al. 2015) and A2C, our
+stand-in for A3C (Mnih et al. 2016; the synchronous version on N vector envs, as chapter 2).
+
+Both see what HIEM's high level sees (section 3.4.2, "a similar network architecture as our
+high-level network"): 4 frames of the 10 x 10 segmentation (its channels reduced by a 1 x 1
+convolution) and depth, and the target's one-hot, through `SearchTrunk`. DQN puts one Q per atomic
+action on it, Q^e(s, g, a), learned with Double DQN (chapter 5's core) from the sparse extrinsic
+reward; A2C puts the policy pi(a | s, g) and the value V^e(s, g), learned from 10-step returns
+with chapter 2's loss (entropy weight 0.01).
+"""
+from __future__ import annotations
+
+import numpy as np
+import torch
+from torch import nn
+
+from .. import budget as _budget
+from ..utils.seeding import seed_everything
+from .a2c import a2c_loss, n_step_returns
+from .common import Learner, ReplayBuffer, double_dqn_targets
+from .hiem import NUM_ACTIONS, TrainConfig, _greedy
+from .search import SearchInputs, SearchTables, SearchTask, SearchTrunk, state_spec, to_tensors
+
+
+class FlatNet(nn.Module):
+    """The trunk and one head: Q^e(s, g, a) (DQN, `value=False`) or pi's logits and V^e (A2C)."""
+
+    def __init__(self, n_classes: int, n_targets: int, value: bool = False, hidden: int = 128) -> None:
+        super().__init__()
+        self.trunk = SearchTrunk(n_classes, n_targets, hidden=hidden)
+        self.head = nn.Linear(hidden, NUM_ACTIONS)
+        self.value = nn.Linear(hidden, 1) if value else None
+
+    def forward(self, semantic: torch.Tensor, depth: torch.Tensor, target: torch.Tensor):
+        z = self.trunk(semantic, depth, target)
+        return self.head(z) if self.value is None else (self.head(z), self.value(z).squeeze(1))
+
+
+def _start(task: SearchTask, train: TrainConfig):
+    seed_everything(train.seed)
+    env = task.env(train.num_envs)
+    inputs = SearchInputs(train.num_envs, SearchTables(task))
+    obs, info = env.reset(seed=train.seed)
+    inputs.start(np.arange(train.num_envs), info["pose_id"], obs["target"])
+    return env, inputs, obs["target"].shape[1]
+
+
+def train_dqn(task: SearchTask, train: TrainConfig, desc: str = "DQN") -> tuple[dict[str, nn.Module], dict]:
+    """DQN with Double-DQN targets, epsilon-greedy, one replay of atomic transitions."""
+    rng = np.random.default_rng(train.seed)
+    env, inputs, T = _start(task, train)
+    net = FlatNet(len(task.house.categories), T)
+    learner = Learner(net, train.lr, "adam", clip=10.0, target_update=train.target_update)
+    spec = state_spec(T)
+    replay = ReplayBuffer(train.buffer, {**spec, **{"next_" + k: v for k, v in spec.items()}, "action": ((), np.int64),
+                                         "reward": ((), np.float32), "done": ((), np.float32)})
+    successes: list[bool] = []
+    curve: list[tuple[int, float]] = []
+    bar = _budget.progress(None, total=train.steps, desc=desc, unit="step")
+    for step in range(0, train.steps, train.num_envs):
+        state = inputs.state()
+        with torch.no_grad():
+            q = net(*inputs.tensors(state))
+        actions = _greedy(q, train.epsilon(step), rng)
+        obs, reward, terminated, truncated, info = env.step(actions)
+        nxt = inputs.step(obs, info)
+        replay.add_batch(**state, **{"next_" + k: v for k, v in nxt.items()}, action=actions,
+                         reward=reward.astype(np.float32), done=terminated.astype(np.float32))
+        successes.extend(terminated[terminated | truncated].tolist())
+        if len(replay) >= train.learning_starts:
+            for _ in range(train.updates_per_step):
+                b = replay.sample(train.batch_size, rng)
+                x = to_tensors(b, inputs.tables)
+                x_next = to_tensors({"poses": b["next_poses"], "target": b["next_target"]}, inputs.tables)
+                q_taken = net(*x).gather(1, b["action"][:, None]).squeeze(1)
+                with torch.no_grad():
+                    y = double_dqn_targets(b["reward"], torch.full_like(b["reward"], 0.99), b["done"], net(*x_next),
+                                           learner.q_target(*x_next))
+                learner.step(q_taken, y)
+        if successes and (step // train.num_envs) % 100 == 0:
+            curve.append((step, float(np.mean(successes[-100:]))))
+        bar.update(train.num_envs)
+    bar.close()
+    env.close()
+    return {"net": net}, {"curve": curve, "episodes": len(successes)}
+
+
+def train_a2c(task: SearchTask, train: TrainConfig, n_steps: int = 10, entropy_weight: float = 0.01,
+              desc: str = "A2C") -> tuple[dict[str, nn.Module], dict]:
+    """A2C: `n_steps`-step rollouts of the N envs, chapter 2's n-step returns and loss."""
+    env, inputs, T = _start(task, train)
+    net = FlatNet(len(task.house.categories), T, value=True)
+    opt = torch.optim.Adam(net.parameters(), lr=train.lr)
+    successes: list[bool] = []
+    curve: list[tuple[int, float]] = []
+    bar = _budget.progress(None, total=train.steps, desc=desc, unit="step")
+    step = 0
+    while step < train.steps:
+        xs, actions, rewards, dones = [], [], [], []
+        for _ in range(n_steps):
+            x = inputs.tensors(inputs.state())
+            with torch.no_grad():
+                logits, _ = net(*x)
+            a = torch.distributions.Categorical(logits=logits).sample()
+            obs, reward, terminated, truncated, info = env.step(a.numpy())
+            inputs.step(obs, info)
+            xs.append(x), actions.append(a)
+            rewards.append(torch.as_tensor(reward, dtype=torch.float32))
+            dones.append(torch.as_tensor(terminated | truncated, dtype=torch.float32))
+            successes.extend(terminated[terminated | truncated].tolist())
+            step += train.num_envs
+            bar.update(train.num_envs)
+        with torch.no_grad():
+            _, bootstrap = net(*inputs.tensors(inputs.state()))
+        returns = n_step_returns(torch.stack(rewards), torch.stack(dones), bootstrap, 0.99).reshape(-1)
+        logits, values = net(*(torch.cat(parts) for parts in zip(*xs)))
+        loss, _ = a2c_loss(logits, values, torch.cat(actions), returns, entropy_weight)
+        opt.zero_grad()
+        loss.backward()
+        nn.utils.clip_grad_norm_(net.parameters(), 10.0)
+        opt.step()
+        if successes and (step // train.num_envs) % 100 < n_steps:
+            curve.append((step, float(np.mean(successes[-100:]))))
+    bar.close()
+    env.close()
+    return {"net": net}, {"curve": curve, "episodes": len(successes)}
+
+
+class FlatPolicy:
+    """A trained DQN (epsilon-greedy with `epsilon`) or A2C (sampling pi) as a test policy for
+    `evaluate` on `task.env(N)`."""
+
+    def __init__(self, task: SearchTask, net: FlatNet, epsilon: float = 0.05, seed: int = 0) -> None:
+        self.task, self.net, self.epsilon = task, net.eval(), float(epsilon)
+        self.tables = SearchTables(task)
+        self.rng = np.random.default_rng(seed)
+        self.generator = torch.Generator().manual_seed(seed)
+
+    def reset(self, obs: dict, info: dict) -> None:
+        self.inputs = SearchInputs(len(info["pose_id"]), self.tables)
+        self.inputs.start(np.arange(len(info["pose_id"])), info["pose_id"], obs["target"])
+        self.first = True
+
+    def __call__(self, obs: dict, info: dict) -> np.ndarray:
+        if not self.first:
+            self.inputs.step(obs, info)
+        self.first = False
+        with torch.no_grad():
+            out = self.net(*self.inputs.tensors(self.inputs.state()))
+        if self.net.value is None:
+            return _greedy(out, self.epsilon, self.rng)
+        return torch.multinomial(torch.softmax(out[0], dim=1), 1, generator=self.generator).squeeze(1).numpy()

@@ -1,0 +1,359 @@
+"""Tables 3.1 and 3.2: object search with HIEM, its ablations and the baselines (chapter 3).
+
+Table 3.1: one relational house (a generated living room whose placement follows real-world
+relations: the sofa faces the tv, so the low tv hides behind it from the room's far side), its 6
+searchable targets, random starts, a 500-step cap and at most 25 low-level steps per option
+(section 3.4.2). Every learned method trains once per training seed; all are tested on the same
+fixed list of (target, start) pairs (`SearchTask.test_tasks`), epsilon 0.05 for the value-based
+choices, A2C and OC sampling their policies. A row's SR, AS, MS, SPL and AR (gamma 0.99, Eq. 3.7)
+are means over the training seeds with 95% bootstrap intervals (`SR_ci`, ...) and the per-seed
+values (`SR_seeds`, ...). Oracle and Random do not train; they run with the seeds as their random
+streams.
+
+Table 3.2: the average SPL of Random, A2C, DQN, OC, H-DQN and HIEM over 4 other generated
+living rooms, each method trained anew in each house.
+
+Each HIEM variant and H-DQN acts with the proxy low level of its training seed, pre-trained once
+per (house, seed) and frozen (`hiem.train_proxy`). Models live in the model cache under
+`data/checkpoints/hiem/<budget>/`, keyed by their config and the source of the code that trains
+them; the `lesson` and `paper` models are shipped in `data/models/hiem/<budget>/`.
+"""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
+from typing import ClassVar
+
+import numpy as np
+
+from ..agents import a2c, common, flat, hiem, option_critic, search
+from ..agents.baselines import OraclePolicy, RandomPolicy
+from ..agents.flat import FlatNet, FlatPolicy
+from ..agents.hiem import HIEMConfig, HIEMPolicy, LowLevelNet, TrainConfig
+from ..agents.option_critic import OCConfig, OptionCriticNet, OptionCriticPolicy
+from ..agents.search import SearchTask
+from ..budget import Scale
+from ..envs import context, object_search
+from ..envs.vector import house as vector_house
+from ..evaluation import EvaluationResult, evaluate
+from ..utils import TorchThreads
+from ..utils.checkpoint import SHIPPED_DIR, CacheEntry, ModelCache
+from ..utils.executor import run_jobs
+from ..utils.seeding import DISSERTATION_SEEDS
+from ..utils.stats import bootstrap_ci, interval_text, seed_fields, verdict
+from ..world import generate
+from ..world.generate import generate_house
+from . import training_seeds
+
+CHECKPOINTS = Path(__file__).resolve().parents[2] / "data" / "checkpoints" / "hiem"
+SHIPPED = SHIPPED_DIR / "hiem"  # the committed models (`reproduce table3.1 --ship`)
+CODE = (hiem, search, flat, option_critic, common, a2c, vector_house, object_search, context, generate)
+TEST_EPSILON = 0.05  # the value-based choices at test time (high level, low levels, DQN, OC's options)
+TEST_SEED = 331  # draws the fixed test list (target, start) of a house
+METRICS = ("SR", "AS", "MS", "SPL", "AR")
+
+HOUSE_3_1 = 2  # generate_house(2, "single_room", ("living_room",)): 6 searchable targets, the sofa facing the tv
+HOUSES_3_2 = (4, 5, 7, 9)  # 4 other generated living rooms (Table 3.2's "4 random environments")
+
+# method -> the HIEM variant it is (None: not HIEM's agent)
+VARIANT_OF = {"H-DQN": "h-DQN", "HIEM-proxy": "HIEM-proxy", "HIEM-low": "HIEM-low", "HIEM-term": "HIEM-term",
+              "HIEM": "HIEM"}
+LEARNED = ("A2C", "DQN", "OC", *VARIANT_OF)
+METHODS_3_1 = ("Oracle", "Random", "A2C", "DQN", "OC", "H-DQN", "HIEM-proxy", "HIEM-low", "HIEM-term", "HIEM")
+METHODS_3_2 = ("Random", "A2C", "DQN", "OC", "H-DQN", "HIEM")
+
+
+def house(seed: int):
+    """A generated relational living room (`vgpl_edu.world.generate`)."""
+    return generate_house(seed, preset="single_room", room_types=("living_room",))
+
+
+def search_task(house_seed: int) -> SearchTask:
+    """Object search in a living room: every searchable category is a target (6 in Table 3.1's)."""
+    h = house(house_seed)
+    probe = SearchTask(h, tuple(h.categories))
+    return SearchTask(h, tuple(probe.context.searchable))
+
+
+@dataclass(frozen=True)
+class SearchScale(Scale):
+    """How much chapter 3 trains and tests at a budget."""
+
+    proxy_steps: int
+    """atomic steps of each proxy's pre-training (approach a visible object within 25 steps)"""
+    steps: int
+    """atomic steps of each learner's training on the search task"""
+    tests: int
+    """fixed test episodes (target, start) per house (the dissertation: 100)"""
+    train_seeds: tuple[int, ...]
+    """training seeds: one model per (house, method, seed), the proxy included"""
+    alpha_decay_episodes: int
+    """HIEM's alpha falls from 1 to 0 over these episodes (the public code: 10,000)"""
+    alpha_delay_episodes: int
+    """episodes before alpha starts to fall (the public code: 100)"""
+    num_envs: int = 16
+
+    BUDGETS = {
+        "smoke": {"proxy_steps": 1_000, "steps": 1_000, "tests": 12, "train_seeds": (1,), "alpha_decay_episodes": 4,
+                  "alpha_delay_episodes": 1, "num_envs": 8},
+        "lesson": {"proxy_steps": 100_000, "steps": 40_000, "tests": 100, "train_seeds": (1, 5),
+                   "alpha_decay_episodes": 100, "alpha_delay_episodes": 10},
+        "paper": {"proxy_steps": 300_000, "steps": 100_000, "tests": 100, "train_seeds": DISSERTATION_SEEDS,
+                  "alpha_decay_episodes": 300, "alpha_delay_episodes": 20},
+        # the dissertation's schedule (alpha over 10,000 episodes after 100), for a cluster
+        "full": {"proxy_steps": 2_000_000, "steps": 5_000_000, "tests": 100, "train_seeds": DISSERTATION_SEEDS,
+                 "alpha_decay_episodes": 10_000, "alpha_delay_episodes": 100},
+    }
+
+
+# ---------------------------------------------------------------- the models
+def model_cache(budget: str) -> ModelCache:
+    return ModelCache(CHECKPOINTS / budget, SHIPPED / budget)
+
+
+def train_config(budget: str, seed: int, proxy: bool = False) -> TrainConfig:
+    s = SearchScale.at(budget)
+    return TrainConfig(steps=s.proxy_steps if proxy else s.steps, num_envs=s.num_envs, seed=seed,
+                       learning_starts=min(1_000, max(64, s.steps // 4)))
+
+
+def hiem_config(method: str, budget: str) -> HIEMConfig:
+    s = SearchScale.at(budget)
+    return HIEMConfig(variant=VARIANT_OF[method], alpha_decay_episodes=s.alpha_decay_episodes,
+                      alpha_delay_episodes=s.alpha_delay_episodes)
+
+
+def _key(method: str, house_seed: int, budget: str, seed: int) -> tuple[str, dict]:
+    """A model's cache name and config (what it is trained with)."""
+    cfg = {"house": house_seed, "train": dataclasses.asdict(train_config(budget, seed, proxy=method == "proxy"))}
+    if method in VARIANT_OF:
+        cfg["hiem"] = dataclasses.asdict(hiem_config(method, budget))
+        cfg["proxy"] = _key("proxy", house_seed, budget, seed)[1]
+    if method == "OC":
+        cfg["oc"] = dataclasses.asdict(OCConfig())
+    return f"house{house_seed}-{method}-seed{seed}", cfg
+
+
+def model_entry(method: str, house_seed: int, budget: str, seed: int) -> CacheEntry:
+    """The cached model of (method, house, training seed), trained on the first call."""
+    name, cfg = _key(method, house_seed, budget, seed)
+    task = search_task(house_seed)
+    proxy = trained_proxy(house_seed, budget, seed) if method in VARIANT_OF and method != "HIEM-proxy" else None
+    train_cfg = train_config(budget, seed, proxy=method == "proxy")
+
+    @TorchThreads(1)
+    def train():
+        if method == "proxy":
+            net, record = hiem.train_proxy(task, train_cfg)
+            return {"net": net}, record
+        if method in VARIANT_OF:
+            return hiem.train_hiem(task, hiem_config(method, budget), train_cfg, proxy)
+        if method == "OC":
+            return option_critic.train_option_critic(task, train_cfg)
+        return (flat.train_dqn if method == "DQN" else flat.train_a2c)(task, train_cfg)
+
+    return model_cache(budget).get_or_train(name, cfg, CODE, train, seed=seed)
+
+
+def trained_proxy(house_seed: int, budget: str, seed: int) -> LowLevelNet:
+    return model_entry("proxy", house_seed, budget, seed).load_into(LowLevelNet(hiem.NUM_ACTIONS), "net")
+
+
+def test_policy(method: str, house_seed: int, budget: str, seed: int, env):
+    """The test policy of a method's model of a training seed (Oracle / Random: nothing trained)."""
+    task = search_task(house_seed)
+    if method == "Oracle":
+        return OraclePolicy(env, seed=seed)
+    if method == "Random":
+        return RandomPolicy(hiem.NUM_ACTIONS, seed=seed)
+    entry = model_entry(method, house_seed, budget, seed)
+    if method in VARIANT_OF:
+        cfg = hiem_config(method, budget)
+        high, low = hiem.build_nets(task, cfg)
+        entry.load_into(high, "high")
+        if low is not None:
+            entry.load_into(low, "low")
+        proxy = trained_proxy(house_seed, budget, seed) if method != "HIEM-proxy" else None
+        return HIEMPolicy(task, cfg, high, low, proxy, alpha=entry.extra["alpha_end"], epsilon=TEST_EPSILON, seed=seed)
+    if method == "OC":
+        net = OptionCriticNet(len(task.house.categories), task.target_dim, OCConfig().num_options)
+        return OptionCriticPolicy(task, entry.load_into(net, "net"), epsilon=TEST_EPSILON, seed=seed)
+    net = FlatNet(len(task.house.categories), task.target_dim, value=method == "A2C")
+    return FlatPolicy(task, entry.load_into(net, "net"), epsilon=TEST_EPSILON, seed=seed)
+
+
+def train_model(method: str, house_seed: int, budget: str, seed: int) -> None:
+    """Train one model into the cache, or find it there (an executor's job)."""
+    model_entry(method, house_seed, budget, seed)
+
+
+def train_missing(methods, houses, budget: str, options=None) -> int:
+    """Train what the cache lacks: each (house, seed)'s proxy first, then the methods' models, on
+    `options`' executor. Returns how many were trained."""
+    cache, seeds = model_cache(budget), training_seeds(SearchScale, budget, options)
+    where = {} if options is None else {"executor": options.executor, "workers": options.workers}
+    learned = [m for m in methods if m in LEARNED]
+
+    def missing(keys) -> list[tuple]:
+        return [(k, h, budget, s) for h in houses for s in seeds for k in keys
+                if cache.lookup(*_key(k, h, budget, s), CODE) is None]
+
+    first = missing(["proxy"]) if any(m in VARIANT_OF and m != "HIEM-proxy" for m in learned) else []
+    run_jobs(train_model, first, desc="proxy pre-trainings", **where)
+    rest = missing(learned)
+    run_jobs(train_model, rest, desc="trainings", **where)
+    return len(first) + len(rest)
+
+
+# ---------------------------------------------------------------- testing
+@TorchThreads(1)
+def test_method(method: str, house_seed: int, budget: str, seed: int, log: bool = False) -> EvaluationResult:
+    """One method's model of a training seed on the house's fixed test list, every episode at once."""
+    task = search_task(house_seed)
+    tests = task.test_tasks(SearchScale.at(budget).tests, TEST_SEED)
+    env = task.env(len(tests))
+    policy = test_policy(method, house_seed, budget, seed, env)
+    result = evaluate(policy, env, episodes=len(tests), seed=seed, tasks=tests, method=method, progress=False)
+    env.close()
+    if log:
+        result.log = getattr(policy, "log", None)
+    return result
+
+
+def _test_job(method: str, house_seed: int, budget: str, seed: int) -> dict:
+    return test_method(method, house_seed, budget, seed).summary()
+
+
+def test_rows(methods, houses, budget: str, options=None) -> dict[tuple[str, int, int], dict]:
+    """{(method, house, seed): summary} of every test, run on `options`' executor."""
+    seeds = training_seeds(SearchScale, budget, options)
+    where = {} if options is None else {"executor": options.executor, "workers": options.workers}
+    jobs = [(m, h, budget, s) for m in methods for h in houses for s in seeds]
+    return {job[:2] + (job[3],): out for job, out in zip(jobs, run_jobs(_test_job, jobs, desc="tests", **where))}
+
+
+def _train_seconds(method: str, house_seed: int, budget: str, seeds) -> float | None:
+    if method not in LEARNED:
+        return None
+    times = [model_cache(budget).train_seconds(_key(method, house_seed, budget, s)[0]) for s in seeds]
+    return None if None in times else round(float(np.mean(times)), 1)
+
+
+# ---------------------------------------------------------------- the tables
+@dataclass(frozen=True)
+class SearchTable:
+    """Table 3.1 or 3.2: its methods, houses and the dissertation's rows."""
+
+    TRAINING_SEEDS: ClassVar[bool] = True
+
+    NAME: str
+    DESCRIPTION: str
+    methods: tuple[str, ...]
+    houses: tuple[int, ...]
+    DISSERTATION: tuple
+
+    def format(self, result: dict) -> str:
+        return format_result(result)
+
+    def train_models(self, budget: str, options=None) -> None:
+        train_missing(self.methods, self.houses, budget, options)
+
+    def run(self, budget: str, options=None) -> tuple[list[dict], list[int], dict]:
+        train_missing(self.methods, self.houses, budget, options)
+        seeds = list(training_seeds(SearchScale, budget, options))
+        results = test_rows(self.methods, self.houses, budget, options)
+        rows = []
+        for m in self.methods:
+            row = {"method": m}
+            if len(self.houses) == 1:
+                for k in METRICS:
+                    row |= seed_fields(k, [results[(m, self.houses[0], s)][k] for s in seeds])
+            else:  # Table 3.2: per seed, the SPL averaged over the houses
+                row |= seed_fields("SPL", [np.mean([results[(m, h, s)]["SPL"] for h in self.houses]) for s in seeds])
+                row["SPL_houses"] = {str(h): round(float(np.mean([results[(m, h, s)]["SPL"] for s in seeds])), 4)
+                                     for h in self.houses}
+                row["SR"] = round(float(np.mean([results[(m, h, s)]["SR"] for h in self.houses for s in seeds])), 4)
+            row["n_seeds"] = len(seeds)
+            row["train_seconds"] = _train_seconds(m, self.houses[0], budget, seeds)
+            rows.append(row)
+        scale = SearchScale.at(budget)
+        return rows, seeds, {"houses": list(self.houses), "tests_per_house": scale.tests,
+                             "scale": dataclasses.asdict(scale)}
+
+
+def _diss31(method, sr, as_, ms, spl, ar):
+    return {"method": method, "SR": sr, "AS": as_, "MS": ms, "SPL": spl, "AR": ar}
+
+
+TABLE_3_1 = SearchTable(
+    "table3.1", "HIEM, its ablations and the baselines: object search in one relational house (SR, AS / MS, SPL, AR)",
+    METHODS_3_1, (HOUSE_3_1,),
+    (_diss31("Oracle", 1.00, 25.63, 25.63, 1.00, 0.79), _diss31("Random", 0.19, 188.11, 7.05, 0.03, 0.08),
+     _diss31("A2C", 0.13, 93.23, 4.00, 0.03, 0.08), _diss31("DQN", 0.47, 120.74, 16.09, 0.20, 0.26),
+     _diss31("OC", 0.14, 99.29, 5.14, 0.06, 0.09), _diss31("H-DQN", 0.74, 182.15, 23.62, 0.17, 0.23),
+     _diss31("HIEM-proxy", 0.40, 95.08, 15.03, 0.12, 0.22), _diss31("HIEM-low", 0.99, 76.81, 25.55, 0.47, 0.56),
+     _diss31("HIEM-term", 1.00, 49.42, 25.63, 0.65, 0.66), _diss31("HIEM", 1.00, 41.18, 25.63, 0.72, 0.70)))
+
+TABLE_3_2 = SearchTable(
+    "table3.2", "Average SPL over 4 other generated living rooms (Random, A2C, DQN, OC, H-DQN, HIEM)",
+    METHODS_3_2, HOUSES_3_2,
+    tuple({"method": m, "SPL": v} for m, v in (("Random", 0.03), ("A2C", 0.03), ("DQN", 0.35), ("OC", 0.03),
+                                                ("H-DQN", 0.11), ("HIEM", 0.54))))
+
+
+# ---------------------------------------------------------------- claims
+INTRINSIC = ("H-DQN", "HIEM-low", "HIEM-term", "HIEM")
+NO_INTRINSIC = ("DQN", "OC", "A2C", "HIEM-proxy")
+
+
+def _seeds(rows: list[dict], method: str, metric: str) -> list[float]:
+    for r in rows:
+        if r["method"] == method:
+            return [v for v in r[f"{metric}_seeds"] if v is not None]
+    raise ValueError(f"no row for {method!r}")
+
+
+def above(rows: list[dict], a: str, b: str, metric: str) -> str:
+    """"a above b" on a metric, from the 95% bootstrap intervals over the training seeds."""
+    return verdict(bootstrap_ci(_seeds(rows, a, metric)), bootstrap_ci(_seeds(rows, b, metric)))
+
+
+def claims(results: dict[str, dict]) -> list[dict]:
+    """The dissertation's claims on our results ({table name: result JSON}), each with its verdict."""
+    out = []
+    if "table3.1" in results:
+        rows = results["table3.1"]["rows"]
+        for other in [m for m in LEARNED if m != "HIEM"]:
+            out.append({"table": "table3.1", "claim": f"HIEM's SPL above {other}'s", "verdict": above(rows, "HIEM", other, "SPL")})
+        for a in INTRINSIC:
+            for b in NO_INTRINSIC:
+                out.append({"table": "table3.1", "claim": f"intrinsic rewards help: {a}'s SR above {b}'s",
+                            "verdict": above(rows, a, b, "SR")})
+        for a, b in (("HIEM", "HIEM-term"), ("HIEM-low", "H-DQN")):
+            out.append({"table": "table3.1", "claim": f"termination helps: {a}'s SPL above {b}'s",
+                        "verdict": above(rows, a, b, "SPL")})
+    if "table3.2" in results:
+        rows = results["table3.2"]["rows"]
+        for other in [m for m in METHODS_3_2 if m != "HIEM"]:
+            out.append({"table": "table3.2", "claim": f"HIEM's average SPL above {other}'s",
+                        "verdict": above(rows, "HIEM", other, "SPL")})
+    return out
+
+
+def format_claims(claim_list: list[dict]) -> str:
+    return "\n".join(f"[{c['table']}] {c['claim']}: {c['verdict']}" for c in claim_list)
+
+
+def format_result(result: dict) -> str:
+    """The printed report of `reproduce table3.1 | table3.2`: ours beside the dissertation's, the claims."""
+    from . import side_by_side
+
+    metrics = METRICS if result["table"] == "table3.1" else ("SPL",)
+    intervals = [f"{r['method']}: " + ", ".join(f"{k} {interval_text(r.get(k), r.get(k + '_ci'))}" for k in metrics)
+                 for r in result["rows"]]
+    found = claims({result["table"]: result})
+    return "\n\n".join([str(side_by_side(result, metrics)),
+                        f"Means over the training seeds {result['provenance']['seeds']} with 95% bootstrap intervals:\n"
+                        + "\n".join(intervals),
+                        "Claims, on the intervals over the training seeds:\n" + format_claims(found)])
