@@ -19,13 +19,13 @@ from ..utils.seeding import seed_everything
 from .a2c import a2c_loss, n_step_returns
 from .common import Learner, ReplayBuffer, double_dqn_targets
 from .hiem import NUM_ACTIONS, TrainConfig, _greedy
-from .search import SearchInputs, SearchTables, SearchTask, SearchTrunk, state_spec, to_tensors
+from .search import HIDDEN, SearchInputs, SearchTables, SearchTask, SearchTrunk, state_spec, to_tensors
 
 
 class FlatNet(nn.Module):
     """The trunk and one head: Q^e(s, g, a) (DQN, `value=False`) or pi's logits and V^e (A2C)."""
 
-    def __init__(self, n_classes: int, n_targets: int, value: bool = False, hidden: int = 128) -> None:
+    def __init__(self, n_classes: int, n_targets: int, value: bool = False, hidden: int = HIDDEN) -> None:
         super().__init__()
         self.trunk = SearchTrunk(n_classes, n_targets, hidden=hidden)
         self.head = nn.Linear(hidden, NUM_ACTIONS)

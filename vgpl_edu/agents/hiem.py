@@ -32,7 +32,7 @@ import gymnasium as gym
 from ..utils.seeding import seed_everything
 from ..world.catalog import label_of
 from .common import Learner, ReplayBuffer, double_dqn_targets, linear_epsilon
-from .search import (HISTORY, SearchInputs, SearchTables, SearchTask, SearchTrunk, state_spec, subgoal_inputs,
+from .search import (HIDDEN, HISTORY, SearchInputs, SearchTables, SearchTask, SearchTrunk, state_spec, subgoal_inputs,
                      to_tensors)
 
 # variant -> (termination learned?, how alpha behaves): the ablations of Table 3.1 are flags
@@ -60,9 +60,9 @@ class HIEMConfig:
     """episodes before alpha starts to fall (the public code: 100)"""
     max_option_steps: int = 25
     """low-level steps before an option is ended whatever term() says"""
-    low_from_proxy: bool = True
-    """Q_l^e starts as a copy of the pre-trained proxy (`LowLevelNet.start_from`), not from random
-    weights: our choice at laptop scale, where alpha reaches 0 after a few hundred episodes"""
+    low_from_proxy: bool = False
+    """Q_l^e starts as a copy of the pre-trained proxy (`LowLevelNet.start_from`) instead of random
+    weights (not the dissertation's; a flag to try at laptop scale, where alpha reaches 0 early)"""
 
     def __post_init__(self) -> None:
         if self.variant not in VARIANTS:
@@ -159,7 +159,7 @@ class HighLevelNet(nn.Module):
     `target` (B, T) one-hot."""
 
     def __init__(self, n_classes: int, n_targets: int, n_subgoals: int, history: int = HISTORY, size: int = 10,
-                 hidden: int = 128) -> None:
+                 hidden: int = HIDDEN) -> None:
         super().__init__()
         self.trunk = SearchTrunk(n_classes, n_targets, history, size, hidden)
         self.q_head = nn.Linear(hidden, n_subgoals)
@@ -184,7 +184,7 @@ class LowLevelNet(nn.Module):
     """
 
     def __init__(self, n_actions: int, n_targets: int | None = None, history: int = HISTORY, size: int = 10,
-                 hidden: int = 128) -> None:
+                 hidden: int = HIDDEN) -> None:
         super().__init__()
         self.mask_fc = _mlp(history * size * size, hidden)
         self.depth_fc = _mlp(history * size * size, hidden)

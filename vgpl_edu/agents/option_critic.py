@@ -26,7 +26,7 @@ from torch import nn
 from .. import budget as _budget
 from .common import _copy_net
 from .hiem import NUM_ACTIONS, TrainConfig, _greedy, extrinsic_target, termination_loss
-from .search import SearchInputs, SearchTables, SearchTask, SearchTrunk
+from .search import HIDDEN, SearchInputs, SearchTables, SearchTask, SearchTrunk
 
 
 @dataclass(frozen=True)
@@ -43,7 +43,7 @@ class OCConfig:
 class OptionCriticNet(nn.Module):
     """Q_Omega(s, w) (B, W), beta(s, w) (B, W) and the intra-option logits (B, W, A) on one trunk."""
 
-    def __init__(self, n_classes: int, n_targets: int, num_options: int = 4, hidden: int = 128) -> None:
+    def __init__(self, n_classes: int, n_targets: int, num_options: int = 4, hidden: int = HIDDEN) -> None:
         super().__init__()
         self.num_options = num_options
         self.trunk = SearchTrunk(n_classes, n_targets, hidden=hidden)

@@ -27,6 +27,7 @@ from ..world.layout import House
 
 HISTORY = 4  # observations fed to the networks: the current one and the 3 before it
 SIZE = 10  # the 10 x 10 images of section 3.4.2
+HIDDEN = 64  # units of each fully connected layer (the dissertation does not give them; 64 trains fast on a CPU)
 MAX_DEPTH = 10.0  # depth10 is in metres, clipped at the camera's 10 m; the networks see depth / 10
 
 
@@ -203,7 +204,7 @@ class SearchTrunk(nn.Module):
     """
 
     def __init__(self, n_classes: int, n_targets: int, history: int = HISTORY, size: int = SIZE,
-                 hidden: int = 128) -> None:
+                 hidden: int = HIDDEN) -> None:
         super().__init__()
         self.hidden = hidden
         self.reduce = nn.Conv2d(n_classes, 1, kernel_size=1)  # the segmentation's channels -> 1

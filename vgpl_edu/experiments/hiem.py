@@ -44,7 +44,6 @@ from ..utils.seeding import DISSERTATION_SEEDS
 from ..utils.stats import bootstrap_ci, interval_text, seed_fields, verdict
 from ..world import generate
 from ..world.generate import generate_house
-from . import training_seeds
 
 CHECKPOINTS = Path(__file__).resolve().parents[2] / "data" / "checkpoints" / "hiem"
 SHIPPED = SHIPPED_DIR / "hiem"  # the committed models (`reproduce table3.1 --ship`)
@@ -54,7 +53,7 @@ TEST_SEED = 331  # draws the fixed test list (target, start) of a house
 METRICS = ("SR", "AS", "MS", "SPL", "AR")
 
 HOUSE_3_1 = 2  # generate_house(2, "single_room", ("living_room",)): 6 searchable targets, the sofa facing the tv
-HOUSES_3_2 = (4, 5, 7, 9)  # 4 other generated living rooms (Table 3.2's "4 random environments")
+HOUSES_3_2 = (3, 6, 9, 11)  # 4 other generated living rooms, 5-6 targets each (Table 3.2's "4 random environments")
 
 # method -> the HIEM variant it is (None: not HIEM's agent)
 VARIANT_OF = {"H-DQN": "h-DQN", "HIEM-proxy": "HIEM-proxy", "HIEM-low": "HIEM-low", "HIEM-term": "HIEM-term",
@@ -87,7 +86,9 @@ class SearchScale(Scale):
     tests: int
     """fixed test episodes (target, start) per house (the dissertation: 100)"""
     train_seeds: tuple[int, ...]
-    """training seeds: one model per (house, method, seed), the proxy included"""
+    """Table 3.1's training seeds: one model per (method, seed), the proxy included"""
+    other_house_seeds: tuple[int, ...]
+    """Table 3.2's training seeds, in each of its 4 houses (fewer at `paper`: 4 houses x 6 models each)"""
     alpha_decay_episodes: int
     """HIEM's alpha falls from 1 to 0 over these episodes (the public code: 10,000)"""
     alpha_delay_episodes: int
@@ -95,15 +96,16 @@ class SearchScale(Scale):
     num_envs: int = 16
 
     BUDGETS = {
-        "smoke": {"proxy_steps": 1_000, "steps": 1_000, "tests": 12, "train_seeds": (1,), "alpha_decay_episodes": 4,
+        "smoke": {"proxy_steps": 1_000, "steps": 1_000, "tests": 12, "train_seeds": (1,), "other_house_seeds": (1,),
+                  "alpha_decay_episodes": 4,
                   "alpha_delay_episodes": 1, "num_envs": 8},
         "lesson": {"proxy_steps": 100_000, "steps": 40_000, "tests": 100, "train_seeds": (1, 5),
-                   "alpha_decay_episodes": 100, "alpha_delay_episodes": 10},
+                   "other_house_seeds": (1, 5), "alpha_decay_episodes": 100, "alpha_delay_episodes": 10},
         "paper": {"proxy_steps": 300_000, "steps": 100_000, "tests": 100, "train_seeds": DISSERTATION_SEEDS,
-                  "alpha_decay_episodes": 300, "alpha_delay_episodes": 20},
+                  "other_house_seeds": DISSERTATION_SEEDS[:3], "alpha_decay_episodes": 300, "alpha_delay_episodes": 20},
         # the dissertation's schedule (alpha over 10,000 episodes after 100), for a cluster
         "full": {"proxy_steps": 2_000_000, "steps": 5_000_000, "tests": 100, "train_seeds": DISSERTATION_SEEDS,
-                 "alpha_decay_episodes": 10_000, "alpha_delay_episodes": 100},
+                 "other_house_seeds": DISSERTATION_SEEDS, "alpha_decay_episodes": 10_000, "alpha_delay_episodes": 100},
     }
 
 
@@ -188,10 +190,10 @@ def train_model(method: str, house_seed: int, budget: str, seed: int) -> None:
     model_entry(method, house_seed, budget, seed)
 
 
-def train_missing(methods, houses, budget: str, options=None) -> int:
+def train_missing(methods, houses, budget: str, seeds, options=None) -> int:
     """Train what the cache lacks: each (house, seed)'s proxy first, then the methods' models, on
     `options`' executor. Returns how many were trained."""
-    cache, seeds = model_cache(budget), training_seeds(SearchScale, budget, options)
+    cache = model_cache(budget)
     where = {} if options is None else {"executor": options.executor, "workers": options.workers}
     learned = [m for m in methods if m in LEARNED]
 
@@ -225,9 +227,8 @@ def _test_job(method: str, house_seed: int, budget: str, seed: int) -> dict:
     return test_method(method, house_seed, budget, seed).summary()
 
 
-def test_rows(methods, houses, budget: str, options=None) -> dict[tuple[str, int, int], dict]:
+def test_rows(methods, houses, budget: str, seeds, options=None) -> dict[tuple[str, int, int], dict]:
     """{(method, house, seed): summary} of every test, run on `options`' executor."""
-    seeds = training_seeds(SearchScale, budget, options)
     where = {} if options is None else {"executor": options.executor, "workers": options.workers}
     jobs = [(m, h, budget, s) for m in methods for h in houses for s in seeds]
     return {job[:2] + (job[3],): out for job, out in zip(jobs, run_jobs(_test_job, jobs, desc="tests", **where))}
@@ -256,13 +257,28 @@ class SearchTable:
     def format(self, result: dict) -> str:
         return format_result(result)
 
-    def train_models(self, budget: str, options=None) -> None:
-        train_missing(self.methods, self.houses, budget, options)
+    def seeds(self, budget: str, options=None) -> list[int]:
+        """The run's training seeds: `reproduce --seeds`, else the budget's for this table."""
+        given = getattr(options, "seeds", None)
+        s = SearchScale.at(budget)
+        return list(given or (s.train_seeds if len(self.houses) == 1 else s.other_house_seeds))
+
+    def train_models(self, budget: str, options=None) -> int:
+        """Train (or find) every model of the table, each then looked up here so that `reproduce
+        --ship` ships them all (the proxies too); nothing is tested. Returns how many trained."""
+        seeds = self.seeds(budget, options)
+        trained = train_missing(self.methods, self.houses, budget, seeds, options)
+        learned = [m for m in self.methods if m in LEARNED]
+        for h in self.houses:
+            for s in seeds:
+                for m in (["proxy"] if any(m in VARIANT_OF for m in learned) else []) + learned:
+                    model_entry(m, h, budget, s)
+        return trained
 
     def run(self, budget: str, options=None) -> tuple[list[dict], list[int], dict]:
-        train_missing(self.methods, self.houses, budget, options)
-        seeds = list(training_seeds(SearchScale, budget, options))
-        results = test_rows(self.methods, self.houses, budget, options)
+        seeds = self.seeds(budget, options)
+        train_missing(self.methods, self.houses, budget, seeds, options)
+        results = test_rows(self.methods, self.houses, budget, seeds, options)
         rows = []
         for m in self.methods:
             row = {"method": m}
