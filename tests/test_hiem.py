@@ -276,3 +276,11 @@ def test_the_extrinsic_low_level_can_start_as_the_proxy():
     assert torch.allclose(low(mask, depth, target), proxy(mask, depth), atol=1e-6)  # Q_l^e = Q_l^i at the start
     with pytest.raises(ValueError, match="copies a proxy"):
         proxy.start_from(low)
+
+
+def test_option_value_is_eq_3_1():
+    from vgpl_edu.agents.hiem import option_value
+
+    q_low = torch.tensor([[1.0, 3.0, 2.0]])
+    assert option_value(q_low).item() == 3.0  # the greedy low level
+    assert option_value(q_low, torch.tensor([[0.5, 0.25, 0.25]])).item() == pytest.approx(0.5 + 0.75 + 0.5)

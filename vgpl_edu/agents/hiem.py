@@ -8,26 +8,27 @@ Reading order, as section 3.3:
 2. the networks of Figure 3.2: the high level Q_h^e(s, g, sg) with the termination head
    term(s, g, sg) on its trunk (`HighLevelNet`), the extrinsic low level Q_l^e(s, g, sg, a) and the
    proxy Q_l^i(s, sg, a) (`LowLevelNet`, with or without the target input);
-3. the updates, one named function per equation: the extrinsic 1-step return R_1^e of Eq. 3.2
-   that Eq. 3.3 (high level) and Eq. 3.4 (extrinsic low level) regress to (`extrinsic_target`),
-   the termination loss of Eq. 3.5 (`termination_loss`), the intrinsic return of Eq. 3.6
-   (`intrinsic_target`), and the schedule of alpha, the probability that the proxy acts
-   (`alpha_schedule`).
+3. the equations, one named function each: Q_h^e as the low level's expected value (Eq. 3.1,
+   `option_value`), the extrinsic 1-step return R_1^e of Eq. 3.2 that Eq. 3.3 (the high level) and
+   Eq. 3.4 (the extrinsic low level) regress to (`extrinsic_target`; the squared error is chapter
+   5's `Learner.step`), the termination loss of Eq. 3.5 (`termination_loss`), the intrinsic return
+   of Eq. 3.6 (`intrinsic_target`), and alpha's schedule (`alpha_schedule`);
+4. training: the proxy's pre-training (`train_proxy`), then who acts when (Figure 3.1,
+   `HIEMAgent`) and the loop (`train_hiem`, one replay of atomic transitions, Double DQN);
+5. testing: `HIEMPolicy` (and `ProxyPolicy`) for `vgpl_edu.evaluation.evaluate`.
 
-The Double-DQN core is chapter 5's (`agents.common.double_dqn_targets`), reused here.
-This module is the first part of chapter 3: the training loop, the baselines (A2C, DQN,
-Option-Critic) and the experiments of Tables 3.1 and 3.2 build on it.
+The Double-DQN core is chapter 5's (`agents.common`), reused here; the baselines of Table 3.1 are
+`agents.flat` (DQN, A2C) and `agents.option_critic`; `experiments.hiem` runs the tables.
 """
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import gymnasium as gym
 import numpy as np
 import torch
 from torch import nn
-
-import gymnasium as gym
 
 from ..utils.seeding import seed_everything
 from ..world.catalog import label_of
@@ -225,6 +226,14 @@ def best_option_value(next_online: torch.Tensor, next_target: torch.Tensor) -> t
     zeros = torch.zeros(next_online.shape[0], dtype=next_target.dtype)
     value = double_dqn_targets(zeros, torch.ones_like(zeros), zeros, next_online, next_target)
     return torch.where(torch.isfinite(next_online).any(dim=1), value, zeros)
+
+
+def option_value(q_low: torch.Tensor, policy: torch.Tensor | None = None) -> torch.Tensor:
+    """Eq. 3.1: Q_h^e(s, g, sg) = sum_a pi_l(a | s, g, sg) Q_l^e(s, g, sg, a); `q_low` (B, A), `policy`
+    (B, A) the low level's action probabilities, or None for the greedy pi_l (then the max)."""
+    if policy is None:
+        return q_low.max(dim=1).values
+    return (policy * q_low).sum(dim=1)
 
 
 def extrinsic_target(reward: torch.Tensor, done: torch.Tensor, gamma: float, beta_next: torch.Tensor,
@@ -547,7 +556,7 @@ def _update(b: dict[str, torch.Tensor], cfg: HIEMConfig, space: SubgoalSpace, ta
 class HIEMPolicy:
     """A trained HIEM (or ablation) as a test policy for `evaluate` on `task.env(N)`: alpha is that
     of the end of training, every choice epsilon-greedy with `epsilon`. `log` keeps, per step,
-    each env's sub-goal and which low level acted (`ACTORS`; Figure 3.3's colours)."""
+    each env's sub-goal, which low level acted (`ACTORS`) and the option's steps so far (`timeline`)."""
 
     def __init__(self, task: SearchTask, cfg: HIEMConfig, high: HighLevelNet, low: LowLevelNet | None,
                  proxy: LowLevelNet | None, alpha: float, epsilon: float = 0.05, seed: int = 0) -> None:
@@ -576,8 +585,17 @@ class HIEMPolicy:
         self.agent.draw_terminations(term)
         self.agent.propose(state, q, self.epsilon, np.full(n, self.alpha))
         actions = self.agent.act(state, self.epsilon, self.epsilon)
-        self.log.append((self.agent.subgoal.copy(), self.agent.actor.copy()))
+        self.log.append((self.agent.subgoal.copy(), self.agent.actor.copy(), self.agent.option_steps.copy()))
         return actions
+
+    def timeline(self, env: int = 0, steps: int | None = None) -> dict[str, list]:
+        """What env `env` did step by step: the sub-goal's name, who acted (`ACTORS`) and whether
+        the option ended after the step (`plot_who_acts`, Figure 3.3's colours)."""
+        log = self.log[:steps]
+        subgoals = [self.space.names[int(sg[env])] for sg, _, _ in log]
+        actors = [ACTORS[int(a[env])] for _, a, _ in log]
+        ended = [int(log[t + 1][2][env]) == 0 for t in range(len(log) - 1)] + [True]
+        return {"subgoals": subgoals, "actors": actors, "ended": ended}
 
 
 class ProxyPolicy:

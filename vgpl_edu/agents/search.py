@@ -40,8 +40,14 @@ class SearchTask:
     """the final goals g (searchable categories of the house)"""
     max_steps: int = 500
     """atomic actions before an episode fails"""
+    images: str = "ground_truth"
+    """where the segmentation and depth come from: "ground_truth" (the camera's); chapter 4's
+    predicted ones ("predicted") plug in here once its network exists (issue 13)"""
 
     def __post_init__(self) -> None:
+        if self.images != "ground_truth":
+            raise ValueError(f"images must be 'ground_truth' (chapter 4's predicted images are not built yet); "
+                             f"got {self.images!r}")
         if not self.targets:
             raise ValueError("targets: give at least one target category")
         missing = [t for t in self.targets if t not in self.house.categories]

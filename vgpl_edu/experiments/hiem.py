@@ -241,6 +241,34 @@ def _train_seconds(method: str, house_seed: int, budget: str, seeds) -> float | 
     return None if None in times else round(float(np.mean(times)), 1)
 
 
+def figure_3_3(budget: str, seed: int, methods=("DQN", "H-DQN", "HIEM-low", "HIEM"), target: str = "tv") -> dict:
+    """Figure 3.3's episodes: each method's model of training seed `seed` from one start, the
+    first test task of Table 3.1 whose target is `target`. Returns {"task", "runs": {method:
+    (path, option labels or None)}, "records": {method: EpisodeRecord}}."""
+    task = search_task(HOUSE_3_1)
+    tests = task.test_tasks(SearchScale.at(budget).tests, TEST_SEED)
+    chosen = next((t for t in tests if t["target"] == target), tests[0])
+    runs, records = {}, {}
+    for m in methods:
+        env = task.env(1)
+        policy = test_policy(m, HOUSE_3_1, budget, seed, env)
+        record = evaluate(policy, env, episodes=1, seed=seed, tasks=[chosen], method=m, progress=False).records[0]
+        options = None
+        if isinstance(policy, HIEMPolicy):
+            line = policy.timeline(0, record.steps)
+            options = [f"{'random' if sg == hiem.RANDOM else 'approach ' + sg} ({who})"
+                       for sg, who in zip(line["subgoals"], line["actors"])]
+        runs[m], records[m] = (record.path, options), record
+        env.close()
+    return {"task": chosen, "runs": runs, "records": records}
+
+
+def learning_curves(budget: str, seed: int, methods=LEARNED, house_seed: int = HOUSE_3_1) -> dict[str, list]:
+    """Each method's training curve of seed `seed` (from its model's training record): rows of
+    (atomic step, success rate of the last 100 training episodes[, HIEM's alpha])."""
+    return {m: model_entry(m, house_seed, budget, seed).extra["curve"] for m in ("proxy", *methods)}
+
+
 # ---------------------------------------------------------------- the tables
 @dataclass(frozen=True)
 class SearchTable:
