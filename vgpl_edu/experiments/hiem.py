@@ -101,8 +101,10 @@ class SearchScale(Scale):
                   "alpha_delay_episodes": 1, "num_envs": 8},
         "lesson": {"proxy_steps": 100_000, "steps": 40_000, "tests": 100, "train_seeds": (1, 5),
                    "other_house_seeds": (1, 5), "alpha_decay_episodes": 100, "alpha_delay_episodes": 10},
-        "paper": {"proxy_steps": 300_000, "steps": 100_000, "tests": 100, "train_seeds": DISSERTATION_SEEDS,
-                  "other_house_seeds": DISSERTATION_SEEDS[:3], "alpha_decay_episodes": 300, "alpha_delay_episodes": 20},
+        # about 25 minutes of training for Table 3.1 on 2 cores (5 proxies, 40 learners), 45 for Table 3.2
+        "paper": {"proxy_steps": 500_000, "steps": 300_000, "tests": 100, "train_seeds": DISSERTATION_SEEDS,
+                  "other_house_seeds": DISSERTATION_SEEDS[:3], "alpha_decay_episodes": 1_000,
+                  "alpha_delay_episodes": 50},
         # the dissertation's schedule (alpha over 10,000 episodes after 100), for a cluster
         "full": {"proxy_steps": 2_000_000, "steps": 5_000_000, "tests": 100, "train_seeds": DISSERTATION_SEEDS,
                  "other_house_seeds": DISSERTATION_SEEDS, "alpha_decay_episodes": 10_000, "alpha_delay_episodes": 100},
