@@ -557,7 +557,7 @@ def plot_who_acts(subgoals: Sequence[str], actors: Sequence[str], ended: Sequenc
         raise ValueError(f"subgoals and actors: one entry per step; got {len(subgoals)} and {len(actors)}")
     palette = plt.get_cmap("tab10")
     sub_colour = {s: palette(i % 10) for i, s in enumerate(dict.fromkeys(subgoals))}
-    actor_colour = {"proxy": "tab:green", "extrinsic": "tab:purple", "random": "0.6"}
+    actor_colour = {"proxy": "black", "extrinsic": "goldenrod", "random": "0.75"}  # apart from tab10's sub-goal colours
     for start, end, name in _segments(list(subgoals)):
         ax.broken_barh([(start, end - start)], (1.1, 0.8), color=sub_colour[name])
     for start, end, name in _segments(list(actors)):

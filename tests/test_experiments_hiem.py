@@ -1,0 +1,94 @@
+"""Tables 3.1 and 3.2 (`vgpl_edu.experiments.hiem`) at the smoke budget: the rows named as the
+dissertation names them, the intervals over the training seeds, the claims, a --ship round trip that
+re-tests the same rows from the shipped files alone, and Figure 3.3's episodes."""
+import json
+
+import numpy as np
+import pytest
+
+from vgpl_edu.experiments import RunOptions, reproduce
+from vgpl_edu.experiments import hiem as exp
+from vgpl_edu.utils import checkpoint
+
+
+@pytest.fixture
+def sandbox(tmp_path, monkeypatch):
+    monkeypatch.setattr(checkpoint, "CHECKPOINTS_DIR", tmp_path / "checkpoints")
+    monkeypatch.setattr(checkpoint, "SHIPPED_DIR", tmp_path / "models")
+    monkeypatch.setattr(exp, "CHECKPOINTS", tmp_path / "checkpoints" / "hiem")
+    monkeypatch.setattr(exp, "SHIPPED", tmp_path / "models" / "hiem")
+    return tmp_path
+
+
+def test_table_3_1_at_smoke_ships_and_retests_from_the_shipped_models(sandbox, monkeypatch):
+    options = RunOptions(workers=1, seeds=(1, 2))  # in this process, so that the sandbox holds
+    result = reproduce("table3.1", "smoke", sandbox / "a", options, ship=True)
+    rows = {r["method"]: r for r in result["rows"]}
+    assert list(rows) == list(exp.METHODS_3_1) == [r["method"] for r in result["dissertation"]]
+    for m, r in rows.items():
+        assert r["n_seeds"] == 2 and len(r["SR_seeds"]) == 2 and 0.0 <= r["SR"] <= 1.0
+        assert r["SR_ci"][0] <= r["SR"] <= r["SR_ci"][1] and 0.0 <= r["SPL"] <= r["SR"] + 1e-9
+        assert (r["train_seconds"] is None) == (m in ("Oracle", "Random"))
+    assert rows["Oracle"]["SR"] == rows["Oracle"]["SPL"] == 1.0 and rows["Oracle"]["AS"] == rows["Oracle"]["MS"]
+    # every learned method of both seeds, and each seed's proxy, shipped
+    shipped = sorted(p.name for p in (sandbox / "models" / "hiem" / "smoke").glob("*.pt"))
+    assert len(shipped) == 2 * (len(exp.LEARNED) + 1) and "house2-proxy-seed1.pt" in shipped
+    assert result["provenance"]["models"] == "shipped"
+    # from the shipped files alone, in an empty cache: the same rows, nothing trained
+    monkeypatch.setattr(exp, "CHECKPOINTS", sandbox / "empty")
+    again = reproduce("table3.1", "smoke", sandbox / "b", RunOptions(workers=1, seeds=(1, 2), models="shipped"))
+    assert again["rows"] == result["rows"] and not (sandbox / "empty").exists()
+    assert json.loads((sandbox / "b" / "table3.1.json").read_text())["rows"] == result["rows"]
+    # the claims of section 3.4.3, each with a verdict
+    found = exp.claims({"table3.1": result})
+    assert len(found) == (len(exp.LEARNED) - 1) + len(exp.INTRINSIC) * len(exp.NO_INTRINSIC) + 2
+    assert {c["verdict"] for c in found} <= {"holds", "not separated at this budget", "does not hold"}
+    assert "termination helps: HIEM's SPL above HIEM-term's" in {c["claim"] for c in found}
+    # Figure 3.3: four methods from one start, the hierarchical ones with one option label per step
+    fig = exp.figure_3_3("smoke", 1)
+    assert fig["task"]["target"] == "tv" and list(fig["runs"]) == ["DQN", "H-DQN", "HIEM-low", "HIEM"]
+    for m, (path, options) in fig["runs"].items():
+        assert len(path) == fig["records"][m].steps + 1
+        assert (options is None) == (m == "DQN") and (options is None or len(options) == len(path) - 1)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from vgpl_edu.plotting import plot_option_trajectories, plot_option_trajectory, plot_who_acts
+
+    task = exp.search_task(exp.HOUSE_3_1)
+    _, axes = plot_option_trajectories(task.house, task.context.lattice, fig["runs"], target="tv")
+    labels = axes[3].get_legend_handles_labels()[1]  # HIEM's legend: one entry per option kind, then start / end
+    assert any(label.startswith("approach ") or label.startswith("random") for label in labels)
+    path, options = fig["runs"]["HIEM"]
+    with pytest.raises(ValueError, match="one label per step"):
+        plot_option_trajectory(task.house, task.context.lattice, path, options[:-1])
+    _, ax = plot_who_acts(options, ["proxy"] * len(options))
+    assert ax.get_xlim() == (0, len(options))
+    with pytest.raises(ValueError, match="one entry per step"):
+        plot_who_acts(options, ["proxy"])
+    plt.close("all")
+
+
+def test_table_3_2_averages_spl_over_four_other_houses(sandbox):
+    result = reproduce("table3.2", "smoke", sandbox / "a", RunOptions(workers=1))
+    assert [r["method"] for r in result["rows"]] == list(exp.METHODS_3_2)
+    assert result["houses"] == list(exp.HOUSES_3_2) and exp.HOUSE_3_1 not in exp.HOUSES_3_2
+    for r in result["rows"]:
+        assert set(r["SPL_houses"]) == {str(h) for h in exp.HOUSES_3_2}
+        assert r["SPL"] == pytest.approx(np.mean(list(r["SPL_houses"].values())), abs=1e-3)  # one seed at smoke
+    assert len(exp.claims({"table3.2": result})) == len(exp.METHODS_3_2) - 1
+
+
+def test_the_test_list_is_fixed_and_shared():
+    task = exp.search_task(exp.HOUSE_3_1)
+    assert len(task.targets) == 6 and "tv" in task.targets and "sofa" in task.targets
+    a, b = task.test_tasks(30, exp.TEST_SEED), task.test_tasks(30, exp.TEST_SEED)
+    assert a == b and {t["target"] for t in a} == set(task.targets)
+    ctx = task.context
+    assert all(t["start"] in set(ctx.start_poses(t["target"]).tolist()) for t in a)
+    with pytest.raises(ValueError, match="images must be 'ground_truth'"):
+        type(task)(task.house, task.targets, images="predicted")
+    with pytest.raises(ValueError, match="not in house"):
+        type(task)(task.house, ("dragon",))
