@@ -153,6 +153,26 @@ def dqn_training() -> tuple[float, str, dict]:
     return float(out.steps.sum()) / (time.perf_counter() - start), f"{cfg.num_envs} envs, update every 8 env steps", {}
 
 
+def hiem_training(variant: str = "HIEM") -> tuple[float, str, dict]:
+    """Chapter 3: the proxy's pre-training and then HIEM (or an ablation) on Table 3.1's living room,
+    20,000 atomic steps each, one update per vector step of 16 envs; reports HIEM's rate, the
+    proxy's in the extras."""
+    from .agents.hiem import HIEMConfig, TrainConfig, train_hiem, train_proxy
+    from .experiments.hiem import HOUSE_3_1, search_task
+
+    task = search_task(HOUSE_3_1)
+    task.context  # the house's tables: built once, not timed
+    train = TrainConfig(steps=20_000, seed=0)
+    start = time.perf_counter()
+    proxy, _ = train_proxy(task, train, desc="proxy")
+    proxy_rate = train.steps / (time.perf_counter() - start)
+    start = time.perf_counter()
+    train_hiem(task, HIEMConfig(variant=variant, alpha_decay_episodes=40, alpha_delay_episodes=5), train, proxy,
+               desc=variant)
+    return train.steps / (time.perf_counter() - start), f"{train.num_envs} envs, 1 update per vector step", {
+        "proxy pre-training env-steps/s": proxy_rate}
+
+
 def _warm_up() -> None:
     """A short untimed training (as before_engine.json's run): right after the imports, the
     first optimizer imports torch._dynamo and the yardsticks read about a third low."""
@@ -163,7 +183,7 @@ def _warm_up() -> None:
 
 
 TRAININGS = {"A2C": a2c_training, "DQN": dqn_training, "H-DQN": lambda: hierarchical_training("h-dqn"),
-             "HRL-GRG": lambda: hierarchical_training("hrl-grg")}
+             "HRL-GRG": lambda: hierarchical_training("hrl-grg"), "HIEM": hiem_training}
 
 
 def run(steps: int = 50_000, house_seed: int = 0, training: bool = True) -> list[dict]:
