@@ -225,7 +225,8 @@ def test_the_ablation_flags_change_how_the_agent_acts():
     assert agent.end_options(np.repeat(goal, 4), np.zeros(4, bool)).all()
     # HIEM-proxy: no proxy needed, the extrinsic low level acts for every non-random option
     _, pcfg, _, pagent = _agent("HIEM-proxy", with_proxy=False)
-    pagent.propose(state, pagent.high(*to_tensors(state, pagent.tables))[0], epsilon=1.0, alpha=np.full(4, pcfg.alpha(0)))
+    pagent.propose(state, pagent.high(*to_tensors(state, pagent.tables))[0], epsilon=1.0,
+                   alpha=np.full(4, pcfg.alpha(0)))
     assert set(pagent.actor.tolist()) <= {EXTRINSIC, RANDOM_ACTS}
     with pytest.raises(ValueError, match="needs the pre-trained proxy"):
         _agent("HIEM", with_proxy=False)

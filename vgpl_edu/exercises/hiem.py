@@ -35,7 +35,8 @@ def _target_cases() -> list[tuple[str, tuple]]:
     T = lambda *v: torch.tensor(v, dtype=torch.float32)  # noqa: E731
     cases = [
         ("the option goes on for sure (beta' = 0)", (T(0.0), T(0.0), 0.99, T(0.0), T(0.5), T(0.9))),
-        ("the option ends for sure (beta' = 1): the best option's value", (T(0.0), T(0.0), 0.99, T(1.0), T(0.5), T(0.9))),
+        ("the option ends for sure (beta' = 1): the best option's value",
+         (T(0.0), T(0.0), 0.99, T(1.0), T(0.5), T(0.9))),
         ("half and half", (T(0.0), T(0.0), 0.9, T(0.5), T(0.2), T(0.6))),
         ("the goal reached: the reward alone", (T(1.0), T(1.0), 0.99, T(0.3), T(0.7), T(0.8))),
         ("a batch of three", (T(0.0, 1.0, 0.0), T(0.0, 1.0, 0.0), 0.95, T(0.1, 0.5, 0.9), T(0.4, 0.2, 0.3),

@@ -402,7 +402,8 @@ def claims(results: dict[str, dict]) -> list[dict]:
     if "table3.1" in results:
         rows = results["table3.1"]["rows"]
         for other in [m for m in LEARNED if m != "HIEM"]:
-            out.append({"table": "table3.1", "claim": f"HIEM's SPL above {other}'s", "verdict": above(rows, "HIEM", other, "SPL")})
+            out.append({"table": "table3.1", "claim": f"HIEM's SPL above {other}'s",
+                        "verdict": above(rows, "HIEM", other, "SPL")})
         for a in INTRINSIC:
             for b in NO_INTRINSIC:
                 out.append({"table": "table3.1", "claim": f"intrinsic rewards help: {a}'s SR above {b}'s",
