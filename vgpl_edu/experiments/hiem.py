@@ -89,6 +89,10 @@ class SearchScale(Scale):
     """Table 3.1's training seeds: one model per (method, seed), the proxy included"""
     other_house_seeds: tuple[int, ...]
     """Table 3.2's training seeds, in each of its 4 houses (fewer at `paper`: 4 houses x 6 models each)"""
+    other_house_steps: int
+    """Table 3.2's atomic steps per learner (fewer at `paper`, to keep the table within 90 minutes)"""
+    other_house_proxy_steps: int
+    """Table 3.2's atomic steps per proxy"""
     alpha_decay_episodes: int
     """HIEM's alpha falls from 1 to 0 over these episodes (the public code: 10,000)"""
     alpha_delay_episodes: int
@@ -97,17 +101,21 @@ class SearchScale(Scale):
 
     BUDGETS = {
         "smoke": {"proxy_steps": 1_000, "steps": 1_000, "tests": 12, "train_seeds": (1,), "other_house_seeds": (1,),
+                  "other_house_steps": 1_000, "other_house_proxy_steps": 1_000,
                   "alpha_decay_episodes": 4,
                   "alpha_delay_episodes": 1, "num_envs": 8},
         "lesson": {"proxy_steps": 100_000, "steps": 40_000, "tests": 100, "train_seeds": (1, 5),
-                   "other_house_seeds": (1, 5), "alpha_decay_episodes": 100, "alpha_delay_episodes": 10},
-        # about 25 minutes of training for Table 3.1 on 2 cores (5 proxies, 40 learners), 45 for Table 3.2
+                   "other_house_seeds": (1, 5), "other_house_steps": 40_000, "other_house_proxy_steps": 100_000,
+                   "alpha_decay_episodes": 100, "alpha_delay_episodes": 10},
+        # about 50 minutes of training for Table 3.1 on 2 cores (5 proxies, 40 learners), 45 for Table 3.2's
+        # 12 proxies and 60 learners at half the steps
         "paper": {"proxy_steps": 500_000, "steps": 300_000, "tests": 100, "train_seeds": DISSERTATION_SEEDS,
-                  "other_house_seeds": DISSERTATION_SEEDS[:3], "alpha_decay_episodes": 1_000,
-                  "alpha_delay_episodes": 50},
+                  "other_house_seeds": DISSERTATION_SEEDS[:3], "other_house_steps": 150_000,
+                  "other_house_proxy_steps": 300_000, "alpha_decay_episodes": 1_000, "alpha_delay_episodes": 50},
         # the dissertation's schedule (alpha over 10,000 episodes after 100), for a cluster
         "full": {"proxy_steps": 2_000_000, "steps": 5_000_000, "tests": 100, "train_seeds": DISSERTATION_SEEDS,
-                 "other_house_seeds": DISSERTATION_SEEDS, "alpha_decay_episodes": 10_000, "alpha_delay_episodes": 100},
+                 "other_house_seeds": DISSERTATION_SEEDS, "other_house_steps": 5_000_000,
+                 "other_house_proxy_steps": 2_000_000, "alpha_decay_episodes": 10_000, "alpha_delay_episodes": 100},
     }
 
 
@@ -116,10 +124,12 @@ def model_cache(budget: str) -> ModelCache:
     return ModelCache(CHECKPOINTS / budget, SHIPPED / budget)
 
 
-def train_config(budget: str, seed: int, proxy: bool = False) -> TrainConfig:
+def train_config(budget: str, seed: int, proxy: bool = False, house_seed: int = HOUSE_3_1) -> TrainConfig:
+    """A training's schedule: Table 3.1's house trains longer than Table 3.2's at `paper`."""
     s = SearchScale.at(budget)
-    return TrainConfig(steps=s.proxy_steps if proxy else s.steps, num_envs=s.num_envs, seed=seed,
-                       learning_starts=min(1_000, max(64, s.steps // 4)))
+    main = house_seed == HOUSE_3_1
+    steps = (s.proxy_steps if main else s.other_house_proxy_steps) if proxy else (s.steps if main else s.other_house_steps)
+    return TrainConfig(steps=steps, num_envs=s.num_envs, seed=seed, learning_starts=min(1_000, max(64, steps // 4)))
 
 
 def hiem_config(method: str, budget: str) -> HIEMConfig:
@@ -130,7 +140,7 @@ def hiem_config(method: str, budget: str) -> HIEMConfig:
 
 def _key(method: str, house_seed: int, budget: str, seed: int) -> tuple[str, dict]:
     """A model's cache name and config (what it is trained with)."""
-    cfg = {"house": house_seed, "train": dataclasses.asdict(train_config(budget, seed, proxy=method == "proxy"))}
+    cfg = {"house": house_seed, "train": dataclasses.asdict(train_config(budget, seed, method == "proxy", house_seed))}
     if method in VARIANT_OF:
         cfg["hiem"] = dataclasses.asdict(hiem_config(method, budget))
         cfg["proxy"] = _key("proxy", house_seed, budget, seed)[1]
@@ -144,7 +154,7 @@ def model_entry(method: str, house_seed: int, budget: str, seed: int) -> CacheEn
     name, cfg = _key(method, house_seed, budget, seed)
     task = search_task(house_seed)
     proxy = trained_proxy(house_seed, budget, seed) if method in VARIANT_OF and method != "HIEM-proxy" else None
-    train_cfg = train_config(budget, seed, proxy=method == "proxy")
+    train_cfg = train_config(budget, seed, method == "proxy", house_seed)
 
     @TorchThreads(1)
     def train():
@@ -297,7 +307,7 @@ class SearchTable:
         """Estimated cost at `full`: each shipped `paper` model's training time times the ratio of
         the atomic steps (the proxies' and the learners' apart), over the methods, houses and
         seeds. Training time grows about linearly with the steps, so this is an estimate."""
-        paper, full = SearchScale.at("paper"), SearchScale.at("full")
+        full = SearchScale.at("full")
         cache, seconds, paper_seconds, trainings = model_cache("paper"), 0.0, 0.0, 0
         learned = [m for m in self.methods if m in LEARNED]
         keys = (["proxy"] if any(m in VARIANT_OF for m in learned) else []) + learned
@@ -308,15 +318,16 @@ class SearchTable:
                     if t is None:
                         raise ValueError(f"no paper model {key!r} of house {h}, seed {seed} to time: ship the paper "
                                          f"models first (`reproduce {self.NAME} --budget paper --ship`)")
-                    ratio = full.proxy_steps / paper.proxy_steps if key == "proxy" else full.steps / paper.steps
+                    ratio = (train_config("full", seed, key == "proxy", h).steps
+                             / train_config("paper", seed, key == "proxy", h).steps)
                     seconds, paper_seconds, trainings = seconds + t * ratio, paper_seconds + t, trainings + 1
         n_full = len(full.train_seeds if len(self.houses) == 1 else full.other_house_seeds)
         n_paper = len(self.seeds("paper"))
         return {"table": self.NAME, "trainings": trainings * n_full // n_paper,
                 "paper_core_hours": round(paper_seconds / 3600, 2),
                 "full_core_hours": round(seconds * n_full / n_paper / 3600, 1),
-                "basis": f"paper training times x steps ratio ({full.steps:,} / {paper.steps:,} per learner, "
-                         f"{full.proxy_steps:,} / {paper.proxy_steps:,} per proxy), {n_full} seeds"}
+                "basis": f"paper training times x the ratio of the atomic steps ({full.steps:,} per learner and "
+                         f"{full.proxy_steps:,} per proxy at full), {n_full} seeds"}
 
     def seeds(self, budget: str, options=None) -> list[int]:
         """The run's training seeds: `reproduce --seeds`, else the budget's for this table."""
