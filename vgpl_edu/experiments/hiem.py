@@ -132,17 +132,19 @@ def train_config(budget: str, seed: int, proxy: bool = False, house_seed: int = 
     return TrainConfig(steps=steps, num_envs=s.num_envs, seed=seed, learning_starts=min(1_000, max(64, steps // 4)))
 
 
-def hiem_config(method: str, budget: str) -> HIEMConfig:
+def hiem_config(method: str, budget: str, house_seed: int = HOUSE_3_1) -> HIEMConfig:
+    """A HIEM variant's flags and alpha's schedule, scaled with the house's training steps."""
     s = SearchScale.at(budget)
-    return HIEMConfig(variant=VARIANT_OF[method], alpha_decay_episodes=s.alpha_decay_episodes,
-                      alpha_delay_episodes=s.alpha_delay_episodes)
+    share = train_config(budget, 0, False, house_seed).steps / s.steps  # Table 3.2's houses train shorter at paper
+    return HIEMConfig(variant=VARIANT_OF[method], alpha_decay_episodes=max(1, round(s.alpha_decay_episodes * share)),
+                      alpha_delay_episodes=round(s.alpha_delay_episodes * share))
 
 
 def _key(method: str, house_seed: int, budget: str, seed: int) -> tuple[str, dict]:
     """A model's cache name and config (what it is trained with)."""
     cfg = {"house": house_seed, "train": dataclasses.asdict(train_config(budget, seed, method == "proxy", house_seed))}
     if method in VARIANT_OF:
-        cfg["hiem"] = dataclasses.asdict(hiem_config(method, budget))
+        cfg["hiem"] = dataclasses.asdict(hiem_config(method, budget, house_seed))
         cfg["proxy"] = _key("proxy", house_seed, budget, seed)[1]
     if method == "OC":
         cfg["oc"] = dataclasses.asdict(OCConfig())
@@ -162,7 +164,7 @@ def model_entry(method: str, house_seed: int, budget: str, seed: int) -> CacheEn
             net, record = hiem.train_proxy(task, train_cfg)
             return {"net": net}, record
         if method in VARIANT_OF:
-            return hiem.train_hiem(task, hiem_config(method, budget), train_cfg, proxy)
+            return hiem.train_hiem(task, hiem_config(method, budget, house_seed), train_cfg, proxy)
         if method == "OC":
             return option_critic.train_option_critic(task, train_cfg)
         return (flat.train_dqn if method == "DQN" else flat.train_a2c)(task, train_cfg)
@@ -183,7 +185,7 @@ def test_policy(method: str, house_seed: int, budget: str, seed: int, env):
         return RandomPolicy(hiem.NUM_ACTIONS, seed=seed)
     entry = model_entry(method, house_seed, budget, seed)
     if method in VARIANT_OF:
-        cfg = hiem_config(method, budget)
+        cfg = hiem_config(method, budget, house_seed)
         high, low = hiem.build_nets(task, cfg)
         entry.load_into(high, "high")
         if low is not None:
