@@ -21,6 +21,7 @@ them; the `lesson` and `paper` models are shipped in `data/models/hiem/<budget>/
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 from pathlib import Path
 from typing import ClassVar
@@ -68,8 +69,10 @@ def house(seed: int):
     return generate_house(seed, preset="single_room", room_types=("living_room",))
 
 
+@functools.lru_cache(maxsize=8)
 def search_task(house_seed: int) -> SearchTask:
-    """Object search in a living room: every searchable category is a target (6 in Table 3.1's)."""
+    """Object search in a living room: every searchable category is a target (6 in Table 3.1's).
+    One per house and process: its world context and tables are built once."""
     h = house(house_seed)
     probe = SearchTask(h, tuple(h.categories))
     return SearchTask(h, tuple(probe.context.searchable))
@@ -224,7 +227,7 @@ def train_missing(methods, houses, budget: str, seeds, options=None) -> int:
 
 # ---------------------------------------------------------------- testing
 @TorchThreads(1)
-def test_method(method: str, house_seed: int, budget: str, seed: int, log: bool = False) -> EvaluationResult:
+def test_method(method: str, house_seed: int, budget: str, seed: int) -> EvaluationResult:
     """One method's model of a training seed on the house's fixed test list, every episode at once."""
     task = search_task(house_seed)
     tests = task.test_tasks(SearchScale.at(budget).tests, TEST_SEED)
@@ -232,8 +235,6 @@ def test_method(method: str, house_seed: int, budget: str, seed: int, log: bool 
     policy = test_policy(method, house_seed, budget, seed, env)
     result = evaluate(policy, env, episodes=len(tests), seed=seed, tasks=tests, method=method, progress=False)
     env.close()
-    if log:
-        result.log = getattr(policy, "log", None)
     return result
 
 
@@ -248,10 +249,11 @@ def test_rows(methods, houses, budget: str, seeds, options=None) -> dict[tuple[s
     return {job[:2] + (job[3],): out for job, out in zip(jobs, run_jobs(_test_job, jobs, desc="tests", **where))}
 
 
-def _train_seconds(method: str, house_seed: int, budget: str, seeds) -> float | None:
+def _train_seconds(method: str, houses, budget: str, seeds) -> float | None:
+    """A method's mean training time per model over the houses and seeds (None: it trains nothing)."""
     if method not in LEARNED:
         return None
-    times = [model_cache(budget).train_seconds(_key(method, house_seed, budget, s)[0]) for s in seeds]
+    times = [model_cache(budget).train_seconds(_key(method, h, budget, s)[0]) for h in houses for s in seeds]
     return None if None in times else round(float(np.mean(times)), 1)
 
 
@@ -365,7 +367,7 @@ class SearchTable:
                                      for h in self.houses}
                 row["SR"] = round(float(np.mean([results[(m, h, s)]["SR"] for h in self.houses for s in seeds])), 4)
             row["n_seeds"] = len(seeds)
-            row["train_seconds"] = _train_seconds(m, self.houses[0], budget, seeds)
+            row["train_seconds"] = _train_seconds(m, self.houses, budget, seeds)
             rows.append(row)
         scale = SearchScale.at(budget)
         return rows, seeds, {"houses": list(self.houses), "tests_per_house": scale.tests,
