@@ -29,6 +29,12 @@ EXPERIMENTS: dict[str, str] = {  # table name -> "module" or "module:object" wit
     "table3.1-baselines": "vgpl_edu.experiments.world_tour",  # the tour's Oracle / Random check in house 0
     "table3.1": "vgpl_edu.experiments.hiem:TABLE_3_1",
     "table3.2": "vgpl_edu.experiments.hiem:TABLE_3_2",
+    "table4.1": "vgpl_edu.experiments.approach:TABLE_4_1",
+    "table4.2": "vgpl_edu.experiments.approach:TABLE_4_2",
+    "table4.3": "vgpl_edu.experiments.approach:TABLE_4_3",
+    "table4.4": "vgpl_edu.experiments.approach:TABLE_4_4",
+    "fig4.6": "vgpl_edu.experiments.approach:FIG_4_6",
+    "fig4.8": "vgpl_edu.experiments.approach:FIG_4_8",
     "table5.1": "vgpl_edu.experiments.goal_grid:TABLE_5_1",
     "table5.3": "vgpl_edu.experiments.goal_grid:TABLE_5_3",
     "table5.4": "vgpl_edu.experiments.goal_grid:TABLE_5_4",

@@ -1,0 +1,66 @@
+"""Chapter 4's experiments at smoke: the tables' rows, the fixed test list, the claims' logic."""
+import pytest
+
+from vgpl_edu.experiments import RunOptions, approach as A, reproduce
+
+
+@pytest.fixture(scope="module")
+def one_process():
+    return RunOptions(workers=1)  # one process: its caches (houses, predicted images) serve every table
+
+
+def test_settings_are_disjoint_where_they_should_be():
+    s1_trained, s1_new = A.setting_tasks("s1", "trained", "paper"), A.setting_tasks("s1", "new", "paper")
+    assert len(s1_trained[0][1]) == 6 and len(s1_new[0][1]) == 5
+    assert not set(s1_trained[0][1]) & set(s1_new[0][1])  # new objects are new
+    s2_trained, s2_new = A.setting_tasks("s2", "trained", "paper"), A.setting_tasks("s2", "new", "paper")
+    assert [h for h, _ in s2_trained] == list(A.S2_TRAIN) and [h for h, _ in s2_new] == list(A.S2_NEW)
+    assert all(len(t) == 6 for _, t in s2_trained + s2_new)
+    seg_houses = set(A.SEG_TRAIN_HOUSES) | set(A.SEG_HELD_OUT)
+    assert not seg_houses & {A.S1_HOUSE, *A.S2_TRAIN, *A.S2_NEW}  # the network never saw a policy house
+    with pytest.raises(ValueError, match="setting"):
+        A.setting_tasks("s3", "trained")
+
+
+def test_test_list_is_fixed():
+    tasks = A.setting_tasks("s1", "new", "smoke")
+    first, again = A.test_tasks(tasks, 5), A.test_tasks(tasks, 5)
+    assert first == again and len(first) == 5 * len(tasks[0][1])
+    ctx = A.house_context(A.S1_HOUSE)
+    assert all(ctx.table.areas[t["start"], A.CATEGORY_NAMES.index(t["target"]) + 3] > 0 for t in first)
+
+
+def test_growth_and_claims_logic():
+    assert A.growth([1.0, 2, 2, 2, 2, 2, 2, 2, 3.0]) == pytest.approx(2.0)
+    rows = [{"method": m, "setting": st, **{f"{f}_{k}x_ci": ci for f in ("drop", "trained") for k in A.KS}}
+            for m, st, ci in (("d", "s1", [0.0, 0.1]), ("b-gt", "s1", [0.3, 0.5]))]
+    found = {c["claim"]: c["verdict"] for c in A.claims(rows)}
+    assert found["s1: d) drops less than b-gt from trained to new (within 1x)"] == "holds"
+    assert found["s1: on trained objects b-gt above d (within 1x; it may overfit)"] == "holds"
+
+
+def test_tables_at_smoke(tmp_path, one_process):
+    r41 = reproduce("table4.1", "smoke", out_dir=tmp_path, options=one_process)
+    rows = {(r["method"], r["setting"]): r for r in r41["rows"]}
+    assert set(rows) == {(m, st) for m in A.METHODS for st in A.SETTINGS}
+    row = rows[("e", "s2")]
+    for k in A.KS:
+        assert row[f"drop_{k}x"] == pytest.approx(row[f"trained_{k}x"] - row[f"new_{k}x"], abs=1e-3)
+        assert 0 <= row[f"trained_{k}x"] <= 1 and len(row[f"drop_{k}x_seeds"]) == 1
+    assert r41["segdepth"]["held_out"]["mIoU"] > 0 and r41["claims"]
+    assert (tmp_path / "table4.1.json").exists()
+    r42 = reproduce("table4.2", "smoke", out_dir=tmp_path, options=one_process)  # the same tests, from their cache
+    assert {"steps_trained", "steps_new", "minimal_trained"} <= set(r42["rows"][0])
+    r43 = reproduce("table4.3", "smoke", out_dir=tmp_path, options=one_process)
+    assert [r["method"] for r in r43["rows"]] == [A.BLOCKED] * 2
+    r48 = reproduce("fig4.8", "smoke", out_dir=tmp_path, options=one_process)
+    house = next(iter(r48["houses"].values()))
+    assert house["distance_steps"][:3] == [1, 2, 3] and len(house["depth"]) == len(house["pixel"]) == 20
+    assert r48["claim"]["verdict"] in ("holds", "not separated at this budget", "does not hold")
+    assert "depth" in A.format_result(r48)
+
+
+def test_table_4_4_at_smoke(tmp_path, one_process):
+    r = reproduce("table4.4", "smoke", out_dir=tmp_path, options=one_process)
+    assert {(x["setting"], x["domain"]) for x in r["rows"]} == {(st, d) for st in A.SETTINGS for d in A.DOMAINS}
+    assert "SR_new" in r["rows"][0] and "shifted" in A.format_result(r)

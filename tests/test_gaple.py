@@ -1,0 +1,93 @@
+"""Chapter 4's approach policy: the attention mask, the 8-frame history, the schedule, learning."""
+import numpy as np
+import pytest
+import torch
+
+from vgpl_edu.agents import gaple as G
+from vgpl_edu.agents.baselines import RandomPolicy
+from vgpl_edu.envs.context import WorldContext
+from vgpl_edu.evaluation import evaluate, success_within
+from vgpl_edu.world.camera import CameraConfig
+from vgpl_edu.world.catalog import label_of
+from vgpl_edu.world.generate import generate_house
+from vgpl_edu.world.physics import MotionConfig
+
+
+@pytest.fixture(scope="module")
+def room():
+    h = generate_house(2, preset="single_room", room_types=("living_room",))
+    return WorldContext.get(h, "nav6", MotionConfig(), CameraConfig())
+
+
+def test_attention_mask():
+    sem = np.array([[label_of("tv"), 0], [label_of("sofa"), label_of("tv")]], np.uint8)
+    assert G.attention_mask(sem, "tv").tolist() == [[1.0, 0.0], [0.0, 1.0]]
+
+
+def test_config_flags_are_checked():
+    with pytest.raises(ValueError, match="segmentation"):
+        G.ApproachConfig(segmentation="noisy")
+    with pytest.raises(ValueError, match="depth=None"):
+        G.ApproachConfig(pixel=True)
+    with pytest.raises(ValueError, match="block_target"):
+        G.ApproachConfig(block_target=True)
+    assert G.ApproachConfig(segmentation="predicted", depth="predicted").needs_prediction
+
+
+def test_tables_and_the_8_frame_history(room):
+    cfg = G.ApproachConfig()
+    tables = G.ApproachTables(cfg, [G.HouseViews(room, ("tv", "sofa"))])
+    P = len(room.lattice)
+    assert tables.mask.shape == (2 * P, 10, 10) and tables.depth.shape == (P, 10, 10)
+    tv = label_of("tv")
+    assert tables.share[:P] == pytest.approx((room.table.semantic == tv).mean(axis=(1, 2)))
+    assert tables.depth.max() <= 1.0
+    env = tables.env(3, max_steps=50)
+    obs, info = env.reset(seed=0, options={"house": [0, 0, 0], "target": ["tv", "sofa", "tv"]})
+    inputs = G.ApproachInputs(3, tables)
+    inputs.start(info)
+    x = inputs.tensors()
+    assert x["mask"].shape == (3, 8, 10, 10) and x["depth"].shape == (3, 8, 10, 10)
+    first = x["mask"][1, -1].clone()
+    assert all(torch.equal(x["mask"][1, f], first) for f in range(8))  # the first frame repeated
+    sofa_row = tables.task_offset[1] + info["pose_id"][1]
+    assert torch.equal(first, torch.from_numpy(tables.mask[sofa_row]))
+    obs, r, term, trunc, info = env.step(np.array([4, 4, 4]))  # rotate: a new view
+    inputs.push(info)
+    x2 = inputs.tensors()
+    assert torch.equal(x2["mask"][1, -2], first)  # the history moved on by one
+    assert torch.equal(x2["mask"][1, -1], torch.from_numpy(tables.mask[tables.task_offset[1] + info["pose_id"][1]]))
+    env.close()
+
+
+def test_least_trained_pair():
+    rng = np.random.default_rng(0)
+    assert G.least_trained(np.array([5, 2, 9]), np.array([0, 0, 0]), rng) == 1
+    assert G.least_trained(np.array([2, 2, 9]), np.array([1, 0, 0]), rng) == 1  # fewer running
+    picks = {G.least_trained(np.array([3, 3, 3]), np.zeros(3, int), rng) for _ in range(50)}
+    assert picks == {0, 1, 2}  # ties broken at random
+    with pytest.raises(ValueError, match="one count per pair"):
+        G.least_trained(np.array([1, 2]), np.array([0]), rng)
+
+
+def test_schedule_trains_every_pair_equally(room):
+    cfg = G.ApproachConfig(total_steps=3_000, num_envs=4, train_cap=20, seed=0)
+    tables = G.ApproachTables(cfg, [G.HouseViews(room, ("tv", "sofa", "houseplant"))])
+    _, record = G.train_approach(cfg, tables, budget="smoke")
+    steps = np.array(list(record["pair_steps"].values()))
+    assert steps.sum() == 3_000 and steps.max() - steps.min() <= 2 * cfg.train_cap
+
+
+def test_gaple_learns_to_approach_in_a_room(room):
+    targets = ("tv", "sofa", "houseplant")
+    cfg = G.ApproachConfig(total_steps=60_000, seed=0)
+    tables = G.ApproachTables(cfg, [G.HouseViews(room, targets)])
+    net, _ = G.train_approach(cfg, tables, budget="smoke")
+    rng = np.random.default_rng(0)
+    tasks = [{"house": 0, "target": t, "start": int(p)} for t in targets
+             for p in rng.choice(room.start_poses(t, "visible"), 20)]
+    env = tables.env(len(tasks), max_steps=200)
+    trained = evaluate(G.ApproachPolicy(tables, net, seed=0), env, len(tasks), seed=0, tasks=tasks, progress=False)
+    random = evaluate(RandomPolicy(6, seed=0), env, len(tasks), seed=0, tasks=tasks, progress=False)
+    env.close()
+    assert success_within(trained.records, 5) > success_within(random.records, 5) + 0.25

@@ -1,0 +1,662 @@
+"""Chapter 4: Tables 4.1-4.4 and Figures 4.6 and 4.8, the generalizable approach policy.
+
+The world (the House3D stand-in): generated 4-room houses (`generate_house(seed)`), every
+category of a house a single instance (section 4.4.1 keeps only such targets).
+
+- The segmentation + depth network (`vgpl_edu.vision.segdepth`) trains on the views of 20 houses
+  (seeds 100-119) and is scored on 4 held-out houses (120-123); no policy house is among them, so
+  the policies' predicted inputs are the network's on houses it never saw.
+- Setting 1 (s1): train on 6 targets of house 0, test on those and on 5 other targets of the house.
+- Setting 2 (s2): train on 6 targets in each of houses 1-4, test there and on 6 targets in each
+  of the unseen houses 5-8.
+- Every test: 100 fixed starts per (house, target) where the target is in view (drawn with
+  `TEST_SEED`), a 1000-step cap, the same list for every method; success within 1x, 3x and 5x
+  the minimal steps, and the average steps of the successes.
+
+Methods (section 4.4.3): a) random; b) Ye et al. 2018 (pixel features + binary attention mask)
+with the true ("b-gt") and the predicted ("b-pred") mask; c) true segmentation and depth; d) true
+segmentation and predicted depth; e) predicted segmentation and depth. Table 4.3 blocks b-pred's
+target channel ("b-pred-blocked"). Each learned method trains once per training seed per setting;
+rows are means over the seeds with 95% bootstrap intervals and the per-seed values.
+
+Table 4.4's stand-in (the Active Vision Dataset is real images): method e)'s models tested, without
+retraining, in the same houses seen through a different camera (`SensorShift`'s palette and noise,
+plus a stripe texture over the image), and with 0.3 m moves (the AVD's 30 cm; its 30 degree turns
+break the pose lattice, whose positions stay on a grid only with 90 degree turns).
+
+Figure 4.8: for pairs of poses with the same heading, the L1 distance between normalised depth
+features and between the pixel trunk's features, against their Manhattan distance in steps.
+"""
+from __future__ import annotations
+
+import dataclasses
+import functools
+import hashlib
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import ClassVar
+
+import numpy as np
+import torch
+
+from ..agents import a2c, gaple, search
+from ..agents.baselines import RandomPolicy
+from ..agents.gaple import ApproachConfig, ApproachPolicy, ApproachTables, HouseViews
+from ..budget import Scale
+from ..envs import context, object_search, observations
+from ..envs.context import WorldContext
+from ..envs.vector import house as vector_house
+from ..evaluation import average_minimal_steps, average_steps, evaluate, success_rate, success_within
+from ..utils import TorchThreads
+from ..utils.checkpoint import SHIPPED_DIR, ModelCache, code_hash
+from ..utils.executor import run_jobs
+from ..utils.io import atomic_write_json
+from ..utils.stats import bootstrap_ci, interval_text, seed_fields, verdict
+from ..vision import detector as detector_module
+from ..vision import segdepth
+from ..vision.segdepth import SegDepthConfig, SegDepthNet
+from ..world import camera, generate, lattice
+from ..world.camera import CameraConfig, target_image
+from ..world.catalog import CATEGORY_NAMES
+from ..world.generate import generate_house
+from ..world.physics import MotionConfig
+from ..world.sensor import SensorShift
+
+CHECKPOINTS = Path(__file__).resolve().parents[2] / "data" / "checkpoints" / "approach"
+SHIPPED = SHIPPED_DIR / "approach"
+SEG_CODE = (segdepth, detector_module, camera, lattice, generate)  # what trains the segmentation network
+CODE = (gaple, a2c, search, "vgpl_edu.rewards", vector_house, object_search, context, observations, generate)
+TEST_CODE = ("vgpl_edu.evaluation", gaple)
+TEST_SEED = 404
+TARGET_SEED = 4  # draws each house's targets
+SEG_TRAIN_HOUSES = tuple(range(100, 120))
+SEG_HELD_OUT = tuple(range(120, 124))
+S1_HOUSE, S2_TRAIN, S2_NEW = 0, (1, 2, 3, 4), (5, 6, 7, 8)
+SETTINGS = ("s1", "s2")
+CONDITIONS = ("trained", "new")
+KS = (1, 3, 5)
+
+METHODS = ("a", "b-gt", "c", "d", "b-pred", "e")
+BLOCKED = "b-pred-blocked"
+LEARNED = ("b-gt", "c", "d", "b-pred", "e", BLOCKED)
+METHOD_CONFIG = {  # method -> its input flags (`ApproachConfig`)
+    "b-gt": {"segmentation": "ground_truth", "depth": None, "pixel": True},
+    "c": {"segmentation": "ground_truth", "depth": "ground_truth"},
+    "d": {"segmentation": "ground_truth", "depth": "predicted"},
+    "b-pred": {"segmentation": "predicted", "depth": None, "pixel": True},
+    "e": {"segmentation": "predicted", "depth": "predicted"},
+    BLOCKED: {"segmentation": "predicted", "depth": None, "pixel": True, "block_target": True},
+}
+METHOD_NAMES = {"a": "a) random", "b-gt": "b) gt. mask", "c": "c) gt. seg. + gt. depth",
+                "d": "d) gt. seg. + pred. depth", "b-pred": "b) pred. mask", "e": "e) pred. seg. + pred. depth",
+                BLOCKED: "b) pred. mask, target blocked"}
+# Table 4.4's other camera: SensorShift's palette and noise, and a stripe texture over the image
+SHIFT = SensorShift(hue_deg=40.0, saturation=0.7, brightness=0.85, noise_std=10.0, seed=4)
+TEXTURE_CONTRAST = 0.15
+DOMAINS = {"rendered": (None, 0.2), "shifted": ("shift", 0.2), "shifted+0.3m": ("shift", 0.3)}
+
+
+@dataclass(frozen=True)
+class ApproachScale(Scale):
+    """How much chapter 4 trains and tests at a budget."""
+
+    seg_train_houses: int
+    """houses whose views train the segmentation + depth network (the first of SEG_TRAIN_HOUSES)"""
+    seg_held_out: int
+    """held-out houses its mIoU and RMSE are measured on"""
+    seg_views: int
+    """views drawn per house (of those at most 80% background)"""
+    seg_epochs: int
+    """passes of SGD over the training views"""
+    s1_steps: int
+    """environment steps of each setting-1 policy"""
+    s2_steps: int
+    """environment steps of each setting-2 policy"""
+    tests: int
+    """fixed test starts per (house, target) (the dissertation: 100)"""
+    train_seeds: tuple[int, ...]
+    """training seeds: one model per (method, setting, seed)"""
+    distance_pairs: int = 3000
+    """pose pairs per house for Figure 4.8"""
+    s2_houses: int = 4
+    """setting 2's trained and unseen houses (4 each; fewer only at `smoke`, which proves the code path)"""
+    test_cap: int = 1000
+    """steps before a test episode fails (the dissertation: 1000)"""
+
+    BUDGETS = {
+        "smoke": {"seg_train_houses": 2, "seg_held_out": 1, "seg_views": 40, "seg_epochs": 1, "s1_steps": 2_000,
+                  "s2_steps": 2_000, "tests": 2, "train_seeds": (1,), "distance_pairs": 300, "s2_houses": 1,
+                  "test_cap": 30},
+        "lesson": {"seg_train_houses": 20, "seg_held_out": 4, "seg_views": 150, "seg_epochs": 4, "s1_steps": 150_000,
+                   "s2_steps": 300_000, "tests": 20, "train_seeds": (1, 5)},
+        # about 75 minutes on 2 cores: the network (~10 min), 36 policies (~40 min on two workers), the tests
+        "paper": {"seg_train_houses": 20, "seg_held_out": 4, "seg_views": 700, "seg_epochs": 6, "s1_steps": 400_000,
+                  "s2_steps": 800_000, "tests": 100, "train_seeds": (1, 5, 13)},
+        # the dissertation trained each policy 20-40 GPU-hours; for a cluster
+        "full": {"seg_train_houses": 20, "seg_held_out": 4, "seg_views": 2000, "seg_epochs": 20,
+                 "s1_steps": 10_000_000, "s2_steps": 20_000_000, "tests": 100, "train_seeds": (1, 5, 13, 45, 99)},
+    }
+
+
+def model_cache(budget: str) -> ModelCache:
+    return ModelCache(CHECKPOINTS / budget, SHIPPED / budget)
+
+
+# ---------------------------------------------------------------- houses and targets
+MOTION = {0.2: MotionConfig(), 0.3: MotionConfig(step=0.3)}
+
+
+@functools.lru_cache(maxsize=32)
+def house_context(seed: int, step: float = 0.2) -> WorldContext:
+    """A generated 4-room house's world context (lattice, pose tables), 0.2 m or 0.3 m moves; held
+    here for the process (a setting uses 9 houses; `WorldContext`'s own cache keeps 6)."""
+    return WorldContext.get(generate_house(seed), "nav6", MOTION[step], CameraConfig())
+
+
+def _pin(contexts) -> None:
+    """Put these contexts back in `WorldContext`'s cache, so the envs built next find them
+    instead of building them again (its key: house fingerprint, action set, motion, camera, goal_k)."""
+    for ctx in contexts:
+        context._CACHE[(ctx.house.fingerprint(), "nav6", ctx.lattice.motion, ctx.camera, ctx.goal_k)] = ctx
+
+
+@functools.lru_cache(maxsize=32)
+def house_targets(seed: int) -> tuple[str, ...]:
+    """A house's searchable categories in a fixed random order (`TARGET_SEED`): setting 1 trains on
+    the first 6 of house 0 and tests on the next 5; setting 2 uses each house's first 6."""
+    names = list(house_context(seed).searchable)
+    order = np.random.default_rng([TARGET_SEED, seed]).permutation(len(names))
+    return tuple(names[i] for i in order)
+
+
+def setting_tasks(setting: str, condition: str, budget: str | None = None) -> list[tuple[int, tuple[str, ...]]]:
+    """[(house seed, targets)] of a setting's trained or new condition (`ApproachScale.s2_houses` of
+    setting 2's houses)."""
+    if setting not in SETTINGS or condition not in CONDITIONS:
+        raise ValueError(f"setting must be one of {SETTINGS} and condition one of {CONDITIONS}; got {setting!r}, "
+                         f"{condition!r}")
+    if setting == "s1":
+        targets = house_targets(S1_HOUSE)
+        return [(S1_HOUSE, targets[:6] if condition == "trained" else targets[6:11])]
+    houses = (S2_TRAIN if condition == "trained" else S2_NEW)[:ApproachScale.at(budget).s2_houses]
+    return [(h, house_targets(h)[:6]) for h in houses]
+
+
+# ---------------------------------------------------------------- the segmentation + depth network
+def segdepth_config(budget: str) -> dict:
+    s = ApproachScale.at(budget)
+    return {"net": dataclasses.asdict(SegDepthConfig(epochs=s.seg_epochs)), "train_houses": list(SEG_TRAIN_HOUSES[:s.seg_train_houses]),
+            "held_out": list(SEG_HELD_OUT[:s.seg_held_out]), "views_per_house": s.seg_views, "max_background": 0.8}
+
+
+def segdepth_entry(budget: str):
+    """The budget's segmentation + depth network (trained on first use): its cache entry, whose
+    record holds the training curve and the held-out scores."""
+    cfg = segdepth_config(budget)
+
+    def train():
+        net_cfg = SegDepthConfig(**cfg["net"])
+        data = segdepth.build_segdepth_data([house_context(h) for h in cfg["train_houses"]], cfg["max_background"],
+                                            cfg["views_per_house"], seed=net_cfg.seed)
+        net, record = segdepth.train_segdepth(data, net_cfg, budget)
+        held = segdepth.build_segdepth_data([house_context(h) for h in cfg["held_out"]], cfg["max_background"],
+                                            cfg["views_per_house"], seed=net_cfg.seed + 1)
+        record |= {"train_views": len(data), "held_out": segdepth.evaluate_segdepth(net, held)}
+        return {"net": net}, record
+
+    return model_cache(budget).get_or_train("segdepth", cfg, SEG_CODE, train, seed=0)
+
+
+@functools.lru_cache(maxsize=4)
+def segdepth_net(budget: str) -> SegDepthNet:
+    entry = segdepth_entry(budget)
+    return entry.load_into(SegDepthNet(SegDepthConfig(**segdepth_config(budget)["net"])), "net")
+
+
+def segdepth_key(budget: str) -> dict:
+    return model_cache(budget).key(segdepth_config(budget), SEG_CODE)
+
+
+def textured(rgb: np.ndarray) -> np.ndarray:
+    """Table 4.4's camera: `SHIFT`'s palette and noise on views overlaid with diagonal stripes."""
+    h, w = rgb.shape[-3:-1]
+    stripes = 1.0 + TEXTURE_CONTRAST * np.sign(np.sin((np.arange(h)[:, None] + np.arange(w)[None, :]) * 0.9))
+    return SHIFT(np.clip(rgb.astype(np.float32) * stripes[..., None], 0, 255).astype(np.uint8))
+
+
+# ---------------------------------------------------------------- the pixel trunk (method b)
+@functools.lru_cache(maxsize=2)
+def pixel_trunk(budget: str):
+    """Chapter 2's frozen trunk (the ResNet-50 stand-in; the detector of `reward_from_vision`) and its key."""
+    from .reward_from_vision import detector
+
+    net, _, key = detector("paper" if budget == "full" else budget)
+    return net.trunk.eval(), key
+
+
+@torch.no_grad()
+def embed(trunk, images: np.ndarray, batch: int = 512) -> np.ndarray:
+    with TorchThreads(1):
+        return torch.cat([trunk.embed(detector_module.to_tensor(images[i:i + batch]))
+                          for i in range(0, len(images), batch)]).numpy().astype(np.float32)
+
+
+@functools.lru_cache(maxsize=2)
+def target_features(budget: str) -> np.ndarray:
+    """The trunk's features of each catalog category's target image (an instance no house holds)."""
+    trunk, _ = pixel_trunk(budget)
+    return embed(trunk, np.stack([target_image(c, camera.TARGET_INSTANCE) for c in CATEGORY_NAMES]))
+
+
+def _domain(domain: str):
+    if domain not in DOMAINS:
+        raise ValueError(f"domain must be one of {', '.join(DOMAINS)}; got {domain!r}")
+    transform, step = DOMAINS[domain]
+    return (textured if transform else None), step
+
+
+@functools.lru_cache(maxsize=24)
+def predicted_views(seed: int, budget: str, domain: str = "rendered") -> tuple[np.ndarray, np.ndarray]:
+    """The network's semantic labels and depth at every pose of a house, seen in a domain."""
+    transform, step = _domain(domain)
+    return segdepth.predict_views(segdepth_net(budget), house_context(seed, step), transform)
+
+
+@functools.lru_cache(maxsize=24)
+def pixel_features(seed: int, budget: str, domain: str = "rendered") -> np.ndarray:
+    """The pixel trunk's features of the view at every pose of a house, seen in a domain."""
+    transform, step = _domain(domain)
+    rgb = house_context(seed, step).image_table("rgb")
+    return embed(pixel_trunk(budget)[0], transform(rgb) if transform else rgb)
+
+
+def house_views(seed: int, budget: str, needs: tuple[bool, bool], domain: str = "rendered") -> tuple:
+    """(ctx, predicted images or None, pixel features or None) of a house, seen in a domain."""
+    ctx = house_context(seed, _domain(domain)[1])
+    return (ctx, predicted_views(seed, budget, domain) if needs[0] else None,
+            pixel_features(seed, budget, domain) if needs[1] else None)
+
+
+def tables_for(cfg: ApproachConfig, tasks, budget: str, domain: str = "rendered") -> ApproachTables:
+    """A method's tables over [(house seed, targets)]."""
+    views = []
+    for seed, targets in tasks:
+        ctx, predicted, features = house_views(seed, budget, (cfg.needs_prediction, cfg.pixel), domain)
+        views.append(HouseViews(ctx, tuple(targets), predicted, features))
+    _pin([v.ctx for v in views])
+    return ApproachTables(cfg, views, target_features(budget) if cfg.pixel else None)
+
+
+# ---------------------------------------------------------------- the models
+def approach_config(method: str, setting: str, budget: str, seed: int) -> ApproachConfig:
+    s = ApproachScale.at(budget)
+    return ApproachConfig(**METHOD_CONFIG[method], total_steps=s.s1_steps if setting == "s1" else s.s2_steps, seed=seed)
+
+
+def _key(method: str, setting: str, budget: str, seed: int) -> tuple[str, dict]:
+    cfg = approach_config(method, setting, budget, seed)
+    key = {"approach": dataclasses.asdict(cfg), "tasks": [[h, list(t)] for h, t in setting_tasks(setting, "trained", budget)]}
+    if cfg.needs_prediction:
+        key["segdepth"] = segdepth_key(budget)
+    if cfg.pixel:
+        key["trunk"] = pixel_trunk(budget)[1]
+    return f"{setting}-{method}-seed{seed}", key
+
+
+def model_entry(method: str, setting: str, budget: str, seed: int):
+    """The cached policy of (method, setting, training seed), trained on the first call."""
+    name, key = _key(method, setting, budget, seed)
+    cfg = approach_config(method, setting, budget, seed)
+
+    def train():
+        net, record = gaple.train_approach(cfg, tables_for(cfg, setting_tasks(setting, "trained", budget), budget), budget,
+                                           desc=f"{setting} {method} seed {seed}")
+        return {"net": net}, record
+
+    return model_cache(budget).get_or_train(name, key, CODE, train, seed=seed)
+
+
+def trained_net(method: str, setting: str, budget: str, seed: int):
+    cfg = approach_config(method, setting, budget, seed)
+    dim = target_features(budget).shape[1] if cfg.pixel else None
+    net = gaple.build_net(cfg, feature_dim=dim)
+    model_entry(method, setting, budget, seed).load_into(net, "net")
+    if cfg.pixel:
+        net.target_features.copy_(torch.from_numpy(target_features(budget)))
+    return net
+
+
+def train_model(method: str, setting: str, budget: str, seed: int) -> None:
+    model_entry(method, setting, budget, seed)
+
+
+def train_missing(methods, budget: str, seeds, options=None) -> int:
+    """Train what the cache lacks (the segmentation network first), on `options`' executor."""
+    where = {} if options is None else {"executor": options.executor, "workers": options.workers}
+    learned = [m for m in methods if m in LEARNED]
+    if any(approach_config(m, "s1", budget, 0).needs_prediction for m in learned):
+        segdepth_entry(budget)
+    if any(METHOD_CONFIG[m].get("pixel") for m in learned):
+        pixel_trunk(budget)
+    cache = model_cache(budget)
+    jobs = [(m, st, budget, s) for st in SETTINGS for m in learned for s in seeds
+            if cache.lookup(*_key(m, st, budget, s), CODE) is None]
+    run_jobs(train_model, jobs, desc="approach trainings", **where)
+    return len(jobs)
+
+
+# ---------------------------------------------------------------- testing
+def test_tasks(tasks, n: int, step: float = 0.2) -> list[dict]:
+    """The fixed test list: `n` starts per (house, target), drawn (with replacement, `TEST_SEED`)
+    among the poses where the target is in view (on the lattice of `step` m moves). House indices
+    follow `tasks`' order."""
+    out = []
+    for h, (seed, targets) in enumerate(tasks):
+        ctx = house_context(seed, step)
+        for t in targets:
+            rng = np.random.default_rng([TEST_SEED, seed, CATEGORY_NAMES.index(t)])
+            starts = ctx.start_poses(t, "visible")
+            out += [{"house": h, "target": t, "start": int(p)} for p in rng.choice(starts, n)]
+    return out
+
+
+def metrics(records) -> dict:
+    out = {f"within_{k}x": success_within(records, k) for k in KS}
+    return out | {"SR": success_rate(records), "AS": average_steps(records), "MS": average_minimal_steps(records)}
+
+
+def _test_key(method: str, setting: str, condition: str, domain: str, budget: str, seed: int) -> dict:
+    model = None if method == "a" else model_cache(budget).key(_key(method, setting, budget, seed)[1], CODE)
+    return {"model": model, "tasks": [[h, list(t)] for h, t in setting_tasks(setting, condition, budget)], "domain": domain,
+            "tests": ApproachScale.at(budget).tests, "cap": ApproachScale.at(budget).test_cap, "seed": seed, "method": method,
+            "test_code": code_hash(TEST_CODE if domain == "rendered" else (*TEST_CODE, "vgpl_edu.world.sensor", __name__))}
+
+
+@TorchThreads(1)
+def test_method(method: str, setting: str, condition: str, budget: str, seed: int, domain: str = "rendered") -> dict:
+    """A method's model of a training seed on a condition's fixed test list; the metrics are kept
+    beside the models (keyed by the model, the tasks and the test code) so the tables share one run."""
+    key = _test_key(method, setting, condition, domain, budget, seed)
+    digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
+    path = CHECKPOINTS / budget / "tests" / f"{setting}-{condition}-{method}-{domain}-seed{seed}-{digest}.json"
+    if path.exists():
+        return json.loads(path.read_text())
+    tasks = setting_tasks(setting, condition, budget)
+    tests = test_tasks(tasks, ApproachScale.at(budget).tests, _domain(domain)[1])
+    cfg = approach_config(method if method != "a" else "c", setting, budget, seed)
+    tables = tables_for(cfg, tasks, budget, domain)
+    env = tables.env(len(tests), max_steps=ApproachScale.at(budget).test_cap, motion=MOTION[DOMAINS[domain][1]])
+    policy = RandomPolicy(gaple.NUM_ACTIONS, seed=seed) if method == "a" else ApproachPolicy(
+        tables, trained_net(method, setting, budget, seed), seed=seed)
+    result = evaluate(policy, env, episodes=len(tests), seed=seed, tasks=tests, method=method, progress=False)
+    env.close()
+    out = metrics(result.records)
+    atomic_write_json(path, out)
+    return out
+
+
+def test_all(methods, budget: str, seeds, options=None, domains=("rendered",)) -> dict[tuple, dict]:
+    """{(method, setting, condition, seed, domain): metrics} on `options`' executor."""
+    where = {} if options is None else {"executor": options.executor, "workers": options.workers}
+    jobs = [(m, st, c, budget, s, d) for d in domains for m in methods for st in SETTINGS for c in CONDITIONS
+            for s in seeds]
+    return {(m, st, c, s, d): out for (m, st, c, _, s, d), out in zip(jobs, run_jobs(test_method, jobs, desc="tests", **where))}
+
+
+# ---------------------------------------------------------------- Figure 4.8
+def feature_distances(seed: int, budget: str, pairs: int, max_steps: int = 20) -> dict:
+    """Mean L1 distance between normalised features of same-heading pose pairs, by their Manhattan
+    distance in steps (1..max_steps): "depth" (the 10 x 10 depth / 10 m) and "pixel" (the trunk's
+    features, each dimension scaled to [0, 1] over the house's poses), both divided by their length."""
+    ctx, _, features = house_views(seed, budget, (False, True))
+    lat = ctx.lattice
+    level = np.flatnonzero(lat.pitch == lat.motion.level_pitch)
+    depth = ctx.image_table("depth10")[level].reshape(len(level), -1) / ctx.camera.max_depth
+    pixel = features[level]
+    pixel = (pixel - pixel.min(0)) / np.maximum(pixel.max(0) - pixel.min(0), 1e-6)
+    cells = np.rint(lat.xy[level] / lat.motion.step).astype(np.int64)
+    heading = lat.heading[level]
+    rng = np.random.default_rng([TEST_SEED, seed])
+    out = {"distance_steps": list(range(1, max_steps + 1)), "depth": [], "pixel": [], "pairs": []}
+    for d in out["distance_steps"]:
+        a = rng.integers(len(level), size=pairs * 20)
+        b = rng.integers(len(level), size=pairs * 20)
+        ok = (heading[a] == heading[b]) & (np.abs(cells[a] - cells[b]).sum(1) == d)
+        a, b = a[ok][:pairs], b[ok][:pairs]
+        out["pairs"].append(int(a.size))
+        for name, f in (("depth", depth), ("pixel", pixel)):
+            out[name].append(round(float(np.abs(f[a] - f[b]).mean()), 5) if a.size else None)
+    return out
+
+
+def growth(curve: list, near: int = 1, far: int = 9) -> float:
+    """Relative growth of a distance curve from `near` to `far` steps: (f(far) - f(near)) / f(near)."""
+    return (curve[far - 1] - curve[near - 1]) / curve[near - 1]
+
+
+# ---------------------------------------------------------------- the tables
+def _seeds(results, method, setting, condition, seeds, metric, domain="rendered") -> list:
+    return [results[(method, setting, condition, s, domain)][metric] for s in seeds]
+
+
+def approach_rows(results: dict, methods, seeds) -> list[dict]:
+    """Table 4.1's (and Figure 4.6's) rows: per method and setting, success within 1x, 3x and 5x on
+    trained and new objects / houses and the drop between them (per seed, then mean and interval);
+    Table 4.2's average steps of the successes and the minimal steps."""
+    rows = []
+    for m in methods:
+        for st in SETTINGS:
+            row = {"method": m, "setting": st, "name": METHOD_NAMES[m]}
+            for k in KS:
+                tr = _seeds(results, m, st, "trained", seeds, f"within_{k}x")
+                nw = _seeds(results, m, st, "new", seeds, f"within_{k}x")
+                row |= seed_fields(f"trained_{k}x", tr) | seed_fields(f"new_{k}x", nw)
+                row |= seed_fields(f"drop_{k}x", [a - b for a, b in zip(tr, nw)])
+            for c in CONDITIONS:
+                row |= seed_fields(f"steps_{c}", _seeds(results, m, st, c, seeds, "AS"))
+                row[f"minimal_{c}"] = round(float(np.mean(_seeds(results, m, st, c, seeds, "MS"))), 2)
+                row |= seed_fields(f"SR_{c}", _seeds(results, m, st, c, seeds, "SR"))
+            row["n_seeds"] = len(seeds)
+            rows.append(row)
+    return rows
+
+
+def _diss41(method, *values):
+    out = {"method": method}
+    for (k, st), v in zip([(k, st) for k in KS for st in SETTINGS], values):
+        out.setdefault(st, {})[f"drop_{k}x"] = round(v / 100, 4)
+    return [{"method": method, "setting": st, **vals} for st, vals in out.items() if st != "method"]
+
+
+DISSERTATION_4_1 = sum([_diss41("a", 0.50, -1.70, 1.00, -3.30, 0.10, -5.00),
+                        _diss41("b-gt", 25.20, 1.00, 51.80, 9.20, 44.80, 9.80),
+                        _diss41("c", 30.70, 1.10, 33.10, 2.10, 23.10, 1.30),
+                        _diss41("d", 20.90, 0.10, 17.60, 1.20, 16.80, 1.40),
+                        _diss41("b-pred", 24.00, 1.00, 25.90, 3.70, 21.70, 7.30),
+                        _diss41("e", 19.40, -0.50, 5.50, 2.00, 0.60, 2.40)], [])
+DISSERTATION_4_2 = [{"method": m, "setting": st, "steps_trained": a, "steps_new": b}
+                    for m, (s1, s2) in {"minimal": ((3.88, 3.89), (2.58, 2.06)), "a": ((213.71, 202.15), (166.62, 109.85)),
+                                        "b-gt": ((5.88, 7.85), (4.34, 3.64)), "b-pred": ((4.70, 5.82), (6.15, 5.94)),
+                                        "c": ((5.85, 13.99), (6.14, 5.14)), "d": ((8.45, 13.43), (7.96, 5.96)),
+                                        "e": ((10.31, 16.44), (3.77, 4.22))}.items()
+                    for st, (a, b) in (("s1", s1), ("s2", s2))]
+DISSERTATION_4_3 = [{"method": BLOCKED, "setting": "s1", "trained_5x": 0.638, "new_5x": 0.254, "drop_5x": 0.384},
+                    {"method": BLOCKED, "setting": "s2", "trained_5x": 0.4236, "new_5x": 0.276, "drop_5x": 0.1476}]
+DISSERTATION_4_4 = [{"method": "e", "setting": "s1", "SR_trained": 0.68, "SR_new": 0.584, "steps_trained": 37.86,
+                     "steps_new": 45.23},
+                    {"method": "e", "setting": "s2", "SR_trained": 0.726, "SR_new": 0.62, "steps_trained": 33.19,
+                     "steps_new": 44.39}]
+
+
+def _ci(rows, method, setting, field):
+    for r in rows:
+        if r["method"] == method and r["setting"] == setting and r.get("domain", "rendered") == "rendered":
+            return r[f"{field}_ci"]
+    raise ValueError(f"no row for {method!r} in {setting!r}")
+
+
+def claims(rows: list[dict]) -> list[dict]:
+    """Chapter 4's claims on Table 4.1's rows, each with its verdict from the intervals over seeds."""
+    out = []
+    for st in SETTINGS:
+        have = {r["method"] for r in rows if r["setting"] == st}
+        for k in KS:
+            for ours, theirs in (("d", "b-gt"), ("e", "b-pred")):
+                if {ours, theirs} <= have:
+                    out.append({"claim": f"{st}: {ours}) drops less than {theirs} from trained to new (within {k}x)",
+                                "verdict": verdict(_ci(rows, ours, st, f"drop_{k}x"), _ci(rows, theirs, st, f"drop_{k}x"),
+                                                   higher_is_better=False)})
+        for k in KS:
+            for a, b in (("b-gt", "d"), ("b-pred", "e")):
+                if {a, b} <= have:
+                    out.append({"claim": f"{st}: on trained objects {a} above {b} (within {k}x; it may overfit)",
+                                "verdict": verdict(_ci(rows, a, st, f"trained_{k}x"), _ci(rows, b, st, f"trained_{k}x"))})
+            for a, b in (("c", "d"), ("d", "e")):
+                if {a, b} <= have:
+                    out.append({"claim": f"{st}: on trained objects {a}) above {b}) (within {k}x)",
+                                "verdict": verdict(_ci(rows, a, st, f"trained_{k}x"), _ci(rows, b, st, f"trained_{k}x"))})
+    return out
+
+
+def distance_claim(result: dict) -> dict:
+    """Figure 4.8's claim: depth distance grows with physical distance over 1-9 steps while the
+    pixel features' stays nearly flat: depth's relative growth above the pixel features', over houses."""
+    houses = result["houses"]
+    depth = [growth(h["depth"]) for h in houses.values()]
+    pixel = [growth(h["pixel"]) for h in houses.values()]
+    return {"claim": "depth-feature distance grows more from 1 to 9 steps than pixel-feature distance",
+            "depth_growth": seed_fields("g", depth)["g"], "pixel_growth": seed_fields("g", pixel)["g"],
+            "verdict": verdict(bootstrap_ci(depth), bootstrap_ci(pixel))}
+
+
+def format_claims(found: list[dict]) -> str:
+    return "\n".join(f"{c['claim']}: {c['verdict']}" for c in found)
+
+
+def _cell(row: dict, field: str, pct: bool = True) -> str:
+    v, ci = row.get(field), row.get(f"{field}_ci")
+    if pct and v is not None:
+        return interval_text(100 * v, None if ci is None else [100 * ci[0], 100 * ci[1]], "{:.1f}")
+    return interval_text(v, ci, "{:.1f}")
+
+
+def _theirs(result: dict, row: dict, field: str, pct: bool = True) -> str:
+    for r in result["dissertation"]:
+        if r["method"] == row["method"] and r["setting"] == row["setting"] and field in r:
+            return f"{100 * r[field]:.1f}" if pct else f"{r[field]:.2f}"
+    return "-"
+
+
+def format_result(result: dict) -> str:
+    """The printed report: our rows with intervals beside the dissertation's, then the claims."""
+    name, rows = result["table"], result["rows"]
+    if name == "fig4.8":
+        lines = [f"{h}: depth {c['depth'][:9]}\n{' ' * len(h)}  pixel {c['pixel'][:9]}" for h, c in result["houses"].items()]
+        return "\n".join(lines + [f"{result['claim']['claim']}: {result['claim']['verdict']}"])
+    fields = {"table4.1": [f"drop_{k}x" for k in KS], "fig4.6": [f"{c}_{k}x" for c in CONDITIONS for k in KS],
+              "table4.2": ["steps_trained", "steps_new"], "table4.3": ["trained_5x", "new_5x", "drop_5x"],
+              "table4.4": ["SR_trained", "SR_new", "steps_trained", "steps_new"]}[name]
+    lines = []
+    for r in rows:
+        label = f"{r['setting']} {METHOD_NAMES.get(r['method'], r['method'])}" + (f" [{r['domain']}]" if "domain" in r else "")
+        cells = []
+        for f in fields:
+            pct = not f.startswith("steps")
+            cells.append(f"{f} {_cell(r, f, pct)} (diss. {_theirs(result, r, f, pct)})")
+        lines.append(f"{label}: " + "; ".join(cells))
+    out = "Means over the training seeds %s, 95%% bootstrap intervals (success in %%):\n" % result["provenance"]["seeds"]
+    out += "\n".join(lines)
+    if name == "table4.1":
+        out += "\n\nClaims, on the intervals over the training seeds:\n" + format_claims(claims(rows))
+    return out
+
+
+@dataclass(frozen=True)
+class ApproachTable:
+    """One of chapter 4's results: which methods it tests, and how its rows are cut."""
+
+    TRAINING_SEEDS: ClassVar[bool] = True
+
+    NAME: str
+    DESCRIPTION: str
+    methods: tuple[str, ...]
+    DISSERTATION: tuple
+
+    def format(self, result: dict) -> str:
+        return format_result(result)
+
+    def seeds(self, budget: str, options=None) -> list[int]:
+        return list(getattr(options, "seeds", None) or ApproachScale.at(budget).train_seeds)
+
+    def train_models(self, budget: str, options=None) -> int:
+        """Train (or find) every model of the table and look each up, so `reproduce --ship` ships them."""
+        seeds = self.seeds(budget, options)
+        if self.NAME == "fig4.8":
+            pixel_trunk(budget)
+            return 0
+        trained = train_missing(self.methods, budget, seeds, options)
+        if any(approach_config(m, "s1", budget, 0).needs_prediction for m in self.methods if m in LEARNED):
+            segdepth_entry(budget)
+        for m in [m for m in self.methods if m in LEARNED]:
+            for st in SETTINGS:
+                for s in seeds:
+                    model_entry(m, st, budget, s)
+        return trained
+
+    def run(self, budget: str, options=None):
+        seeds = self.seeds(budget, options)
+        scale = ApproachScale.at(budget)
+        extra = {"scale": dataclasses.asdict(scale), "settings": {st: {c: setting_tasks(st, c, budget) for c in CONDITIONS}
+                                                                 for st in SETTINGS}}
+        if self.NAME == "fig4.8":
+            houses = {f"house{h}": feature_distances(h, budget, scale.distance_pairs)
+                      for h in (S1_HOUSE, *S2_TRAIN[:scale.s2_houses], *S2_NEW[:scale.s2_houses])}
+            result = {"houses": houses}
+            result["claim"] = distance_claim(result)
+            rows = [{"method": "depth vs pixel", "setting": "all", "depth_growth": result["claim"]["depth_growth"],
+                     "pixel_growth": result["claim"]["pixel_growth"]}]
+            return rows, seeds, extra | result
+        train_missing(self.methods, budget, seeds, options)
+        extra["segdepth"] = segdepth_scores(budget)
+        if self.NAME == "table4.4":
+            results = test_all(self.methods, budget, seeds, options, domains=tuple(DOMAINS))
+            rows = []
+            for d in DOMAINS:
+                for st in SETTINGS:
+                    row = {"method": "e", "setting": st, "domain": d}
+                    for c in CONDITIONS:
+                        row |= seed_fields(f"SR_{c}", _seeds(results, "e", st, c, seeds, "SR", d))
+                        row |= seed_fields(f"within_5x_{c}", _seeds(results, "e", st, c, seeds, "within_5x", d))
+                        row |= seed_fields(f"steps_{c}", _seeds(results, "e", st, c, seeds, "AS", d))
+                    row["n_seeds"] = len(seeds)
+                    rows.append(row)
+            return rows, seeds, extra
+        results = test_all(self.methods, budget, seeds, options)
+        rows = approach_rows(results, self.methods, seeds)
+        if self.NAME == "table4.1":
+            extra["claims"] = claims(rows)
+        return rows, seeds, extra
+
+
+def segdepth_scores(budget: str) -> dict:
+    """The network's training size and held-out scores (mIoU, RMSE; per category) for the JSON."""
+    entry = segdepth_entry(budget)
+    record = entry.extra
+    return {"train_views": record["train_views"], "held_out": record["held_out"], "loss": record["loss"],
+            "train_seconds": round(float(entry.meta.get("train_seconds") or 0.0), 1)}
+
+
+TABLE_4_1 = ApproachTable("table4.1", "Success-rate drop from trained to new objects (s1) and houses (s2), within 1x, 3x "
+                          "and 5x the minimal steps", METHODS, tuple(DISSERTATION_4_1))
+TABLE_4_2 = ApproachTable("table4.2", "Average steps of the successful approaches, trained and new objects / houses",
+                          METHODS, tuple(DISSERTATION_4_2))
+TABLE_4_3 = ApproachTable("table4.3", "Method b) with predicted inputs and the target channel blocked (within 5x)",
+                          (BLOCKED,), tuple(DISSERTATION_4_3))
+TABLE_4_4 = ApproachTable("table4.4", "Method e) seen through another camera (palette, texture, noise) and with 0.3 m "
+                          "moves, without retraining (the stand-in for the Active Vision Dataset)", ("e",),
+                          tuple(DISSERTATION_4_4))
+FIG_4_6 = ApproachTable("fig4.6", "Success within 1x, 3x and 5x the minimal steps on trained and new objects / houses "
+                        "(the bars of Figure 4.6)", METHODS, ())
+FIG_4_8 = ApproachTable("fig4.8", "Feature distance against physical distance (steps): depth and pixel-trunk features",
+                        (), ())
