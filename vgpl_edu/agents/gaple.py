@@ -138,6 +138,7 @@ class ApproachTables:
         self.cfg, self.houses = cfg, list(houses)
         self.tasks = [(h, t) for h, v in enumerate(houses) for t in v.targets]
         self.task_index = {task: k for k, task in enumerate(self.tasks)}
+        self.task_category = np.array([CATEGORY_NAMES.index(t) for _, t in self.tasks], np.int64)  # catalog index
         masks, shares, depths, feats = [], [], [], []
         for hv in houses:
             if cfg.needs_prediction and hv.predicted is None:
@@ -229,7 +230,7 @@ class ApproachInputs:
         now_mask, now_pose = self.mask_rows.frames[:, -1], self.pose_rows.frames[:, -1]
         target = np.zeros((len(self.task), len(CATEGORY_NAMES)), np.float32)
         if not t.cfg.block_target:
-            target[np.arange(len(self.task)), [CATEGORY_NAMES.index(t.tasks[k][1]) for k in self.task]] = 1.0
+            target[np.arange(len(self.task)), t.task_category[self.task]] = 1.0
         return {"features": torch.from_numpy(t.features[now_pose]),
                 "location": torch.from_numpy((t.mask[now_mask] > 0).reshape(len(self.task), -1).astype(np.float32)),
                 "scene": torch.zeros(len(self.task), dtype=torch.int64), "target": torch.from_numpy(target)}
