@@ -573,3 +573,71 @@ def plot_who_acts(subgoals: Sequence[str], actors: Sequence[str], ended: Sequenc
     handles += [Patch(color=c, label=f"acts: {a}") for a, c in actor_colour.items() if a in set(actors)]
     ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     return fig, ax
+
+
+# ---------------------------------------------------------------- chapter 4
+def plot_segdepth_examples(rgb: np.ndarray, semantic: np.ndarray, depth: np.ndarray, pred_semantic: np.ndarray,
+                           pred_depth: np.ndarray, axes=None, max_depth: float = 10.0):
+    """Figure 4.5: per row one view: RGB, true and predicted segmentation, true and predicted depth.
+    semantic / pred_semantic are the camera's label images (the true one shown with ceiling, floor and
+    wall merged into background, as the network predicts them); depth in metres, each row on the
+    scale of its true depth. Returns (fig, axes)."""
+    import matplotlib.pyplot as plt
+
+    n = len(rgb)
+    if axes is None:
+        fig, axes = plt.subplots(n, 5, figsize=(13, 2.1 * n), squeeze=False)
+    else:
+        fig = np.asarray(axes).flat[0].figure
+    titles = ("RGB", "segmentation (true)", "segmentation (predicted)", "depth (true, m)", "depth (predicted, m)")
+    for i in range(n):
+        true = np.where(np.asarray(semantic[i]) <= 2, 0, semantic[i]).astype(np.uint8)  # ceiling, floor, wall -> background
+        images = (rgb[i], colorize_semantic(true), colorize_semantic(pred_semantic[i]), depth[i], pred_depth[i])
+        top = min(max_depth, max(float(np.max(depth[i])), 0.1))
+        for j, (ax, img) in enumerate(zip(axes[i], images)):
+            ax.imshow(img, cmap="viridis" if j >= 3 else None, vmin=0 if j >= 3 else None, vmax=top if j >= 3 else None)
+            ax.set_xticks([]), ax.set_yticks([])
+            if i == 0:
+                ax.set_title(titles[j], fontsize=9)
+    return fig, axes
+
+
+def plot_success_bars(rows: Sequence[Mapping], setting: str, ax=None, names: Mapping[str, str] | None = None,
+                      ks=(1, 3, 5), figsize=(11, 3.6)):
+    """Figure 4.6: grouped bars of success within k x the minimal steps, trained and new, per method
+    (rows of `table4.1` / `fig4.6`), with each bar's 95% interval over the training seeds."""
+    fig, ax = _axes(ax, figsize)
+    rows = [r for r in rows if r["setting"] == setting]
+    groups = [(k, c) for k in ks for c in ("trained", "new")]
+    width = 0.8 / len(rows)
+    x = np.arange(len(groups))
+    for i, r in enumerate(rows):
+        values = [r.get(f"{c}_{k}x") or 0.0 for k, c in groups]
+        cis = [r.get(f"{c}_{k}x_ci") or [v, v] for (k, c), v in zip(groups, values)]
+        err = np.array([[v - lo for v, (lo, _) in zip(values, cis)], [hi - v for v, (_, hi) in zip(values, cis)]])
+        ax.bar(x + (i - (len(rows) - 1) / 2) * width, values, width, yerr=np.clip(err, 0, None), capsize=2,
+               label=(names or {}).get(r["method"], r["method"]))
+    ax.set_xticks(x, [f"{k}x, {c}" for k, c in groups])
+    ax.set(ylabel="success rate", ylim=(0, 1.05), title=f"setting {setting[1]}: success within k x the minimal steps")
+    ax.legend(fontsize=7, ncol=3)
+    return fig, ax
+
+
+def plot_feature_distances(houses: Mapping[str, Mapping], ax=None, figsize=(7, 3.8)):
+    """Figure 4.8: mean L1 feature distance against Manhattan distance (steps) for depth and pixel
+    features, one thin line per house and the mean over houses in bold (`fig4.8`'s "houses")."""
+    fig, ax = _axes(ax, figsize)
+    for name, color in (("depth", "tab:blue"), ("pixel", "tab:orange")):
+        curves = []
+        for h in houses.values():
+            y = np.array([np.nan if v is None else v for v in h[name]], dtype=float)
+            ax.plot(h["distance_steps"], y, color=color, alpha=0.25, lw=0.8)
+            curves.append(y)
+        d = next(iter(houses.values()))["distance_steps"]
+        ax.plot(d, np.nanmean(curves, axis=0), color=color, lw=2.2,
+                label=f"{name} features (mean over {len(curves)} houses)")
+    ax.axvline(9, color="grey", ls=":", lw=1)
+    ax.set(xlabel="Manhattan distance between the poses (steps)", ylabel="mean L1 feature distance",
+           title="feature distance vs physical distance (same heading)")
+    ax.legend(fontsize=8)
+    return fig, ax
