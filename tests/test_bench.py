@@ -22,8 +22,8 @@ def test_report_shows_speed_up_and_its_bound():
 
 def test_before_engine_record_matches_the_bench_rows():
     """The committed pre-engine figures carry the ratio the bench divides by, for every training that
-    existed before the engine (HIEM, chapter 3, came after it: no speed-up to report)."""
+    existed before the engine (HIEM and GAPLE, chapters 3 and 4, came after it: no speed-up to report)."""
     before = json.loads(bench.BEFORE.read_text())
-    assert set(before["x_conv"]) == set(bench.TRAININGS) - {"HIEM"}
+    assert set(before["x_conv"]) == set(bench.TRAININGS) - {"HIEM", "GAPLE"}
     for name, ratio in before["x_conv"].items():
         assert abs(ratio - before["steps_per_s"][name] / before["conv_calls_per_s"][name]) < 0.01 * ratio

@@ -173,6 +173,32 @@ def hiem_training(variant: str = "HIEM") -> tuple[float, str, dict]:
         "proxy pre-training env-steps/s": proxy_rate}
 
 
+def gaple_training() -> tuple[float, str, dict]:
+    """Chapter 4: GAPLE (method c) on setting 1's house, 30,000 steps of 16 envs, an A2C update every
+    10 steps; the segmentation + depth network's training and inference images/s in the extras."""
+    from .agents.gaple import ApproachConfig, ApproachTables, HouseViews, train_approach
+    from .experiments.approach import S1_HOUSE, house_context, setting_tasks
+    from .utils import TorchThreads
+    from .vision import segdepth
+
+    ctx = house_context(S1_HOUSE)
+    cfg = ApproachConfig(total_steps=30_000, seed=0)
+    tables = ApproachTables(cfg, [HouseViews(ctx, setting_tasks("s1", "trained", "paper")[0][1])])  # not timed
+    start = time.perf_counter()
+    train_approach(cfg, tables, budget="smoke", desc="GAPLE")
+    rate = cfg.total_steps / (time.perf_counter() - start)
+    data = segdepth.build_segdepth_data([ctx], per_house=256)
+    with TorchThreads(2):
+        start = time.perf_counter()
+        net, _ = segdepth.train_segdepth(data, segdepth.SegDepthConfig(epochs=1), budget="smoke")
+        train_rate = len(data) / (time.perf_counter() - start)
+        start = time.perf_counter()
+        segdepth.predict(net, data.rgb)
+        infer_rate = len(data) / (time.perf_counter() - start)
+    return rate, f"{cfg.num_envs} envs, an update every {cfg.n_steps} steps", {
+        "seg+depth training images/s (2 threads)": train_rate, "seg+depth inference images/s (2 threads)": infer_rate}
+
+
 def _warm_up() -> None:
     """A short untimed training (as before_engine.json's run): right after the imports, the
     first optimizer imports torch._dynamo and the yardsticks read about a third low."""
@@ -183,7 +209,7 @@ def _warm_up() -> None:
 
 
 TRAININGS = {"A2C": a2c_training, "DQN": dqn_training, "H-DQN": lambda: hierarchical_training("h-dqn"),
-             "HRL-GRG": lambda: hierarchical_training("hrl-grg"), "HIEM": hiem_training}
+             "HRL-GRG": lambda: hierarchical_training("hrl-grg"), "HIEM": hiem_training, "GAPLE": gaple_training}
 
 
 def run(steps: int = 50_000, house_seed: int = 0, training: bool = True) -> list[dict]:
