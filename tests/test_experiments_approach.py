@@ -37,6 +37,16 @@ def test_growth_and_claims_logic():
     found = {c["claim"]: c["verdict"] for c in A.claims(rows)}
     assert found["s1: d) drops less than b-gt from trained to new (within 1x)"] == "holds"
     assert found["s1: on trained objects b-gt above d (within 1x; it may overfit)"] == "holds"
+    blocked = [{"method": A.BLOCKED, "setting": "s2", "drop_5x_ci": [0.2, 0.3]}]
+    e_rows = [{"method": "e", "setting": "s2", "drop_5x_ci": [0.0, 0.25]}]
+    assert [c["verdict"] for c in A.blocked_claims(blocked, e_rows)] == ["not separated at this budget"]
+    shifted = [{"setting": "s1", "domain": d, "within_5x_new_ci": ci, "within_5x_trained_ci": [0.5, 0.6]}
+               for d, ci in (("rendered", [0.7, 0.8]), ("shifted", [0.2, 0.3]), ("shifted+0.3m", [0.55, 0.65]))]
+    found = {c["claim"]: c["verdict"] for c in A.shift_claims(shifted)}
+    assert found["s1: the shifted camera costs e) success on new objects / houses (within 5x)"] == "holds"
+    assert found["s1 [shifted]: e) succeeds less often on new than on trained (within 5x)"] == "holds"
+    assert found["s1 [shifted+0.3m]: e) succeeds less often on new than on trained (within 5x)"] == "not separated at this budget"
+    assert len(found) == 4  # s2 has no rows: no claim
 
 
 def test_tables_at_smoke(tmp_path, one_process):
@@ -53,6 +63,7 @@ def test_tables_at_smoke(tmp_path, one_process):
     assert {"steps_trained", "steps_new", "minimal_trained"} <= set(r42["rows"][0])
     r43 = reproduce("table4.3", "smoke", out_dir=tmp_path, options=one_process)
     assert [r["method"] for r in r43["rows"]] == [A.BLOCKED] * 2
+    assert [c["claim"][:4] for c in r43["claims"]] == ["s1: ", "s2: "] and "still drops more" in A.format_result(r43)
     r48 = reproduce("fig4.8", "smoke", out_dir=tmp_path, options=one_process)
     house = next(iter(r48["houses"].values()))
     assert house["distance_steps"][:3] == [1, 2, 3] and len(house["depth"]) == len(house["pixel"]) == 20
@@ -64,3 +75,4 @@ def test_table_4_4_at_smoke(tmp_path, one_process):
     r = reproduce("table4.4", "smoke", out_dir=tmp_path, options=one_process)
     assert {(x["setting"], x["domain"]) for x in r["rows"]} == {(st, d) for st in A.SETTINGS for d in A.DOMAINS}
     assert "SR_new" in r["rows"][0] and "shifted" in A.format_result(r)
+    assert len(A.shift_claims(r["rows"])) == 2 * len(A.SETTINGS) * (len(A.DOMAINS) - 1) and "costs e)" in A.format_result(r)

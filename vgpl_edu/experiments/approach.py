@@ -519,6 +519,42 @@ def claims(rows: list[dict]) -> list[dict]:
     return out
 
 
+def blocked_claims(rows: list[dict], e_rows: list[dict]) -> list[dict]:
+    """Table 4.3's claim (4.4.4): b) with its target channel blocked still generalizes worse than e),
+    so its overfitting is not the target image's doing: its drop from trained to new (within 5x)
+    above e)'s, in each setting (e's rows from the same tests as Table 4.1's)."""
+    out = []
+    for st in SETTINGS:
+        if any(r["setting"] == st for r in rows) and any(r["setting"] == st for r in e_rows):
+            out.append({"claim": f"{st}: b) with its target channel blocked still drops more than e) from trained to new "
+                                 "(within 5x)",
+                        "verdict": verdict(_ci(rows, BLOCKED, st, "drop_5x"), _ci(e_rows, "e", st, "drop_5x"))})
+    return out
+
+
+def shift_claims(rows: list[dict]) -> list[dict]:
+    """Table 4.4's claims, per setting and shifted domain (another camera; with 0.3 m moves): what
+    the shift costs e) on new objects / houses (within 5x), and whether e) still succeeds less
+    often on new than on trained ones there (the dissertation: it generalizes on real images)."""
+    def ci(st: str, d: str, field: str):
+        for r in rows:
+            if r["setting"] == st and r["domain"] == d:
+                return r.get(f"{field}_ci")
+        return None
+
+    out = []
+    for st in SETTINGS:
+        for d in [d for d in DOMAINS if d != "rendered"]:
+            if ci(st, d, "within_5x_new") is None:
+                continue
+            if ci(st, "rendered", "within_5x_new") is not None:
+                out.append({"claim": f"{st}: the {d} camera costs e) success on new objects / houses (within 5x)",
+                            "verdict": verdict(ci(st, "rendered", "within_5x_new"), ci(st, d, "within_5x_new"))})
+            out.append({"claim": f"{st} [{d}]: e) succeeds less often on new than on trained (within 5x)",
+                        "verdict": verdict(ci(st, d, "within_5x_trained"), ci(st, d, "within_5x_new"))})
+    return out
+
+
 def distance_claim(result: dict) -> dict:
     """Figure 4.8's claim: depth distance grows with physical distance over 1-9 steps while the
     pixel features' stays nearly flat: depth's relative growth above the pixel features', over houses."""
@@ -569,6 +605,9 @@ def format_result(result: dict) -> str:
     out += "\n".join(lines)
     if name == "table4.1":
         out += "\n\nClaims, on the intervals over the training seeds:\n" + format_claims(claims(rows))
+    elif name == "table4.4" or "claims" in result:
+        found = shift_claims(rows) if name == "table4.4" else result["claims"]
+        out += "\n\nClaims, on the intervals over the training seeds:\n" + format_claims(found)
     return out
 
 
@@ -636,6 +675,9 @@ class ApproachTable:
         rows = approach_rows(results, self.methods, seeds)
         if self.NAME == "table4.1":
             extra["claims"] = claims(rows)
+        if self.NAME == "table4.3":  # e)'s drops, from its own (cached) tests, for the claim
+            train_missing(("e",), budget, seeds, options)
+            extra["claims"] = blocked_claims(rows, approach_rows(test_all(("e",), budget, seeds, options), ("e",), seeds))
         return rows, seeds, extra
 
 
