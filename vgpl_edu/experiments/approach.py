@@ -130,7 +130,8 @@ class ApproachScale(Scale):
                   "test_cap": 30},
         "lesson": {"seg_train_houses": 20, "seg_held_out": 4, "seg_views": 150, "seg_epochs": 4, "s1_steps": 150_000,
                    "s2_steps": 300_000, "tests": 20, "train_seeds": (1, 5)},
-        # about 75 minutes on 2 cores: the network (~10 min), 36 policies (~40 min on two workers), the tests
+        # about 115 minutes on 2 cores as measured (README): the network (15 min), 36 policies (35 min on two
+        # workers), the tests (64 min; the 1000-step cap runs every env of a test until its last episode ends)
         "paper": {"seg_train_houses": 20, "seg_held_out": 4, "seg_views": 700, "seg_epochs": 6, "s1_steps": 400_000,
                   "s2_steps": 800_000, "tests": 100, "train_seeds": (1, 5, 13)},
         # the dissertation trained each policy 20-40 GPU-hours; for a cluster
