@@ -125,7 +125,7 @@ class ApproachScale(Scale):
     """steps before a test episode fails (the dissertation: 1000)"""
 
     BUDGETS = {
-        "smoke": {"seg_train_houses": 2, "seg_held_out": 1, "seg_views": 40, "seg_epochs": 1, "s1_steps": 2_000,
+        "smoke": {"seg_train_houses": 2, "seg_held_out": 1, "seg_views": 40, "seg_epochs": 4, "s1_steps": 2_000,
                   "s2_steps": 2_000, "tests": 2, "train_seeds": (1,), "distance_pairs": 300, "s2_houses": 1,
                   "test_cap": 30},
         "lesson": {"seg_train_houses": 20, "seg_held_out": 4, "seg_views": 150, "seg_epochs": 4, "s1_steps": 150_000,
@@ -185,9 +185,15 @@ def setting_tasks(setting: str, condition: str, budget: str | None = None) -> li
 
 
 # ---------------------------------------------------------------- the segmentation + depth network
+SMOKE_NET = {"channels": (8, 16, 16), "aspp_channels": 16, "skip_channels": 8}
+"""`smoke`'s network: the same architecture, narrow (it proves the code path; segmenting every pose of a
+house with the full-width network is most of the smoke tests' time)"""
+
+
 def segdepth_config(budget: str) -> dict:
     s = ApproachScale.at(budget)
-    return {"net": dataclasses.asdict(SegDepthConfig(epochs=s.seg_epochs)), "train_houses": list(SEG_TRAIN_HOUSES[:s.seg_train_houses]),
+    net = SegDepthConfig(epochs=s.seg_epochs, **(SMOKE_NET if budget == "smoke" else {}))
+    return {"net": dataclasses.asdict(net), "train_houses": list(SEG_TRAIN_HOUSES[:s.seg_train_houses]),
             "held_out": list(SEG_HELD_OUT[:s.seg_held_out]), "views_per_house": s.seg_views, "max_background": 0.8}
 
 
