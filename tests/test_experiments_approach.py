@@ -40,7 +40,7 @@ def test_growth_and_claims_logic():
     blocked = [{"method": A.BLOCKED, "setting": "s2", "drop_5x_ci": [0.2, 0.3]}]
     e_rows = [{"method": "e", "setting": "s2", "drop_5x_ci": [0.0, 0.25]}]
     assert [c["verdict"] for c in A.blocked_claims(blocked, e_rows)] == ["not separated at this budget"]
-    shifted = [{"setting": "s1", "domain": d, "within_5x_new_ci": ci, "within_5x_trained_ci": [0.5, 0.6]}
+    shifted = [{"method": "e", "setting": "s1", "domain": d, "within_5x_new_ci": ci, "within_5x_trained_ci": [0.5, 0.6]}
                for d, ci in (("rendered", [0.7, 0.8]), ("shifted", [0.2, 0.3]), ("shifted+0.3m", [0.55, 0.65]))]
     found = {c["claim"]: c["verdict"] for c in A.shift_claims(shifted)}
     assert found["s1: the shifted camera costs e) success on new objects / houses (within 5x)"] == "holds"

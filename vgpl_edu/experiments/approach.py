@@ -496,11 +496,11 @@ DISSERTATION_4_4 = [{"method": "e", "setting": "s1", "SR_trained": 0.68, "SR_new
                      "steps_new": 44.39}]
 
 
-def _ci(rows, method, setting, field):
+def _ci(rows, method, setting, field, domain="rendered"):
     for r in rows:
-        if r["method"] == method and r["setting"] == setting and r.get("domain", "rendered") == "rendered":
+        if r["method"] == method and r["setting"] == setting and r.get("domain", "rendered") == domain:
             return r[f"{field}_ci"]
-    raise ValueError(f"no row for {method!r} in {setting!r}")
+    raise ValueError(f"no row for {method!r} in {setting!r} ({domain})")
 
 
 def claims(rows: list[dict]) -> list[dict]:
@@ -543,22 +543,14 @@ def shift_claims(rows: list[dict]) -> list[dict]:
     """Table 4.4's claims, per setting and shifted domain (another camera; with 0.3 m moves): what
     the shift costs e) on new objects / houses (within 5x), and whether e) still succeeds less
     often on new than on trained ones there (the dissertation: it generalizes on real images)."""
-    def ci(st: str, d: str, field: str):
-        for r in rows:
-            if r["setting"] == st and r["domain"] == d:
-                return r.get(f"{field}_ci")
-        return None
-
     out = []
-    for st in SETTINGS:
+    for st in [st for st in SETTINGS if any(r["setting"] == st for r in rows)]:
         for d in [d for d in DOMAINS if d != "rendered"]:
-            if ci(st, d, "within_5x_new") is None:
-                continue
-            if ci(st, "rendered", "within_5x_new") is not None:
-                out.append({"claim": f"{st}: the {d} camera costs e) success on new objects / houses (within 5x)",
-                            "verdict": verdict(ci(st, "rendered", "within_5x_new"), ci(st, d, "within_5x_new"))})
+            out.append({"claim": f"{st}: the {d} camera costs e) success on new objects / houses (within 5x)",
+                        "verdict": verdict(_ci(rows, "e", st, "within_5x_new"), _ci(rows, "e", st, "within_5x_new", d))})
             out.append({"claim": f"{st} [{d}]: e) succeeds less often on new than on trained (within 5x)",
-                        "verdict": verdict(ci(st, d, "within_5x_trained"), ci(st, d, "within_5x_new"))})
+                        "verdict": verdict(_ci(rows, "e", st, "within_5x_trained", d),
+                                           _ci(rows, "e", st, "within_5x_new", d))})
     return out
 
 
