@@ -49,6 +49,26 @@ def test_growth_and_claims_logic():
     assert len(found) == 4  # s2 has no rows: no claim
 
 
+def test_the_views_cache_computes_once_per_key(tmp_path, monkeypatch):
+    """A house's predicted views / pixel features are kept on disk under their key's digest: read back
+    exactly (dtypes too), computed again for another key, never half written."""
+    import numpy as np
+
+    monkeypatch.setattr(A, "CHECKPOINTS", tmp_path)
+    calls = []
+
+    def compute():
+        calls.append(1)
+        return np.arange(6, dtype=np.uint8).reshape(2, 3), np.linspace(0, 1, 4, dtype=np.float32)
+
+    key = {"segdepth": {"net": 1}, "house": 7, "domain": "rendered", "step": 0.2}
+    first, again = A._views_cached("predicted", key, compute), A._views_cached("predicted", key, compute)
+    assert len(calls) == 1 and all(a.dtype == b.dtype and np.array_equal(a, b) for a, b in zip(first, again))
+    A._views_cached("predicted", {**key, "segdepth": {"net": 2}}, compute)
+    assert len(calls) == 2 and len(list((tmp_path / "views").glob("predicted-house7-rendered-*.npz"))) == 2
+    assert not list((tmp_path / "views").glob(".*"))  # no temporary file left
+
+
 def test_tables_at_smoke(tmp_path, one_process):
     r41 = reproduce("table4.1", "smoke", out_dir=tmp_path, options=one_process)
     rows = {(r["method"], r["setting"]): r for r in r41["rows"]}

@@ -17,6 +17,11 @@ def sandbox(tmp_path, monkeypatch):
     monkeypatch.setattr(checkpoint, "SHIPPED_DIR", tmp_path / "models")
     monkeypatch.setattr(exp, "CHECKPOINTS", tmp_path / "checkpoints" / "hiem")
     monkeypatch.setattr(exp, "SHIPPED", tmp_path / "models" / "hiem")
+    from vgpl_edu.experiments import approach  # the predicted rows' segmentation network
+
+    monkeypatch.setattr(approach, "CHECKPOINTS", tmp_path / "checkpoints" / "approach")
+    monkeypatch.setattr(approach, "SHIPPED", tmp_path / "models" / "approach")
+    exp.search_task.cache_clear()
     return tmp_path
 
 
@@ -30,9 +35,11 @@ def test_table_3_1_at_smoke_ships_and_retests_from_the_shipped_models(sandbox, m
         assert r["SR_ci"][0] <= r["SR"] <= r["SR_ci"][1] and 0.0 <= r["SPL"] <= r["SR"] + 1e-9
         assert (r["train_seconds"] is None) == (m in ("Oracle", "Random"))
     assert rows["Oracle"]["SR"] == rows["Oracle"]["SPL"] == 1.0 and rows["Oracle"]["AS"] == rows["Oracle"]["MS"]
-    # every learned method of both seeds, and each seed's proxy, shipped
+    # every learned method of both seeds, and each seed's proxies, shipped, with the segmentation network
     shipped = sorted(p.name for p in (sandbox / "models" / "hiem" / "smoke").glob("*.pt"))
-    assert len(shipped) == 2 * (len(exp.LEARNED) + 1) and "house2-proxy-seed1.pt" in shipped
+    assert len(shipped) == 2 * (len(exp.LEARNED) + 1 + len(exp.METHODS_PREDICTED) + 1)
+    assert {"house2-proxy-seed1.pt", "house2-proxy-predicted-seed1.pt", "house2-HIEM-predicted-seed2.pt"} <= set(shipped)
+    assert list((sandbox / "models" / "approach" / "smoke").glob("segdepth*.pt"))
     assert result["provenance"]["models"] == "shipped"
     # from the shipped files alone, in an empty cache: the same rows, nothing trained
     monkeypatch.setattr(exp, "CHECKPOINTS", sandbox / "empty")
@@ -41,7 +48,9 @@ def test_table_3_1_at_smoke_ships_and_retests_from_the_shipped_models(sandbox, m
     assert json.loads((sandbox / "b" / "table3.1.json").read_text())["rows"] == result["rows"]
     # the claims of section 3.4.3, each with a verdict
     found = exp.claims({"table3.1": result})
-    assert len(found) == (len(exp.LEARNED) - 1) + len(exp.INTRINSIC) * len(exp.NO_INTRINSIC) + 2
+    assert len(found) == ((len(exp.LEARNED) - 1) + len(exp.INTRINSIC) * len(exp.NO_INTRINSIC) + 2
+                          + len(exp.METHODS_PREDICTED) + 2)
+    assert "on predicted images too, HIEM's SPL above DQN's" in {c["claim"] for c in found}
     assert {c["verdict"] for c in found} <= {"holds", "not separated at this budget", "does not hold"}
     assert "termination helps: HIEM's SPL above HIEM-term's" in {c["claim"] for c in found}
     # Figure 3.3: four methods from one start, the hierarchical ones with one option label per step
@@ -88,7 +97,19 @@ def test_the_test_list_is_fixed_and_shared():
     assert a == b and {t["target"] for t in a} == set(task.targets)
     ctx = task.context
     assert all(t["start"] in set(ctx.start_poses(t["target"]).tolist()) for t in a)
-    with pytest.raises(ValueError, match="images must be 'ground_truth'"):
+    with pytest.raises(ValueError, match="images must be one of"):
+        type(task)(task.house, task.targets, images="drawn")
+    with pytest.raises(ValueError, match="needs a segmenter"):
         type(task)(task.house, task.targets, images="predicted")
     with pytest.raises(ValueError, match="not in house"):
         type(task)(task.house, ("dragon",))
+
+
+def test_the_segmentation_network_never_saw_a_chapter_3_house():
+    """The -predicted rows' network (chapter 4's) trained on other houses than the ones it segments here."""
+    from vgpl_edu.experiments import approach
+    from vgpl_edu.world.generate import generate_house
+
+    seen = {generate_house(s).fingerprint() for s in (*approach.SEG_TRAIN_HOUSES, *approach.SEG_HELD_OUT)}
+    assert len(seen) == len(approach.SEG_TRAIN_HOUSES) + len(approach.SEG_HELD_OUT)
+    assert not seen & {exp.house(h).fingerprint() for h in (exp.HOUSE_3_1, *exp.HOUSES_3_2)}

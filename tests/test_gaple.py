@@ -91,3 +91,42 @@ def test_gaple_learns_to_approach_in_a_room(room):
     random = evaluate(RandomPolicy(6, seed=0), env, len(tasks), seed=0, tasks=tasks, progress=False)
     env.close()
     assert success_within(trained.records, 5) > success_within(random.records, 5) + 0.25
+
+
+def test_the_policy_forwards_only_the_running_envs(room):
+    """`evaluate` marks which envs' counted episodes go on (`info["running"]`); the policy feeds only
+    those through the network, with the inputs it would have given them in the full batch."""
+    cfg = G.ApproachConfig(total_steps=10, seed=0)
+    tables = G.ApproachTables(cfg, [G.HouseViews(room, ("tv", "sofa"))])
+    net = G.build_net(cfg, tables)
+    batches: list[int] = []
+    net.register_forward_hook(lambda _m, args, kwargs, _out: batches.append(len(kwargs["mask"])), with_kwargs=True)
+    rng = np.random.default_rng(1)
+    tasks = [{"house": 0, "target": t, "start": int(p)} for t in ("tv", "sofa")
+             for p in rng.choice(room.start_poses(t, "visible"), 6)]
+    env = tables.env(len(tasks), max_steps=30)
+    result = evaluate(G.ApproachPolicy(tables, net, seed=0), env, len(tasks), seed=0, tasks=tasks, progress=False)
+    env.close()
+    steps = np.array([r.steps for r in result.records])
+    assert steps.min() < steps.max()  # some episodes end early, and the batch shrinks
+    # step t forwards the episodes still running at t: as many as last longer than t
+    assert batches == [int((steps > t).sum()) for t in range(steps.max())]
+    inputs = G.ApproachInputs(3, tables)
+    inputs.start({"pose_id": np.array([4, 9, 2]), "house": np.zeros(3, int), "target": np.array(["tv", "sofa", "tv"])})
+    full, part = inputs.tensors(), inputs.tensors(np.array([2, 0]))
+    assert all(torch.equal(part[k], full[k][[2, 0]]) for k in full)
+
+
+def test_the_image_size_is_a_config_field(room):
+    """`ApproachConfig.size`: chapter 5.4.2's rooms see 30 x 30 masks and depth through the same network."""
+    cfg = G.ApproachConfig(size=30)
+    tables = G.ApproachTables(cfg, [G.HouseViews(room, ("tv",))])
+    assert tables.mask.shape[1:] == tables.depth.shape[1:] == (30, 30)
+    coarse = G.ApproachTables(G.ApproachConfig(), [G.HouseViews(room, ("tv",))])
+    assert np.allclose(tables.mask.reshape(-1, 10, 3, 10, 3).mean(axis=(2, 4)), coarse.mask, atol=1e-5)
+    inputs = G.ApproachInputs(2, tables)
+    inputs.start({"pose_id": np.array([0, 1]), "house": np.zeros(2, int), "target": np.array(["tv", "tv"])})
+    logits, value = G.build_net(cfg, tables)(**inputs.tensors())
+    assert logits.shape == (2, G.NUM_ACTIONS) and value.shape == (2,)
+    with pytest.raises(ValueError, match="size must be a positive int"):
+        G.ApproachConfig(size=0)

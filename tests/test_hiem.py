@@ -158,6 +158,69 @@ def test_the_inputs_history_and_channels():
         tables.channel("dragon")
 
 
+def test_the_predicted_images_plug_into_the_tables_and_the_subgoals():
+    """`SearchTask.images="predicted"`: the tables and the available sub-goals come from the segmenter;
+    a segmenter that returns the camera's images gives exactly the ground-truth tables."""
+    import numpy as np
+
+    from vgpl_edu.agents.hiem import SubgoalSpace
+    from vgpl_edu.agents.search import SearchTables, SearchTask
+    from vgpl_edu.world.catalog import label_of
+
+    task = _task()
+    ctx, truth = task.context, SearchTables(task)
+    labels = np.array([label_of(c) for c in ctx.searchable])
+    assert np.array_equal(truth.visible[:, [truth.channel(c) for c in ctx.searchable]], ctx.table.areas[:, labels] > 0)
+    camera = SearchTask(task.house, task.targets, images="predicted",
+                        segmenter=lambda c: (c.table.semantic, c.table.depth))
+    same = SearchTables(camera)
+    assert np.array_equal(same.channels, truth.channels) and np.allclose(same.depth, truth.depth)
+    sofa = label_of("sofa")
+    blind = SearchTask(task.house, task.targets, images="predicted",  # a segmenter that never sees the sofa
+                       segmenter=lambda c: (np.where(c.table.semantic == sofa, 0, c.table.semantic), c.table.depth))
+    tables = SearchTables(blind)
+    assert not tables.channels[:, tables.channel("sofa")].any() and not tables.visible[:, tables.channel("sofa")].any()
+    space, gt_space = SubgoalSpace(ctx, tables=tables), SubgoalSpace(ctx)
+    poses = np.arange(len(ctx.lattice))
+    k = space.index("sofa")
+    assert not space.available(poses)[:, k].any() and gt_space.available(poses)[:, k].any()
+    assert np.array_equal(space.intrinsic_reward(poses, np.full(len(poses), k)),  # reached: the true scene's
+                          gt_space.intrinsic_reward(poses, np.full(len(poses), k)))
+    wrong = SearchTask(task.house, task.targets, images="predicted", segmenter=lambda c: (c.table.semantic[:, ::2], c.table.depth))
+    with pytest.raises(ValueError, match="the segmenter gave"):
+        SearchTables(wrong)
+
+
+def test_the_image_size_is_a_task_field_the_tables_and_networks_follow():
+    """`SearchTask.size`: chapter 5.4.2's rooms see 30 x 30 images through the same tables and trunks;
+    the tables are built once per task and cannot be written to."""
+    import numpy as np
+
+    from vgpl_edu.agents.flat import FlatNet
+    from vgpl_edu.agents.option_critic import OptionCriticNet
+    from vgpl_edu.agents.search import SearchTask, to_tensors
+
+    task = _task()
+    assert task.tables is task.tables and task.tables.channels.shape[-2:] == (10, 10)
+    with pytest.raises(ValueError, match="read-only"):
+        task.tables.depth[0, 0, 0] = 1.0
+    big = SearchTask(task.house, task.targets, size=30)
+    tables = big.tables
+    K = len(task.house.categories)
+    assert tables.channels.shape == (len(task.context.lattice), K, 30, 30) and tables.depth.shape[-2:] == (30, 30)
+    assert np.array_equal(tables.visible, task.tables.visible)  # the same scene, only finer
+    # a cell of the 10 x 10 grid is the mean of its 3 x 3 block of the 30 x 30 one (area resizing)
+    coarse = tables.channels.reshape(*tables.channels.shape[:2], 10, 3, 10, 3).mean(axis=(3, 5))
+    assert np.allclose(coarse, task.tables.channels, atol=1e-5)
+    state = {"poses": np.zeros((2, 4), np.int64), "target": np.zeros((2, big.target_dim), np.float32)}
+    inputs = to_tensors(state, tables)
+    assert FlatNet(K, big.target_dim, size=30)(*inputs).shape == (2, 6)
+    assert OptionCriticNet(K, big.target_dim, size=30)(*inputs)[0].shape == (2, 4)
+    for bad in (0, 2.5):
+        with pytest.raises(ValueError, match="size must be a positive int"):
+            SearchTask(task.house, task.targets, size=bad)
+
+
 def _task():
     from vgpl_edu.experiments.hiem import HOUSE_3_1, search_task
 

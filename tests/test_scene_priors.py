@@ -89,3 +89,40 @@ def test_the_network_runs_and_learns_only_what_it_should():
     assert "embeddings" not in dict(net.named_parameters()) and not net.embeddings.requires_grad
     with pytest.raises(ValueError, match="embeddings have"):
         sp.ScenePriorsNet(graph, emb[:3], 6)
+
+
+def test_scene_priors_trains_by_chapter_3s_a2c_and_tests_in_rooms_it_never_saw():
+    """The net sees a task's channels laid out over the graph's categories (`OnTables`): trained on one
+    room, the same weights act in a room of another kind."""
+    from vgpl_edu.agents.hiem import TrainConfig
+    from vgpl_edu.agents.search import MultiSearchTask, SearchTask
+    from vgpl_edu.evaluation import evaluate
+    from vgpl_edu.world.generate import generate_house
+
+    def task(seed, kind):
+        room = generate_house(seed, preset="single_room", room_types=(kind,))
+        probe = SearchTask(room, tuple(room.categories))
+        return MultiSearchTask((SearchTask(room, tuple(probe.context.searchable[:3]), max_steps=30),))
+
+    train_task, other = task(5000, "kitchen"), task(7000, "bedroom")
+    graph = sp.corpus_graph(sp.CorpusConfig(rooms=40))
+    nets, record = sp.train_scene_priors(train_task, TrainConfig(steps=320, num_envs=8, seed=0), graph,
+                                         sp.category_embeddings(graph, dim=8))
+    net = nets["net"]
+    assert record["episodes"] >= 0 and net.embeddings.requires_grad is False
+    tests = other.test_tasks(4, seed=0)
+    env = other.env(len(tests))
+    result = evaluate(sp.scene_priors_policy(other, net, seed=0), env, len(tests), seed=0, tasks=tests, progress=False)
+    env.close()
+    assert len(result.records) == 4 and all(r.steps <= 30 for r in result.records)
+    # the layout: a task channel lands on its category's node, every other node is zero
+    wrapped = sp.OnTables(net, other.tables.categories)
+    seen = []
+    net.register_forward_pre_hook(lambda _m, args: seen.append(args[0]))
+    x = torch.rand(1, 4, len(other.tables.categories), 10, 10)
+    wrapped(x, torch.zeros(1, 4, 10, 10), torch.zeros(1, len(graph.categories)))
+    k = other.tables.categories[0]
+    assert torch.equal(seen[0][0, :, graph.categories.index(k)], x[0, :, 0])
+    assert seen[0].sum() == pytest.approx(float(x.sum()), rel=1e-5)
+    with pytest.raises(ValueError, match="no node for"):
+        sp.OnTables(net, ("dragon",))

@@ -21,10 +21,12 @@ import html
 import math
 import numbers
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Protocol
 
 from vgpl_edu import budget as _budget
+
+from .envs.records import EpisodeRecord  # one episode's record (in envs, so that agents' own test loops fill it too)
 
 if TYPE_CHECKING:
     import gymnasium as gym
@@ -36,30 +38,6 @@ class Policy(Protocol):
     def __call__(self, obs: Any, info: dict[str, Any]) -> int: ...
 
 
-@dataclass
-class EpisodeRecord:
-    """What one test episode did."""
-
-    episode: int
-    """Index of the episode in the evaluation, from 0."""
-    seed: int
-    """Seed the env was reset with."""
-    target: str
-    """Category of the target object."""
-    success: bool
-    """Whether the episode ended at the target (S_i)."""
-    steps: int
-    """Number of actions taken (p_i)."""
-    min_steps: int
-    """Shortest path length from the start pose to a goal pose (l_i)."""
-    total_reward: float
-    """Undiscounted sum of the env's rewards."""
-    discounted_reward: float
-    """Extrinsic value of Eq. 3.7: gamma**steps if success else 0."""
-    path: list[int] = field(default_factory=list)
-    """Pose ids visited, start included."""
-    house: int = 0
-    """Index of the episode's house in the env's list of houses (vector envs over several houses)."""
 
 
 # ---------------------------------------------------------------------------- metrics
@@ -277,7 +255,9 @@ def evaluate(
     ``env`` may be a vector env (``gymnasium.vector.VectorEnv``, e.g. from
     ``gymnasium.make_vec``): then ``policy(obs, info)`` gets the batch and returns one action
     per env, the episodes run ``num_envs`` at a time, and an env whose episode has ended keeps
-    stepping (its next episodes are not counted) until every episode of the batch has ended.
+    stepping (its next episodes are not counted) until every episode of the batch has ended;
+    ``info["running"]`` (N,) tells the policy which envs' counted episodes go on, so that it may
+    spend nothing on the others (their actions are not counted).
     """
     if not isinstance(episodes, numbers.Integral) or isinstance(episodes, bool) or episodes < 1:
         raise ValueError(f"episodes must be a positive int; got {episodes!r}")
@@ -330,7 +310,8 @@ def _evaluate_vector(policy: Policy, env: Any, episodes: int, seed: int, gamma: 
         steps, total = np.zeros(N, np.int64), np.zeros(N)
         success = np.zeros(N, bool)
         while running[: episodes - first].any():
-            obs, reward, terminated, truncated, info = env.step(policy(obs, info))
+            # info["running"]: the envs whose counted episode goes on (a policy may skip the others)
+            obs, reward, terminated, truncated, info = env.step(policy(obs, {**info, "running": running.copy()}))
             total += np.where(running, reward, 0.0)
             steps += running
             ended = running & (terminated | truncated)

@@ -19,15 +19,16 @@ from ..utils.seeding import seed_everything
 from .a2c import a2c_loss, n_step_returns
 from .common import Learner, ReplayBuffer, double_dqn_targets
 from .hiem import NUM_ACTIONS, TrainConfig, _greedy
-from .search import HIDDEN, SearchInputs, SearchTables, SearchTask, SearchTrunk, state_spec, to_tensors
+from .search import HIDDEN, SIZE, AnySearchTask, SearchInputs, SearchTrunk, state_spec, to_tensors
 
 
 class FlatNet(nn.Module):
     """The trunk and one head: Q^e(s, g, a) (DQN, `value=False`) or pi's logits and V^e (A2C)."""
 
-    def __init__(self, n_classes: int, n_targets: int, value: bool = False, hidden: int = HIDDEN) -> None:
+    def __init__(self, n_classes: int, n_targets: int, value: bool = False, hidden: int = HIDDEN,
+                 size: int = SIZE) -> None:
         super().__init__()
-        self.trunk = SearchTrunk(n_classes, n_targets, hidden=hidden)
+        self.trunk = SearchTrunk(n_classes, n_targets, size=size, hidden=hidden)
         self.head = nn.Linear(hidden, NUM_ACTIONS)
         self.value = nn.Linear(hidden, 1) if value else None
 
@@ -36,20 +37,22 @@ class FlatNet(nn.Module):
         return self.head(z) if self.value is None else (self.head(z), self.value(z).squeeze(1))
 
 
-def _start(task: SearchTask, train: TrainConfig):
+def _start(task: AnySearchTask, train: TrainConfig):
     seed_everything(train.seed)
     env = task.env(train.num_envs)
-    inputs = SearchInputs(train.num_envs, SearchTables(task))
+    inputs = SearchInputs(train.num_envs, task.tables)
     obs, info = env.reset(seed=train.seed)
-    inputs.start(np.arange(train.num_envs), info["pose_id"], obs["target"])
+    inputs.start(np.arange(train.num_envs), task.tables.rows(info), obs["target"])
     return env, inputs, obs["target"].shape[1]
 
 
-def train_dqn(task: SearchTask, train: TrainConfig, desc: str = "DQN") -> tuple[dict[str, nn.Module], dict]:
-    """DQN with Double-DQN targets, epsilon-greedy, one replay of atomic transitions."""
+def train_dqn(task: AnySearchTask, train: TrainConfig, desc: str = "DQN",
+              net: nn.Module | None = None) -> tuple[dict[str, nn.Module], dict]:
+    """DQN with Double-DQN targets, epsilon-greedy, one replay of atomic transitions. `net`: the Q
+    network (default `FlatNet` on the task's channels), any module of the trunk's inputs."""
     rng = np.random.default_rng(train.seed)
     env, inputs, T = _start(task, train)
-    net = FlatNet(len(task.house.categories), T)
+    net = net if net is not None else FlatNet(len(task.tables.categories), T, size=task.size)
     learner = Learner(net, train.lr, "adam", clip=10.0, target_update=train.target_update)
     spec = state_spec(T)
     replay = ReplayBuffer(train.buffer, {**spec, **{"next_" + k: v for k, v in spec.items()}, "action": ((), np.int64),
@@ -85,11 +88,13 @@ def train_dqn(task: SearchTask, train: TrainConfig, desc: str = "DQN") -> tuple[
     return {"net": net}, {"curve": curve, "episodes": len(successes)}
 
 
-def train_a2c(task: SearchTask, train: TrainConfig, n_steps: int = 10, entropy_weight: float = 0.01,
-              desc: str = "A2C") -> tuple[dict[str, nn.Module], dict]:
-    """A2C: `n_steps`-step rollouts of the N envs, chapter 2's n-step returns and loss."""
+def train_a2c(task: AnySearchTask, train: TrainConfig, n_steps: int = 10, entropy_weight: float = 0.01,
+              desc: str = "A2C", net: nn.Module | None = None) -> tuple[dict[str, nn.Module], dict]:
+    """A2C: `n_steps`-step rollouts of the N envs, chapter 2's n-step returns and loss. `net`: the
+    actor-critic, (policy logits, value) from the trunk's inputs (default `FlatNet` with a value head;
+    chapter 5.4.2's SCENE PRIORS brings its own)."""
     env, inputs, T = _start(task, train)
-    net = FlatNet(len(task.house.categories), T, value=True)
+    net = net if net is not None else FlatNet(len(task.tables.categories), T, value=True, size=task.size)
     opt = torch.optim.Adam(net.parameters(), lr=train.lr)
     successes: list[bool] = []
     curve: list[tuple[int, float]] = []
@@ -127,18 +132,18 @@ def train_a2c(task: SearchTask, train: TrainConfig, n_steps: int = 10, entropy_w
 
 
 class FlatPolicy:
-    """A trained DQN (epsilon-greedy with `epsilon`) or A2C (sampling pi) as a test policy for
-    `evaluate` on `task.env(N)`."""
+    """A trained DQN (epsilon-greedy with `epsilon`) or A2C (sampling pi; any net with a `value` head)
+    as a test policy for `evaluate` on `task.env(N)`."""
 
-    def __init__(self, task: SearchTask, net: FlatNet, epsilon: float = 0.05, seed: int = 0) -> None:
+    def __init__(self, task: AnySearchTask, net: FlatNet, epsilon: float = 0.05, seed: int = 0) -> None:
         self.task, self.net, self.epsilon = task, net.eval(), float(epsilon)
-        self.tables = SearchTables(task)
+        self.tables = task.tables
         self.rng = np.random.default_rng(seed)
         self.generator = torch.Generator().manual_seed(seed)
 
     def reset(self, obs: dict, info: dict) -> None:
         self.inputs = SearchInputs(len(info["pose_id"]), self.tables)
-        self.inputs.start(np.arange(len(info["pose_id"])), info["pose_id"], obs["target"])
+        self.inputs.start(np.arange(len(info["pose_id"])), self.tables.rows(info), obs["target"])
         self.first = True
 
     def __call__(self, obs: dict, info: dict) -> np.ndarray:

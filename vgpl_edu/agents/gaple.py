@@ -82,6 +82,8 @@ class ApproachConfig:
     """the embedding fusion (Figure 4.3: 512)"""
     branch: int = 20
     """each branch's projection (Figure 4.3: 20)"""
+    size: int = SIZE
+    """the side of the attention mask and depth images (10 in chapter 4; chapter 5.4.2's rooms: 30)"""
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -93,7 +95,7 @@ class ApproachConfig:
             raise ValueError("method b) (pixel=True) sees no depth (depth=None); GAPLE (pixel=False) needs a depth source")
         if self.block_target and not self.pixel:
             raise ValueError("block_target blocks method b)'s target-image channel: it needs pixel=True")
-        for name in ("n_steps", "num_envs", "total_steps", "train_cap", "hidden", "branch"):
+        for name in ("n_steps", "num_envs", "total_steps", "train_cap", "hidden", "branch", "size"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be a positive int; got {getattr(self, name)!r}")
         if not 0 < self.gamma <= 1 or self.lr <= 0 or self.k <= 0:
@@ -125,9 +127,9 @@ class HouseViews:
 class ApproachTables:
     """Every input of a method at every (house, target, pose), concatenated over the tasks.
 
-    - `mask` (sum over tasks of P_h, 10, 10): the attention mask resized (area-averaged);
+    - `mask` (sum over tasks of P_h, S, S; S = `cfg.size`, 10): the attention mask resized (area-averaged);
     - `share` (same rows): the mask's share of the full-resolution image (the reward's a_t);
-    - `depth` (sum over houses of P_h, 10, 10): depth resized, divided by the 10 m range;
+    - `depth` (sum over houses of P_h, S, S): depth resized, divided by the 10 m range;
     - `features` (sum of P_h, D) and `target_features` (catalog, D) for method b).
     Rows of task k start at `task_offset[k]`, rows of house h at `pose_offset[h]`.
     """
@@ -146,11 +148,11 @@ class ApproachTables:
             semantic = hv.predicted[0] if cfg.segmentation == "predicted" else hv.ctx.table.semantic
             for t in hv.targets:
                 full = attention_mask(semantic, t)
-                masks.append(resize_area(full))
+                masks.append(resize_area(full, cfg.size))
                 shares.append(full.mean(axis=(1, 2)).astype(np.float64))
             if cfg.depth is not None:
                 depth = hv.predicted[1] if cfg.depth == "predicted" else hv.ctx.table.depth
-                depths.append(resize_area(depth) / np.float32(hv.ctx.camera.max_depth))
+                depths.append(resize_area(depth, cfg.size) / np.float32(hv.ctx.camera.max_depth))
             if cfg.pixel:
                 if hv.features is None:
                     raise ValueError(f"house {hv.ctx.house.name}: method b) needs the pixel trunk's features")
@@ -220,20 +222,22 @@ class ApproachInputs:
         self.mask_rows.push(mask_rows)
         self.pose_rows.push(pose_rows)
 
-    def tensors(self) -> dict[str, torch.Tensor]:
-        """The network's inputs: GAPLE's "mask" and "depth" (N, 8, 10, 10); method b)'s "features"
-        (N, D) of the current view, "location" (N, 100) its binary attention mask and "target"."""
+    def tensors(self, envs: np.ndarray | None = None) -> dict[str, torch.Tensor]:
+        """The network's inputs of `envs` (all by default), n of them: GAPLE's "mask" and "depth"
+        (n, 8, 10, 10); method b)'s "features" (n, D) of the current view, "location" (n, 100) its
+        binary attention mask and "target"."""
         t = self.tables
+        rows = slice(None) if envs is None else np.asarray(envs)
+        mask_rows, pose_rows, task = self.mask_rows.frames[rows], self.pose_rows.frames[rows], self.task[rows]
         if not t.cfg.pixel:
-            return {"mask": torch.from_numpy(t.mask[self.mask_rows.frames]),
-                    "depth": torch.from_numpy(t.depth[self.pose_rows.frames])}
-        now_mask, now_pose = self.mask_rows.frames[:, -1], self.pose_rows.frames[:, -1]
-        target = np.zeros((len(self.task), len(CATEGORY_NAMES)), np.float32)
+            return {"mask": torch.from_numpy(t.mask[mask_rows]), "depth": torch.from_numpy(t.depth[pose_rows])}
+        n = len(task)
+        target = np.zeros((n, len(CATEGORY_NAMES)), np.float32)
         if not t.cfg.block_target:
-            target[np.arange(len(self.task)), t.task_category[self.task]] = 1.0
-        return {"features": torch.from_numpy(t.features[now_pose]),
-                "location": torch.from_numpy((t.mask[now_mask] > 0).reshape(len(self.task), -1).astype(np.float32)),
-                "scene": torch.zeros(len(self.task), dtype=torch.int64), "target": torch.from_numpy(target)}
+            target[np.arange(n), t.task_category[task]] = 1.0
+        return {"features": torch.from_numpy(t.features[pose_rows[:, -1]]),
+                "location": torch.from_numpy((t.mask[mask_rows[:, -1]] > 0).reshape(n, -1).astype(np.float32)),
+                "scene": torch.zeros(n, dtype=torch.int64), "target": torch.from_numpy(target)}
 
 
 # ---------------------------------------------------------------- the networks
@@ -257,10 +261,10 @@ def build_net(cfg: ApproachConfig, tables: ApproachTables | None = None, feature
     """GAPLE's network, or method b)'s: chapter 2's `SearchPolicyNet` with one head shared by all
     scenes, the 10 x 10 binary mask in place of the 5 x 5 location map."""
     if not cfg.pixel:
-        return GAPLENet(hidden=cfg.hidden, branch=cfg.branch)
+        return GAPLENet(size=cfg.size, hidden=cfg.hidden, branch=cfg.branch)
     dim = feature_dim if feature_dim is not None else tables.features.shape[1]
     net = SearchPolicyNet(dim, num_scenes=1, num_actions=NUM_ACTIONS, proj_dim=cfg.hidden // 2, fusion_dim=cfg.hidden,
-                          head_dim=cfg.branch, location_dim=SIZE * SIZE)
+                          head_dim=cfg.branch, location_dim=cfg.size * cfg.size)
     if tables is not None:
         net.target_features.copy_(torch.from_numpy(tables.target_features))
     return net
@@ -364,7 +368,10 @@ def _last_info(info: dict, done: np.ndarray) -> dict:
 # ---------------------------------------------------------------- acting
 class ApproachPolicy:
     """A trained approach network as a test policy for `vgpl_edu.evaluation.evaluate` on
-    `tables.env(N)`: samples a ~ pi(. | s) from a seeded generator (as A3C acts)."""
+    `tables.env(N)`: samples a ~ pi(. | s) from a seeded generator (as A3C acts). Only the envs
+    of `info["running"]` (all, without it) go through the network; the others, whose counted
+    episode has ended, take action 0: a test batch runs until its longest episode ends, and most
+    of its envs have long finished by then."""
 
     def __init__(self, tables: ApproachTables, net: nn.Module, seed: int = 0) -> None:
         self.tables, self.net = tables, net.eval()
@@ -383,6 +390,11 @@ class ApproachPolicy:
             if ended.any():
                 self.inputs.start(info, np.flatnonzero(ended))
         self.first = False
-        with TorchThreads(1):
-            logits, _ = self.net(**self.inputs.tensors())
-        return torch.multinomial(torch.softmax(logits, dim=1), 1, generator=self.generator).squeeze(1).numpy()
+        N = len(info["pose_id"])
+        envs = np.flatnonzero(np.asarray(info.get("running", np.ones(N, bool)), bool))
+        actions = np.zeros(N, np.int64)
+        if envs.size:
+            with TorchThreads(1):
+                logits, _ = self.net(**self.inputs.tensors(envs))
+            actions[envs] = torch.multinomial(torch.softmax(logits, dim=1), 1, generator=self.generator).squeeze(1).numpy()
+        return actions

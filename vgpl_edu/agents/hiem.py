@@ -33,8 +33,8 @@ from torch import nn
 from ..utils.seeding import seed_everything
 from ..world.catalog import label_of
 from .common import Learner, ReplayBuffer, double_dqn_targets, linear_epsilon
-from .search import (HIDDEN, HISTORY, SearchInputs, SearchTables, SearchTask, SearchTrunk, state_spec, subgoal_inputs,
-                     to_tensors)
+from .search import (HIDDEN, HISTORY, SIZE, SearchInputs, SearchTables, SearchTask, SearchTrunk, state_spec,
+                     subgoal_inputs, to_tensors)
 
 # variant -> (termination learned?, how alpha behaves): the ablations of Table 3.1 are flags
 VARIANTS: dict[str, tuple[bool, str]] = {
@@ -106,12 +106,13 @@ class SubgoalSpace:
     (one with a reachable goal pose), plus RANDOM, which always acts at random.
 
     A category is an **available** sub-goal at a pose where it is in view (its visible area is
-    above 0; RANDOM always is), and it is **reached** at its goal poses, the same test as a final
-    goal's (the area at least the 5th largest, `WorldContext.goals`): the intrinsic reward of
-    section 3.3.2 is 1 there. Everything is a lookup over the house's tabulated poses.
+    above 0; RANDOM always is) in the images the networks see (`tables`: the camera's, or chapter
+    4's predicted segmentation; None: the camera's), and it is **reached** at its goal poses, the
+    same test as a final goal's (the true area at least the 5th largest, `WorldContext.goals`): the
+    intrinsic reward of section 3.3.2 is 1 there. Everything is a lookup over the tabulated poses.
     """
 
-    def __init__(self, ctx, categories: Sequence[str] | None = None) -> None:
+    def __init__(self, ctx, categories: Sequence[str] | None = None, tables: SearchTables | None = None) -> None:
         categories = tuple(ctx.searchable if categories is None else categories)
         unknown = [c for c in categories if c not in ctx.searchable]
         if unknown:
@@ -122,7 +123,9 @@ class SubgoalSpace:
         self.names: tuple[str, ...] = categories + (RANDOM,)
         self.labels = np.array([label_of(c) for c in categories], dtype=np.int64)
         always = np.ones((len(ctx.lattice), 1), dtype=bool)
-        self._available = np.concatenate([ctx.table.areas[:, self.labels] > 0, always], axis=1)
+        visible = (ctx.table.areas[:, self.labels] > 0 if tables is None
+                   else tables.visible[:, [tables.channel(c) for c in categories]])
+        self._available = np.concatenate([visible, always], axis=1)
         never = np.zeros((len(ctx.lattice), 1), dtype=bool)
         self._reached = np.concatenate([np.stack([ctx.goals(c)[1] for c in categories], axis=1), never], axis=1)
 
@@ -159,7 +162,7 @@ class HighLevelNet(nn.Module):
     second one (sigmoid) to term. Inputs: `semantic` (B, H, C, 10, 10), `depth` (B, H, 10, 10),
     `target` (B, T) one-hot."""
 
-    def __init__(self, n_classes: int, n_targets: int, n_subgoals: int, history: int = HISTORY, size: int = 10,
+    def __init__(self, n_classes: int, n_targets: int, n_subgoals: int, history: int = HISTORY, size: int = SIZE,
                  hidden: int = HIDDEN) -> None:
         super().__init__()
         self.trunk = SearchTrunk(n_classes, n_targets, history, size, hidden)
@@ -184,7 +187,7 @@ class LowLevelNet(nn.Module):
     through its own fully connected layer, concatenated, fused, then one layer to the action values.
     """
 
-    def __init__(self, n_actions: int, n_targets: int | None = None, history: int = HISTORY, size: int = 10,
+    def __init__(self, n_actions: int, n_targets: int | None = None, history: int = HISTORY, size: int = SIZE,
                  hidden: int = HIDDEN) -> None:
         super().__init__()
         self.mask_fc = _mlp(history * size * size, hidden)
@@ -327,9 +330,10 @@ def train_proxy(task: SearchTask, train: TrainConfig, max_option_steps: int = 25
 
     seed_everything(train.seed)
     rng = np.random.default_rng(train.seed)
-    space, tables = SubgoalSpace(task.context), SearchTables(task)
+    tables = task.tables
+    space = SubgoalSpace(task.context, tables=tables)
     env = approach_env(task, train.num_envs, max_option_steps)
-    net = LowLevelNet(NUM_ACTIONS)
+    net = LowLevelNet(NUM_ACTIONS, size=task.size)
     learner = Learner(net, train.lr, "adam", clip=10.0, target_update=train.target_update)
     spec = state_spec(0)
     replay = ReplayBuffer(train.buffer, {**spec, **{"next_" + k: v for k, v in spec.items()}, "channel": ((), np.int64),
@@ -454,8 +458,9 @@ class HIEMAgent:
 def build_nets(task: SearchTask, cfg: HIEMConfig) -> tuple[HighLevelNet, LowLevelNet | None]:
     """The variant's untrained networks: the high level (with term) and, unless alpha = 1, Q_l^e."""
     n_sub = len(SubgoalSpace(task.context))
-    high = HighLevelNet(len(task.house.categories), task.target_dim, n_sub)
-    return high, (LowLevelNet(NUM_ACTIONS, task.target_dim) if VARIANTS[cfg.variant][1] != "one" else None)
+    high = HighLevelNet(len(task.house.categories), task.target_dim, n_sub, size=task.size)
+    return high, (LowLevelNet(NUM_ACTIONS, task.target_dim, size=task.size) if VARIANTS[cfg.variant][1] != "one"
+                  else None)
 
 
 def train_hiem(task: SearchTask, cfg: HIEMConfig, train: TrainConfig, proxy: LowLevelNet | None,
@@ -469,7 +474,8 @@ def train_hiem(task: SearchTask, cfg: HIEMConfig, train: TrainConfig, proxy: Low
     rng = np.random.default_rng(train.seed)
     N = train.num_envs
     env = task.env(N)
-    space, tables = SubgoalSpace(task.context), SearchTables(task)
+    tables = task.tables
+    space = SubgoalSpace(task.context, tables=tables)
     high, low = build_nets(task, cfg)
     if low is not None and proxy is not None and cfg.low_from_proxy:
         low.start_from(proxy)
@@ -561,7 +567,8 @@ class HIEMPolicy:
     def __init__(self, task: SearchTask, cfg: HIEMConfig, high: HighLevelNet, low: LowLevelNet | None,
                  proxy: LowLevelNet | None, alpha: float, epsilon: float = 0.05, seed: int = 0) -> None:
         self.task, self.cfg, self.alpha, self.epsilon = task, cfg, float(alpha), float(epsilon)
-        self.space, self.tables = SubgoalSpace(task.context), SearchTables(task)
+        self.tables = task.tables
+        self.space = SubgoalSpace(task.context, tables=self.tables)
         self.nets = tuple(None if n is None else n.eval() for n in (high, low, proxy))
         self.rng = np.random.default_rng(seed)
         self.log: list[tuple[np.ndarray, np.ndarray]] = []
@@ -603,7 +610,7 @@ class ProxyPolicy:
     `approach_env`: it approaches each episode's target as its sub-goal (epsilon-greedy)."""
 
     def __init__(self, task: SearchTask, proxy: LowLevelNet, epsilon: float = 0.05, seed: int = 0) -> None:
-        self.tables, self.proxy, self.epsilon = SearchTables(task), proxy.eval(), float(epsilon)
+        self.tables, self.proxy, self.epsilon = task.tables, proxy.eval(), float(epsilon)
         self.rng = np.random.default_rng(seed)
 
     def reset(self, obs: dict, info: dict) -> None:

@@ -26,7 +26,7 @@ from torch import nn
 from .. import budget as _budget
 from .common import _copy_net
 from .hiem import NUM_ACTIONS, TrainConfig, _greedy, extrinsic_target, termination_loss
-from .search import HIDDEN, SearchInputs, SearchTables, SearchTask, SearchTrunk
+from .search import HIDDEN, SIZE, AnySearchTask, SearchInputs, SearchTrunk
 
 
 @dataclass(frozen=True)
@@ -43,10 +43,11 @@ class OCConfig:
 class OptionCriticNet(nn.Module):
     """Q_Omega(s, w) (B, W), beta(s, w) (B, W) and the intra-option logits (B, W, A) on one trunk."""
 
-    def __init__(self, n_classes: int, n_targets: int, num_options: int = 4, hidden: int = HIDDEN) -> None:
+    def __init__(self, n_classes: int, n_targets: int, num_options: int = 4, hidden: int = HIDDEN,
+                 size: int = SIZE) -> None:
         super().__init__()
         self.num_options = num_options
-        self.trunk = SearchTrunk(n_classes, n_targets, hidden=hidden)
+        self.trunk = SearchTrunk(n_classes, n_targets, size=size, hidden=hidden)
         self.q_head = nn.Linear(hidden, num_options)
         self.term_head = nn.Linear(hidden, num_options)
         self.policy_head = nn.Linear(hidden, num_options * NUM_ACTIONS)
@@ -81,7 +82,7 @@ def option_critic_losses(q: torch.Tensor, logits: torch.Tensor, term_next: torch
     return {"critic": critic, "policy": policy, "termination": termination}
 
 
-def train_option_critic(task: SearchTask, train: TrainConfig, cfg: OCConfig = OCConfig(),
+def train_option_critic(task: AnySearchTask, train: TrainConfig, cfg: OCConfig = OCConfig(),
                         desc: str = "OC") -> tuple[dict[str, nn.Module], dict]:
     """Option-Critic, online on `train.num_envs` envs; the target net synced every `target_update` steps."""
     from ..utils.seeding import seed_everything
@@ -90,10 +91,10 @@ def train_option_critic(task: SearchTask, train: TrainConfig, cfg: OCConfig = OC
     rng = np.random.default_rng(train.seed)
     N = train.num_envs
     env = task.env(N)
-    inputs = SearchInputs(N, SearchTables(task))
+    inputs = SearchInputs(N, task.tables)
     obs, info = env.reset(seed=train.seed)
-    inputs.start(np.arange(N), info["pose_id"], obs["target"])
-    net = OptionCriticNet(len(task.house.categories), obs["target"].shape[1], cfg.num_options)
+    inputs.start(np.arange(N), task.tables.rows(info), obs["target"])
+    net = OptionCriticNet(len(task.tables.categories), obs["target"].shape[1], cfg.num_options, size=task.size)
     target_net = _copy_net(net)
     opt = torch.optim.Adam(net.parameters(), lr=train.lr)
     option, needs = np.zeros(N, np.int64), np.ones(N, bool)
@@ -138,16 +139,16 @@ class OptionCriticPolicy:
     """A trained Option-Critic as a test policy for `evaluate`: options epsilon-greedy with
     `epsilon`, actions drawn from the option's policy, terminations drawn from beta."""
 
-    def __init__(self, task: SearchTask, net: OptionCriticNet, epsilon: float = 0.05, seed: int = 0) -> None:
+    def __init__(self, task: AnySearchTask, net: OptionCriticNet, epsilon: float = 0.05, seed: int = 0) -> None:
         self.task, self.net, self.epsilon = task, net.eval(), float(epsilon)
-        self.tables = SearchTables(task)
+        self.tables = task.tables
         self.rng = np.random.default_rng(seed)
         self.generator = torch.Generator().manual_seed(seed)
 
     def reset(self, obs: dict, info: dict) -> None:
         n = len(info["pose_id"])
         self.inputs = SearchInputs(n, self.tables)
-        self.inputs.start(np.arange(n), info["pose_id"], obs["target"])
+        self.inputs.start(np.arange(n), self.tables.rows(info), obs["target"])
         self.option, self.needs, self.first = np.zeros(n, np.int64), np.ones(n, bool), True
         self.log: list[np.ndarray] = []
 

@@ -15,6 +15,8 @@ generator with its own parameters:
 - `category_embeddings`: fixed node features, not learned from the task. They are either the SVD
   of the corpus's log co-occurrence (the stand-in for GloVe word vectors) or fixed random vectors.
 - `normalized_adjacency` (Kipf and Welling's D^-1/2 (A + I) D^-1/2) and `GCNLayer` (H' = A_hat H W).
+- `train_scene_priors`, `scene_priors_policy`: the net trained by chapter 3's A2C on a search task and
+  tested on any other (`OnTables` lays a task's channels out over the graph's categories).
 - `ScenePriorsNet`: the observation and target through chapter 3's `SearchTrunk`. Alongside it, a
   3-layer GCN over the graph. Each node's input is its category's embedding and that category's
   share of the current view, as Yang et al. feed each node its word vector and the frame's
@@ -201,6 +203,7 @@ class ScenePriorsNet(nn.Module):
         K, E = embeddings.shape
         if K != len(graph.categories):
             raise ValueError(f"embeddings have {K} rows; the graph has {len(graph.categories)} categories")
+        self.categories = tuple(graph.categories)  # the nodes, in the order of the inputs' channels
         self.register_buffer("embeddings", torch.from_numpy(np.ascontiguousarray(embeddings)))  # fixed: no grad
         a_hat = normalized_adjacency(graph.adjacency)
         dims = (E + 1, *gcn, 1)  # each node: its embedding and its share of the view -> ... -> one number
@@ -232,3 +235,52 @@ class ScenePriorsNet(nn.Module):
         g = self.graph_fc(self.graph_scores(semantic))
         h = self.joint(torch.cat([x, g], dim=1))
         return self.policy(h), self.value(h)[:, 0]
+
+
+# ---------------------------------------------------------------- training and acting on a search task
+class OnTables(nn.Module):
+    """A network on a search task's tables: the tables' channels (the categories of the task's houses)
+    laid out over a fixed list of categories, `layout` (a `ScenePriorsNet`'s graph nodes by default;
+    the catalog for chapter 3's `FlatNet`), zeros for the others, before the net sees them. The
+    weights belong to the layout's categories, so the same net serves houses it never trained in."""
+
+    def __init__(self, net: nn.Module, categories: Sequence[str], layout: Sequence[str] | None = None) -> None:
+        super().__init__()
+        self.layout = tuple(net.categories if layout is None else layout)
+        missing = [c for c in categories if c not in self.layout]
+        if missing:
+            raise ValueError(f"the graph has no node for {missing}; it covers {len(self.layout)} categories")
+        self.net = net
+        self.register_buffer("index", torch.tensor([self.layout.index(c) for c in categories], dtype=torch.int64))
+
+    @property
+    def value(self) -> nn.Linear | None:
+        return self.net.value  # None: a Q network (DQN); else an actor-critic (`flat.FlatPolicy` samples it)
+
+    def forward(self, semantic: torch.Tensor, depth: torch.Tensor, target: torch.Tensor):
+        B, H, _, S, _ = semantic.shape
+        full = semantic.new_zeros(B, H, len(self.layout), S, S)
+        full[:, :, self.index] = semantic
+        return self.net(full, depth, target)
+
+
+def train_scene_priors(task, train, graph: CorpusGraph, embeddings: np.ndarray, desc: str = "SCENE PRIORS"):
+    """SCENE PRIORS trained by chapter 3's A2C (`flat.train_a2c`: n-step returns and loss of chapter 2,
+    the A3C stand-in) on a search task; returns ({"net": the ScenePriorsNet}, the training record)."""
+    from ..utils import seed_everything
+    from .flat import train_a2c
+    from .hiem import NUM_ACTIONS
+
+    if tuple(graph.categories) != tuple(CATEGORY_NAMES):
+        raise ValueError("the graph must cover the catalog's categories: the target arrives as the catalog one-hot")
+    seed_everything(train.seed)
+    net = ScenePriorsNet(graph, embeddings, NUM_ACTIONS, size=task.size)
+    _, record = train_a2c(task, train, desc=desc, net=OnTables(net, task.tables.categories))
+    return {"net": net}, record
+
+
+def scene_priors_policy(task, net: ScenePriorsNet, seed: int = 0):
+    """A trained SCENE PRIORS net as a test policy on any search task of the catalog (`evaluate`)."""
+    from .flat import FlatPolicy
+
+    return FlatPolicy(task, OnTables(net, task.tables.categories).eval(), seed=seed)

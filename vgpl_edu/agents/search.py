@@ -2,19 +2,22 @@
 
 - `SearchTask`: one house, its targets, the 500-step cap and the `nav6` actions (section 3.4.2);
   `SearchTask.env` the vector env every method trains and tests in, `SearchTask.test_tasks` the
-  fixed (target, start) list common to all methods;
+  fixed (target, start) list common to all methods; `MultiSearchTask`: several such houses in one
+  vector env, an episode in one of them (chapter 5.4.2's training rooms and multiple houses);
 - `FrameHistory`, `semantic_channels`: the inputs of section 3.3.4, the last 4 frames of the 10 x 10
   semantic segmentation (one channel per category) and depth, with the target's one-hot;
-- `SearchTables`: those images at every pose of the house (the world is a lattice of poses), and
-  `SearchInputs`: each env's last 4 pose ids and target, turned into the images by lookup;
+- `SearchTables`: those images at every pose of the house (the world is a lattice of poses), the
+  camera's (`images="ground_truth"`) or a network's predictions (`images="predicted"`, chapter 4's
+  segmentation + depth network, as the dissertation feeds HIEM and its baselines), one row per
+  (house, pose), and `SearchInputs`: each env's last 4 rows and target, turned into the images by lookup;
 - `SearchTrunk`: the high-level network's trunk of Figure 3.2 (the segmentation's channels reduced
   to one by a 1 x 1 convolution; segmentation, depth and target each through a fully connected
   layer; concatenated and fused), which DQN, A2C and Option-Critic share with HIEM's high level.
 """
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
@@ -29,6 +32,7 @@ HISTORY = 4  # observations fed to the networks: the current one and the 3 befor
 SIZE = 10  # the 10 x 10 images of section 3.4.2
 HIDDEN = 64  # units of each fully connected layer (the dissertation does not give them; 64 trains fast on a CPU)
 MAX_DEPTH = 10.0  # depth10 is in metres, clipped at the camera's 10 m; the networks see depth / 10
+IMAGES = ("ground_truth", "predicted")  # `SearchTask.images`
 
 
 @dataclass(frozen=True)
@@ -41,13 +45,20 @@ class SearchTask:
     max_steps: int = 500
     """atomic actions before an episode fails"""
     images: str = "ground_truth"
-    """where the segmentation and depth come from: "ground_truth" (the camera's); chapter 4's
-    predicted ones ("predicted") plug in here once its network exists (issue 13)"""
+    """where the networks' segmentation and depth come from: "ground_truth" (the camera's) or
+    "predicted" (`segmenter`'s); the env's rewards and goal tests always use the true scene"""
+    segmenter: Callable | None = field(default=None, compare=False, repr=False)
+    """images="predicted": ctx -> (semantic labels (P, H, W), depth (P, H, W) metres) at every pose of
+    a `WorldContext`, e.g. chapter 4's `segdepth.predict_views` with its trained network"""
+    size: int = SIZE
+    """the side of the networks' square images: 10 in chapter 3's houses, 30 in chapter 5.4.2's rooms"""
 
     def __post_init__(self) -> None:
-        if self.images != "ground_truth":
-            raise ValueError(f"images must be 'ground_truth' (chapter 4's predicted images are not built yet); "
-                             f"got {self.images!r}")
+        if self.images not in IMAGES:
+            raise ValueError(f"images must be one of {IMAGES}; got {self.images!r}")
+        if (self.images == "predicted") != (self.segmenter is not None):
+            raise ValueError("images='predicted' needs a segmenter (ctx -> predicted semantic labels and depth), "
+                             f"and only it takes one; got images={self.images!r}, segmenter={self.segmenter!r}")
         if not self.targets:
             raise ValueError("targets: give at least one target category")
         missing = [t for t in self.targets if t not in self.house.categories]
@@ -56,6 +67,8 @@ class SearchTask:
                              f"{', '.join(self.house.categories)}")
         if self.max_steps < 1:
             raise ValueError(f"max_steps must be positive; got {self.max_steps}")
+        if not isinstance(self.size, int) or self.size < 1:
+            raise ValueError(f"size must be a positive int (the images' side in cells); got {self.size!r}")
 
     def env(self, num_envs: int, max_steps: int | None = None, start: str = "random"):
         """The vector env (same-step autoreset: an ended episode's last view is in info["final_obs"])."""
@@ -69,6 +82,12 @@ class SearchTask:
     def context(self):
         """The house's `WorldContext` (lattice, pose tables, goal poses)."""
         return self.env(1).unwrapped.templates[0].ctx
+
+    @cached_property
+    def tables(self) -> SearchTables:
+        """What the networks see at every pose (`SearchTables`), built once per task: the predicted
+        images run the segmenter over every pose of the house. Read-only, shared by every user."""
+        return SearchTables(self)
 
     @cached_property
     def target_dim(self) -> int:
@@ -85,6 +104,60 @@ class SearchTask:
             starts = ctx.start_poses(target, "random")
             tasks.append({"target": target, "start": int(starts[rng.integers(starts.size)])})
         return tasks
+
+
+@dataclass(frozen=True)
+class MultiSearchTask:
+    """Object search over several houses at once: each house's `SearchTask` (its targets, images and
+    segmenter), one vector env whose episodes each draw a (house, target) pair, and one table of
+    what the networks see with a channel for every category of any of the houses."""
+
+    tasks: tuple[SearchTask, ...]
+
+    def __post_init__(self) -> None:
+        if not self.tasks or not all(isinstance(t, SearchTask) for t in self.tasks):
+            raise ValueError(f"tasks: give one SearchTask per house; got {self.tasks!r}")
+        for name in ("max_steps", "size", "images"):
+            values = {getattr(t, name) for t in self.tasks}
+            if len(values) > 1:
+                raise ValueError(f"the houses' tasks must share {name}; got {sorted(map(str, values))}")
+        names = [t.house.name for t in self.tasks]
+        if len(set(names)) < len(names):
+            raise ValueError(f"a house appears twice: {names}")
+
+    @property
+    def max_steps(self) -> int:
+        return self.tasks[0].max_steps
+
+    @property
+    def size(self) -> int:
+        return self.tasks[0].size
+
+    def env(self, num_envs: int, max_steps: int | None = None, start: str = "random"):
+        """The vector env over the houses (info["house"]: an episode's index in `tasks`)."""
+        import gymnasium as gym
+
+        return gym.make_vec("vgpl/ObjectSearch-v0", num_envs=num_envs, house=[t.house for t in self.tasks],
+                            target=[list(t.targets) for t in self.tasks], backend="tabulated", action_set="nav6",
+                            observation=("depth10",), max_steps=max_steps or self.max_steps, start=start,
+                            autoreset_mode="same_step")
+
+    @cached_property
+    def tables(self) -> SearchTables:
+        """The houses' tables stacked, house after house, over the union of their categories."""
+        return SearchTables.stack([t.tables for t in self.tasks])
+
+    @cached_property
+    def target_dim(self) -> int:
+        return self.tasks[0].target_dim
+
+    def test_tasks(self, episodes: int, seed: int) -> list[dict]:
+        """`episodes` per house: each house's own fixed list (`SearchTask.test_tasks`, seeded with
+        `seed + house index`), with its "house" index, house after house."""
+        return [{"house": h, **t} for h, task in enumerate(self.tasks) for t in task.test_tasks(episodes, seed + h)]
+
+
+AnySearchTask = SearchTask | MultiSearchTask  # what the agents train and test on
 
 
 class FrameHistory:
@@ -116,17 +189,64 @@ def semantic_channels(labels10: np.ndarray, labels: np.ndarray) -> np.ndarray:
 
 class SearchTables:
     """What the networks see at every pose of a task's house, looked up by pose id (the lattice
-    makes the world a table): `channels` (P, K, 10, 10), the share of each 10 x 10 cell that each
-    of the K categories of the house covers (the segmentation resized to 10 x 10, one channel per
-    category), and `depth` (P, 10, 10), the depth resized, divided by 10 m."""
+    makes the world a table): `channels` (P, K, S, S), the share of each cell of an S x S grid
+    (S = `task.size`, 10 in chapter 3) that each of the K categories of the house covers (the
+    segmentation resized, one channel per category), `depth` (P, S, S), the depth resized, divided
+    by 10 m, and `visible` (P, K), where each category is in view. The camera's images, or the
+    task's segmenter's (`task.images`)."""
 
     def __init__(self, task: SearchTask) -> None:
         ctx = task.context
         self.categories = tuple(task.house.categories)
         self.labels = np.array([label_of(c) for c in self.categories], dtype=np.int64)
-        semantic = ctx.table.semantic  # (P, H, W) labels
-        self.channels = np.stack([resize_area((semantic == lab).astype(np.float32)) for lab in self.labels], axis=1)
-        self.depth = ctx.image_table("depth10") / np.float32(MAX_DEPTH)
+        if task.images == "predicted":
+            semantic, depth = task.segmenter(ctx)
+            if semantic.shape != ctx.table.semantic.shape or depth.shape != semantic.shape:
+                raise ValueError(f"the segmenter gave semantic {semantic.shape} and depth {depth.shape}; the house's "
+                                 f"poses need {ctx.table.semantic.shape} each")
+            small = resize_area(np.asarray(depth, np.float32), task.size)
+        else:
+            semantic = ctx.table.semantic
+            small = ctx.image_table("depth10") if task.size == SIZE else resize_area(ctx.table.depth, task.size)
+        masks = [semantic == lab for lab in self.labels]
+        self.size = task.size
+        self.channels = np.stack([resize_area(m.astype(np.float32), task.size) for m in masks], axis=1)
+        self.depth = small / np.float32(MAX_DEPTH)
+        self.visible = np.stack([m.any(axis=(1, 2)) for m in masks], axis=1)
+        self.pose_offset = np.zeros(1, np.int64)  # the first row of each house (one house here)
+        self._freeze()
+
+    def _freeze(self) -> None:
+        for a in (self.channels, self.depth, self.visible, self.pose_offset):
+            a.setflags(write=False)
+
+    @classmethod
+    def stack(cls, tables: Sequence[SearchTables]) -> SearchTables:
+        """Several houses' tables as one: their rows house after house (`pose_offset`), a channel for
+        every category of any of them (in catalog order; zero where a house has none of it). The
+        channels stay each house's own (`StackedChannels`): a lookup gathers them, no zeros are stored."""
+        if not tables or len({t.size for t in tables}) > 1:
+            raise ValueError("stack: give one or more tables of one image size")
+        out = cls.__new__(cls)
+        out.categories = tuple(sorted({c for t in tables for c in t.categories}, key=label_of))
+        out.labels = np.array([label_of(c) for c in out.categories], dtype=np.int64)
+        out.size = tables[0].size
+        out.pose_offset = np.cumsum([0] + [len(t.depth) for t in tables[:-1]]).astype(np.int64)
+        index = [np.array([out.categories.index(c) for c in t.categories], np.int64) for t in tables]
+        out.channels = StackedChannels([t.channels for t in tables], index, out.pose_offset, len(out.categories))
+        visible = []
+        for t, k in zip(tables, index):
+            v = np.zeros((len(t.visible), len(out.categories)), bool)
+            v[:, k] = t.visible
+            visible.append(v)
+        out.visible, out.depth = np.concatenate(visible), np.concatenate([t.depth for t in tables])
+        for a in (out.depth, out.visible, out.pose_offset):
+            a.setflags(write=False)
+        return out
+
+    def rows(self, info: dict) -> np.ndarray:
+        """The table rows of the envs' poses in a (vector) env's info: its house's first row plus its pose id."""
+        return self.pose_offset[np.asarray(info.get("house", 0))] + np.asarray(info["pose_id"], np.int64)
 
     def channel(self, category: str) -> int:
         if category not in self.categories:
@@ -134,13 +254,59 @@ class SearchTables:
         return self.categories.index(category)
 
 
-class SearchInputs:
-    """The inputs of every env of a vector env: the pose ids of the last 4 frames and the target.
+class StackedChannels:
+    """Several houses' category channels as one read-only (R, K, S, S) table over the union of their K
+    categories, kept as each house's own (P_h, K_h, S, S) array: `[rows]` and `[rows, channels]`
+    (integer arrays that broadcast, or a slice of rows) gather the same numbers as the dense table,
+    with zeros where a house has no such category."""
 
-    `start(envs, pose_ids, targets)` begins episodes (the first pose repeated), `step(info)`
-    appends a step's poses and returns the next states s' (an ended episode's last pose from
-    info["final_info"], while the history moves on to the new episode's first view); `state()`
-    is what the networks see, `tensors(state)` its images (`to_tensors`).
+    def __init__(self, parts: Sequence[np.ndarray], index: Sequence[np.ndarray], offsets: np.ndarray, K: int) -> None:
+        self.parts, self.index, self.offsets, self.K = list(parts), list(index), np.asarray(offsets), int(K)
+        self.local = []  # per house: the union channel -> its own channel (-1: none)
+        for k in self.index:
+            local = np.full(self.K, -1, np.int64)
+            local[k] = np.arange(len(k))
+            self.local.append(local)
+        size = self.parts[0].shape[-1]
+        self.shape = (int(sum(len(p) for p in self.parts)), self.K, size, size)
+        self.dtype = self.parts[0].dtype
+
+    def __len__(self) -> int:
+        return self.shape[0]
+
+    def __array__(self, dtype=None, copy=None):
+        return np.asarray(self[np.arange(self.shape[0])], dtype=dtype)
+
+    def __getitem__(self, key):
+        rows, cols = key if isinstance(key, tuple) else (key, None)
+        rows = np.arange(self.shape[0])[rows] if isinstance(rows, slice) else np.asarray(rows, np.int64)
+        if cols is not None:
+            rows, cols = np.broadcast_arrays(rows, np.asarray(cols, np.int64))
+        house = np.searchsorted(self.offsets, rows, side="right") - 1
+        local_rows = rows - self.offsets[house]
+        size = self.shape[-1]
+        out = np.zeros(rows.shape + ((self.K,) if cols is None else ()) + (size, size), self.dtype)
+        for h in np.unique(house).tolist():
+            sel = house == h
+            if cols is None:
+                block = np.zeros((int(sel.sum()), self.K, size, size), self.dtype)
+                block[:, self.index[h]] = self.parts[h][local_rows[sel]]
+            else:
+                own = self.local[h][cols[sel]]
+                block = self.parts[h][local_rows[sel], np.maximum(own, 0)]
+                block[own < 0] = 0.0
+            out[sel] = block
+        return out
+
+
+class SearchInputs:
+    """The inputs of every env of a vector env: the table rows of the last 4 frames and the target.
+
+    `start(envs, rows, targets)` begins episodes (the first row repeated; `tables.rows(info)`
+    gives the envs' rows, their pose ids in a single house), `step(info)` appends a step's poses
+    and returns the next states s' (an ended episode's last pose from info["final_info"], while
+    the history moves on to the new episode's first view); `state()` is what the networks see,
+    `tensors(state)` its images (`to_tensors`).
     """
 
     def __init__(self, num_envs: int, tables: SearchTables, history: int = HISTORY) -> None:
@@ -156,18 +322,19 @@ class SearchInputs:
         self.target[envs] = targets[envs]
 
     def state(self) -> dict[str, np.ndarray]:
-        """{"poses": (N, H) pose ids, oldest first; "target": (N, T) one-hot} (copies)."""
+        """{"poses": (N, H) table rows (a single house: pose ids), oldest first; "target": (N, T) one-hot}."""
         return {"poses": self.poses.frames.copy(), "target": self.target.copy()}
 
     def step(self, obs: dict, info: dict) -> dict[str, np.ndarray]:
         """Append the step's poses; returns the next states s' of the step (for an episode that
         ended, its last pose); the histories then hold the new episodes' first views."""
         ended = np.asarray(info.get("_final_info", np.zeros(len(self.target), bool)), bool)
-        last = np.where(ended, info["final_info"]["pose_id"], info["pose_id"]) if ended.any() else info["pose_id"]
-        self.poses.push(np.asarray(last))
+        now = self.tables.rows(info)
+        last = np.where(ended, self.tables.rows(info["final_info"]), now) if ended.any() else now
+        self.poses.push(last)
         nxt = self.state()
         if ended.any():
-            self.start(np.flatnonzero(ended), info["pose_id"], obs["target"])
+            self.start(np.flatnonzero(ended), now, obs["target"])
         return nxt
 
     def tensors(self, state: dict) -> tuple[torch.Tensor, ...]:

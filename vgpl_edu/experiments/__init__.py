@@ -38,6 +38,9 @@ EXPERIMENTS: dict[str, str] = {  # table name -> "module" or "module:object" wit
     "table5.1": "vgpl_edu.experiments.goal_grid:TABLE_5_1",
     "table5.3": "vgpl_edu.experiments.goal_grid:TABLE_5_3",
     "table5.4": "vgpl_edu.experiments.goal_grid:TABLE_5_4",
+    "table5.5": "vgpl_edu.experiments.grg_search:TABLE_5_5",
+    "table5.6": "vgpl_edu.experiments.grg_search:TABLE_5_6",
+    "fig5.6": "vgpl_edu.experiments.grg_search:FIG_5_6",
     "demo-graph": "vgpl_edu.experiments.demo_graph",
 }
 KEYS = ("method", "split", "scenario")  # what identifies a row; the other fields are metrics

@@ -32,6 +32,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import hashlib
+import inspect
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -51,7 +52,7 @@ from ..evaluation import average_minimal_steps, average_steps, evaluate, success
 from ..utils import TorchThreads
 from ..utils.checkpoint import SHIPPED_DIR, ModelCache, code_hash
 from ..utils.executor import run_jobs
-from ..utils.io import atomic_write_json
+from ..utils.io import atomic_write_json, atomic_write_npz
 from ..utils.stats import bootstrap_ci, interval_text, seed_fields, verdict
 from ..vision import detector as detector_module
 from ..vision import segdepth
@@ -130,8 +131,8 @@ class ApproachScale(Scale):
                   "test_cap": 30},
         "lesson": {"seg_train_houses": 20, "seg_held_out": 4, "seg_views": 150, "seg_epochs": 4, "s1_steps": 150_000,
                    "s2_steps": 300_000, "tests": 20, "train_seeds": (1, 5)},
-        # about 115 minutes on 2 cores as measured (README): the network (15 min), 36 policies (35 min on two
-        # workers), the tests (64 min; the 1000-step cap runs every env of a test until its last episode ends)
+        # 77 minutes on 2 cores as measured (README): the network (15 min), 36 policies (about 35 min on two
+        # workers), the tests (about 27 min: a test forwards only the envs whose episode is still counted)
         "paper": {"seg_train_houses": 20, "seg_held_out": 4, "seg_views": 700, "seg_epochs": 6, "s1_steps": 400_000,
                   "s2_steps": 800_000, "tests": 100, "train_seeds": (1, 5, 13)},
         # the dissertation trained each policy 20-40 GPU-hours; for a cluster
@@ -215,10 +216,18 @@ def segdepth_entry(budget: str):
     return model_cache(budget).get_or_train("segdepth", cfg, SEG_CODE, train, seed=0)
 
 
-@functools.lru_cache(maxsize=4)
+_SEGDEPTH_NETS: dict[tuple, SegDepthNet] = {}
+
+
 def segdepth_net(budget: str) -> SegDepthNet:
+    """The budget's trained network, loaded once per process and model file. Every call looks its
+    model up, so that a run which uses it (chapter 3's `-predicted` rows) ships it with `--ship`,
+    even where an earlier run in the same process loaded it first."""
     entry = segdepth_entry(budget)
-    return entry.load_into(SegDepthNet(SegDepthConfig(**segdepth_config(budget)["net"])), "net")
+    key = (budget, str(entry.path), entry.meta.get("sha256", entry.meta.get("date")))
+    if key not in _SEGDEPTH_NETS:
+        _SEGDEPTH_NETS[key] = entry.load_into(SegDepthNet(SegDepthConfig(**segdepth_config(budget)["net"])), "net")
+    return _SEGDEPTH_NETS[key]
 
 
 def segdepth_key(budget: str) -> dict:
@@ -263,19 +272,46 @@ def _domain(domain: str):
     return (textured if transform else None), step
 
 
+VIEW_CODE = (camera, lattice, generate, context, observations, "vgpl_edu.world.sensor", "vgpl_edu.world.physics")
+"""what renders a house's views at every pose (with the network's key, the views cache's key)"""
+
+
+def _views_cached(kind: str, key: dict, compute) -> tuple[np.ndarray, ...]:
+    """`compute()`'s arrays, kept on disk beside the models (CHECKPOINTS/views) under a digest of
+    `key`, so that worker processes and tables share one computation of a house's views."""
+    key = {"kind": kind, **key, "code": code_hash(VIEW_CODE), "transform": inspect.getsource(textured),
+           "shift": repr(SHIFT), "texture": TEXTURE_CONTRAST}
+    digest = hashlib.sha256(json.dumps(key, sort_keys=True, default=str).encode()).hexdigest()[:16]
+    path = CHECKPOINTS / "views" / f"{kind}-house{key['house']}-{key['domain']}-{digest}.npz"
+    if path.exists():
+        with np.load(path) as f:
+            return tuple(f[f"a{i}"] for i in range(len(f.files)))
+    arrays = compute()
+    atomic_write_npz(path, **{f"a{i}": a for i, a in enumerate(arrays)})
+    return arrays
+
+
 @functools.lru_cache(maxsize=24)
 def predicted_views(seed: int, budget: str, domain: str = "rendered") -> tuple[np.ndarray, np.ndarray]:
-    """The network's semantic labels and depth at every pose of a house, seen in a domain."""
+    """The network's semantic labels and depth at every pose of a house, seen in a domain
+    (computed once per network, house and domain; then read from disk)."""
     transform, step = _domain(domain)
-    return segdepth.predict_views(segdepth_net(budget), house_context(seed, step), transform)
+    return _views_cached("predicted", {"segdepth": segdepth_key(budget), "house": seed, "domain": domain, "step": step},
+                         lambda: segdepth.predict_views(segdepth_net(budget), house_context(seed, step), transform))
 
 
 @functools.lru_cache(maxsize=24)
 def pixel_features(seed: int, budget: str, domain: str = "rendered") -> np.ndarray:
-    """The pixel trunk's features of the view at every pose of a house, seen in a domain."""
+    """The pixel trunk's features of the view at every pose of a house, seen in a domain
+    (computed once per trunk, house and domain; then read from disk)."""
     transform, step = _domain(domain)
-    rgb = house_context(seed, step).image_table("rgb")
-    return embed(pixel_trunk(budget)[0], transform(rgb) if transform else rgb)
+
+    def compute():
+        rgb = house_context(seed, step).image_table("rgb")
+        return (embed(pixel_trunk(budget)[0], transform(rgb) if transform else rgb),)
+
+    return _views_cached("pixel", {"trunk": pixel_trunk(budget)[1], "house": seed, "domain": domain, "step": step},
+                         compute)[0]
 
 
 def house_views(seed: int, budget: str, needs: tuple[bool, bool], domain: str = "rendered") -> tuple:

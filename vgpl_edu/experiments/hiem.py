@@ -10,6 +10,11 @@ are means over the training seeds with 95% bootstrap intervals (`SR_ci`, ...) an
 values (`SR_seeds`, ...). Oracle and Random do not train; they run with the seeds as their random
 streams.
 
+Three more rows of Table 3.1, `DQN-predicted`, `H-DQN-predicted` and `HIEM-predicted`, train and test
+the same agents on chapter 4's predicted segmentation and depth (`SearchTask.images`), as the
+dissertation feeds them; the rows without the suffix see the camera's ground truth. The env's
+rewards and goal tests, and the intrinsic reward's goal poses, stay the true scene's.
+
 Table 3.2: the average SPL of Random, A2C, DQN, OC, H-DQN and HIEM over 4 other generated
 living rooms, each method trained anew in each house.
 
@@ -43,6 +48,7 @@ from ..utils.checkpoint import SHIPPED_DIR, CacheEntry, ModelCache
 from ..utils.executor import run_jobs
 from ..utils.seeding import DISSERTATION_SEEDS
 from ..utils.stats import bootstrap_ci, interval_text, seed_fields, verdict
+from ..vision import segdepth
 from ..world import generate
 from ..world.generate import generate_house
 
@@ -60,7 +66,12 @@ HOUSES_3_2 = (3, 6, 9, 11)  # 4 other generated living rooms, 5-6 targets each (
 VARIANT_OF = {"H-DQN": "h-DQN", "HIEM-proxy": "HIEM-proxy", "HIEM-low": "HIEM-low", "HIEM-term": "HIEM-term",
               "HIEM": "HIEM"}
 LEARNED = ("A2C", "DQN", "OC", *VARIANT_OF)
-METHODS_3_1 = ("Oracle", "Random", "A2C", "DQN", "OC", "H-DQN", "HIEM-proxy", "HIEM-low", "HIEM-term", "HIEM")
+PREDICTED = "-predicted"  # a method's suffix for its row on chapter 4's predicted images
+METHODS_PREDICTED = ("DQN-predicted", "H-DQN-predicted", "HIEM-predicted")
+SEGMENTER_BUDGET = {"smoke": "smoke", "lesson": "paper", "paper": "paper", "full": "full"}
+"""which of chapter 4's networks predicts the images at a budget (`lesson` uses the shipped `paper` one)"""
+METHODS_3_1 = ("Oracle", "Random", "A2C", "DQN", "OC", "H-DQN", "HIEM-proxy", "HIEM-low", "HIEM-term", "HIEM",
+               *METHODS_PREDICTED)
 METHODS_3_2 = ("Random", "A2C", "DQN", "OC", "H-DQN", "HIEM")
 
 
@@ -69,13 +80,50 @@ def house(seed: int):
     return generate_house(seed, preset="single_room", room_types=("living_room",))
 
 
+def split(method: str) -> tuple[str, str]:
+    """(the agent, where its images come from): "HIEM-predicted" -> ("HIEM", "predicted")."""
+    if method.endswith(PREDICTED):
+        return method[:-len(PREDICTED)], "predicted"
+    return method, "ground_truth"
+
+
+def is_learned(method: str) -> bool:
+    return split(method)[0] in LEARNED
+
+
+def uses_proxy(method: str) -> bool:
+    """HIEM's variants (but HIEM-proxy) and H-DQN act with a pre-trained proxy low level."""
+    return split(method)[0] in VARIANT_OF and split(method)[0] != "HIEM-proxy"
+
+
+def proxy_of(method: str) -> str:
+    """The proxy a method acts with: "proxy", or "proxy-predicted" on predicted images."""
+    return "proxy" + (PREDICTED if split(method)[1] == "predicted" else "")
+
+
+def proxies(methods) -> list[str]:
+    """The proxies that `methods` need, in a fixed order."""
+    return [p for p in ("proxy", "proxy" + PREDICTED) if any(uses_proxy(m) and proxy_of(m) == p for m in methods)]
+
+
 @functools.lru_cache(maxsize=8)
-def search_task(house_seed: int) -> SearchTask:
-    """Object search in a living room: every searchable category is a target (6 in Table 3.1's).
-    One per house and process: its world context and tables are built once."""
+def search_task(house_seed: int, images: str = "ground_truth", budget: str = "paper") -> SearchTask:
+    """Object search in a living room: every searchable category is a target (6 in Table 3.1's),
+    on the camera's images or on chapter 4's network's predictions (`SEGMENTER_BUDGET[budget]`'s).
+    One per house, images and budget in a process: its world context and tables are built once."""
     h = house(house_seed)
     probe = SearchTask(h, tuple(h.categories))
-    return SearchTask(h, tuple(probe.context.searchable))
+    if images == "ground_truth":
+        return SearchTask(h, tuple(probe.context.searchable))
+    from .approach import segdepth_net
+
+    segmenter = functools.partial(segdepth.predict_views, segdepth_net(SEGMENTER_BUDGET[budget]))
+    return SearchTask(h, tuple(probe.context.searchable), images=images, segmenter=segmenter)
+
+
+def code_of(method: str) -> tuple:
+    """The modules whose source trains a method's model (the segmentation network's too on predicted images)."""
+    return CODE + ((segdepth,) if split(method)[1] == "predicted" else ())
 
 
 @dataclass(frozen=True)
@@ -139,17 +187,22 @@ def hiem_config(method: str, budget: str, house_seed: int = HOUSE_3_1) -> HIEMCo
     """A HIEM variant's flags and alpha's schedule, scaled with the house's training steps."""
     s = SearchScale.at(budget)
     share = train_config(budget, 0, False, house_seed).steps / s.steps  # Table 3.2's houses train shorter at paper
-    return HIEMConfig(variant=VARIANT_OF[method], alpha_decay_episodes=max(1, round(s.alpha_decay_episodes * share)),
+    return HIEMConfig(variant=VARIANT_OF[split(method)[0]], alpha_decay_episodes=max(1, round(s.alpha_decay_episodes * share)),
                       alpha_delay_episodes=round(s.alpha_delay_episodes * share))
 
 
 def _key(method: str, house_seed: int, budget: str, seed: int) -> tuple[str, dict]:
     """A model's cache name and config (what it is trained with)."""
-    cfg = {"house": house_seed, "train": dataclasses.asdict(train_config(budget, seed, method == "proxy", house_seed))}
-    if method in VARIANT_OF:
+    base, images = split(method)
+    cfg = {"house": house_seed, "train": dataclasses.asdict(train_config(budget, seed, base == "proxy", house_seed))}
+    if images == "predicted":
+        from .approach import segdepth_key
+
+        cfg["images"] = {"segdepth": segdepth_key(SEGMENTER_BUDGET[budget])}
+    if base in VARIANT_OF:
         cfg["hiem"] = dataclasses.asdict(hiem_config(method, budget, house_seed))
-        cfg["proxy"] = _key("proxy", house_seed, budget, seed)[1]
-    if method == "OC":
+        cfg["proxy"] = _key(proxy_of(method), house_seed, budget, seed)[1]
+    if base == "OC":
         cfg["oc"] = dataclasses.asdict(OCConfig())
     return f"house{house_seed}-{method}-seed{seed}", cfg
 
@@ -157,48 +210,52 @@ def _key(method: str, house_seed: int, budget: str, seed: int) -> tuple[str, dic
 def model_entry(method: str, house_seed: int, budget: str, seed: int) -> CacheEntry:
     """The cached model of (method, house, training seed), trained on the first call."""
     name, cfg = _key(method, house_seed, budget, seed)
-    task = search_task(house_seed)
-    proxy = trained_proxy(house_seed, budget, seed) if method in VARIANT_OF and method != "HIEM-proxy" else None
-    train_cfg = train_config(budget, seed, method == "proxy", house_seed)
+    base, images = split(method)
+    task = search_task(house_seed, images, budget)
+    proxy = trained_proxy(house_seed, budget, seed, images) if uses_proxy(method) else None
+    train_cfg = train_config(budget, seed, base == "proxy", house_seed)
 
     @TorchThreads(1)
     def train():
-        if method == "proxy":
+        if base == "proxy":
             net, record = hiem.train_proxy(task, train_cfg)
             return {"net": net}, record
-        if method in VARIANT_OF:
+        if base in VARIANT_OF:
             return hiem.train_hiem(task, hiem_config(method, budget, house_seed), train_cfg, proxy)
-        if method == "OC":
+        if base == "OC":
             return option_critic.train_option_critic(task, train_cfg)
-        return (flat.train_dqn if method == "DQN" else flat.train_a2c)(task, train_cfg)
+        return (flat.train_dqn if base == "DQN" else flat.train_a2c)(task, train_cfg)
 
-    return model_cache(budget).get_or_train(name, cfg, CODE, train, seed=seed)
+    return model_cache(budget).get_or_train(name, cfg, code_of(method), train, seed=seed)
 
 
-def trained_proxy(house_seed: int, budget: str, seed: int) -> LowLevelNet:
-    return model_entry("proxy", house_seed, budget, seed).load_into(LowLevelNet(hiem.NUM_ACTIONS), "net")
+def trained_proxy(house_seed: int, budget: str, seed: int, images: str = "ground_truth") -> LowLevelNet:
+    """The frozen proxy low level of (house, training seed), on the camera's or the predicted images."""
+    method = "proxy" + (PREDICTED if images == "predicted" else "")
+    return model_entry(method, house_seed, budget, seed).load_into(LowLevelNet(hiem.NUM_ACTIONS), "net")
 
 
 def test_policy(method: str, house_seed: int, budget: str, seed: int, env):
     """The test policy of a method's model of a training seed (Oracle / Random: nothing trained)."""
-    task = search_task(house_seed)
+    base, images = split(method)
+    task = search_task(house_seed, images, budget)
     if method == "Oracle":
         return OraclePolicy(env, seed=seed)
     if method == "Random":
         return RandomPolicy(hiem.NUM_ACTIONS, seed=seed)
     entry = model_entry(method, house_seed, budget, seed)
-    if method in VARIANT_OF:
+    if base in VARIANT_OF:
         cfg = hiem_config(method, budget, house_seed)
         high, low = hiem.build_nets(task, cfg)
         entry.load_into(high, "high")
         if low is not None:
             entry.load_into(low, "low")
-        proxy = trained_proxy(house_seed, budget, seed) if method != "HIEM-proxy" else None
+        proxy = trained_proxy(house_seed, budget, seed, images) if uses_proxy(method) else None
         return HIEMPolicy(task, cfg, high, low, proxy, alpha=entry.extra["alpha_end"], epsilon=TEST_EPSILON, seed=seed)
-    if method == "OC":
-        net = OptionCriticNet(len(task.house.categories), task.target_dim, OCConfig().num_options)
+    if base == "OC":
+        net = OptionCriticNet(len(task.house.categories), task.target_dim, OCConfig().num_options, size=task.size)
         return OptionCriticPolicy(task, entry.load_into(net, "net"), epsilon=TEST_EPSILON, seed=seed)
-    net = FlatNet(len(task.house.categories), task.target_dim, value=method == "A2C")
+    net = FlatNet(len(task.house.categories), task.target_dim, value=base == "A2C", size=task.size)
     return FlatPolicy(task, entry.load_into(net, "net"), epsilon=TEST_EPSILON, seed=seed)
 
 
@@ -212,13 +269,13 @@ def train_missing(methods, houses, budget: str, seeds, options=None) -> int:
     `options`' executor. Returns how many were trained."""
     cache = model_cache(budget)
     where = {} if options is None else {"executor": options.executor, "workers": options.workers}
-    learned = [m for m in methods if m in LEARNED]
+    learned = [m for m in methods if is_learned(m)]
 
     def missing(keys) -> list[tuple]:
         return [(k, h, budget, s) for h in houses for s in seeds for k in keys
-                if cache.lookup(*_key(k, h, budget, s), CODE) is None]
+                if cache.lookup(*_key(k, h, budget, s), code_of(k)) is None]
 
-    first = missing(["proxy"]) if any(m in VARIANT_OF and m != "HIEM-proxy" for m in learned) else []
+    first = missing(proxies(learned))
     run_jobs(train_model, first, desc="proxy pre-trainings", **where)
     rest = missing(learned)
     run_jobs(train_model, rest, desc="trainings", **where)
@@ -251,7 +308,7 @@ def test_rows(methods, houses, budget: str, seeds, options=None) -> dict[tuple[s
 
 def _train_seconds(method: str, houses, budget: str, seeds) -> float | None:
     """A method's mean training time per model over the houses and seeds (None: it trains nothing)."""
-    if method not in LEARNED:
+    if not is_learned(method):
         return None
     times = [model_cache(budget).train_seconds(_key(method, h, budget, s)[0]) for h in houses for s in seeds]
     return None if None in times else round(float(np.mean(times)), 1)
@@ -313,8 +370,8 @@ class SearchTable:
         seeds. Training time grows about linearly with the steps, so this is an estimate."""
         full = SearchScale.at("full")
         cache, seconds, paper_seconds, trainings = model_cache("paper"), 0.0, 0.0, 0
-        learned = [m for m in self.methods if m in LEARNED]
-        keys = (["proxy"] if any(m in VARIANT_OF for m in learned) else []) + learned
+        learned = [m for m in self.methods if is_learned(m)]
+        keys = proxies(learned) + learned
         for h in self.houses:
             for seed in self.seeds("paper"):
                 for key in keys:
@@ -322,8 +379,8 @@ class SearchTable:
                     if t is None:
                         raise ValueError(f"no paper model {key!r} of house {h}, seed {seed} to time: ship the paper "
                                          f"models first (`reproduce {self.NAME} --budget paper --ship`)")
-                    ratio = (train_config("full", seed, key == "proxy", h).steps
-                             / train_config("paper", seed, key == "proxy", h).steps)
+                    is_proxy = split(key)[0] == "proxy"
+                    ratio = (train_config("full", seed, is_proxy, h).steps / train_config("paper", seed, is_proxy, h).steps)
                     seconds, paper_seconds, trainings = seconds + t * ratio, paper_seconds + t, trainings + 1
         n_full = len(full.train_seeds if len(self.houses) == 1 else full.other_house_seeds)
         n_paper = len(self.seeds("paper"))
@@ -344,10 +401,10 @@ class SearchTable:
         --ship` ships them all (the proxies too); nothing is tested. Returns how many trained."""
         seeds = self.seeds(budget, options)
         trained = train_missing(self.methods, self.houses, budget, seeds, options)
-        learned = [m for m in self.methods if m in LEARNED]
+        learned = [m for m in self.methods if is_learned(m)]
         for h in self.houses:
             for s in seeds:
-                for m in (["proxy"] if any(m in VARIANT_OF for m in learned) else []) + learned:
+                for m in proxies(learned) + learned:
                     model_entry(m, h, budget, s)
         return trained
 
@@ -385,7 +442,10 @@ TABLE_3_1 = SearchTable(
      _diss31("A2C", 0.13, 93.23, 4.00, 0.03, 0.08), _diss31("DQN", 0.47, 120.74, 16.09, 0.20, 0.26),
      _diss31("OC", 0.14, 99.29, 5.14, 0.06, 0.09), _diss31("H-DQN", 0.74, 182.15, 23.62, 0.17, 0.23),
      _diss31("HIEM-proxy", 0.40, 95.08, 15.03, 0.12, 0.22), _diss31("HIEM-low", 0.99, 76.81, 25.55, 0.47, 0.56),
-     _diss31("HIEM-term", 1.00, 49.42, 25.63, 0.65, 0.66), _diss31("HIEM", 1.00, 41.18, 25.63, 0.72, 0.70)))
+     _diss31("HIEM-term", 1.00, 49.42, 25.63, 0.65, 0.66), _diss31("HIEM", 1.00, 41.18, 25.63, 0.72, 0.70),
+     # the dissertation's agents saw its network's predictions: its DQN, H-DQN and HIEM rows again
+     _diss31("DQN-predicted", 0.47, 120.74, 16.09, 0.20, 0.26), _diss31("H-DQN-predicted", 0.74, 182.15, 23.62, 0.17, 0.23),
+     _diss31("HIEM-predicted", 1.00, 41.18, 25.63, 0.72, 0.70)))
 
 TABLE_3_2 = SearchTable(
     "table3.2", "Average SPL over 4 other generated living rooms (Random, A2C, DQN, OC, H-DQN, HIEM)",
@@ -426,6 +486,14 @@ def claims(results: dict[str, dict]) -> list[dict]:
         for a, b in (("HIEM", "HIEM-term"), ("HIEM-low", "H-DQN")):
             out.append({"table": "table3.1", "claim": f"termination helps: {a}'s SPL above {b}'s",
                         "verdict": above(rows, a, b, "SPL")})
+        if any(r["method"] in METHODS_PREDICTED for r in rows):  # the rows on chapter 4's predicted images
+            for m in METHODS_PREDICTED:
+                gt = split(m)[0]
+                out.append({"table": "table3.1", "claim": f"predicted images cost {gt} SPL: on ground truth above {m}",
+                            "verdict": above(rows, gt, m, "SPL")})
+            for other in ("DQN-predicted", "H-DQN-predicted"):
+                out.append({"table": "table3.1", "claim": f"on predicted images too, HIEM's SPL above {split(other)[0]}'s",
+                            "verdict": above(rows, "HIEM-predicted", other, "SPL")})
     if "table3.2" in results:
         rows = results["table3.2"]["rows"]
         for other in [m for m in METHODS_3_2 if m != "HIEM"]:

@@ -15,8 +15,8 @@ from typing import Any
 _REPO_DIR = Path(__file__).resolve().parents[2]  # the checkout holding vgpl_edu/
 
 
-def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
-    """Write ``text`` to ``path`` via a temporary file in the same directory and a rename.
+def _atomic_write(path: str | os.PathLike[str], write, binary: bool) -> Path:
+    """Call ``write(f)`` on a temporary file in ``path``'s directory, then rename it to ``path``.
 
     An interrupted run leaves either the old file or the new one, never half of one.
     """
@@ -24,8 +24,8 @@ def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
+        with os.fdopen(fd, "wb" if binary else "w", **({} if binary else {"encoding": "utf-8"})) as f:
+            write(f)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
@@ -35,9 +35,21 @@ def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
     return path
 
 
+def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
+    """Write ``text`` to ``path`` via a temporary file in the same directory and a rename."""
+    return _atomic_write(path, lambda f: f.write(text), binary=False)
+
+
 def atomic_write_json(path: str | os.PathLike[str], obj: Any, indent: int = 2) -> Path:
     """``atomic_write_text`` of ``obj`` as JSON (with a final newline)."""
     return atomic_write_text(path, json.dumps(obj, indent=indent) + "\n")
+
+
+def atomic_write_npz(path: str | os.PathLike[str], **arrays: Any) -> Path:
+    """``numpy.savez`` of ``arrays`` to ``path``, never half written (as `atomic_write_text`)."""
+    import numpy as np
+
+    return _atomic_write(path, lambda f: np.savez(f, **arrays), binary=True)
 
 
 def package_version() -> str:

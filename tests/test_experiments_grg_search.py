@@ -1,0 +1,70 @@
+"""Tables 5.5 and 5.6 (`vgpl_edu.experiments.grg_search`) at the smoke budget: the rows named as the
+dissertation names them, improvements over Random per seed, the claims, and a --ship round trip that
+re-tests the same rows from the shipped files alone."""
+import json
+
+import pytest
+
+from vgpl_edu.experiments import RunOptions, reproduce
+from vgpl_edu.experiments import grg_search as G
+from vgpl_edu.utils import checkpoint
+
+
+@pytest.fixture
+def sandbox(tmp_path, monkeypatch):
+    monkeypatch.setattr(checkpoint, "CHECKPOINTS_DIR", tmp_path / "checkpoints")
+    monkeypatch.setattr(checkpoint, "SHIPPED_DIR", tmp_path / "models")
+    monkeypatch.setattr(G, "CHECKPOINTS", tmp_path / "checkpoints" / "grg_search")
+    monkeypatch.setattr(G, "SHIPPED", tmp_path / "models" / "grg_search")
+    return tmp_path
+
+
+def test_table_5_5_at_smoke_ships_and_retests_from_the_shipped_models(sandbox, monkeypatch):
+    options = RunOptions(workers=1)  # in this process, so that the sandbox holds
+    result = reproduce("table5.5", "smoke", sandbox / "a", options, ship=True)
+    keys = [(r["method"], r["scenario"], r["split"]) for r in result["rows"]]
+    assert len(keys) == len(G.METHODS_5_5) * 4 and set(keys) >= {(d["method"], d["scenario"], d["split"])
+                                                                 for d in result["dissertation"]}
+    for r in result["rows"]:
+        assert 0.0 <= r["SPL"] <= r["SR"] + 1e-9 <= 1.0 + 1e-9
+        if r["method"] != "Random":  # the improvement over Random, seed by seed
+            random = next(x for x in result["rows"] if x["method"] == "Random" and x["scenario"] == r["scenario"]
+                          and x["split"] == r["split"])
+            assert r["SR_gain"] == pytest.approx(r["SR"] - random["SR"], abs=1e-3)
+    shipped = {p.name for p in (sandbox / "models" / "grg_search" / "smoke").glob("*.pt")}
+    assert shipped == {"rooms-low-seed1.pt", "rooms-SCENE_PRIORS-seed1.pt", "rooms-HRL-GRG-seed1.pt"}
+    assert {c["verdict"] for c in result["claims"]} <= {"holds", "not separated at this budget", "does not hold"}
+    assert len(result["claims"]) == 2 * (2 * 2 + 2)
+    monkeypatch.setattr(G, "CHECKPOINTS", sandbox / "empty")  # from the shipped files alone: nothing trains
+    again = reproduce("table5.5", "smoke", sandbox / "b", RunOptions(workers=1, models="shipped"))
+    assert again["rows"] == result["rows"] and not (sandbox / "empty").exists()
+    assert json.loads((sandbox / "b" / "table5.5.json").read_text())["rows"] == result["rows"]
+
+
+def test_table_5_6_at_smoke(sandbox):
+    result = reproduce("table5.6", "smoke", sandbox / "a", RunOptions(workers=1))
+    cells = {(r["scenario"], r["split"]) for r in result["rows"]}
+    assert cells == {("single house", "seen goals"), ("single house", "unseen goals"),
+                     ("multiple houses", "seen houses"), ("multiple houses", "unseen houses")}
+    assert {r["method"] for r in result["rows"]} == set(G.METHODS_5_6) and "SR_gain" not in result["rows"][0]
+    claims = {c["claim"] for c in result["claims"]}
+    assert "single house, unseen goals: HRL-GRG's SR above DQN's" in claims
+    assert "single house: HRL's SR drops from seen to unseen goals" in claims
+    assert "HRL-GRG" in G.TABLE_5_6.format(result)
+    fig = reproduce("fig5.6", "smoke", sandbox / "a", RunOptions(workers=1))  # the same HRL-GRG models
+    row = fig["rows"][0]
+    assert 0 < row["chance"] < 1 and len(row["strong_edges"]) == 1 and fig["claim"]["verdict"]
+    assert ["sofa", "tv"] in fig["relations"] and all(e[2] >= G.STRONG for e in fig["edges"]["1"])
+
+
+def test_strong_edges_and_the_true_relations_by_hand():
+    from vgpl_edu.graphs.grg import GoalsRelationalGraph
+    from vgpl_edu.world.catalog import CATEGORY_NAMES
+
+    grg = GoalsRelationalGraph(len(CATEGORY_NAMES) + 1, 10)
+    sofa, tv, bed = (CATEGORY_NAMES.index(c) for c in ("sofa", "tv", "bed"))
+    for _ in range(30):
+        grg.record(sofa, {tv: 1})  # every approach to the sofa shows the tv at once: w = 30 / 31 * 1
+    grg.record(tv, {bed: 10})  # once, late: w = 0.99^9 / 2, below 0.5
+    assert G.strong_edges(grg) == [("sofa", "tv", round(30 / 31, 3))]
+    assert frozenset(("sofa", "tv")) in G.true_relations() and frozenset(("bed", "tv")) not in G.true_relations()

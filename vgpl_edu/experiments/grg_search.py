@@ -1,0 +1,623 @@
+"""Chapter 5.4.2's settings: object search in single rooms (the AI2-THOR stand-in, Table 5.5) and in
+multi-room houses (the House3D stand-in, Table 5.6), on chapter 3's search task.
+
+Single rooms: `generate_house(seed, preset="single_room", room_types=(kind,))` rooms of the four
+kinds AI2-THOR has (kitchen, living room, bedroom, bathroom). Each kind's rooms split into training
+rooms and test rooms (disjoint seeds); each kind's goal categories (the catalog's categories of that
+room kind) split into seen and unseen goals, drawn at random with `GOAL_SPLIT_SEED`. The agents see
+30 x 30 segmentation + depth with 4 history frames (section 5.4.2), act for at most 200 steps, the
+low level at most 10 at a time (Table 5.7); no stop action (`nav6`).
+
+Houses: every catalog category in a house is a possible goal; 10 x 10 inputs, 1000 steps, the low
+level at most 50. A single house with seen / unseen goals, and 4 training houses against 4 unseen.
+
+`room_task` / `house_task` build the `MultiSearchTask` a method trains or tests on: which rooms (or
+houses), which goals, the images (the camera's, or chapter 4's network's predictions).
+"""
+from __future__ import annotations
+
+import dataclasses
+import functools
+from dataclasses import dataclass
+from pathlib import Path
+from typing import ClassVar
+
+import numpy as np
+
+from ..agents import a2c, common, flat, gaple, hiem, hrl_grg, scene_priors, search
+from ..agents import grg_search as grg_agent
+from ..agents.baselines import RandomPolicy
+from ..agents.gaple import ApproachConfig
+from ..agents.grg_search import GRGSearchConfig
+from ..agents.hiem import TrainConfig
+from ..agents.search import MultiSearchTask, SearchTask
+from ..budget import Scale
+from ..envs import context, object_search, observations
+from ..envs.vector import house as vector_house
+from ..evaluation import evaluate, spl, success_rate
+from ..graphs import grg as grg_module
+from ..graphs.grg import GoalsRelationalGraph
+from ..utils import TorchThreads
+from ..utils.checkpoint import SHIPPED_DIR, CacheEntry, ModelCache
+from ..utils.executor import run_jobs
+from ..utils.stats import NOT_SEPARATED, bootstrap_ci, interval_text, seed_fields, verdict
+from ..world import generate
+from ..world.catalog import CATALOG, CATEGORY_NAMES
+from ..world.generate import generate_house
+
+ROOM_KINDS = ("kitchen", "living_room", "bedroom", "bathroom")  # AI2-THOR's four kinds of room
+ROOM_SEED_BASE = 5000  # room i of kind k: seed 5000 + 1000 k + i (no other experiment draws these)
+HOUSE_SEED_BASE = 7000  # multi-room houses for Table 5.6 (chapter 3 and 4 use seeds below 200)
+GOAL_SPLIT_SEED = 57
+UNSEEN_PER_KIND = 2  # unseen goal categories per room kind (the rest are seen in training)
+UNSEEN_HOUSE_GOALS = 4  # unseen goal categories of the houses (drawn among the categories of every training house)
+# section 5.4.2 and Table 5.7; "low_hidden": the approach policy's embedding fusion (chapter 4's 512 on 10 x 10;
+# 128 on 30 x 30, whose 7,200 inputs would make a 512-unit layer a 14 MB model)
+ROOM = {"size": 30, "max_steps": 200, "max_low_steps": 10, "low_hidden": 128}  # AI2-THOR
+HOUSE = {"size": 10, "max_steps": 1000, "max_low_steps": 50, "low_hidden": 512}  # House3D
+SPLITS = ("seen", "unseen")
+
+
+@dataclass(frozen=True)
+class RoomScale(Scale):
+    """How many rooms and houses a budget uses (the dissertation: AI2-THOR's 30 rooms per kind), and
+    how long each method trains."""
+
+    train_rooms: int
+    """training rooms per kind"""
+    test_rooms: int
+    """unseen test rooms per kind"""
+    train_houses: int
+    """Table 5.6's multiple environments: training houses (the dissertation: 4), tested against as many unseen"""
+    low_steps: int
+    """atomic steps of the low level's pre-training (chapter 4's approach policy, approach a visible object)"""
+    flat_steps: int
+    """atomic steps of DQN, A2C and SCENE PRIORS"""
+    hier_episodes: int
+    """training episodes of HRL and HRL-GRG (the dissertation: 100,000)"""
+    tests: int
+    """fixed test episodes per house of a test cell"""
+    train_seeds: tuple[int, ...]
+    num_envs: int = 16
+    cap_share: float = 1.0
+    """the share of a setting's episode cap and low-level steps that a budget runs (smoke: a tenth, so
+    that the code path runs in seconds; the settings' own caps everywhere else)"""
+
+    BUDGETS = {
+        "smoke": {"train_rooms": 1, "test_rooms": 1, "train_houses": 1, "low_steps": 2_000, "flat_steps": 320,
+                  "hier_episodes": 6, "tests": 2, "train_seeds": (1,), "num_envs": 8, "cap_share": 0.1},
+        "lesson": {"train_rooms": 2, "test_rooms": 1, "train_houses": 2, "low_steps": 100_000, "flat_steps": 40_000,
+                   "hier_episodes": 400, "tests": 20, "train_seeds": (1, 5)},
+        # not yet timed on the 2-core machine (issue 14): the sizes a 90-minute table may afford
+        "paper": {"train_rooms": 4, "test_rooms": 2, "train_houses": 4, "low_steps": 300_000, "flat_steps": 150_000,
+                  "hier_episodes": 1_500, "tests": 25, "train_seeds": (1, 5, 13)},
+        # AI2-THOR: 20 training and 5 test rooms per kind; the dissertation's 100,000 episodes, for a cluster
+        "full": {"train_rooms": 20, "test_rooms": 5, "train_houses": 4, "low_steps": 2_000_000,
+                 "flat_steps": 5_000_000, "hier_episodes": 100_000, "tests": 100, "train_seeds": (1, 5, 13, 45, 99)},
+    }
+
+
+def _check(name: str, value: str, allowed) -> None:
+    if value not in allowed:
+        raise ValueError(f"{name} must be one of {', '.join(allowed)}; got {value!r}")
+
+
+def room_seeds(kind: str, split: str, budget: str) -> tuple[int, ...]:
+    """The seeds of a kind's training ("seen") or test ("unseen") rooms: training rooms first, the test
+    rooms after every training room a budget could use, so the two never meet."""
+    _check("kind", kind, ROOM_KINDS)
+    _check("split", split, SPLITS)
+    s = RoomScale.at(budget)
+    base = ROOM_SEED_BASE + 1000 * ROOM_KINDS.index(kind)
+    if split == "seen":
+        return tuple(base + i for i in range(s.train_rooms))
+    return tuple(base + 500 + i for i in range(s.test_rooms))
+
+
+@functools.lru_cache(maxsize=64)
+def room(seed: int, kind: str):
+    return generate_house(seed, preset="single_room", room_types=(kind,))
+
+
+def kind_categories(kind: str) -> tuple[str, ...]:
+    """A kind's possible goals, in catalog order: the catalog's categories of that room kind that the
+    generator places in at least a third of the kind's rooms (those of the `full` budget, training and
+    test), so that most rooms hold most of their kind's goals."""
+    _check("kind", kind, ROOM_KINDS)
+    seeds = room_seeds(kind, "seen", "full") + room_seeds(kind, "unseen", "full")
+    counts = {c.name: sum(c.name in room(s, kind).categories for s in seeds) for c in CATALOG if kind in c.rooms}
+    return tuple(c for c, n in counts.items() if n >= len(seeds) / 3)
+
+
+def _split(categories, unseen: set) -> dict[str, tuple[str, ...]]:
+    return {"seen": tuple(c for c in categories if c not in unseen),
+            "unseen": tuple(c for c in categories if c in unseen)}
+
+
+def goal_split(kind: str) -> dict[str, tuple[str, ...]]:
+    """A kind's seen and unseen goal categories: `UNSEEN_PER_KIND` drawn at random (seeded) among its
+    possible goals (`kind_categories`), the rest seen; the same at every budget."""
+    categories = kind_categories(kind)
+    rng = np.random.default_rng([GOAL_SPLIT_SEED, ROOM_KINDS.index(kind)])
+    return _split(categories, set(rng.choice(categories, UNSEEN_PER_KIND, replace=False).tolist()))
+
+
+def _task(house, goals: tuple[str, ...], kind: dict, images: str, segmenter) -> SearchTask | None:
+    """The house's search task for those of `goals` it holds a reachable instance of (None: none)."""
+    probe = SearchTask(house, tuple(house.categories), max_steps=kind["max_steps"], size=kind["size"])
+    targets = tuple(g for g in goals if g in probe.context.searchable)
+    if not targets:
+        return None
+    return SearchTask(house, targets, max_steps=kind["max_steps"], images=images, segmenter=segmenter,
+                      size=kind["size"])
+
+
+def room_task(rooms: str, goals: str, budget: str, images: str = "ground_truth", segmenter=None) -> MultiSearchTask:
+    """Object search over every kind's training ("seen") or test ("unseen") rooms, for the seen or unseen
+    goals of each room's kind (those the room holds): one task of Table 5.5."""
+    _check("rooms", rooms, SPLITS)
+    _check("goals", goals, SPLITS)
+    lim = limits("rooms", budget)
+    tasks = [t for kind in ROOM_KINDS for s in room_seeds(kind, rooms, budget)
+             if (t := _task(room(s, kind), goal_split(kind)[goals], lim, images, segmenter)) is not None]
+    return MultiSearchTask(tuple(tasks))
+
+
+@functools.lru_cache(maxsize=32)
+def multi_room_house(seed: int):
+    return generate_house(seed, preset="multi_room")
+
+
+def house_seeds(setting: str, split: str, budget: str) -> tuple[int, ...]:
+    """Table 5.6's houses: "single", one house (both goal splits in it); "multiple", the training
+    ("seen") houses or as many unseen ones, disjoint seeds."""
+    _check("setting", setting, ("single", "multiple"))
+    _check("split", split, SPLITS)
+    if setting == "single":
+        return (HOUSE_SEED_BASE,)
+    n = RoomScale.at(budget).train_houses
+    return tuple(HOUSE_SEED_BASE + (1 if split == "seen" else 101) + i for i in range(n))
+
+
+def house_goal_split() -> dict[str, tuple[str, ...]]:
+    """The single house's seen and unseen goals: `UNSEEN_HOUSE_GOALS` of its searchable categories drawn
+    at random (seeded), the rest seen."""
+    h = multi_room_house(HOUSE_SEED_BASE)
+    searchable = SearchTask(h, tuple(h.categories)).context.searchable
+    rng = np.random.default_rng([GOAL_SPLIT_SEED, len(ROOM_KINDS)])
+    unseen = set(rng.choice(searchable, UNSEEN_HOUSE_GOALS, replace=False).tolist())
+    return _split(searchable, unseen)
+
+
+def house_task(setting: str, split: str, budget: str, images: str = "ground_truth", segmenter=None) -> MultiSearchTask:
+    """One column pair of Table 5.6: the single house for its seen or unseen goals, or the training or
+    unseen houses of "multiple" for every category each holds."""
+    goals = house_goal_split()[split] if setting == "single" else None
+    tasks = []
+    for s in house_seeds(setting, split, budget):
+        h = multi_room_house(s)
+        t = _task(h, goals if goals is not None else tuple(h.categories), limits(setting, budget), images, segmenter)
+        if t is not None:
+            tasks.append(t)
+    return MultiSearchTask(tuple(tasks))
+
+
+# ---------------------------------------------------------------- the settings' tasks
+SETTINGS = {  # setting -> its training task and its test cells {(scenario, split): task}
+    "rooms": {"train": ("rooms", "seen", "seen"),
+              "cells": {("seen rooms", "seen goals"): ("rooms", "seen", "seen"),
+                        ("seen rooms", "unseen goals"): ("rooms", "seen", "unseen"),
+                        ("unseen rooms", "seen goals"): ("rooms", "unseen", "seen"),
+                        ("unseen rooms", "unseen goals"): ("rooms", "unseen", "unseen")}},
+    "house": {"train": ("single", "seen"),
+              "cells": {("single house", "seen goals"): ("single", "seen"),
+                        ("single house", "unseen goals"): ("single", "unseen")}},
+    "houses": {"train": ("multiple", "seen"),
+               "cells": {("multiple houses", "seen houses"): ("multiple", "seen"),
+                         ("multiple houses", "unseen houses"): ("multiple", "unseen")}},
+}
+
+
+@functools.lru_cache(maxsize=16)
+def setting_task(spec: tuple, budget: str) -> MultiSearchTask:
+    """The task of a `SETTINGS` entry ("rooms", rooms split, goals split) or (houses setting, split)."""
+    return room_task(*spec[1:], budget) if spec[0] == "rooms" else house_task(*spec, budget)
+
+
+def limits(setting: str, budget: str | None = None) -> dict:
+    """Sizes, episode cap and low-level steps of a setting (section 5.4.2, Table 5.7), at a budget's
+    `cap_share` of the cap and the low-level steps."""
+    lim = dict(ROOM if setting == "rooms" else HOUSE)
+    share = 1.0 if budget is None else RoomScale.at(budget).cap_share
+    lim["max_steps"], lim["max_low_steps"] = (max(2, round(lim[k] * share)) for k in ("max_steps", "max_low_steps"))
+    return lim
+
+
+# ---------------------------------------------------------------- the methods and their models
+METHODS_5_5 = ("Random", "SCENE PRIORS", "HRL-GRG")
+METHODS_5_6 = ("Random", "DQN", "A2C", "HRL", "HRL-GRG")
+HIERARCHICAL = {"HRL": "h-dqn", "HRL-GRG": "hrl-grg"}  # HRL: H-DQN with the actor-critic low level
+CHECKPOINTS = Path(__file__).resolve().parents[2] / "data" / "checkpoints" / "grg_search"
+SHIPPED = SHIPPED_DIR / "grg_search"
+TEST_SEED = 5402
+TEST_EPSILON = 0.1  # the authors' code tests the high level with epsilon 0.1
+CODE = (grg_agent, scene_priors, flat, search, gaple, hiem, a2c, common, hrl_grg, grg_module, vector_house,
+        object_search, context, observations, generate, "vgpl_edu.rewards")
+
+
+def model_cache(budget: str) -> ModelCache:
+    return ModelCache(CHECKPOINTS / budget, SHIPPED / budget)
+
+
+def low_config(setting: str, budget: str, seed: int) -> ApproachConfig:
+    s = RoomScale.at(budget)
+    lim = limits(setting)
+    return ApproachConfig(size=lim["size"], hidden=lim["low_hidden"], total_steps=s.low_steps, num_envs=s.num_envs,
+                          seed=seed)
+
+
+def hier_config(method: str, setting: str, budget: str, seed: int) -> GRGSearchConfig:
+    s = RoomScale.at(budget)
+    half = max(1, s.hier_episodes // 2)
+    return GRGSearchConfig(method=HIERARCHICAL[method], episodes=s.hier_episodes, num_envs=s.num_envs,
+                           max_low_steps=limits(setting, budget)["max_low_steps"], curriculum_episodes=half,
+                           eps_episodes=half,
+                           learning_starts=min(200, 4 * s.num_envs), seed=seed)
+
+
+def flat_config(budget: str, seed: int) -> TrainConfig:
+    s = RoomScale.at(budget)
+    return TrainConfig(steps=s.flat_steps, num_envs=s.num_envs, seed=seed,
+                       learning_starts=min(1_000, max(64, s.flat_steps // 4)))
+
+
+def _key(method: str, setting: str, budget: str, seed: int) -> tuple[str, dict]:
+    """A model's cache name and config: what it trains on and with."""
+    task = setting_task(SETTINGS[setting]["train"], budget)
+    cfg = {"setting": setting, "houses": [t.house.name for t in task.tasks],
+           "targets": [list(t.targets) for t in task.tasks],
+           "size": task.size, "max_steps": task.max_steps}
+    if method == "low":
+        cfg["approach"] = dataclasses.asdict(low_config(setting, budget, seed))
+    elif method in HIERARCHICAL:
+        cfg["grg"] = dataclasses.asdict(hier_config(method, setting, budget, seed))
+        cfg["low"] = _key("low", setting, budget, seed)[1]
+    else:
+        cfg["train"] = dataclasses.asdict(flat_config(budget, seed))
+        if method == "SCENE PRIORS":
+            cfg["corpus"], cfg["embeddings"] = dataclasses.asdict(scene_priors.CorpusConfig()), EMBEDDINGS
+    return f"{setting}-{method.replace(' ', '_')}-seed{seed}", cfg
+
+
+EMBEDDINGS = {"dim": 16, "kind": "svd"}  # SCENE PRIORS' fixed category embeddings (the GloVe stand-in)
+
+
+@functools.lru_cache(maxsize=1)
+def corpus():
+    """SCENE PRIORS' relation graph and embeddings, from the external corpus (never an experiment's room)."""
+    graph = scene_priors.corpus_graph(scene_priors.CorpusConfig())
+    return graph, scene_priors.category_embeddings(graph, EMBEDDINGS["dim"], EMBEDDINGS["kind"])
+
+
+def model_entry(method: str, setting: str, budget: str, seed: int) -> CacheEntry:
+    """The cached model of (method, setting, training seed), trained on the first call."""
+    name, cfg = _key(method, setting, budget, seed)
+    train_spec = SETTINGS[setting]["train"]
+    task = setting_task(train_spec, budget)
+    low = low_net(setting, budget, seed) if method in HIERARCHICAL else None
+
+    @TorchThreads(1)
+    def train():
+        if method == "low":
+            lc = low_config(setting, budget, seed)
+            net, record = gaple.train_approach(lc, low_inputs(train_spec, setting, budget), budget=budget)
+            return {"net": net}, record
+        if method in HIERARCHICAL:
+            agent, episodes = grg_agent.train_grg_search(hier_config(method, setting, budget, seed), task,
+                                                         low_config(setting, budget, seed), low, desc=method,
+                                                         low_inputs=low_inputs(train_spec, setting, budget))
+            nets = {} if agent.high is None else {"high": agent.high}
+            return nets, {"grg": agent.grg.state_dict(), "success": [bool(r.success) for r in episodes]}
+        if method == "SCENE PRIORS":
+            return scene_priors.train_scene_priors(task, flat_config(budget, seed), *corpus())
+        net = _flat_net(method, task)
+        trainer = flat.train_dqn if method == "DQN" else flat.train_a2c
+        _, record = trainer(task, flat_config(budget, seed), desc=method, net=net)
+        return {"net": net.net}, record
+
+    return model_cache(budget).get_or_train(name, cfg, CODE, train, seed=seed)
+
+
+def _flat_net(method: str, task: MultiSearchTask):
+    """DQN's or A2C's chapter 3 network over the catalog's channels, on `task`'s tables."""
+    net = flat.FlatNet(len(CATEGORY_NAMES), task.target_dim, value=method == "A2C", size=task.size)
+    return scene_priors.OnTables(net, task.tables.categories, CATEGORY_NAMES)
+
+
+@functools.lru_cache(maxsize=8)
+def low_inputs(spec: tuple, setting: str, budget: str):
+    """The low level's tables (`agents.grg_search.low_tables`) on a `SETTINGS` task, built once per process."""
+    return grg_agent.low_tables(setting_task(spec, budget), low_config(setting, budget, 0))
+
+
+def low_net(setting: str, budget: str, seed: int):
+    entry = model_entry("low", setting, budget, seed)
+    return entry.load_into(gaple.build_net(low_config(setting, budget, seed)), "net")
+
+
+def policy_on(method: str, setting: str, spec: tuple, budget: str, seed: int):
+    """A trained method acting on another task of its setting (`SETTINGS` spec): a policy for
+    `evaluate`, or (HRL, HRL-GRG) the agent for `evaluate_grg_search`."""
+    task = setting_task(spec, budget)
+    if method == "Random":
+        return RandomPolicy(gaple.NUM_ACTIONS, seed=seed)
+    entry = model_entry(method, setting, budget, seed)
+    if method in HIERARCHICAL:
+        cfg = hier_config(method, setting, budget, seed)
+        high = grg_agent.build_high(cfg, task)
+        if high is not None:
+            entry.load_into(high, "high")
+        grg = GoalsRelationalGraph.from_state_dict(entry.extra["grg"])
+        return grg_agent.GRGSearchAgent(cfg, task, low_config(setting, budget, seed), low_net(setting, budget, seed),
+                                        grg=grg, high=high, low_inputs=low_inputs(spec, setting, budget))
+    if method == "SCENE PRIORS":
+        graph, emb = corpus()
+        net = scene_priors.ScenePriorsNet(graph, emb, gaple.NUM_ACTIONS, size=task.size)
+        return scene_priors.scene_priors_policy(task, entry.load_into(net, "net"), seed=seed)
+    wrapped = _flat_net(method, task)
+    entry.load_into(wrapped.net, "net")
+    return flat.FlatPolicy(task, wrapped.eval(), epsilon=0.05, seed=seed)
+
+
+@TorchThreads(1)
+def test_cell(method: str, setting: str, cell: tuple[str, str], budget: str, seed: int) -> dict:
+    """A method's model of a training seed on one test cell's fixed tasks: {"SR", "SPL", "episodes"}."""
+    spec = SETTINGS[setting]["cells"][cell]
+    task = setting_task(spec, budget)
+    tests = task.test_tasks(RoomScale.at(budget).tests, TEST_SEED)
+    actor = policy_on(method, setting, spec, budget, seed)
+    if method in HIERARCHICAL:
+        records = grg_agent.evaluate_grg_search(actor, tests, seed=seed, epsilon=TEST_EPSILON)
+    else:
+        env = task.env(len(tests))
+        records = evaluate(actor, env, len(tests), seed=seed, tasks=tests, progress=False).records
+        env.close()
+    return {"SR": success_rate(records), "SPL": spl(records), "episodes": len(records)}
+
+
+test_cell.__test__ = False  # a test run, not a pytest test
+
+
+# ---------------------------------------------------------------- the tables
+def train_job(method: str, setting: str, budget: str, seed: int) -> None:
+    """Train one model into the cache, or find it there (an executor's job)."""
+    model_entry(method, setting, budget, seed)
+
+
+def _learned(methods) -> list[str]:
+    """The models `methods` need, the low levels first (each hierarchical method stands on one)."""
+    return (["low"] if any(m in HIERARCHICAL for m in methods) else []) + [m for m in methods if m != "Random"]
+
+
+def train_missing(methods, settings, budget: str, seeds, options=None) -> int:
+    """Train what the cache lacks on `options`' executor: the low levels, then the methods' models."""
+    cache, where = model_cache(budget), {} if options is None else {"executor": options.executor,
+                                                                      "workers": options.workers}
+    keys = _learned(methods)
+    count = 0
+    for group, desc in ((keys[:1] if keys[:1] == ["low"] else [], "low-level pre-trainings"),
+                        ([k for k in keys if k != "low"], "trainings")):
+        jobs = [(m, st, budget, s) for st in settings for s in seeds for m in group
+                if cache.lookup(*_key(m, st, budget, s), CODE) is None]
+        run_jobs(train_job, jobs, desc=desc, **where)
+        count += len(jobs)
+    return count
+
+
+def test_results(methods, settings, budget: str, seeds, options=None) -> dict[tuple, dict]:
+    """{(method, setting, cell, seed): {"SR", "SPL", "episodes"}} of every test, on `options`' executor."""
+    where = {} if options is None else {"executor": options.executor, "workers": options.workers}
+    jobs = [(m, st, cell, budget, s) for st in settings for cell in SETTINGS[st]["cells"] for m in methods
+            for s in seeds]
+    out = run_jobs(test_cell, jobs, desc="tests", **where)
+    return {(m, st, cell, s): r for (m, st, cell, _, s), r in zip(jobs, out)}
+
+
+@dataclass(frozen=True)
+class GRGSearchTable:
+    """Table 5.5 (rooms: improvement over Random) or 5.6 (a house, and several): methods, settings."""
+
+    TRAINING_SEEDS: ClassVar[bool] = True
+
+    NAME: str
+    DESCRIPTION: str
+    methods: tuple[str, ...]
+    settings: tuple[str, ...]
+    DISSERTATION: tuple
+
+    def seeds(self, budget: str, options=None) -> list[int]:
+        return list(getattr(options, "seeds", None) or RoomScale.at(budget).train_seeds)
+
+    def train_models(self, budget: str, options=None) -> int:
+        """Train (or find) every model, each looked up here so that `reproduce --ship` ships them all."""
+        seeds = self.seeds(budget, options)
+        trained = train_missing(self.methods, self.settings, budget, seeds, options)
+        for st in self.settings:
+            for s in seeds:
+                for m in _learned(self.methods):
+                    model_entry(m, st, budget, s)
+        return trained
+
+    def run(self, budget: str, options=None) -> tuple[list[dict], list[int], dict]:
+        seeds = self.seeds(budget, options)
+        train_missing(self.methods, self.settings, budget, seeds, options)
+        results = test_results(self.methods, self.settings, budget, seeds, options)
+        rows = []
+        for st in self.settings:
+            for cell in SETTINGS[st]["cells"]:
+                for m in self.methods:
+                    row = {"method": m, "scenario": cell[0], "split": cell[1], "setting": st}
+                    for k in ("SR", "SPL"):
+                        row |= seed_fields(k, [results[(m, st, cell, s)][k] for s in seeds])
+                        if self.NAME == "table5.5" and m != "Random":  # the improvement over Random, per seed
+                            row |= seed_fields(f"{k}_gain", [results[(m, st, cell, s)][k]
+                                                             - results[("Random", st, cell, s)][k] for s in seeds])
+                    row["n_seeds"], row["episodes"] = len(seeds), results[(m, st, cell, seeds[0])]["episodes"]
+                    rows.append(row)
+        return rows, seeds, {"scale": dataclasses.asdict(RoomScale.at(budget)), "claims": claims(self.NAME, rows)}
+
+    def format(self, result: dict) -> str:
+        from . import side_by_side
+
+        metrics = ("SR_gain", "SPL_gain") if self.NAME == "table5.5" else ("SR", "SPL")
+        lines = [f"{r['method']:<13} {r['scenario']:<16} {r['split']:<13} "
+                 + "  ".join(f"{k} {interval_text(r.get(k), r.get(k + '_ci'))}" for k in metrics)
+                 for r in result["rows"]
+                 if r.get(metrics[0]) is not None]
+        return "\n\n".join([str(side_by_side(result, metrics)),
+                            f"Means over the training seeds {result['provenance']['seeds']} with 95% intervals:\n"
+                            + "\n".join(lines), "Claims:\n" + format_claims(result["claims"])])
+
+
+def _row(rows: list[dict], method: str, scenario: str, split: str) -> dict:
+    for r in rows:
+        if (r["method"], r["scenario"], r["split"]) == (method, scenario, split):
+            return r
+    raise ValueError(f"no row for {method!r} in {scenario} / {split}")
+
+
+def _paired(a: dict, b: dict, key: str, c: dict | None = None, d: dict | None = None) -> list[float]:
+    """Per-seed a - b (or (a - b) - (c - d)) of a metric, over the seeds defined in all of them."""
+    rows = [x for x in (a, b, c, d) if x is not None]
+    values = zip(*(r[f"{key}_seeds"] for r in rows))
+    out = []
+    for v in values:
+        if None not in v:
+            out.append(v[0] - v[1] if len(v) == 2 else (v[0] - v[1]) - (v[2] - v[3]))
+    return out
+
+
+def _positive(diffs: list[float]) -> str:
+    """"the difference is above 0", from its 95% bootstrap interval over the seeds."""
+    return verdict(bootstrap_ci(diffs), (0.0, 0.0)) if diffs else NOT_SEPARATED
+
+
+def claims(table: str, rows: list[dict]) -> list[dict]:
+    """The dissertation's claims on our rows, each with its verdict (paired over the training seeds)."""
+    out = []
+    if table == "table5.5":
+        for scenario in ("seen rooms", "unseen rooms"):
+            for split in ("seen goals", "unseen goals"):
+                ours, theirs = _row(rows, "HRL-GRG", scenario, split), _row(rows, "SCENE PRIORS", scenario, split)
+                for k in ("SR", "SPL"):
+                    out.append({"claim": f"{scenario}, {split}: HRL-GRG improves {k} over Random more than "
+                                         "SCENE PRIORS",
+                                "verdict": _positive(_paired(ours, theirs, k))})
+            cell = {(m, sp): _row(rows, m, scenario, sp) for m in ("HRL-GRG", "SCENE PRIORS")
+                    for sp in ("seen goals", "unseen goals")}
+            gap = _paired(cell["HRL-GRG", "unseen goals"], cell["SCENE PRIORS", "unseen goals"], "SR",
+                          cell["HRL-GRG", "seen goals"], cell["SCENE PRIORS", "seen goals"])
+            out.append({"claim": f"{scenario}: HRL-GRG's SR lead over SCENE PRIORS is larger on unseen goals than "
+                                 "on seen",
+                        "verdict": _positive(gap)})
+            drop = _paired(cell["SCENE PRIORS", "seen goals"], cell["SCENE PRIORS", "unseen goals"], "SR")
+            out.append({"claim": f"{scenario}: SCENE PRIORS' SR drops from seen to unseen goals",
+                        "verdict": _positive(drop)})
+    if table == "table5.6":
+        for scenario, split in (("single house", "unseen goals"), ("multiple houses", "unseen houses")):
+            ours = _row(rows, "HRL-GRG", scenario, split)
+            for other in [m for m in METHODS_5_6 if m != "HRL-GRG"]:
+                out.append({"claim": f"{scenario}, {split}: HRL-GRG's SR above {other}'s",
+                            "verdict": _positive(_paired(ours, _row(rows, other, scenario, split), "SR"))})
+        for m in ("DQN", "A2C", "HRL"):
+            drop = _paired(_row(rows, m, "single house", "seen goals"), _row(rows, m, "single house", "unseen goals"),
+                           "SR")
+            out.append({"claim": f"single house: {m}'s SR drops from seen to unseen goals", "verdict": _positive(drop)})
+    return out
+
+
+def format_claims(found: list[dict]) -> str:
+    return "\n".join(f"- {c['claim']}: {c['verdict']}" for c in found)
+
+
+def _diss(method, scenario, split, **values):
+    return {"method": method, "scenario": scenario, "split": split, **values}
+
+
+TABLE_5_5 = GRGSearchTable(
+    "table5.5", "HRL-GRG and SCENE PRIORS in single rooms: improvement over Random in SR and SPL, seen / unseen rooms "
+                "x seen / unseen goals", METHODS_5_5, ("rooms",),
+    tuple(_diss(m, sc, sp, SR_gain=g[0], SPL_gain=g[1]) for m, gains in (
+        ("SCENE PRIORS", ((0.25, 0.16), (0.08, 0.07), (0.18, 0.11), (0.12, 0.06))),
+        ("HRL-GRG", ((0.37, 0.24), (0.33, 0.23), (0.33, 0.21), (0.38, 0.23))))
+        for (sc, sp), g in zip(SETTINGS["rooms"]["cells"], gains)))
+
+TABLE_5_6 = GRGSearchTable(
+    "table5.6", "Every method in one house (seen / unseen goals) and in several (seen / unseen houses): SR and SPL",
+    METHODS_5_6, ("house", "houses"),
+    tuple(_diss(m, sc, sp, SR=v[0], SPL=v[1]) for m, values in (
+        ("Random", ((0.20, 0.05), (0.23, 0.04), (0.39, 0.03), (0.60, 0.05))),
+        ("DQN", ((0.58, 0.27), (0.18, 0.05), (0.42, 0.06), (0.39, 0.04))),
+        ("A2C", ((0.53, 0.18), (0.27, 0.09), (0.48, 0.03), (0.47, 0.03))),  # the dissertation's A3C
+        ("HRL", ((0.77, 0.15), (0.05, 0.00), (0.43, 0.05), (0.28, 0.02))),
+        ("HRL-GRG", ((0.88, 0.33), (0.79, 0.21), (0.76, 0.20), (0.62, 0.10))))
+        for (sc, sp), v in zip([*SETTINGS["house"]["cells"], *SETTINGS["houses"]["cells"]], values)))
+
+
+# ---------------------------------------------------------------- Figure 5.6: what the GRG learned
+STRONG = 0.5  # Figure 5.6 draws the edges with weight >= 0.5
+
+
+def true_relations() -> set[frozenset]:
+    """The generator's placement relations (`world.generate.RELATIONS`) as unordered category pairs."""
+    return {frozenset((dependent, anchor)) for dependent, (anchor, _) in generate.RELATIONS.items()}
+
+
+def strong_edges(grg: GoalsRelationalGraph, threshold: float = STRONG) -> list[tuple[str, str, float]]:
+    """The learned edges i -> j (two categories, i != j) with w_ij >= threshold, strongest first."""
+    w, K = grg.weights(), len(CATEGORY_NAMES)
+    edges = [(CATEGORY_NAMES[i], CATEGORY_NAMES[j], round(float(w[i, j]), 3)) for i in range(K) for j in range(K)
+             if i != j and w[i, j] >= threshold]
+    return sorted(edges, key=lambda e: -e[2])
+
+
+class Figure56:
+    """Figure 5.6: the object relations HRL-GRG's GRG learned in the training houses (Table 5.6's
+    multiple houses), beside the relations the generator placed objects by."""
+
+    TRAINING_SEEDS: ClassVar[bool] = True
+    NAME = "fig5.6"
+    DESCRIPTION = "The GRG's learned object relations (edges w >= 0.5) against the generator's relations"
+    DISSERTATION: tuple = ()
+
+    def run(self, budget: str, options=None) -> tuple[list[dict], list[int], dict]:
+        seeds = TABLE_5_6.seeds(budget, options)
+        train_missing(("HRL-GRG",), ("houses",), budget, seeds, options)
+        truth = true_relations()
+        per_seed, shares = {}, []
+        for s in seeds:
+            grg = GoalsRelationalGraph.from_state_dict(model_entry("HRL-GRG", "houses", budget, s).extra["grg"])
+            edges = strong_edges(grg)
+            per_seed[str(s)] = edges
+            shares.append(sum(frozenset(e[:2]) in truth for e in edges) / len(edges) if edges else None)
+        K = len(CATEGORY_NAMES)
+        chance = len(truth) / (K * (K - 1) / 2)  # the share of category pairs that are true relations
+        row = {"method": "HRL-GRG", "setting": "houses", "chance": round(chance, 4),
+               "strong_edges": [len(per_seed[str(s)]) for s in seeds]} | seed_fields("true_share", shares)
+        defined = [v for v in shares if v is not None]
+        claim = {"claim": f"the GRG's strong edges (w >= {STRONG}) are true relations more often than chance "
+                          f"({chance:.3f})",
+                 "verdict": _positive([v - chance for v in defined])}
+        return [row], seeds, {"edges": per_seed, "relations": sorted(sorted(p) for p in truth), "claim": claim}
+
+    def format(self, result: dict) -> str:
+        row = result["rows"][0]
+        lines = [f"true share of the strong edges {interval_text(row['true_share'], row['true_share_ci'])} "
+                 f"(chance {row['chance']}), strong edges per seed {row['strong_edges']}",
+                 f"{result['claim']['claim']}: {result['claim']['verdict']}"]
+        for seed, edges in result["edges"].items():
+            lines.append(f"seed {seed}: " + ", ".join(f"{a} -> {b} {w}" for a, b, w in edges[:12]))
+        return "\n".join(lines)
+
+
+FIG_5_6 = Figure56()
