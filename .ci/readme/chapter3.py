@@ -90,6 +90,7 @@ if predicted:
     for c in found:
         if "predicted" in c["claim"]:
             w(f"- {c['claim']}: **{c['verdict']}**")
-    gaps = {split(m)[0]: round(rows[split(m)[0]]["SPL"] - rows[m]["SPL"], 3) for m in predicted}
-    w(f"\n<<PROSE: SPL camera minus network: {gaps}>>")
+    gaps = [(split(m)[0], rows[split(m)[0]]["SPL"] - rows[m]["SPL"]) for m in predicted]
+    w("\nOn the network's images each agent's mean SPL is " + ", ".join(
+        f"{abs(g):.3f} {'lower' if g > 0 else 'higher'} ({a})" for a, g in gaps) + " than on the camera's.")
 print("\n".join(out))

@@ -182,6 +182,7 @@ class GRGSearchAgent:
         out = self.tables.channels[poses, np.maximum(ch, 0)[:, None]]
         out[ch < 0] = 0.0
         return out
+
     def q_values(self, net, poses: np.ndarray, target: torch.Tensor, weight: torch.Tensor, mask: torch.Tensor):
         """Q_h(s, g, sg) of the candidates in `mask` (B, K + 1), -inf elsewhere. poses (B, H) table rows."""
         depth = torch.from_numpy(self.tables.depth[poses])
