@@ -68,3 +68,19 @@ def test_strong_edges_and_the_true_relations_by_hand():
     grg.record(tv, {bed: 10})  # once, late: w = 0.99^9 / 2, below 0.5
     assert G.strong_edges(grg) == [("sofa", "tv", round(30 / 31, 3))]
     assert frozenset(("sofa", "tv")) in G.true_relations() and frozenset(("bed", "tv")) not in G.true_relations()
+
+
+def test_the_full_estimate_scales_each_shipped_paper_model_by_its_training_length():
+    shipped = {p.stem: json.loads(p.read_text()) for p in (G.SHIPPED / "paper").glob("rooms-*.json")}
+    if not shipped:
+        pytest.skip("no shipped paper models of Table 5.5")
+    paper, full = G.RoomScale.at("paper"), G.RoomScale.at("full")
+    field = {"low": "low_steps", "SCENE_PRIORS": "flat_steps", "HRL-GRG": "hier_episodes"}
+    method = {name: name.removeprefix("rooms-").rsplit("-seed", 1)[0] for name in shipped}  # rooms-low-seed1 -> low
+    by_hand = sum(m["train_seconds"] * getattr(full, field[method[name]]) / getattr(paper, field[method[name]])
+                  for name, m in shipped.items())
+    est = G.TABLE_5_5.full_estimate()
+    n_full, n_paper = len(full.train_seeds), len(paper.train_seeds)
+    assert est["trainings"] == len(shipped) * n_full // n_paper == 15
+    assert est["paper_core_hours"] == round(sum(m["train_seconds"] for m in shipped.values()) / 3600, 2)
+    assert est["full_core_hours"] == round(by_hand * n_full / n_paper / 3600, 1)

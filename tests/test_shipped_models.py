@@ -18,10 +18,11 @@ SHIPPED = shipped_manifests()
 def test_the_shipped_models_stay_within_the_size_limits():
     sizes = [p.stat().st_size for p in SHIPPED]
     assert all(s <= checkpoint.MAX_SHIPPED_BYTES for s in sizes)
-    # every table's models, lesson and paper: 128 MiB in all (raised from 40 for chapter 3's 3 x ~45 small models,
-    # then from 64 for chapter 4's paper policies: Figure 4.3's 1600 -> 512 layer makes each 1.7 MB at float16,
-    # and only the paper models of chapter 4 are shipped, the notebook's lesson runs use them too)
-    assert sum(p.stat().st_size for p in SHIPPED_DIR.rglob("*") if p.is_file()) <= 128 * 2**20
+    # every table's models, lesson and paper: 192 MiB in all (raised from 40 for chapter 3's 3 x ~45 small models,
+    # then to 128 for chapter 4's paper policies: Figure 4.3's 1600 -> 512 layer makes each 1.7 MB at float16,
+    # and only the paper models of chapter 4 are shipped, the notebook's lesson runs use them too; then to 192
+    # for chapter 5.4.2: a room's low level reads 30 x 30 x 2 x 8 inputs, 3.7 MB each at float16)
+    assert sum(p.stat().st_size for p in SHIPPED_DIR.rglob("*") if p.is_file()) <= 192 * 2**20
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=[str(p.relative_to(SHIPPED_DIR)) for p in SHIPPED])

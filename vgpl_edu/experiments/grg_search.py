@@ -88,7 +88,7 @@ class RoomScale(Scale):
                   "hier_episodes": 6, "tests": 2, "train_seeds": (1,), "num_envs": 8, "cap_share": 0.1},
         "lesson": {"train_rooms": 2, "test_rooms": 1, "train_houses": 2, "low_steps": 100_000, "flat_steps": 40_000,
                    "hier_episodes": 400, "tests": 20, "train_seeds": (1, 5)},
-        # not yet timed on the 2-core machine (issue 14): the sizes a 90-minute table may afford
+        # timed on the 2-core machine: each table within the 90 minutes (README, "Chapter 5.4.2 at the paper budget")
         "paper": {"train_rooms": 4, "test_rooms": 2, "train_houses": 4, "low_steps": 300_000, "flat_steps": 150_000,
                   "hier_episodes": 1_500, "tests": 25, "train_seeds": (1, 5, 13)},
         # AI2-THOR: 20 training and 5 test rooms per kind; the dissertation's 100,000 episodes, for a cluster
@@ -447,6 +447,31 @@ class GRGSearchTable:
                 for m in _learned(self.methods):
                     model_entry(m, st, budget, s)
         return trained
+
+    def full_estimate(self, result: dict | None = None) -> dict:
+        """Estimated cost at `full`: each shipped `paper` model's training time times the ratio of its
+        training length (atomic steps of the low level and the flat methods, episodes of HRL and
+        HRL-GRG), over the settings and seeds. Time grows about linearly with the length, and the
+        step's cost does not grow with the number of rooms, so this is an estimate."""
+        paper, full = RoomScale.at("paper"), RoomScale.at("full")
+        cache, seconds, paper_seconds, trainings = model_cache("paper"), 0.0, 0.0, 0
+        for st in self.settings:
+            for seed in self.seeds("paper"):
+                for m in _learned(self.methods):
+                    t = cache.train_seconds(_key(m, st, "paper", seed)[0])
+                    if t is None:
+                        raise ValueError(f"no paper model {m!r} of setting {st}, seed {seed} to time: ship the paper "
+                                         f"models first (`reproduce {self.NAME} --budget paper --ship`)")
+                    field = "low_steps" if m == "low" else "hier_episodes" if m in HIERARCHICAL else "flat_steps"
+                    ratio = getattr(full, field) / getattr(paper, field)
+                    seconds, paper_seconds, trainings = seconds + t * ratio, paper_seconds + t, trainings + 1
+        n_full, n_paper = len(full.train_seeds), len(self.seeds("paper"))
+        return {"table": self.NAME, "trainings": trainings * n_full // n_paper,
+                "paper_core_hours": round(paper_seconds / 3600, 2),
+                "full_core_hours": round(seconds * n_full / n_paper / 3600, 1),
+                "basis": f"paper training times x the ratio of the training lengths ({full.low_steps:,} low-level "
+                         f"and {full.flat_steps:,} flat atomic steps, {full.hier_episodes:,} hierarchical episodes "
+                         f"at full), {n_full} seeds"}
 
     def run(self, budget: str, options=None) -> tuple[list[dict], list[int], dict]:
         seeds = self.seeds(budget, options)
