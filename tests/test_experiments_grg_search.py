@@ -4,6 +4,7 @@ re-tests the same rows from the shipped files alone."""
 import json
 
 import pytest
+import torch
 
 from vgpl_edu.experiments import RunOptions, reproduce
 from vgpl_edu.experiments import grg_search as G
@@ -84,3 +85,16 @@ def test_the_full_estimate_scales_each_shipped_paper_model_by_its_training_lengt
     assert est["trainings"] == len(shipped) * n_full // n_paper == 15
     assert est["paper_core_hours"] == round(sum(m["train_seconds"] for m in shipped.values()) / 3600, 2)
     assert est["full_core_hours"] == round(by_hand * n_full / n_paper / 3600, 1)
+
+
+def test_final_training_success_reads_the_last_share_of_a_shipped_record(sandbox):
+    folder = G.SHIPPED / "paper"
+    folder.mkdir(parents=True)
+    torch.save({"extra": {"success": [False] * 90 + [True] * 10}}, folder / "rooms-HRL-GRG-seed1.pt")
+    torch.save({"extra": {"curve": [(1600, 1.0), (3200, 0.0), (4800, 0.25), (6400, 0.75)]}},
+               folder / "rooms-SCENE_PRIORS-seed1.pt")
+    assert G.final_training_success("HRL-GRG", "rooms", 1) == 1.0
+    assert G.final_training_success("HRL-GRG", "rooms", 1, share=0.2) == 0.5
+    assert G.final_training_success("SCENE PRIORS", "rooms", 1, share=0.5) == 0.5
+    with pytest.raises(FileNotFoundError, match="rooms-DQN-seed1.pt"):
+        G.final_training_success("DQN", "rooms", 1)

@@ -10,8 +10,6 @@ import json
 import sys
 from pathlib import Path
 
-import torch
-
 repo = Path(sys.argv[1])
 command_s = dict((a.split("=")[0], float(a.split("=")[1])) for a in sys.argv[2:])
 sys.path.insert(0, str(repo))
@@ -22,7 +20,8 @@ PREFIXES = {"table5.5": ("rooms-",), "table5.6": ("house-", "houses-")}
 
 
 def manifests(table: str) -> list[dict]:
-    found = [json.loads(Path(p).read_text()) for p in sorted(glob.glob(str(repo / "data/models/grg_search/paper/*.json")))]
+    paths = sorted(glob.glob(str(repo / "data/models/grg_search/paper/*.json")))
+    found = [json.loads(Path(p).read_text()) for p in paths]
     return [m for m in found if m["name"].startswith(PREFIXES[table])]
 
 
@@ -46,7 +45,8 @@ def intro(table: str, d: dict, what: str) -> str:
             f"test cell). The {len(models)} models took {train_s:,.0f} s of training, two at a time on the 2-core "
             f"machine (each model's time is in its manifest)"
             + (f"; the command took {seconds / 60:.0f} minutes" if seconds else "")
-            + f". The table was tested {'from the shipped files' if prov.get('models') == 'shipped' else 'in the same run'}"
+            + f". The table was tested "
+            f"{'from the shipped files' if prov.get('models') == 'shipped' else 'in the same run'}"
             f" in {prov['wall_time_s']:.0f} s. Means over the seeds with 95% bootstrap intervals "
             f"(`data/results/{table}.json`, notebook 04b):\n")
 
@@ -85,14 +85,9 @@ if path55.exists():
     w("\nJudged on the intervals of the per-seed differences (`experiments.grg_search.claims`):\n")
     out += claims_text(d["claims"])
     rnd_sr = [r["SR"] for r in d["rows"] if r["method"] == "Random"]
-    tail = {}
-    for name in ("SCENE_PRIORS", "low"):
-        for seed in d["provenance"]["seeds"]:
-            extra = torch.load(repo / f"data/models/grg_search/paper/rooms-{name}-seed{seed}.pt", weights_only=True)["extra"]
-            values = [v for _, v in extra["curve"]] if name == "SCENE_PRIORS" else [float(v) for v in extra["success"]]
-            last = values[-max(1, len(values) // 10):]
-            tail.setdefault(name, []).append(sum(last) / len(last))
-    w(f"\nIn its last tenth of training SCENE PRIORS succeeded in {fmt(tail['SCENE_PRIORS'])} of its episodes "
+    tail = {m: [G.final_training_success(m, "rooms", s) for s in d["provenance"]["seeds"]]
+            for m in ("SCENE PRIORS", "low")}
+    w(f"\nIn its last tenth of training SCENE PRIORS succeeded in {fmt(tail['SCENE PRIORS'])} of its episodes "
       f"(training seeds {', '.join(map(str, d['provenance']['seeds']))}), against Random's test SR of "
       f"{min(rnd_sr):.2f}-{max(rnd_sr):.2f} in the four cells; the low level HRL-GRG "
       f"stands on reached its visible object in {fmt(tail['low'])} of its last tenth of pre-training episodes.")

@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
+import torch
 
 from ..agents import a2c, common, flat, gaple, hiem, hrl_grg, scene_priors, search
 from ..agents import grg_search as grg_agent
@@ -286,7 +287,25 @@ def _key(method: str, setting: str, budget: str, seed: int) -> tuple[str, dict]:
         cfg["train"] = dataclasses.asdict(flat_config(budget, seed))
         if method == "SCENE PRIORS":
             cfg["corpus"], cfg["embeddings"] = dataclasses.asdict(scene_priors.CorpusConfig()), EMBEDDINGS
-    return f"{setting}-{method.replace(' ', '_')}-seed{seed}", cfg
+    return model_name(method, setting, seed), cfg
+
+
+def model_name(method: str, setting: str, seed: int) -> str:
+    """A model's file name in the cache and under data/models/grg_search/: "rooms-SCENE_PRIORS-seed5"."""
+    return f"{setting}-{method.replace(' ', '_')}-seed{seed}"
+
+
+def final_training_success(method: str, setting: str, seed: int, budget: str = "paper", share: float = 0.1) -> float:
+    """The success rate over the last `share` of a shipped model's training (its per-episode successes,
+    or the points of its learning curve for SCENE PRIORS, DQN and A2C): did the method learn at this budget?"""
+    path = SHIPPED / budget / f"{model_name(method, setting, seed)}.pt"
+    if not path.exists():
+        raise FileNotFoundError(f"no shipped {budget} model {path.name} "
+                                f"(ship it: reproduce <table> --budget {budget} --ship)")
+    extra = torch.load(path, weights_only=True)["extra"]
+    values = [float(v) for v in extra["success"]] if "success" in extra else [float(v) for _, v in extra["curve"]]
+    last = values[-max(1, round(len(values) * share)):]
+    return sum(last) / len(last)
 
 
 EMBEDDINGS = {"dim": 16, "kind": "svd"}  # SCENE PRIORS' fixed category embeddings (the GloVe stand-in)
