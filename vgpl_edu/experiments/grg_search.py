@@ -477,7 +477,7 @@ class GRGSearchTable:
         for st in self.settings:
             for seed in self.seeds("paper"):
                 for m in _learned(self.methods):
-                    t = cache.train_seconds(_key(m, st, "paper", seed)[0])
+                    t = cache.train_seconds(model_name(m, st, seed))
                     if t is None:
                         raise ValueError(f"no paper model {m!r} of setting {st}, seed {seed} to time: ship the paper "
                                          f"models first (`reproduce {self.NAME} --budget paper --ship`)")
