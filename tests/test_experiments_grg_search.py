@@ -54,7 +54,8 @@ def test_table_5_6_at_smoke(sandbox):
     assert "HRL-GRG" in G.TABLE_5_6.format(result)
     fig = reproduce("fig5.6", "smoke", sandbox / "a", RunOptions(workers=1))  # the same HRL-GRG models
     row = fig["rows"][0]
-    assert 0 < row["chance"] < 1 and len(row["strong_edges"]) == 1 and fig["claim"]["verdict"]
+    assert 0 < row["chance"] < row["room_chance"] < 1 and len(row["strong_edges"]) == 1
+    assert [c["verdict"] for c in fig["claims"]] and len(fig["claims"]) == 2
     assert ["sofa", "tv"] in fig["relations"] and all(e[2] >= G.STRONG for e in fig["edges"]["1"])
 
 
@@ -69,6 +70,40 @@ def test_strong_edges_and_the_true_relations_by_hand():
     grg.record(tv, {bed: 10})  # once, late: w = 0.99^9 / 2, below 0.5
     assert G.strong_edges(grg) == [("sofa", "tv", round(30 / 31, 3))]
     assert frozenset(("sofa", "tv")) in G.true_relations() and frozenset(("bed", "tv")) not in G.true_relations()
+
+
+def test_same_room_pairs_hold_every_true_relation_and_only_pairs_that_share_a_room():
+    rooms = G.same_room_pairs()
+    assert G.true_relations() <= rooms  # the generator places a relation inside one room
+    assert frozenset(("sofa", "armchair")) in rooms and frozenset(("bed", "toilet")) not in rooms
+    assert frozenset(("floor_lamp", "bed")) in rooms  # a floor lamp stands in bedrooms too
+    assert all(len(p) == 2 for p in rooms) and len(G.true_relations()) < len(rooms) < 28 * 27 / 2
+
+
+def test_compare_relations_by_hand():
+    edges = [("sofa", "tv", 0.9), ("tv", "sofa", 0.6), ("bed", "sofa", 0.7)]
+    out = G.compare_relations(edges, [("tv", "sofa"), ("nightstand", "bed")])
+    assert out == {"found": [("sofa", "tv")], "spurious": [("bed", "sofa")], "missed": [("bed", "nightstand")]}
+    assert G.compare_relations([], []) == {"found": [], "spurious": [], "missed": []}
+
+
+def test_plot_object_relations_draws_found_spurious_and_missed_edges():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.collections import LineCollection
+
+    from vgpl_edu.plotting import plot_object_relations
+
+    edges = [("sofa", "tv", 0.9), ("tv", "sofa", 0.6), ("bed", "sofa", 0.7), ("bed", "toilet", 0.5)]
+    fig, ax, pos = plot_object_relations(edges, [("tv", "sofa"), ("nightstand", "bed")])
+    widths = [len(c.get_segments()) for c in ax.collections if isinstance(c, LineCollection)]
+    assert widths == [1, 2, 1]  # found (the two directions drawn once), spurious, missed
+    assert set(pos) == {"sofa", "tv", "bed", "toilet", "nightstand"}
+    fig2, ax2, pos2 = plot_object_relations(edges, [("tv", "sofa")], nodes=["sofa", "tv", "bed"], pos=pos)
+    assert [len(c.get_segments()) for c in ax2.collections if isinstance(c, LineCollection)] == [1, 1]
+    assert pos2 == {k: pos[k] for k in pos2} and set(pos2) >= {"sofa", "tv", "bed"}
+    fig.canvas.draw()
 
 
 def test_the_full_estimate_scales_each_shipped_paper_model_by_its_training_length():

@@ -332,6 +332,53 @@ def plot_grg(grg, ax=None, labels=None, threshold: float = 0.05, top_k: int = 2,
     return fig, ax
 
 
+def plot_object_relations(edges: Sequence, relations: Sequence, ax=None, nodes: Sequence[str] | None = None,
+                          pos: Mapping | None = None, title: str | None = None, figsize=(8, 6.5)):
+    """Figure 5.6: learned object relations beside the true ones, on one undirected graph.
+
+    edges: the learned strong edges (a, b, w), a direction and its reverse drawn once (the larger
+    w); relations: the true category pairs (a, b). A learned edge that is a true relation is drawn
+    green, one that is not grey, both wider the larger w; a true relation not learned is a dashed
+    red line. nodes: the categories to draw (default every one an edge or relation names); an
+    edge with a node outside them is left out. pos: node positions (default a spring layout of
+    the union, seeded, so two calls with the same graph agree). Returns (fig, ax, pos).
+    """
+    import networkx as nx
+
+    fig, ax = _axes(ax, figsize)
+    learned: dict[frozenset, float] = {}
+    for a, b, w in edges:
+        key = frozenset((a, b))
+        learned[key] = max(learned.get(key, 0.0), float(w))
+    truth = {frozenset(p) for p in relations}
+    names = list(nodes) if nodes is not None else sorted({n for p in (*learned, *truth) for n in p})
+    keep = lambda pair: all(n in names for n in pair)  # noqa: E731
+    g = nx.Graph()
+    g.add_nodes_from(names)
+    g.add_edges_from(tuple(p) for p in (*learned, *truth) if keep(p))
+    pos = dict(pos) if pos is not None else nx.spring_layout(g, seed=5, k=1.6 / max(len(names), 1) ** 0.5)
+    nx.draw_networkx_nodes(g, pos, ax=ax, node_color="#e8eef7", edgecolors="#6b7a90", node_size=300)
+    nx.draw_networkx_labels(g, pos, ax=ax, font_size=7)
+    drawn = [(p, w) for p, w in learned.items() if keep(p)]
+    for found, color in ((True, "#2ca25f"), (False, "#969696")):
+        part = [(tuple(p), w) for p, w in drawn if (p in truth) == found]
+        if part:
+            nx.draw_networkx_edges(g, pos, ax=ax, edgelist=[e for e, _ in part], edge_color=color,
+                                   width=[0.6 + 3.0 * (w - 0.5) / 0.5 for _, w in part])
+    missed = [tuple(p) for p in truth if p not in learned and keep(p)]
+    if missed:
+        nx.draw_networkx_edges(g, pos, ax=ax, edgelist=missed, edge_color="#de2d26", style="dashed", width=1.0)
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], color="#2ca25f", lw=2.5, label="learned, a true relation"),
+               Line2D([], [], color="#969696", lw=2.5, label="learned, not a relation"),
+               Line2D([], [], color="#de2d26", lw=1, ls="--", label="true relation, not learned")]
+    ax.legend(handles=handles, loc="lower left", fontsize=7, frameon=False)
+    ax.set_title(title or "learned strong edges against the true relations", fontsize=10)
+    ax.set_axis_off()
+    return fig, ax, pos
+
+
 def plot_grg_matrices(grg, axes=None, random_node: int | None = None, figsize=(12, 5.2)):
     """Heat maps of a GRG's edge weights W (Eq. 5.1) and its relations C = C(tau*_ij) (the
     max-product plans), row i = from g_i, column j = to g_j. Returns (fig, axes)."""

@@ -617,6 +617,13 @@ def true_relations() -> set[frozenset]:
     return {frozenset((dependent, anchor)) for dependent, (anchor, _) in generate.RELATIONS.items()}
 
 
+def same_room_pairs() -> set[frozenset]:
+    """The category pairs that can stand in one room: they share a room type in the catalog
+    (`Category.rooms`). Every placement relation is one of them; most of them are not relations."""
+    return {frozenset((a.name, b.name)) for i, a in enumerate(CATALOG) for b in CATALOG[i + 1:]
+            if set(a.rooms) & set(b.rooms)}
+
+
 def strong_edges(grg: GoalsRelationalGraph, threshold: float = STRONG) -> list[tuple[str, str, float]]:
     """The learned edges i -> j (two categories, i != j) with w_ij >= threshold, strongest first."""
     w, K = grg.weights(), len(CATEGORY_NAMES)
@@ -625,9 +632,25 @@ def strong_edges(grg: GoalsRelationalGraph, threshold: float = STRONG) -> list[t
     return sorted(edges, key=lambda e: -e[2])
 
 
+def compare_relations(edges, relations) -> dict[str, list[tuple[str, str]]]:
+    """Learned edges (a, b, w) against true relations (pairs), both taken as unordered pairs:
+    `found` (learned and true), `spurious` (learned, not true) and `missed` (true, not learned),
+    each sorted, a pair written in alphabetical order."""
+    learned = {frozenset(e[:2]) for e in edges}
+    truth = {frozenset(p) for p in relations}
+    as_list = lambda pairs: sorted(tuple(sorted(p)) for p in pairs)  # noqa: E731
+    return {"found": as_list(learned & truth), "spurious": as_list(learned - truth), "missed": as_list(truth - learned)}
+
+
+def _share(edges, pairs: set[frozenset]) -> float | None:
+    return sum(frozenset(e[:2]) in pairs for e in edges) / len(edges) if edges else None
+
+
 class Figure56:
     """Figure 5.6: the object relations HRL-GRG's GRG learned in the training houses (Table 5.6's
-    multiple houses), beside the relations the generator placed objects by."""
+    multiple houses), beside the relations the generator placed objects by. Two shares of the
+    strong edges, each against chance (its share of all category pairs): true placement relations,
+    and pairs that can stand in one room (a weaker relation a house search can also use)."""
 
     TRAINING_SEEDS: ClassVar[bool] = True
     NAME = "fig5.6"
@@ -637,28 +660,34 @@ class Figure56:
     def run(self, budget: str, options=None) -> tuple[list[dict], list[int], dict]:
         seeds = TABLE_5_6.seeds(budget, options)
         train_missing(("HRL-GRG",), ("houses",), budget, seeds, options)
-        truth = true_relations()
-        per_seed, shares = {}, []
+        truth, rooms = true_relations(), same_room_pairs()
+        per_seed = {}
         for s in seeds:
             grg = GoalsRelationalGraph.from_state_dict(model_entry("HRL-GRG", "houses", budget, s).extra["grg"])
-            edges = strong_edges(grg)
-            per_seed[str(s)] = edges
-            shares.append(sum(frozenset(e[:2]) in truth for e in edges) / len(edges) if edges else None)
+            per_seed[str(s)] = strong_edges(grg)
         K = len(CATEGORY_NAMES)
-        chance = len(truth) / (K * (K - 1) / 2)  # the share of category pairs that are true relations
-        row = {"method": "HRL-GRG", "setting": "houses", "chance": round(chance, 4),
-               "strong_edges": [len(per_seed[str(s)]) for s in seeds]} | seed_fields("true_share", shares)
-        defined = [v for v in shares if v is not None]
-        claim = {"claim": f"the GRG's strong edges (w >= {STRONG}) are true relations more often than chance "
-                          f"({chance:.3f})",
-                 "verdict": _positive([v - chance for v in defined])}
-        return [row], seeds, {"edges": per_seed, "relations": sorted(sorted(p) for p in truth), "claim": claim}
+        pairs = K * (K - 1) / 2
+        chance, room_chance = len(truth) / pairs, len(rooms) / pairs  # shares of all category pairs
+        shares = [_share(per_seed[str(s)], truth) for s in seeds]
+        room_shares = [_share(per_seed[str(s)], rooms) for s in seeds]
+        row = {"method": "HRL-GRG", "setting": "houses", "chance": round(chance, 4), "room_chance": round(room_chance, 4),
+               "strong_edges": [len(per_seed[str(s)]) for s in seeds]}
+        row |= seed_fields("true_share", shares) | seed_fields("room_share", room_shares)
+        claims = [{"claim": f"the GRG's strong edges (w >= {STRONG}) are true relations more often than chance "
+                            f"({chance:.3f})",
+                   "verdict": _positive([v - chance for v in shares if v is not None])},
+                  {"claim": f"the GRG's strong edges join categories that share a room type more often than chance "
+                            f"({room_chance:.3f})",
+                   "verdict": _positive([v - room_chance for v in room_shares if v is not None])}]
+        return [row], seeds, {"edges": per_seed, "relations": sorted(sorted(p) for p in truth), "claims": claims}
 
     def format(self, result: dict) -> str:
         row = result["rows"][0]
         lines = [f"true share of the strong edges {interval_text(row['true_share'], row['true_share_ci'])} "
-                 f"(chance {row['chance']}), strong edges per seed {row['strong_edges']}",
-                 f"{result['claim']['claim']}: {result['claim']['verdict']}"]
+                 f"(chance {row['chance']}), strong edges per seed {row['strong_edges']}"]
+        lines.append(f"same-room share {interval_text(row['room_share'], row['room_share_ci'])} "
+                     f"(chance {row['room_chance']})")
+        lines += [f"{c['claim']}: {c['verdict']}" for c in result["claims"]]
         for seed, edges in result["edges"].items():
             lines.append(f"seed {seed}: " + ", ".join(f"{a} -> {b} {w}" for a, b, w in edges[:12]))
         return "\n".join(lines)
