@@ -104,6 +104,30 @@ def test_plot_object_relations_draws_found_spurious_and_missed_edges():
     assert [len(c.get_segments()) for c in ax2.collections if isinstance(c, LineCollection)] == [1, 1]
     assert pos2 == {k: pos[k] for k in pos2} and set(pos2) >= {"sofa", "tv", "bed"}
     fig.canvas.draw()
+    from vgpl_edu.plotting import room_layout
+
+    layout = room_layout(["sofa", "tv", "bed", "nightstand"])
+    near = lambda a, b: sum((x - y) ** 2 for x, y in zip(layout[a], layout[b])) ** 0.5  # noqa: E731
+    assert near("sofa", "tv") < near("sofa", "bed") and near("bed", "nightstand") < near("tv", "nightstand")
+    with pytest.raises(ValueError, match="spaceship"):
+        room_layout(["sofa", "spaceship"])
+
+
+def test_random_walk_success_grows_with_the_goal_region_and_uses_the_envs_goal_poses():
+    spec = G.SETTINGS["houses"]["cells"][("multiple houses", "unseen houses")]
+    small, large = (G.random_walk_success(spec, "lesson", goal_k=k, seed=3) for k in (5, 400))  # 40 tests
+    assert 0.0 <= small["SR"] <= large["SR"] <= 1.0  # the same actions, nested goal sets
+    assert small["goal_poses"] < large["goal_poses"] and small["poses"] == large["poses"]
+    assert large["SR"] > small["SR"]
+    assert G.random_walk_success(spec, "lesson", goal_k=5, seed=3) == small  # seeded
+    task = G.setting_task(spec, "lesson").tasks[0]
+    from vgpl_edu.world.catalog import label_of
+    from vgpl_edu.world.lattice import goal_poses
+
+    target = task.targets[0]
+    assert goal_poses(task.context.table.areas[:, label_of(target)], 5).tolist() == task.context.goals(target)[0].tolist()
+    with pytest.raises(ValueError, match="goal_k"):
+        G.random_walk_success(spec, "smoke", goal_k=0)
 
 
 def test_the_full_estimate_scales_each_shipped_paper_model_by_its_training_length():

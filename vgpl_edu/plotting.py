@@ -332,16 +332,47 @@ def plot_grg(grg, ax=None, labels=None, threshold: float = 0.05, top_k: int = 2,
     return fig, ax
 
 
+def _first_room() -> dict[str, str]:
+    """Each catalog category's first room type (the room `room_layout` draws it in)."""
+    from .world.catalog import CATALOG
+
+    return {c.name: c.rooms[0] for c in CATALOG}
+
+
+def room_layout(names: Sequence[str]) -> dict[str, tuple[float, float]]:
+    """Node positions for catalog categories, grouped by room: each room type (`ROOM_TYPES`
+    order) a small circle on a large one, a category in the room it is listed under first."""
+    from .world.catalog import ROOM_TYPES
+
+    first = _first_room()
+    unknown = [n for n in names if n not in first]
+    if unknown:
+        raise ValueError(f"room_layout: {unknown} are not catalog categories; pass pos= for other nodes")
+    pos = {}
+    for r, room in enumerate(ROOM_TYPES):
+        members = [n for n in names if first[n] == room]
+        angle = math.pi / 2 - 2 * math.pi * r / len(ROOM_TYPES)
+        cx, cy = 3.2 * math.cos(angle), 3.2 * math.sin(angle)
+        radius = 0.35 + 0.16 * len(members)
+        for k, n in enumerate(members):
+            a = math.pi / 2 + 2 * math.pi * k / max(len(members), 1)
+            pos[n] = (cx + radius * math.cos(a), cy + radius * math.sin(a))
+    return pos
+
+
 def plot_object_relations(edges: Sequence, relations: Sequence, ax=None, nodes: Sequence[str] | None = None,
-                          pos: Mapping | None = None, title: str | None = None, figsize=(8, 6.5)):
+                          pos: Mapping | None = None, title: str | None = None, legend: bool = True,
+                          figsize=(8, 6.5)):
     """Figure 5.6: learned object relations beside the true ones, on one undirected graph.
 
     edges: the learned strong edges (a, b, w), a direction and its reverse drawn once (the larger
     w); relations: the true category pairs (a, b). A learned edge that is a true relation is drawn
     green, one that is not grey, both wider the larger w; a true relation not learned is a dashed
     red line. nodes: the categories to draw (default every one an edge or relation names); an
-    edge with a node outside them is left out. pos: node positions (default a spring layout of
-    the union, seeded, so two calls with the same graph agree). Returns (fig, ax, pos).
+    edge with a node outside them is left out. pos: node positions (default each catalog category
+    on a small circle of its first room type (`room_layout`)); pass one call's `pos` to the next
+    to draw two graphs on the same layout. legend: explain the three kinds of line. Returns
+    (fig, ax, pos).
     """
     import networkx as nx
 
@@ -356,7 +387,8 @@ def plot_object_relations(edges: Sequence, relations: Sequence, ax=None, nodes: 
     g = nx.Graph()
     g.add_nodes_from(names)
     g.add_edges_from(tuple(p) for p in (*learned, *truth) if keep(p))
-    pos = dict(pos) if pos is not None else nx.spring_layout(g, seed=5, k=1.6 / max(len(names), 1) ** 0.5)
+    by_room = pos is None
+    pos = dict(pos) if pos is not None else room_layout(names)
     nx.draw_networkx_nodes(g, pos, ax=ax, node_color="#e8eef7", edgecolors="#6b7a90", node_size=300)
     nx.draw_networkx_labels(g, pos, ax=ax, font_size=7)
     drawn = [(p, w) for p, w in learned.items() if keep(p)]
@@ -364,16 +396,23 @@ def plot_object_relations(edges: Sequence, relations: Sequence, ax=None, nodes: 
         part = [(tuple(p), w) for p, w in drawn if (p in truth) == found]
         if part:
             nx.draw_networkx_edges(g, pos, ax=ax, edgelist=[e for e, _ in part], edge_color=color,
-                                   width=[0.6 + 3.0 * (w - 0.5) / 0.5 for _, w in part])
+                                   width=[0.6 + 3.0 * max(w - 0.5, 0.0) / 0.5 for _, w in part])
     missed = [tuple(p) for p in truth if p not in learned and keep(p)]
     if missed:
         nx.draw_networkx_edges(g, pos, ax=ax, edgelist=missed, edge_color="#de2d26", style="dashed", width=1.0)
-    from matplotlib.lines import Line2D
+    if by_room:  # name each room's circle
+        first = _first_room()
+        for room in sorted({first[n] for n in names}):
+            xy = np.array([pos[n] for n in names if first[n] == room])
+            ax.text(xy[:, 0].mean(), xy[:, 1].max() + 0.35, room.replace("_", " "), ha="center", fontsize=8,
+                    color="#555555", style="italic")
+    if legend:
+        from matplotlib.lines import Line2D
 
-    handles = [Line2D([], [], color="#2ca25f", lw=2.5, label="learned, a true relation"),
-               Line2D([], [], color="#969696", lw=2.5, label="learned, not a relation"),
-               Line2D([], [], color="#de2d26", lw=1, ls="--", label="true relation, not learned")]
-    ax.legend(handles=handles, loc="lower left", fontsize=7, frameon=False)
+        handles = [Line2D([], [], color="#2ca25f", lw=2.5, label="learned, a true relation"),
+                   Line2D([], [], color="#969696", lw=2.5, label="learned, not a relation"),
+                   Line2D([], [], color="#de2d26", lw=1, ls="--", label="true relation, not learned")]
+        ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, 0.02), ncol=3, fontsize=7, frameon=False)
     ax.set_title(title or "learned strong edges against the true relations", fontsize=10)
     ax.set_axis_off()
     return fig, ax, pos

@@ -110,6 +110,11 @@ if path56.exists():
           f"{interval_text(r['SPL'], r['SPL_ci'])} | {t['SR']:.2f} / {t['SPL']:.2f} |")
     w("")
     out += claims_text(d["claims"])
+    w("\nRandom's SR is a property of the task: the chance that a 1000-step random walk passes a goal pose. "
+      "`experiments.grg_search.random_walk_table` walks each fixed test task 20 times on its house's transition "
+      "table, with the tables' goal region (the views with at least the 5th largest target area) and looser ones "
+      "(goal_k, with the mean goal poses per target in brackets):\n")
+    w(G.random_walk_table("paper", table=d))
 
 path_fig = repo / "data/results/fig5.6.json"
 if path_fig.exists():
@@ -117,8 +122,9 @@ if path_fig.exists():
     r = d["rows"][0]
     w(f"\nFigure 5.6 (`reproduce fig5.6`, from the HRL-GRG models of Table 5.6's training houses): "
       f"{interval_text(r['true_share'], r['true_share_ci'])} of the GRG's strong edges (w >= {G.STRONG}) are "
-      f"relations the generator placed objects by, against {r['chance']} of all category pairs; strong edges per "
-      f"seed {r['strong_edges']}.\n")
-    out += claims_text([d["claim"]])
+      f"relations the generator placed objects by, against {r['chance']:.3f} of all category pairs, and "
+      f"{interval_text(r['room_share'], r['room_share_ci'])} join two categories that share a room type, against "
+      f"{r['room_chance']:.3f}; strong edges per seed {r['strong_edges']}.\n")
+    out += claims_text(d["claims"])
 
 print("\n".join(out))

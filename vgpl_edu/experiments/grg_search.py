@@ -43,8 +43,9 @@ from ..utils.checkpoint import SHIPPED_DIR, CacheEntry, ModelCache
 from ..utils.executor import run_jobs
 from ..utils.stats import NOT_SEPARATED, bootstrap_ci, interval_text, seed_fields, verdict
 from ..world import generate
-from ..world.catalog import CATALOG, CATEGORY_NAMES
+from ..world.catalog import CATALOG, CATEGORY_NAMES, label_of
 from ..world.generate import generate_house
+from ..world.lattice import goal_poses
 
 ROOM_KINDS = ("kitchen", "living_room", "bedroom", "bathroom")  # AI2-THOR's four kinds of room
 ROOM_SEED_BASE = 5000  # room i of kind k: seed 5000 + 1000 k + i (no other experiment draws these)
@@ -694,3 +695,64 @@ class Figure56:
 
 
 FIG_5_6 = Figure56()
+
+
+# ---------------------------------------------------------------- Random's success and the goal region
+def random_walk_success(spec: tuple, budget: str, goal_k: int = 5, seed: int = 0, walks: int = 20) -> dict:
+    """How often a uniformly random walk solves a setting's fixed test tasks within its cap, when the
+    goal poses are the views with at least the `goal_k`-th largest target area
+    (`world.lattice.goal_poses`; the tables use 5). The walk runs on each house's transition table
+    with the env's success test (standing on a goal pose), so goal_k=5 is the tables' Random, up to
+    the draw of the actions; each test is walked `walks` times, so SR is close to its expectation.
+    Returns {"SR", "goal_poses" (mean per test), "poses" (mean per house)}."""
+    if goal_k < 1 or walks < 1:
+        raise ValueError(f"goal_k and walks must be at least 1; got {goal_k}, {walks}")
+    task = setting_task(spec, budget)
+    tests = task.test_tasks(RoomScale.at(budget).tests, TEST_SEED)
+    cap = task.max_steps
+    rng = np.random.default_rng(seed)
+    solved, goal_counts = [], []
+    for h, house_task_ in enumerate(task.tasks):
+        ctx = house_task_.context
+        mine = [t for t in tests if t["house"] == h]
+        if not mine:
+            continue
+        goals = np.zeros((len(mine), len(ctx.lattice)), dtype=bool)
+        for i, t in enumerate(mine):
+            ids = goal_poses(ctx.table.areas[:, label_of(t["target"])], goal_k)
+            goals[i, ids] = True
+            goal_counts.append(ids.size)
+        goals = np.repeat(goals, walks, axis=0)  # each test's walks side by side
+        pose = np.repeat([t["start"] for t in mine], walks)
+        done = np.zeros(pose.size, dtype=bool)
+        rows = np.arange(pose.size)
+        for _ in range(cap):
+            pose = ctx.lattice.next_pose[pose, rng.integers(ctx.lattice.next_pose.shape[1], size=pose.size)]
+            done |= goals[rows, pose]
+        solved += done.tolist()
+    return {"SR": round(float(np.mean(solved)), 4), "goal_poses": round(float(np.mean(goal_counts)), 2),
+            "poses": round(float(np.mean([len(t.context.lattice) for t in task.tasks])), 1)}
+
+
+RANDOM_WALK_GOAL_K = (5, 20, 100)  # 5: the tables' goal region; larger: looser ones
+
+
+def random_walk_table(budget: str, goal_ks=RANDOM_WALK_GOAL_K, table: dict | None = None, seed: int = 0,
+                      walks: int = 20) -> str:
+    """A markdown table of `random_walk_success` in Table 5.6's four cells, one column per goal_k.
+    With `table` (a Table 5.6 result at the same budget) also its Random SR and the dissertation's."""
+    head = ["setting", "goals / houses", "poses per house"] + [f"SR, goal_k={k} (goal poses)" for k in goal_ks]
+    if table is not None:
+        head += ["Random SR in the table", "Random SR dissertation"]
+        ours = {(r["scenario"], r["split"]): r for r in table["rows"] if r["method"] == "Random"}
+        theirs = {(r["scenario"], r["split"]): r for r in table["dissertation"] if r["method"] == "Random"}
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for setting in ("house", "houses"):
+        for cell, spec in SETTINGS[setting]["cells"].items():
+            runs = [random_walk_success(spec, budget, k, seed, walks) for k in goal_ks]
+            row = [*cell, f"{runs[0]['poses']:,.0f}"] + [f"{r['SR']:.2f} ({r['goal_poses']:.0f})" for r in runs]
+            if table is not None:
+                row += [interval_text(ours[cell]["SR"], ours[cell]["SR_ci"]), f"{theirs[cell]['SR']:.2f}"]
+            lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
