@@ -1,4 +1,4 @@
-"""Command line: `python -m vgpl_edu tour | bench | reproduce <table>`."""
+"""Command line: `python -m vgpl_edu tour | bench | reproduce <table> | vln-data`."""
 from __future__ import annotations
 
 import argparse
@@ -48,6 +48,10 @@ def main(argv: list[str] | None = None) -> int:
     p_rep.add_argument("--ship", action="store_true",
                        help="afterwards, ship the models the run used to data/models/ (float16, with manifests) and "
                             "write the table as re-tested from them")
+    p_vln = sub.add_parser("vln-data", help="regenerate section 6.1's VLN routes, instructions and vocabulary "
+                                            "(data/vln/<budget>/)")
+    p_vln.add_argument("--budget", default=None, help="smoke | lesson | paper | full (default: VGPL_BUDGET or lesson)")
+    p_vln.add_argument("--out", default=None, help="folder for the JSON files (default: data/vln/<budget>)")
     args = parser.parse_args(argv)
 
     try:
@@ -60,6 +64,11 @@ def main(argv: list[str] | None = None) -> int:
             print(f"\n{result['poses']} lattice poses; shortest path to the {result['target']}: "
                   f"{result['shortest_path_steps']} steps\n")
             print(result["table"])
+        elif args.command == "vln-data":
+            from .envs.vln import save_dataset
+
+            for name, path in save_dataset(args.budget, args.out).items():
+                print(f"{name:>10}: {path} ({path.stat().st_size / 1024:.0f} KiB)")
         elif args.command == "bench":
             from .bench import format_rows, run
 
