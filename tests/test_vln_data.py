@@ -107,7 +107,8 @@ def test_panorama_views_are_the_camera_at_their_heading_and_pitch():
     v, scene = 5, Scene.from_house(g.house)
     for p, pitch in enumerate(vln.PANO_PITCHES_DEG):
         for k in (0, 4, 7):  # view p * 12 + k looks at k * 30 degrees, pitched by `pitch`
-            out = render(scene, CameraConfig(), g.xy[v, 0], g.xy[v, 1], math.radians(30 * k), math.radians(pitch), rgb=False)
+            x, y = g.xy[v]
+            out = render(scene, CameraConfig(), x, y, math.radians(30 * k), math.radians(pitch), rgb=False)
             np.testing.assert_array_equal(g.view_areas[v, p * 12 + k], category_areas(out["semantic"])[0])
             np.testing.assert_allclose(pano[v, p * 12 + k], view_features(out["semantic"], out["depth"])[0])
     seen = vln.visible_objects(g)[v]
@@ -167,15 +168,19 @@ def test_splits_are_disjoint_where_they_should_be(smoke):
             assert len(r.instructions) == 3 and vln.MIN_HOPS <= len(r.path) - 1 <= vln.MAX_HOPS
 
 
+def words(routes) -> set[str]:
+    return {t for r in routes for s in r.instructions for t in tokenize(s)}
+
+
 def test_vocabulary_is_built_from_training_text_only(smoke, objects, vocab):
-    train_words = {t for r in [*smoke["train"], *objects] for s in r.instructions for t in tokenize(s)}
+    train_words = words([*smoke["train"], *objects])
     assert set(vocab.tokens) == train_words | set(SPECIALS) and vocab.tokens[:3] == SPECIALS
-    data, saved = load_dataset("paper"), load_vocab("paper")
-    train_words = {t for r in [*data["train"], *load_object_routes("paper")] for s in r.instructions for t in tokenize(s)}
-    assert set(saved.tokens) == train_words | set(SPECIALS)
-    only_unseen = {t for r in data["val_unseen"] for s in r.instructions for t in tokenize(s)} - train_words
-    for word in only_unseen:
-        assert saved.encode(word, 4).tolist() == [saved.unk_id, saved.eos_id, 0, 0]
+    only_unseen = words(smoke["val_unseen"]) - train_words
+    assert only_unseen  # at smoke some words of val unseen are never seen in training ...
+    for word in only_unseen:  # ... and read as <unk>
+        assert vocab.encode(word, 4).tolist() == [vocab.unk_id, vocab.eos_id, 0, 0]
+    saved = load_vocab("paper")
+    assert set(saved.tokens) == words([*load_dataset("paper")["train"], *load_object_routes("paper")]) | set(SPECIALS)
     v = Vocabulary.build(["Walk past the sofa.", "walk to the sofa"])
     ids = v.encode("walk past the zebra", 8)
     assert ids.dtype == np.int64 and ids.tolist()[3:] == [v.unk_id, v.eos_id, 0, 0, 0]
@@ -194,6 +199,14 @@ def test_dataset_is_deterministic_and_the_committed_data_is_current(smoke, tmp_p
     for name in (*SPLITS, "objects", "vocab"):  # regenerating gives the committed bytes
         assert (tmp_path / f"{name}.json").read_text() == (vln.DATA_DIR / "smoke" / f"{name}.json").read_text()
     assert load_dataset("smoke", tmp_path) == smoke
+
+
+def test_a_smaller_budget_draws_the_first_routes_of_a_larger_one():
+    small, large = load_dataset("smoke"), load_dataset("lesson")
+    for split in ("train", "val_unseen"):
+        for house in split_houses(split, "smoke"):
+            mine = [r for r in small[split] if r.house == house]
+            assert mine == [r for r in large[split] if r.house == house][:len(mine)]
 
 
 def test_object_routes(objects):
@@ -251,7 +264,7 @@ def test_observations_and_candidate_orientations(smoke, vocab):
     for k, n in enumerate(nbrs[1:], start=2):
         rel = g.heading(v, int(n)) - batch.heading[0]
         np.testing.assert_allclose(obs["candidates"][0, k, FEATURE_DIM:], [math.cos(rel), math.sin(rel), 1, 0], atol=1e-6)
-        view = 12 + int(round(g.heading(v, int(n)) / (math.pi / 6))) % 12  # the level view nearest its direction
+        view = 12 + int(math.floor(g.heading(v, int(n)) / (math.pi / 6) + 0.5)) % 12  # the level view nearest it
         np.testing.assert_array_equal(obs["candidates"][0, k, :FEATURE_DIM], panorama(g)[v, view])
     batch.heading[0] = 0.0  # facing east: view p * 12 + 3 is 90 degrees to the left
     obs = batch.observe()

@@ -131,7 +131,7 @@ def _name(table: dict[str, tuple[str, ...]], key: str, rng: np.random.Generator)
 
 # ---------------------------------------------------------------------------- the facts of a route
 MIN_LANDMARK_AREA = 100  # pixels (of 64 x 48): smaller objects are not worth naming
-TURN_SPLIT_DEG = 45.0  # a move more than this off the segment's heading starts a new segment
+TURN_SPLIT_DEG = 45.0  # a move more than this off the agent's or the segment's heading starts a segment
 
 
 def _wrap(a: float) -> float:
@@ -169,8 +169,8 @@ class RouteDescription:
     start_room: str
     goal_room: str
     stop_object: str | None  # largest object in the goal's panorama
-    seen: frozenset[str]  # categories visible in some view at some viewpoint of the route
-    rooms: frozenset[str]  # rooms of the route's viewpoints
+    seen: frozenset[str]  # categories visible in some view at some viewpoint of the route (all it may name)
+    rooms: frozenset[str]  # rooms of the route's viewpoints (all it may name)
 
 
 def _largest(areas: np.ndarray, exclude: Iterable[str] = ()) -> str | None:
@@ -188,10 +188,10 @@ def describe_route(route: "Route", graph: "NavGraph") -> RouteDescription:
     path, areas, room = list(route.path), graph.view_areas, graph.room
     moves = [graph.heading(a, b) for a, b in zip(path, path[1:])]
     stop_object = _largest(areas[path[-1]].max(axis=0))
-    # cut into segments: (first move, last move, the turn into it). A move turns off the agent's
-    # heading (the last move) or drifts off the segment's first heading by more than TURN_SPLIT_DEG
-    # (a zigzag of 45-degree moves stays one segment).
-    cuts, agent = [], route.start_heading * 2 * math.pi / 12
+    # cut into segments [first move, last move, the turn into it]: a new one starts where a move
+    # turns more than TURN_SPLIT_DEG off the agent's heading (its last move) or off the segment's
+    # first move (a zigzag of 45-degree moves stays one segment; two 45s the same way do not).
+    cuts, agent = [], route.start_theta
     for i, m in enumerate(moves):
         turn = _wrap(m - agent)
         drift = _wrap(m - moves[cuts[-1][0]]) if cuts else turn
@@ -216,9 +216,9 @@ def describe_route(route: "Route", graph: "NavGraph") -> RouteDescription:
             first = not entered or where < entered[0][0]
         segments.append(Segment(turn, landmark, towards, tuple(str(r) for _, r in entered), through, first))
         previous = landmark
-    seen = areas[path].max(axis=(0, 1))[3:] > 0
-    return RouteDescription(tuple(segments), str(room[path[0]]), str(room[path[-1]]), stop_object,
-                            frozenset(c for c, s in zip(CATEGORY_NAMES, seen) if s), frozenset(str(room[v]) for v in path))
+    seen = frozenset(c for c, s in zip(CATEGORY_NAMES, areas[path].max(axis=(0, 1))[3:] > 0) if s)
+    return RouteDescription(tuple(segments), str(room[path[0]]), str(room[path[-1]]), stop_object, seen,
+                            frozenset(str(room[v]) for v in path))
 
 
 # ---------------------------------------------------------------------------- the words

@@ -28,6 +28,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+import networkx as nx
 import numpy as np
 
 from ..budget import Scale, get_budget
@@ -52,7 +53,7 @@ MAX_CANDIDATES = 9  # K: STOP + up to 8 neighbours
 SUCCESS_RADIUS = 1.2  # metres, geodesic: one hop, a diagonal (1.13 m) included
 MIN_HOPS, MAX_HOPS = 4, 7  # route lengths in hops
 MAX_STEPS = 3 * MAX_HOPS + 5  # 26 moves, then an episode ends (R2R agents get about 3x the path)
-INSTRUCTION_LEN = 64  # tokens: every instruction the grammar writes fits (at most ~55 words and marks + <eos>)
+INSTRUCTION_LEN = 80  # tokens kept per instruction, <eos> included (EnvDrop's 80; ours have at most 63 at paper)
 SPLITS = ("train", "val_seen", "val_unseen")
 VLN_SEED_BASE = 9000  # training houses 9000, 9001, ...; no other experiment draws these
 UNSEEN_OFFSET = 500  # unseen houses 9500, 9501, ...: disjoint from the training ones at every budget
@@ -65,9 +66,10 @@ VIEW_PHI = np.repeat(np.radians(PANO_PITCHES_DEG), PANO_HEADINGS)  # (36,)
 _NEIGHBOUR_OFFSETS = tuple((di, dj) for di in (-1, 0, 1) for dj in (-1, 0, 1) if (di, dj) != (0, 0))
 
 
-def wrap_angle(a):
-    """Angle(s) wrapped to [-pi, pi)."""
-    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+def nearest_heading(theta) -> np.ndarray:
+    """Index 0..11 of the panorama heading nearest direction(s) theta (radians; a tie, e.g. 45
+    degrees, goes counter-clockwise: to 60)."""
+    return np.floor(np.asarray(theta) / (2 * np.pi / PANO_HEADINGS) + 0.5).astype(np.int64) % PANO_HEADINGS
 
 
 # ---------------------------------------------------------------------------- the navigation graph
@@ -88,7 +90,8 @@ class NavGraph:
 
     def shortest_path(self, a: int, b: int) -> list[int]:
         """The viewpoints of a shortest path from a to b, both included."""
-        self._check(a, "a"), self._check(b, "b")
+        self._check(a, "a")
+        self._check(b, "b")
         if not np.isfinite(self.distances[a, b]):
             raise ValueError(f"viewpoint {b} is not reachable from {a}")
         path = [int(a)]
@@ -109,7 +112,7 @@ class NavGraph:
 
     def views_towards(self, theta: float, spread: int = 1) -> np.ndarray:
         """Indices of the panorama views (every pitch) within `spread` headings of direction theta."""
-        k = int(round(theta / (2 * np.pi / PANO_HEADINGS)))
+        k = int(nearest_heading(theta))
         heads = [(k + d) % PANO_HEADINGS for d in range(-spread, spread + 1)]
         return np.array([p * PANO_HEADINGS + h for p in range(len(PANO_PITCHES_DEG)) for h in heads])
 
@@ -155,7 +158,8 @@ def _bfs_depths(adj: list[list[int]], source: int, limit: int) -> dict[int, int]
     return depth
 
 
-def _viewpoint_edges(cells: np.ndarray, adj: list[list[int]], offset: tuple[int, int]) -> tuple[list[int], list[set[int]]]:
+def _viewpoint_edges(cells: np.ndarray, adj: list[list[int]],
+                     offset: tuple[int, int]) -> tuple[list[int], list[set[int]]]:
     """Viewpoints on the sub-grid at `offset` (position ids) and their edges (indices into them)."""
     s = VIEWPOINT_STRIDE
     on_grid = np.flatnonzero(((cells[:, 0] - offset[0]) % s == 0) & ((cells[:, 1] - offset[1]) % s == 0))
@@ -174,22 +178,11 @@ def _viewpoint_edges(cells: np.ndarray, adj: list[list[int]], offset: tuple[int,
 
 
 def _largest_component(edges: list[set[int]]) -> list[int]:
-    seen: set[int] = set()
-    best: list[int] = []
-    for s in range(len(edges)):
-        if s in seen:
-            continue
-        comp, queue = [s], deque([s])
-        seen.add(s)
-        while queue:
-            for w in edges[queue.popleft()]:
-                if w not in seen:
-                    seen.add(w)
-                    comp.append(w)
-                    queue.append(w)
-        if len(comp) > len(best):
-            best = comp
-    return sorted(best)
+    """The viewpoints of the largest connected component (ties: the one with the lowest id)."""
+    g = nx.Graph()
+    g.add_nodes_from(range(len(edges)))
+    g.add_edges_from((i, j) for i, e in enumerate(edges) for j in e)
+    return sorted(max(nx.connected_components(g), key=len))
 
 
 def _all_pairs(xy: np.ndarray, neighbors: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -269,7 +262,8 @@ def view_features(semantic: np.ndarray, depth: np.ndarray) -> np.ndarray:
 
 
 @functools.lru_cache(maxsize=64)
-def _panorama(graph: NavGraph, camera: CameraConfig = CameraConfig(), chunk: int = 96) -> tuple[np.ndarray, np.ndarray]:
+def _panorama(graph: NavGraph, camera: CameraConfig = CameraConfig(),
+              chunk: int = 96) -> tuple[np.ndarray, np.ndarray]:
     """Render every viewpoint's 36 views: features (V, 36, F) and class areas (V, 36, NUM_CLASSES)."""
     V = len(graph)
     scene = Scene.from_house(graph.house)
@@ -314,6 +308,11 @@ class Route:
     @property
     def start(self) -> int:
         return self.path[0]
+
+    @property
+    def start_theta(self) -> float:
+        """The start heading in radians (world frame)."""
+        return self.start_heading * 2 * math.pi / PANO_HEADINGS
 
     @property
     def goal(self) -> int:
@@ -362,7 +361,7 @@ def sample_routes(graph: NavGraph, house_seed: int, n: int, rng: np.random.Gener
     if n > len(pairs):
         raise ValueError(f"house {house_seed}: asked for {n} routes, but only {len(pairs)} (start, goal) pairs "
                          f"are {min_hops}-{max_hops} hops apart (after the {len(exclude)} excluded)")
-    chosen = rng.choice(len(pairs), size=n, replace=False)
+    chosen = rng.permutation(len(pairs))[:n]  # a larger n draws more routes after the same ones
     return [_make_route(graph, house_seed, *pairs[i], rng, instructions) for i in chosen]
 
 
@@ -375,11 +374,12 @@ def object_routes(graph: NavGraph, house_seed: int, n: int, rng: np.random.Gener
     pairs = []
     for c in np.flatnonzero(best.max(axis=0) > 0):
         goal = int(np.argmax(best[:, c]))
-        starts = np.flatnonzero((best[:, c] > 0) & (graph.hops[:, goal] >= min_hops) & (graph.hops[:, goal] <= max_hops))
+        hops = graph.hops[:, goal]
+        starts = np.flatnonzero((best[:, c] > 0) & (hops >= min_hops) & (hops <= max_hops))
         pairs += [(int(s), goal, CATEGORY_NAMES[c]) for s in starts]
     if n > len(pairs):
         raise ValueError(f"house {house_seed}: asked for {n} object routes, only {len(pairs)} exist")
-    chosen = rng.choice(len(pairs), size=n, replace=False)
+    chosen = rng.permutation(len(pairs))[:n]
     return [_make_route(graph, house_seed, s, g, rng, 1, label) for s, g, label in (pairs[i] for i in chosen)]
 
 
@@ -430,9 +430,12 @@ def split_houses(split: str, budget: str | None = None) -> tuple[int, ...]:
 
 
 def _rng(house_seed: int, stream: str) -> np.random.Generator:
-    """The generator of one house's routes of one kind: independent of the budget, so a smaller
-    budget's routes are the first routes of a larger one's in the same house."""
-    return np.random.default_rng([VLN_SEED_BASE, house_seed, ("train", "val_seen", "val_unseen", "objects").index(stream)])
+    """The generator of one house's routes of one split ("objects": the object routes), independent
+    of the budget and of the other houses: a smaller budget's train, val unseen and object routes
+    are the first ones of a larger budget's in the same house (val seen's differ: they avoid the
+    larger budget's training pairs)."""
+    streams = (*SPLITS, "objects")
+    return np.random.default_rng([VLN_SEED_BASE, house_seed, streams.index(stream)])
 
 
 def build_dataset(budget: str | None = None) -> dict[str, list[Route]]:
@@ -531,6 +534,8 @@ class VLNBatch:
       (Eq. 6.1's a_{t,k}), zero padded; "candidate_mask" (B, K) bool, index 0 always True.
 
     The agent's heading is start_heading * 30 degrees at the start, then the last move's direction.
+    Routes of several houses mix freely: their viewpoints are stacked into one table (`_node`), so
+    an observation is a few array lookups for the whole batch.
     """
 
     def __init__(self, routes: Sequence[Route], vocab: Vocabulary, max_len: int = INSTRUCTION_LEN,
@@ -539,7 +544,8 @@ class VLNBatch:
             raise ValueError("routes: at least one route is needed")
         if max_steps < 1:
             raise ValueError(f"max_steps must be positive; got {max_steps}")
-        index = [instruction_index] * len(routes) if isinstance(instruction_index, (int, np.integer)) else list(instruction_index)
+        index = ([instruction_index] * len(routes) if isinstance(instruction_index, (int, np.integer))
+                 else list(instruction_index))
         if len(index) != len(routes):
             raise ValueError(f"instruction_index: {len(index)} indices for {len(routes)} routes")
         self.routes, self.vocab, self.max_len, self.max_steps = list(routes), vocab, max_len, max_steps
@@ -549,65 +555,75 @@ class VLNBatch:
             if not 0 <= i < len(r.instructions):
                 raise ValueError(f"route {r.route_id}: instruction_index {i} out of range 0..{len(r.instructions) - 1}")
         self.instruction = np.stack([vocab.encode(r.instructions[i], max_len) for r, i in zip(self.routes, index)])
-        self.panoramas = [panorama(g) for g in self.graphs]
+        # every house's viewpoints in one table: node = offset of the house + viewpoint id
+        houses = list(dict.fromkeys(r.house for r in self.routes))
+        sizes = [len(nav_graph(h)) for h in houses]
+        offsets = dict(zip(houses, np.cumsum([0, *sizes[:-1]]).tolist()))
+        self._offset = np.array([offsets[r.house] for r in self.routes], dtype=np.int64)
+        self._pano = np.concatenate([panorama(nav_graph(h)) for h in houses])  # (nodes, 36, F)
+        self._xy = np.concatenate([nav_graph(h).xy for h in houses])  # (nodes, 2)
+        tables = [_candidate_table(nav_graph(h)) for h in houses]
+        self._count = np.concatenate([c for c, _, _ in tables])  # (nodes,) neighbours per viewpoint
+        self._next = np.concatenate([n + offsets[h] for h, (_, n, _) in zip(houses, tables)])  # (nodes, K-1)
+        self._direction = np.concatenate([d for _, _, d in tables])  # (nodes, K-1) radians, world frame
         self.reset()
 
     def __len__(self) -> int:
         return len(self.routes)
 
+    @property
+    def viewpoint(self) -> np.ndarray:
+        """(B,) each episode's current viewpoint (ids of its house's graph)."""
+        return self._node - self._offset
+
     def reset(self) -> dict[str, np.ndarray]:
         B = len(self)
-        self.viewpoint = np.array([r.start for r in self.routes], dtype=np.int64)
-        self.heading = np.array([r.start_heading * 2 * np.pi / PANO_HEADINGS for r in self.routes])
+        self._node = self._offset + np.array([r.start for r in self.routes], dtype=np.int64)
+        self.heading = np.array([r.start_theta for r in self.routes])  # (B,) radians, world frame
         self.done = np.zeros(B, dtype=bool)
         self.steps = np.zeros(B, dtype=np.int64)
         self.path_length = np.zeros(B)
         self._trajectories = [[r.start] for r in self.routes]
         return self.observe()
 
-    def _candidates(self, b: int) -> np.ndarray:
-        return self.graphs[b].neighbors[self.viewpoint[b]]
-
     def observe(self) -> dict[str, np.ndarray]:
-        B, K, D = len(self), MAX_CANDIDATES, FEATURE_DIM + ANGLE_DIM
-        views = np.zeros((B, NUM_VIEWS, D), dtype=np.float32)
-        cands = np.zeros((B, K, D), dtype=np.float32)
-        mask = np.zeros((B, K), dtype=bool)
-        mask[:, 0] = True
-        for b in range(B):
-            g, v, h = self.graphs[b], self.viewpoint[b], self.heading[b]
-            feats = self.panoramas[b][v]  # (36, F)
-            views[b, :, :FEATURE_DIM] = feats
-            views[b, :, FEATURE_DIM:] = orientation(VIEW_THETA - h, VIEW_PHI)
-            nbrs = self._candidates(b)
-            direction = np.array([g.heading(v, n) for n in nbrs])
-            nearest = LEVEL * PANO_HEADINGS + np.rint(direction / (2 * np.pi / PANO_HEADINGS)).astype(np.int64) % PANO_HEADINGS
-            cands[b, 1:len(nbrs) + 1, :FEATURE_DIM] = feats[nearest]
-            cands[b, 1:len(nbrs) + 1, FEATURE_DIM:] = orientation(direction - h, 0.0)
-            mask[b, 1:len(nbrs) + 1] = True
-        return {"instruction": self.instruction.copy(), "views": views, "candidates": cands, "candidate_mask": mask}
+        """The observations at the current viewpoints and headings (see the class docstring)."""
+        node, heading = self._node, self.heading[:, None]
+        feats = self._pano[node]  # (B, 36, F)
+        views = np.concatenate([feats, orientation(VIEW_THETA[None] - heading, VIEW_PHI[None])], axis=-1)
+        direction = self._direction[node]  # (B, K-1)
+        real = np.arange(MAX_CANDIDATES - 1)[None] < self._count[node][:, None]  # (B, K-1)
+        nearest = LEVEL * PANO_HEADINGS + nearest_heading(direction)  # the level view facing each neighbour
+        moves = np.concatenate([np.take_along_axis(feats, nearest[..., None], axis=1),
+                                orientation(direction - heading, 0.0)], axis=-1) * real[..., None]
+        stop = np.zeros((len(self), 1, moves.shape[-1]), dtype=np.float32)
+        mask = np.concatenate([np.ones((len(self), 1), dtype=bool), real], axis=1)
+        return {"instruction": self.instruction.copy(), "views": views,
+                "candidates": np.concatenate([stop, moves], axis=1), "candidate_mask": mask}
 
     def step(self, actions) -> tuple[dict[str, np.ndarray], np.ndarray]:
+        """Apply (B,) actions (0 = STOP, k = candidate k); returns (observations, done (B,))."""
         actions = np.asarray(actions)
         if actions.shape != (len(self),) or not np.issubdtype(actions.dtype, np.integer):
-            raise ValueError(f"actions must be an integer array of shape ({len(self)},); got {actions.dtype} {actions.shape}")
-        active = np.flatnonzero(~self.done)
-        for b in active:  # every action checked before any episode moves
-            if not 0 <= actions[b] <= len(self._candidates(b)):
-                raise ValueError(f"episode {b}: action {actions[b]} is not a candidate; allowed 0 (STOP) .. "
-                                 f"{len(self._candidates(b))}")
-        for b in active:
-            a = int(actions[b])
-            if a == 0:
-                self.done[b] = True
-                continue
-            g, v, n = self.graphs[b], self.viewpoint[b], int(self._candidates(b)[a - 1])
-            self.path_length[b] += g.distances[v, n]
-            self.heading[b] = g.heading(v, n)
-            self.viewpoint[b] = n
-            self.steps[b] += 1
-            self._trajectories[b].append(n)
-            self.done[b] = self.steps[b] >= self.max_steps
+            raise ValueError(f"actions must be an integer array of shape ({len(self)},); "
+                             f"got {actions.dtype} {actions.shape}")
+        active = ~self.done
+        count = self._count[self._node]
+        bad = np.flatnonzero(active & ((actions < 0) | (actions > count)))
+        if bad.size:  # checked before any episode moves
+            b = int(bad[0])
+            raise ValueError(f"episode {b}: action {actions[b]} is not a candidate; allowed 0 (STOP) .. {count[b]}")
+        self.done |= active & (actions == 0)
+        move = np.flatnonzero(active & (actions > 0))
+        k = actions[move] - 1
+        self.heading[move] = self._direction[self._node[move], k]
+        nxt = self._next[self._node[move], k]
+        self.path_length[move] += np.linalg.norm(self._xy[nxt] - self._xy[self._node[move]], axis=1)  # an edge's length
+        self._node[move] = nxt
+        self.steps[move] += 1
+        for b in move:
+            self._trajectories[b].append(int(self._node[b] - self._offset[b]))
+        self.done |= self.steps >= self.max_steps
         return self.observe(), self.done.copy()
 
     def teacher_actions(self) -> np.ndarray:
@@ -615,9 +631,9 @@ class VLNBatch:
         goal, and for finished episodes)."""
         out = np.zeros(len(self), dtype=np.int64)
         for b in np.flatnonzero(~self.done):
-            v, goal = self.viewpoint[b], self.routes[b].goal
+            g, v, goal = self.graphs[b], int(self.viewpoint[b]), self.routes[b].goal
             if v != goal:
-                out[b] = 1 + int(np.flatnonzero(self._candidates(b) == self.graphs[b].next_hop[v, goal])[0])
+                out[b] = 1 + int(np.flatnonzero(g.neighbors[v] == g.next_hop[v, goal])[0])
         return out
 
     def distance_to_goal(self) -> np.ndarray:
@@ -643,3 +659,16 @@ class VLNBatch:
                          "nav_error": float(to_goal[-1]), "path_length": walked, "shortest": shortest,
                          "spl": success * shortest / max(walked, shortest, 1e-9), "steps": int(self.steps[b])})
         return rows
+
+
+def _candidate_table(graph: NavGraph) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per viewpoint: its number of neighbours (V,), the neighbours (V, K-1) and their directions
+    (V, K-1) radians, zero padded."""
+    V, K = len(graph), MAX_CANDIDATES - 1
+    count = np.array([len(n) for n in graph.neighbors], dtype=np.int64)
+    nbrs = np.zeros((V, K), dtype=np.int64)
+    direction = np.zeros((V, K))
+    for v, ns in enumerate(graph.neighbors):
+        nbrs[v, :len(ns)] = ns
+        direction[v, :len(ns)] = [graph.heading(v, int(n)) for n in ns]
+    return count, nbrs, direction
