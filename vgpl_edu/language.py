@@ -158,7 +158,7 @@ class Segment:
     towards: bool  # the landmark is still ahead at the segment's end ("head towards")
     rooms: tuple[str, ...]  # rooms entered along it, in order
     through: tuple[bool, ...]  # per room entered: the route leaves it at the next viewpoint ("go through")
-    landmark_first: bool  # the landmark comes before the first room entered
+    rooms_before_landmark: int  # how many of `rooms` the route enters before it passes the landmark
 
 
 @dataclass(frozen=True)
@@ -209,12 +209,12 @@ def describe_route(route: "Route", graph: "NavGraph") -> RouteDescription:
         entered = [(j - i0 + 1, room[path[j + 1]]) for j in range(i0, i1 + 1) if room[path[j + 1]] != room[path[j]]]
         through = tuple(j + 2 < len(path) and room[path[j + 2]] != room[path[j + 1]]
                         for j in range(i0, i1 + 1) if room[path[j + 1]] != room[path[j]])
-        towards, first = False, True
+        towards, before = False, 0
         if landmark is not None:
             where = int(np.argmax(ahead[:, CATEGORY_NAMES.index(landmark) + 3]))
             towards = where == len(spots) - 1
-            first = not entered or where < entered[0][0]
-        segments.append(Segment(turn, landmark, towards, tuple(str(r) for _, r in entered), through, first))
+            before = sum(at <= where for at, _ in entered)
+        segments.append(Segment(turn, landmark, towards, tuple(str(r) for _, r in entered), through, before))
         previous = landmark
     seen = frozenset(c for c, s in zip(CATEGORY_NAMES, areas[path].max(axis=(0, 1))[3:] > 0) if s)
     return RouteDescription(tuple(segments), str(room[path[0]]), str(room[path[-1]]), stop_object, seen,
@@ -275,21 +275,24 @@ def realise(desc: RouteDescription, rng: np.random.Generator) -> str:
     obj = lambda c: _name(OBJECT_NAMES, c, rng)  # noqa: E731
     room = lambda r: _name(ROOM_NAMES, r, rng)  # noqa: E731
     sentences, entered = [], False
-    for k, seg in enumerate(desc.segments):
+    for seg in desc.segments:
         parts = []
         if seg.turn != "straight" or rng.random() < 0.6:
             parts.append(_noisy(_pick(TURN_PHRASES[seg.turn], rng), rng))
         mark = None
         if seg.landmark and rng.random() >= CLAUSE_DROP_PROB:
             mark = _clause(TOWARDS if seg.towards else PAST, obj(seg.landmark), rng)
-        rooms = []
+        steps = []  # the clauses of each room entered, the landmark's among them in route order
         for r, through in zip(seg.rooms, seg.through):
+            clauses = []
             if not entered and rng.random() < LEAVE_PROB:
-                rooms.append(_clause(LEAVE, room(desc.start_room), rng))
+                clauses.append(_clause(LEAVE, room(desc.start_room), rng))
             entered = True
             if rng.random() >= CLAUSE_DROP_PROB:
-                rooms.append(_clause(THROUGH if through else ENTER, room(r), rng))
-        parts += [p for p in ([mark, *rooms] if seg.landmark_first else [*rooms, mark]) if p]
+                clauses.append(_clause(THROUGH if through else ENTER, room(r), rng))
+            steps.append(clauses)
+        steps.insert(seg.rooms_before_landmark, [mark] if mark else [])
+        parts += [p for clauses in steps for p in clauses]
         if not parts:
             parts.append(_noisy(_pick(FORWARD, rng), rng))
         sentences.append(_join(parts, rng))
