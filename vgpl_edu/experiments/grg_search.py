@@ -685,9 +685,9 @@ class Figure56:
     def format(self, result: dict) -> str:
         row = result["rows"][0]
         lines = [f"true share of the strong edges {interval_text(row['true_share'], row['true_share_ci'])} "
-                 f"(chance {row['chance']}), strong edges per seed {row['strong_edges']}"]
+                 f"(chance {row['chance']:.3f}), strong edges per seed {row['strong_edges']}"]
         lines.append(f"same-room share {interval_text(row['room_share'], row['room_share_ci'])} "
-                     f"(chance {row['room_chance']})")
+                     f"(chance {row['room_chance']:.3f})")
         lines += [f"{c['claim']}: {c['verdict']}" for c in result["claims"]]
         for seed, edges in result["edges"].items():
             lines.append(f"seed {seed}: " + ", ".join(f"{a} -> {b} {w}" for a, b, w in edges[:12]))
