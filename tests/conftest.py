@@ -49,3 +49,17 @@ def make_open_room(objects=(), extra_walls=(), start=(2.1, 2.1, 0)) -> House:
 def open_room():
     """Factory of a hand-made open room: `open_room(objects=(), extra_walls=(), start=(x, y, h))`."""
     return make_open_room
+
+
+def model_sandbox(tmp_path, monkeypatch, *modules):
+    """Point the model cache and the shipped models, and each experiment module's own folders
+    (`CHECKPOINTS`, `SHIPPED`, e.g. data/checkpoints/vln), into tmp_path: a test trains and ships
+    without touching the repository's models. Returns tmp_path."""
+    from vgpl_edu.utils import checkpoint
+
+    for module in modules:
+        monkeypatch.setattr(module, "CHECKPOINTS", tmp_path / "checkpoints" / module.CHECKPOINTS.name)
+        monkeypatch.setattr(module, "SHIPPED", tmp_path / "models" / module.SHIPPED.name)
+    monkeypatch.setattr(checkpoint, "CHECKPOINTS_DIR", tmp_path / "checkpoints")
+    monkeypatch.setattr(checkpoint, "SHIPPED_DIR", tmp_path / "models")
+    return tmp_path

@@ -8,16 +8,12 @@ import torch
 
 from vgpl_edu.experiments import RunOptions, reproduce
 from vgpl_edu.experiments import grg_search as G
-from vgpl_edu.utils import checkpoint
+from conftest import model_sandbox
 
 
 @pytest.fixture
 def sandbox(tmp_path, monkeypatch):
-    monkeypatch.setattr(checkpoint, "CHECKPOINTS_DIR", tmp_path / "checkpoints")
-    monkeypatch.setattr(checkpoint, "SHIPPED_DIR", tmp_path / "models")
-    monkeypatch.setattr(G, "CHECKPOINTS", tmp_path / "checkpoints" / "grg_search")
-    monkeypatch.setattr(G, "SHIPPED", tmp_path / "models" / "grg_search")
-    return tmp_path
+    return model_sandbox(tmp_path, monkeypatch, G)
 
 
 def test_table_5_5_at_smoke_ships_and_retests_from_the_shipped_models(sandbox, monkeypatch):

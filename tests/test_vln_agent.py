@@ -50,7 +50,7 @@ def test_the_attention_shapes_and_the_padded_candidate(model):
         torch.testing.assert_close(a.sum(1), torch.ones(3))
     assert (attention["words"][:, -2:] == 0).all()  # padding words get no attention
     if model == "hierarchical":  # Eq. 6.5: the sub-goal is queried by the mean view, not by any state
-        beta, u_tilde = agent.subgoal(u, u_mask, obs["views"])
+        beta, u_tilde = agent.subgoal(u, u_mask, obs["views"], agent.initial_state(3)["h"])
         torch.testing.assert_close(beta, attention["words"])
         torch.testing.assert_close(u_tilde, torch.einsum("bl,blh->bh", beta, u))
     else:  # Eq. 6.3: the views are attended by h~_{t-1}: zeros at the start, so uniformly
@@ -112,7 +112,7 @@ class ToyBatch:
     def teacher_actions(self):
         return np.where(self.pos >= self.goals, 0, 1).astype(np.int64)
 
-    def goal_distances(self):
+    def distance_to_goal(self):
         return np.abs(self.goals - self.pos).astype(float)
 
     def metrics(self):

@@ -46,7 +46,7 @@ class VLNConfig:
     """word embedding size"""
     hidden: int = 128
     """LSTM size (the Bi-LSTM has hidden / 2 per direction, so each u_j has `hidden` numbers)"""
-    dropout: float = 0.2
+    dropout: float = 0.1
     """dropout on the word embeddings and the visual features"""
     teacher_iterations: int = 400
     """batches of imitation with teacher forcing"""
@@ -60,11 +60,13 @@ class VLNConfig:
     """episodes per batch"""
     lr: float = 1e-3
     """Adam learning rate"""
+    subgoal_memory: bool = False
+    """hierarchical model: False, the high level's query is what the agent sees (Eq. 6.5 as
+    printed); True, it is joined with the low level's previous state h_{t-1}, so the high level can
+    tell how far along the instruction it is"""
     extra_low_level: bool = False
     """section 6.1's extra data: every other batch is object routes (a visible object's label as
     the instruction, the shortest path to where it looks largest); hierarchical model only"""
-    max_len: int = 40
-    """instruction length in tokens (longer ones are cut)"""
     gamma: float = 0.9
     """A2C's discount"""
     seed: int = 1
@@ -110,7 +112,8 @@ class VLNAgent(nn.Module):
             self.W_U = nn.Linear(H, H, bias=False)  # words attended by h_t
             self.W = nn.Linear(2 * H, H, bias=False)  # h~_t = tanh(W [u~_t; h_t])
         else:
-            self.W_U = nn.Linear(D, H, bias=False)  # Eq. 6.5: words attended by what the agent sees
+            query = D + H if cfg.subgoal_memory else D  # Eq. 6.5: words attended by what the agent sees
+            self.W_U = nn.Linear(query, H, bias=False)
             self.W_F = nn.Linear(H, D, bias=False)  # Eq. 6.6: views attended by the sub-goal u~_t
 
     # ---------------------------------------------------------------- Eq. 6.2
@@ -146,12 +149,17 @@ class VLNAgent(nn.Module):
         return logits.masked_fill(~candidate_mask, float("-inf"))
 
     # ---------------------------------------------------------------- Eq. 6.5 and 6.6: the hierarchy
-    def subgoal(self, u, u_mask, views) -> tuple[torch.Tensor, torch.Tensor]:
-        """Eq. 6.5, the high level: beta_j = softmax_j(u_j^T W_U f_t), u~_t = sum beta u, the
+    def subgoal(self, u, u_mask, views, h_prev) -> tuple[torch.Tensor, torch.Tensor]:
+        """Eq. 6.5, the high level: beta_j = softmax_j(u_j^T W_U q_t), u~_t = sum beta u, the
         attentive instruction. The dissertation writes the query as f_{t,i} without saying which
-        view; we use the mean of the panorama's views f_t (what the agent sees all around).
+        view; we use the mean of the panorama's views f_t (what the agent sees all around), with
+        `subgoal_memory` joined with the low level's previous state h_{t-1} (without it the high
+        level cannot tell a sofa it should walk past from the one it should stop at).
         Returns (beta (B, L), u~_t (B, H))."""
-        return attend(views.mean(1), u, self.W_U, u_mask)
+        query = views.mean(1)
+        if self.cfg.subgoal_memory:
+            query = torch.cat([query, h_prev], 1)
+        return attend(query, u, self.W_U, u_mask)
 
     def low_level_step(self, u_tilde, views, state):
         """Eq. 6.6, the low level: alpha = softmax_i(f_{t,i}^T W_F u~_t), f~_t = sum alpha f;
@@ -168,7 +176,7 @@ class VLNAgent(nn.Module):
         if self.cfg.model == "follower":
             h, state, alpha, beta = self.follower_step(u, u_mask, views, state)
         else:
-            beta, u_tilde = self.subgoal(u, u_mask, views)
+            beta, u_tilde = self.subgoal(u, u_mask, views, state["h"])
             h, state, alpha = self.low_level_step(u_tilde, views, state)
         return self.score_candidates(obs["candidates"], obs["candidate_mask"], h), h, state, \
             {"views": alpha, "words": beta}
@@ -195,7 +203,7 @@ def rollout(agent: VLNAgent, batch, mode: str = "greedy", record: bool = False) 
     state = agent.initial_state(B)
     done = np.zeros(B, dtype=bool)
     losses, log_probs, values, entropies, rewards, alive, trace = [], [], [], [], [], [], []
-    distance = batch.goal_distances()  # metres to the goal, for A2C's reward
+    distance = batch.distance_to_goal()  # metres to the goal, for A2C's reward
     while not done.all():
         t_obs = _tensors(obs)
         logits, h, state, attention = agent.step(u, u_mask, t_obs, state)
@@ -222,7 +230,7 @@ def rollout(agent: VLNAgent, batch, mode: str = "greedy", record: bool = False) 
                           "action": acted.copy(), "alive": ~done})
         alive.append(~done)
         obs, now_done = batch.step(acted)
-        after = batch.goal_distances()
+        after = batch.distance_to_goal()
         rewards.append(np.where(done, 0.0, distance - after))
         distance = after
         done = done | now_done

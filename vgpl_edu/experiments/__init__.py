@@ -42,6 +42,7 @@ EXPERIMENTS: dict[str, str] = {  # table name -> "module" or "module:object" wit
     "table5.6": "vgpl_edu.experiments.grg_search:TABLE_5_6",
     "fig5.6": "vgpl_edu.experiments.grg_search:FIG_5_6",
     "demo-graph": "vgpl_edu.experiments.demo_graph",
+    "table6.1": "vgpl_edu.experiments.vln",
     "tradeoff": "vgpl_edu.experiments.tradeoff:TRADEOFF",  # chapter 7: optimality vs generalizability, from the committed tables
 }
 KEYS = ("method", "split", "scenario")  # what identifies a row; the other fields are metrics

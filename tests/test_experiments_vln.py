@@ -1,0 +1,70 @@
+"""Table 6.1 (`vgpl_edu.experiments.vln`): the baselines, the follower learning to follow in a small
+house, and the table at `smoke` with a --ship round trip from the shipped files alone."""
+import numpy as np
+import pytest
+
+from vgpl_edu.agents import vln as agent_module
+from vgpl_edu.envs import vln as world
+from vgpl_edu.experiments import RunOptions, reproduce
+from vgpl_edu.experiments import vln as V
+from conftest import model_sandbox
+
+
+@pytest.fixture
+def sandbox(tmp_path, monkeypatch):
+    return model_sandbox(tmp_path, monkeypatch, V)
+
+
+def test_the_baselines_bound_the_table():
+    batch = V.test_batch("val_unseen", "smoke")
+    best = agent_module.summarize(V.run_baseline("shortest path", batch, 5))
+    assert best == {"SR": 1.0, "SPL": 1.0, "NE": 0.0, "OSR": 1.0}
+    walk = V.run_baseline("random walk", batch, 5, seed=3)
+    assert all(m["steps"] == 5 for m in walk)  # hops moves, then STOP
+    assert agent_module.summarize(walk)["SR"] < 0.5
+    assert V.run_baseline("random walk", batch, 5, seed=3) == walk  # seeded
+    with pytest.raises(ValueError, match="shortest path"):
+        V.run_baseline("oracle", batch, 5)
+
+
+def test_the_follower_learns_to_follow_in_a_small_house():
+    """Trained on one house's routes and tested on them: SR well above the random walk's."""
+    data, vocab = world.load_dataset("lesson"), world.load_vocab("lesson")
+    house = data["train"][0].house
+    routes = [r for r in data["train"] if r.house == house]
+    cfg = agent_module.VLNConfig(teacher_iterations=300, student_iterations=0, batch=16, lr=3e-3, seed=1)
+    agent, _ = agent_module.train(cfg, V._sampler(routes, vocab, cfg.batch), len(vocab),
+                                  world.FEATURE_DIM + world.ANGLE_DIM, "smoke")
+    pairs = [(r, i) for r in routes for i in range(len(r.instructions))]
+    batch = world.VLNBatch([r for r, _ in pairs], vocab, instruction_index=[i for _, i in pairs])
+    learned = agent_module.summarize(agent_module.evaluate(agent, batch))["SR"]
+    floor = agent_module.summarize(V.run_baseline("random walk", batch, V.random_walk_hops("lesson")))["SR"]
+    assert learned >= floor + 0.3, (learned, floor)
+
+
+def test_table_6_1_at_smoke_ships_and_retests_from_the_shipped_models(sandbox):
+    result = reproduce("table6.1", "smoke", sandbox / "a", RunOptions(workers=1), ship=True)
+    keys = {(r["method"], r["split"]) for r in result["rows"]}
+    assert keys == {(m, s) for m in V.METHODS for s in V.SPLITS}
+    for r in result["rows"]:
+        assert 0 <= r["SPL"] <= r["SR"] <= r["OSR"] <= 1 and r["NE"] >= 0
+        assert ("SR_ci" in r) == (r["method"] in V.LEARNED)
+    best = [r for r in result["rows"] if r["method"] == "shortest path"]
+    assert all(r["SR"] == 1.0 and r["NE"] == 0.0 for r in best)
+    claims = {c["claim"]: c["verdict"] for c in result["claims"]}
+    assert "the hierarchical model's SR drops less from seen to unseen houses than the follower's" in claims
+    assert len(list((sandbox / "models" / "vln" / "smoke").glob("*.pt"))) == len(V.LEARNED)
+    again = reproduce("table6.1", "smoke", sandbox / "b", RunOptions(workers=1, models="shipped"))
+    assert again["rows"] == result["rows"]
+    assert "hierarchical" in V.format(result)
+
+
+def test_the_methods_are_flags_of_one_config():
+    follower, hier, ablation = (V.agent_config(m, "smoke", 5) for m in V.LEARNED)
+    assert (follower.model, hier.model, ablation.model) == ("follower", "hierarchical", "hierarchical")
+    assert hier.extra_low_level and not ablation.extra_low_level and hier.seed == 5
+    assert V.model_name("hierarchical, no extra data", 5) == "hierarchical_no_extra_data-seed5"
+    with pytest.raises(ValueError, match="method"):
+        V.agent_config("speaker", "smoke", 1)
+    assert set(V.data_fingerprint("smoke")) == {"train.json", "objects.json", "vocab.json"}
+    assert np.isfinite(V.random_walk_hops("smoke"))
