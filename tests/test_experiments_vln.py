@@ -68,3 +68,20 @@ def test_the_methods_are_flags_of_one_config():
         V.agent_config("speaker", "smoke", 1)
     assert set(V.data_fingerprint("smoke")) == {"train.json", "objects.json", "vocab.json"}
     assert np.isfinite(V.random_walk_hops("smoke"))
+
+
+def test_plot_route_and_the_word_attention_map():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from vgpl_edu.plotting import plot_route, plot_word_attention
+
+    route = world.load_dataset("smoke")["train"][0]
+    graph = world.nav_graph(route.house)
+    fig, ax = plot_route(graph, route, trajectory=route.path[:2], instruction=1)
+    drawn = {line.get_label(): line.get_xydata() for line in ax.get_lines() if not line.get_label().startswith("_")}
+    assert len(drawn[f"route ({len(route.path) - 1} steps)"]) == len(route.path)
+    assert len(drawn["agent (1 steps)"]) == 2 and route.instructions[1][:20] in ax.get_title().replace("\n", " ")
+    fig2, ax2 = plot_word_attention(["turn", "left", "stop"], np.full((4, 5), 0.2), steps=list("abcd"))
+    assert ax2.images[0].get_array().shape == (4, 3)  # the padding columns cut
+    fig.canvas.draw()

@@ -774,3 +774,49 @@ def _interval_bars(rows: Sequence[Mapping], key: str) -> np.ndarray:
     mean = np.array([r[key] for r in rows], dtype=float)
     ci = np.array([r.get(f"{key}_ci") or [r[key], r[key]] for r in rows], dtype=float)
     return np.stack([mean - ci[:, 0], ci[:, 1] - mean]).clip(0)
+
+
+def plot_route(graph, route, ax=None, trajectory: Sequence[int] | None = None, instruction: int | str | None = 0,
+               figsize=(7, 7)):
+    """Section 6.1: a VLN route on its house's top-down map (`envs.vln.NavGraph`, `Route`).
+
+    The navigation graph's viewpoints (grey dots) and edges (thin lines), the route (a line from its
+    start, with the start heading as an arrow, to its goal) and, with `trajectory` (viewpoint ids), the
+    path an agent took. instruction: an index into the route's instructions or a text, shown as the
+    title (None: none). Returns (fig, ax)."""
+    import textwrap
+
+    paths = {"route": graph.xy[list(route.path)]}
+    if trajectory is not None:
+        paths["agent"] = graph.xy[list(trajectory)]
+    fig, ax = plot_house(graph.house, ax=ax, trajectories=paths, legend="below", labels=True, figsize=figsize)
+    for a, nbrs in enumerate(graph.neighbors):
+        for b in nbrs:
+            if a < b:
+                ax.plot(*graph.xy[[a, b]].T, color="0.6", lw=0.5, zorder=1)
+    ax.scatter(graph.xy[:, 0], graph.xy[:, 1], s=6, color="0.45", zorder=2, label="viewpoints")
+    x, y = graph.xy[route.start]
+    theta = 2 * math.pi * route.start_heading / 12
+    ax.arrow(x, y, 0.45 * math.cos(theta), 0.45 * math.sin(theta), width=0.04, head_width=0.16,
+             length_includes_head=True, color="k", zorder=8)
+    if instruction is not None:
+        text = route.instructions[instruction] if isinstance(instruction, int) else str(instruction)
+        ax.set_title("\n".join(textwrap.wrap(f'"{text}"', 70)), fontsize=8)
+    return fig, ax
+
+
+def plot_word_attention(words: Sequence[str], weights, ax=None, steps: Sequence[str] | None = None,
+                        title: str = "attention over the instruction's words", figsize=(10, 4)):
+    """A (T, L) map of attention over words per step (Eq. 6.3's or 6.5's beta): row t = step t (named
+    by `steps`, e.g. the action taken), column j = word j. Returns (fig, ax)."""
+    fig, ax = _axes(ax, figsize)
+    weights = np.asarray(weights)[:, :len(words)]
+    im = ax.imshow(weights, aspect="auto", cmap="magma", vmin=0.0)
+    ax.set_xticks(range(len(words)), words, rotation=70, fontsize=7)
+    ax.set_yticks(range(len(weights)), steps if steps is not None else range(len(weights)), fontsize=7)
+    ax.set_xlabel("instruction word $j$")
+    ax.set_ylabel("step $t$")
+    ax.set_title(title, fontsize=9)
+    fig.colorbar(im, ax=ax, fraction=0.03, label=r"$\beta_{t,j}$")
+    return fig, ax
+

@@ -33,7 +33,7 @@ import numpy as np
 
 from ..utils.stats import DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, interval_text, seed_fields
 
-NOT_TRAINED = ("Oracle", "Random", "random walk", "a", "replay")  # rows of methods that learn nothing
+NOT_TRAINED = ("Oracle", "Random", "random walk", "shortest path", "a", "replay")  # rows of methods that learn nothing
 
 
 @dataclass(frozen=True)
