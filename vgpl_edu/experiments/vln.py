@@ -155,10 +155,21 @@ def train_missing(budget: str, seeds, options=None) -> int:
     return len(jobs)
 
 
+def _look_up_all(budget: str, seeds) -> None:
+    """Look every (method, seed) model up in this process: the trainings ran in worker processes,
+    and `reproduce --ship` ships the models this process has used (`checkpoint.used_entries`)."""
+    for m in LEARNED:
+        for s in seeds:
+            model_entry(m, budget, s)
+
+
 def train_models(budget: str | None = None, options=None) -> int:
     """Train (or find) every model of the table (`reproduce --ship` trains, ships, then tests once)."""
     budget = get_budget(budget)
-    return train_missing(budget, train_seeds(budget, options), options)
+    seeds = train_seeds(budget, options)
+    n = train_missing(budget, seeds, options)
+    _look_up_all(budget, seeds)
+    return n
 
 
 # ---------------------------------------------------------------- the fixed test list and the baselines
@@ -234,9 +245,7 @@ def run(budget: str | None = None, options=None) -> tuple[list[dict], list[int],
     budget = get_budget(budget)
     seeds = train_seeds(budget, options)
     train_missing(budget, seeds, options)
-    for m in LEARNED:  # looked up here, in this process, so that `reproduce --ship` ships them
-        for s in seeds:
-            model_entry(m, budget, s)
+    _look_up_all(budget, seeds)
     jobs = [(m, budget, None) for m in METHODS if m not in LEARNED] + [(m, budget, s) for m in LEARNED for s in seeds]
     where = {} if options is None else {"executor": options.executor, "workers": options.workers}
     results = dict(zip([(m, s) for m, _, s in jobs], run_jobs(_test, jobs, desc="VLN tests", **where)))
