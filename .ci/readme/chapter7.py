@@ -31,7 +31,9 @@ for ch, v in d["by_chapter"].items():
     out.append(f"| chapter {ch} | {v['agents']} | {interval_text(v['rho'], v['rho_ci'])} | {v['verdict']} |")
 out.append(f"| all, against the drop in SR from trained to unseen | {gap['agents']} | "
            f"{interval_text(gap['rho'], gap['rho_ci'])} | {gap['verdict']} |")
-out += ["", "Left out, with the reason the run prints: " + "; ".join(x.split(":")[0] for x in d["left_out"]) + "."]
+kept_out = [x.split(":")[0] for x in d["left_out"] if not x.startswith("every table")]
+out += ["", "Left out, each with the reason the run prints: " + "; ".join(kept_out) + ", and the rows of methods that "
+        "learn nothing."]
 if d["skipped"]:
     out.append("Skipped: " + "; ".join(d["skipped"]) + ".")
 print("\n".join(out))
