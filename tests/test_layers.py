@@ -25,7 +25,7 @@ PACKAGE_DIR = Path(__file__).resolve().parents[1] / PACKAGE
 LAYERS: dict[str, int] = {
     "": 0, "registration": 0, "budget": 0, "utils": 0,  # "": vgpl_edu/__init__.py
     "world": 1,
-    "rewards": 2, "graphs": 2,
+    "rewards": 2, "graphs": 2, "language": 2,
     "envs": 3,
     "vision": 4, "demos": 4,
     "agents": 5,
@@ -64,12 +64,27 @@ def layer_of(module: str) -> int:
     return LAYERS[top]
 
 
+def _type_checking_only(tree: ast.AST) -> set[int]:
+    """Ids of the nodes under ``if TYPE_CHECKING:``: imports for type hints only, which never run."""
+    skip = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and (getattr(node.test, "id", None) == "TYPE_CHECKING"
+                                         or getattr(node.test, "attr", None) == "TYPE_CHECKING"):
+            skip |= {id(n) for stmt in node.body for n in ast.walk(stmt)}
+    return skip
+
+
 def imports_of(module: str, path: Path, modules: dict[str, Path]) -> set[str]:
-    """The package's modules that ``module`` imports, anywhere in its source."""
+    """The package's modules that ``module`` imports, anywhere in its source (those under
+    ``if TYPE_CHECKING:`` aside: they name types for annotations and never run)."""
     is_package = path.name == "__init__.py"
     package = module if is_package else module.rpartition(".")[0]
     found = set()
-    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), str(path))):
+    tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
+    hints_only = _type_checking_only(tree)
+    for node in ast.walk(tree):
+        if id(node) in hints_only:
+            continue
         if isinstance(node, ast.Import):
             targets = [alias.name for alias in node.names]
         elif isinstance(node, ast.ImportFrom):
@@ -323,3 +338,12 @@ def test_each_module_imports_alone_in_a_bare_interpreter():
     with ThreadPoolExecutor(2) as pool:
         failures = [f for f in pool.map(one, sorted(all_modules())) if f]
     assert not failures, "\n".join(failures)
+
+
+def test_imports_for_type_hints_only_are_not_edges(tmp_path):
+    path = tmp_path / "m.py"
+    path.write_text("from typing import TYPE_CHECKING\nfrom .world import catalog\nif TYPE_CHECKING:\n"
+                    "    from .envs import vln\n")
+    modules = {"vgpl_edu.m": path, "vgpl_edu.world": path, "vgpl_edu.world.catalog": path,
+               "vgpl_edu.envs": path, "vgpl_edu.envs.vln": path}
+    assert imports_of("vgpl_edu.m", path, modules) == {"vgpl_edu.world.catalog"}
