@@ -35,8 +35,8 @@ def test_the_follower_learns_to_follow_in_a_small_house():
     cfg = agent_module.VLNConfig(teacher_iterations=300, student_iterations=0, batch=16, lr=3e-3, seed=1)
     agent, _ = agent_module.train(cfg, V._sampler(routes, vocab, cfg.batch), len(vocab),
                                   world.FEATURE_DIM + world.ANGLE_DIM, "smoke")
-    pairs = [(r, i) for r in routes for i in range(len(r.instructions))]
-    batch = world.VLNBatch([r for r, _ in pairs], vocab, instruction_index=[i for _, i in pairs])
+    batch = V.episode_batch(V.episodes(routes), vocab)
+    assert len(batch) == sum(len(r.instructions) for r in routes)
     learned = agent_module.summarize(agent_module.evaluate(agent, batch))["SR"]
     floor = agent_module.summarize(V.run_baseline("random walk", batch, V.random_walk_hops("lesson")))["SR"]
     assert learned >= floor + 0.3, (learned, floor)

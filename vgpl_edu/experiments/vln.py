@@ -102,13 +102,22 @@ def model_cache(budget: str) -> ModelCache:
     return ModelCache(CHECKPOINTS / budget, shipped=SHIPPED / budget)
 
 
+def episodes(routes: list) -> list[tuple]:
+    """Every (route, instruction index) of some routes: one VLN episode each."""
+    return [(r, i) for r in routes for i in range(len(r.instructions))]
+
+
+def episode_batch(pairs: list[tuple], vocab) -> world.VLNBatch:
+    """The episodes `pairs` ((route, instruction index), `episodes`) as one VLNBatch."""
+    return world.VLNBatch([r for r, _ in pairs], vocab, instruction_index=[i for _, i in pairs])
+
+
 def _sampler(routes: list, vocab, batch: int):
-    """make_batch(rng): `batch` (route, instruction) pairs drawn uniformly from `routes`."""
-    pairs = [(r, i) for r in routes for i in range(len(r.instructions))]
+    """make_batch(rng): `batch` episodes drawn uniformly from every (route, instruction) of `routes`."""
+    pairs = episodes(routes)
 
     def make(rng: np.random.Generator) -> world.VLNBatch:
-        chosen = [pairs[k] for k in rng.integers(len(pairs), size=batch)]
-        return world.VLNBatch([r for r, _ in chosen], vocab, instruction_index=[i for _, i in chosen])
+        return episode_batch([pairs[k] for k in rng.integers(len(pairs), size=batch)], vocab)
     return make
 
 
@@ -175,9 +184,7 @@ def train_models(budget: str | None = None, options=None) -> int:
 # ---------------------------------------------------------------- the fixed test list and the baselines
 def test_batch(split: str, budget: str) -> world.VLNBatch:
     """Every (route, instruction) of a split as one batch: the same episodes for every method."""
-    routes, vocab = world.load_dataset(budget)[split], world.load_vocab(budget)
-    pairs = [(r, i) for r in routes for i in range(len(r.instructions))]
-    return world.VLNBatch([r for r, _ in pairs], vocab, instruction_index=[i for _, i in pairs])
+    return episode_batch(episodes(world.load_dataset(budget)[split]), world.load_vocab(budget))
 
 
 def random_walk_hops(budget: str) -> int:
