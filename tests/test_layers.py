@@ -27,10 +27,10 @@ LAYERS: dict[str, int] = {
     "world": 1,
     "rewards": 2, "graphs": 2, "language": 2,
     "envs": 3,
-    "vision": 4, "demos": 4,
+    "vision": 4, "demos": 4, "playback": 4,
     "agents": 5,
     "evaluation": 6,
-    "experiments": 7, "exercises": 7, "plotting": 7, "tour": 7, "bench": 7, "__main__": 7,
+    "experiments": 7, "exercises": 7, "plotting": 7, "tour": 7, "bench": 7, "interactive": 7, "__main__": 7,
 }
 
 # Imports that break the rule today, module -> modules it imports from a higher layer, while

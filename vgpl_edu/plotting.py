@@ -820,3 +820,127 @@ def plot_word_attention(words: Sequence[str], weights, ax=None, steps: Sequence[
     fig.colorbar(im, ax=ax, fraction=0.03, label=r"$\beta_{t,j}$")
     return fig, ax
 
+
+
+# ---------------------------------------------------------------------------- animations
+def _episodes(records) -> list[tuple[str, list]]:
+    """[(name, records)] from one episode (a sequence of `playback.StepRecord`) or a {name: episode} dict."""
+    named = [(str(k), list(v)) for k, v in records.items()] if isinstance(records, Mapping) else [("", list(records))]
+    if not named:
+        raise ValueError("records: no episode to animate; give a list of StepRecord or a {name: list} dict")
+    for name, recs in named:
+        if not recs:
+            raise ValueError(f"records{f' {name!r}' if name else ''}: an empty episode; it needs at least its start")
+        if not all(hasattr(r, "map") and hasattr(r, "views") for r in recs):
+            raise TypeError("records: expected vgpl_edu.playback.StepRecord items (from house_records, "
+                            "grid_records, route_records or run_records)")
+    return named
+
+
+def animate_episode(records, *, keys: Sequence[str] | None = None, stride: int = 1, fps: float = 4.0,
+                    title: str | None = None, panel_size: float = 2.2, dpi: int = 72):
+    """An episode as a matplotlib animation: the map with the path so far on top, the first-person
+    images below, the step, action, reward, Phi and goal test in the title, the option or sub-goal
+    and the GRG path under it.
+
+    records: one episode (a list of `vgpl_edu.playback.StepRecord`, start first) or a {name:
+    episode} dict shown side by side (an agent beside its baseline, from the same start); a
+    shorter episode holds its last frame. Frame i shows step i * stride of each episode, so with
+    stride 1 there is one frame per step. keys: the views to show (default: every view of the
+    first record). Show it inline with `animation_html(anim)` (`to_jshtml`, no ffmpeg) and save a
+    GIF with `save_animation(anim, path)`. Returns the `matplotlib.animation.FuncAnimation`.
+    """
+    import matplotlib.pyplot as plt
+    from matplotlib.animation import FuncAnimation
+
+    from .playback import VIEW_TITLES, map_image
+
+    if not isinstance(stride, (int, np.integer)) or stride < 1:
+        raise ValueError(f"stride must be a positive int; got {stride!r}")
+    episodes = _episodes(records)
+    keys = list(keys) if keys is not None else list(episodes[0][1][0].views)
+    for name, recs in episodes:
+        missing = [k for k in keys if k not in recs[0].views]
+        if missing:
+            raise ValueError(f"episode {name!r} has no view {', '.join(missing)}; it has {', '.join(recs[0].views)}")
+    longest = max(len(r) for _, r in episodes)
+    frames = (longest - 1) // stride + 1
+    cols, nv = len(episodes), max(len(keys), 1)
+    # per episode: the map on the left, the views stacked on its right (as the envs' render())
+    height = max(nv, 2) * panel_size * 0.8 + 0.9
+    map_w, view_w = height - 0.9, panel_size * 1.05
+    fig = plt.figure(figsize=(cols * (map_w + view_w) + 0.3 * (cols - 1), height), dpi=dpi)
+    ratios = [map_w, view_w] * cols
+    grid = fig.add_gridspec(nv, 2 * cols, width_ratios=ratios, hspace=0.3, wspace=0.06,
+                            left=0.01, right=0.99, bottom=0.08, top=0.86 if title else 0.9)
+    artists = []
+    for c, (name, recs) in enumerate(episodes):
+        ax_map = fig.add_subplot(grid[:, 2 * c])
+        im_map = ax_map.imshow(map_image(recs, 0), interpolation="nearest")
+        view_ims = []
+        for j, k in enumerate(keys):
+            ax = fig.add_subplot(grid[j, 2 * c + 1])
+            view_ims.append(ax.imshow(recs[0].views[k], interpolation="nearest"))
+            ax.set_title(VIEW_TITLES.get(k, k), fontsize=7, pad=2)
+            ax.set_xticks([])
+            ax.set_yticks([])
+        ax_map.set_xticks([])
+        ax_map.set_yticks([])
+        head = ax_map.set_title("", fontsize=8)
+        sub = ax_map.text(0.5, -0.01, "", transform=ax_map.transAxes, ha="center", va="top", fontsize=7, wrap=True)
+        artists.append((name, recs, im_map, view_ims, head, sub))
+    if title:
+        fig.suptitle(title, fontsize=9)
+
+    def update(i: int):
+        out = []
+        for name, recs, im_map, view_ims, head, sub in artists:
+            t = min(i * stride, len(recs) - 1)
+            r = recs[t]
+            im_map.set_data(map_image(recs, t))
+            for im, k in zip(view_ims, keys):
+                im.set_data(r.views[k])
+            done = " (ended)" if t == len(recs) - 1 and i * stride > t else ""
+            head.set_text((f"{name}\n" if name else "") + r.caption() + done)
+            sub.set_text(r.detail())
+            out += [im_map, *view_ims, head, sub]
+        return out
+
+    update(0)
+    anim = FuncAnimation(fig, update, frames=frames, interval=1000.0 / fps, blit=False)
+    anim.frame_count = frames  # FuncAnimation keeps no public count
+    return anim
+
+
+def animation_html(anim, embed_limit_mb: float = 40.0):
+    """The animation as inline HTML for a notebook (`to_jshtml`: play, step and loop buttons, no
+    ffmpeg), its figure closed so that no still copy is shown as well."""
+    import matplotlib
+    import matplotlib.pyplot as plt
+    from IPython.display import HTML
+
+    with matplotlib.rc_context({"animation.embed_limit": embed_limit_mb}):
+        html = anim.to_jshtml(default_mode="once")
+    plt.close(anim._fig)
+    return HTML(html)
+
+
+def save_animation(anim, path, fps: float | None = None):
+    """Save the animation as a GIF (Pillow, which matplotlib needs anyway): written to a temporary
+    file first, so a failed save leaves nothing half-written. Returns the path."""
+    from pathlib import Path
+
+    from matplotlib.animation import PillowWriter
+
+    path = Path(path)
+    if path.suffix.lower() != ".gif":
+        raise ValueError(f"save_animation writes GIF files; got {path.name!r} (name it .gif)")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fps = fps if fps is not None else 1000.0 / anim._interval
+    tmp = path.with_name(path.stem + ".tmp.gif")
+    try:
+        anim.save(str(tmp), writer=PillowWriter(fps=fps))
+        tmp.replace(path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return path
