@@ -1,0 +1,180 @@
+"""Episodes as step records (`vgpl_edu.playback`) and their animation (`plotting.animate_episode`)."""
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from PIL import Image
+
+import vgpl_edu  # noqa: F401  (registers the vgpl/ ids)
+from vgpl_edu.agents.baselines import OraclePolicy, RandomPolicy
+from vgpl_edu.envs.goal_grid import GoalGridEnv
+from vgpl_edu.playback import (GridMapView, HouseMap, StepRecord, grid_records, house_records, map_image,
+                               route_records, run_records, window_image)
+from vgpl_edu.plotting import animate_episode, animation_html, save_animation
+
+# the tests build animations they never play
+pytestmark = pytest.mark.filterwarnings("ignore:Animation was deleted without rendering")
+
+
+@pytest.fixture(autouse=True)
+def _close_figures():
+    yield
+    import matplotlib.pyplot as plt
+
+    plt.close("all")
+
+
+@pytest.fixture(scope="module")
+def search_env():
+    return gym.make("vgpl/ObjectSearch-v0", house=0, target="tv", backend="tabulated", max_steps=12)
+
+
+def test_run_records_one_record_per_step_start_included(search_env):
+    recs = run_records(search_env, RandomPolicy.for_env(search_env, seed=0), seed=3)
+    assert len(recs) == 13 and [r.t for r in recs] == list(range(13))
+    assert recs[0].action is None and all(r.action in search_env.unwrapped.actions for r in recs[1:])
+    # the records replay the env: same poses as a fresh run with the same seeds
+    obs, info = search_env.reset(seed=3)
+    policy = RandomPolicy.for_env(search_env, seed=0)
+    poses = [info["pose_id"]]
+    for _ in range(12):
+        obs, _, _, _, info = search_env.step(policy(obs, info))
+        poses.append(info["pose_id"])
+    assert [r.where for r in recs] == poses
+    assert set(recs[0].views) == {"rgb", "semantic", "depth"}
+    assert all(v.dtype == np.uint8 and v.shape == (48, 64, 3) for v in recs[0].views.values())
+    assert isinstance(recs[0].map, HouseMap)
+
+
+def test_house_records_match_the_env_along_the_oracle_path(search_env):
+    """Views, Phi and the goal test rebuilt from pose ids equal what the env reported."""
+    env = gym.make("vgpl/ObjectSearch-v0", house=0, target="tv", backend="tabulated", max_steps=200,
+                   observation=("rgb", "semantic"))
+    obs, info = env.reset(seed=5)
+    oracle = OraclePolicy(env)
+    path, phis, rgbs, flags = [info["pose_id"]], [info["phi"]], [obs["rgb"]], [info["is_success"]]
+    done = False
+    while not done:
+        obs, _, term, trunc, info = env.step(oracle(obs, info))
+        path.append(info["pose_id"]), phis.append(info["phi"]), rgbs.append(obs["rgb"]), flags.append(info["is_success"])
+        done = term or trunc
+    u = env.unwrapped
+    goal_ids, is_goal, _ = u.ctx.goals("tv")
+    recs = house_records(u.house, u.lattice, path, "tv", goals=goal_ids, is_goal=is_goal)
+    assert [r.success for r in recs] == flags and recs[-1].success and not recs[0].success
+    assert np.allclose([r.phi for r in recs], phis)
+    assert all(np.array_equal(r.views["rgb"], im) for r, im in zip(recs, rgbs))
+    # actions read off the lattice lead from each pose to the next
+    nxt = u.lattice.next_pose
+    for a, b, r in zip(path, path[1:], recs[1:]):
+        assert nxt[a, u.actions.index(r.action)] == b
+    assert len(house_records(u.house, u.lattice, path, "tv", max_steps=3)) == 4
+
+
+def test_house_records_checks_lengths(search_env):
+    u = search_env.unwrapped
+    with pytest.raises(ValueError, match="empty path"):
+        house_records(u.house, u.lattice, [], "tv")
+    with pytest.raises(ValueError, match="options: 1 values for a path of 2 steps"):
+        house_records(u.house, u.lattice, [0, 0], "tv", options=["x"])
+    with pytest.raises(ValueError, match="one per action"):
+        house_records(u.house, u.lattice, [0, 0], "tv", rewards=[0.0, 1.0])
+
+
+def test_map_image_draws_the_path_so_far(search_env):
+    recs = run_records(search_env, OraclePolicy(search_env), seed=3)
+    first, last = map_image(recs, 0), map_image(recs, len(recs) - 1)
+    assert first.shape == last.shape and not np.array_equal(first, last)
+    with pytest.raises(ValueError, match="t must be in"):
+        map_image(recs, len(recs))
+
+
+def test_grid_records_window_and_goal_test():
+    env = GoalGridEnv(maps=[3], goals=[5])
+    obs, info = env.reset(seed=0)
+    cells, windows = [info["pose_id"]], [obs["window"]]
+    done = False
+    while not done:
+        obs, _, term, trunc, info = env.step(env.optimal_actions()[0])
+        cells.append(info["pose_id"]), windows.append(obs["window"])
+        done = term or trunc
+    recs = grid_records(3, 5, cells, subgoals=[5] * len(cells), grg_paths=[[2, 5]] * len(cells))
+    assert recs[-1].success and not any(r.success for r in recs[:-1])
+    assert recs[-1].reward == 1.0 and sum(r.reward for r in recs) == 1.0
+    assert all(np.array_equal(r.views["window"], window_image(w)) for r, w in zip(recs, windows))
+    assert recs[1].option == "g5" and recs[1].grg_path == ("g2", "g5")
+    assert isinstance(recs[0].map, GridMapView) and "GRG path: g2 > g5" in recs[1].detail()
+
+
+def test_window_image_marks_obstacles_and_goals():
+    w = np.zeros((18, 7, 7), np.float32)
+    w[0, 0, 0] = 1  # an obstacle top left
+    w[2 + 4, 6, 6] = 1  # goal 4 bottom right
+    img = window_image(w, cell_px=10)
+    assert img.shape == (70, 70, 3)
+    assert tuple(img[5, 5]) == (55, 55, 60)  # dark obstacle
+    assert tuple(img[35, 35]) != (248, 248, 248)  # the agent in the centre
+    assert tuple(img[62, 62]) not in ((248, 248, 248), (55, 55, 60))  # goal colour
+    with pytest.raises(ValueError, match="window must be"):
+        window_image(np.zeros((7, 7)))
+
+
+def test_route_records_follow_a_route():
+    from vgpl_edu.envs.vln import Route, nav_graph
+
+    g = nav_graph(0)
+    a = 0
+    b = int(np.argmax(np.where(np.isfinite(g.distances[a]), g.distances[a], -1)))
+    path = g.shortest_path(a, b)
+    route = Route(0, tuple(path), 0, ("go there",), "test")
+    recs = route_records(g, route, path, subgoals=["there"] * len(path))
+    assert len(recs) == len(path) and recs[-1].success and not recs[0].success
+    assert recs[1].action == f"to viewpoint {path[1]}" and recs[2].option == "there"
+    assert recs[0].views["rgb"].shape == (48, 64, 3)
+    assert map_image(recs, 1).shape == map_image(recs, 0).shape
+
+
+def test_animation_has_one_frame_per_step_and_saves_a_gif(search_env, tmp_path):
+    recs = run_records(search_env, RandomPolicy.for_env(search_env, seed=0), seed=3, max_steps=5)
+    anim = animate_episode(recs)
+    assert anim.frame_count == len(recs) == 6
+    out = save_animation(anim, tmp_path / "walk.gif")
+    with Image.open(out) as im:
+        assert im.n_frames == 6
+    assert not list(tmp_path.glob("*.tmp.gif"))
+    html = animation_html(animate_episode(recs, stride=2)).data
+    assert "<script" in html and html.count("data:image/png;base64") + html.count("frames[") >= 3
+
+
+def test_side_by_side_episodes_hold_the_shorter_ones_last_frame(search_env):
+    short = run_records(search_env, RandomPolicy.for_env(search_env, seed=0), seed=3, max_steps=2)
+    long = run_records(search_env, RandomPolicy.for_env(search_env, seed=1), seed=3, max_steps=6)
+    anim = animate_episode({"short": short, "long": long}, title="two")
+    assert anim.frame_count == 7
+    texts = anim._func(6)
+    heads = [a.get_text() for a in texts if hasattr(a, "get_text")]
+    assert any(h.startswith("short\nt=2") and "(ended)" in h for h in heads)
+    assert any(h.startswith("long\nt=6") for h in heads)
+    assert animate_episode(long, stride=4).frame_count == 2
+
+
+def test_animate_episode_rejects_bad_input(search_env, tmp_path):
+    recs = run_records(search_env, RandomPolicy.for_env(search_env, seed=0), seed=3, max_steps=1)
+    with pytest.raises(ValueError, match="empty episode"):
+        animate_episode({"a": []})
+    with pytest.raises(TypeError, match="StepRecord"):
+        animate_episode([1, 2])
+    with pytest.raises(ValueError, match="stride"):
+        animate_episode(recs, stride=0)
+    with pytest.raises(ValueError, match="no view window"):
+        animate_episode(recs, keys=["window"])
+    with pytest.raises(ValueError, match="GIF"):
+        save_animation(animate_episode(recs), tmp_path / "x.mp4")
+    assert not list(tmp_path.iterdir())
+
+
+def test_caption_names_the_step():
+    r = StepRecord(3, 0, None, {}, "move_forward", 1.0, 0.25, True, "approach tv", ("tv",))
+    assert r.caption() == "t=3  move_forward  r=1  Phi=0.250  goal test holds"
+    assert r.detail() == "option: approach tv   GRG path: tv"
