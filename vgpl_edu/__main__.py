@@ -62,7 +62,8 @@ def main(argv: list[str] | None = None) -> int:
             for name, path in result["files"].items():
                 print(f"{name:>13}: {path}")
             print(f"\n{result['poses']} lattice poses; shortest path to the {result['target']}: "
-                  f"{result['shortest_path_steps']} steps\n")
+                  f"{result['shortest_path_steps']} steps; the animation: "
+                  + ", ".join(f"{k} {v} steps" for k, v in result["animation_steps"].items()) + "\n")
             print(result["table"])
         elif args.command == "vln-data":
             from .envs.vln import save_dataset

@@ -868,7 +868,9 @@ def animate_episode(records, *, keys: Sequence[str] | None = None, stride: int =
     cols, nv = len(episodes), max(len(keys), 1)
     # per episode: the map on the left, the views stacked on its right (as the envs' render())
     height = max(nv, 2) * panel_size * 0.8 + 0.9
-    map_w, view_w = height - 0.9, panel_size * 1.05
+    first_map, first_view = map_image(episodes[0][1], 0), episodes[0][1][0].views[keys[0]] if keys else None
+    map_w = (height - 0.9) * first_map.shape[1] / first_map.shape[0]
+    view_w = ((height - 0.9) / nv * 0.8 * first_view.shape[1] / first_view.shape[0]) if keys else 0.5
     fig = plt.figure(figsize=(cols * (map_w + view_w) + 0.3 * (cols - 1), height), dpi=dpi)
     ratios = [map_w, view_w] * cols
     grid = fig.add_gridspec(nv, 2 * cols, width_ratios=ratios, hspace=0.3, wspace=0.06,
@@ -927,10 +929,14 @@ def animation_html(anim, embed_limit_mb: float = 40.0):
 
 def save_animation(anim, path, fps: float | None = None):
     """Save the animation as a GIF (Pillow, which matplotlib needs anyway): written to a temporary
-    file first, so a failed save leaves nothing half-written. Returns the path."""
+    file first, so a failed save leaves nothing half-written. Returns the path.
+
+    An animation of `animate_episode` is drawn once per frame straight into Pillow (matplotlib's
+    own writer draws every frame twice); any other animation goes through `PillowWriter`."""
     from pathlib import Path
 
     from matplotlib.animation import PillowWriter
+    from PIL import Image
 
     path = Path(path)
     if path.suffix.lower() != ".gif":
@@ -939,7 +945,18 @@ def save_animation(anim, path, fps: float | None = None):
     fps = fps if fps is not None else 1000.0 / anim._interval
     tmp = path.with_name(path.stem + ".tmp.gif")
     try:
-        anim.save(str(tmp), writer=PillowWriter(fps=fps))
+        count = getattr(anim, "frame_count", None)
+        if count is None:
+            anim.save(str(tmp), writer=PillowWriter(fps=fps))
+        else:
+            fig, frames = anim._fig, []
+            for i in range(count):
+                anim._func(i)
+                fig.canvas.draw()
+                frames.append(Image.fromarray(np.asarray(fig.canvas.buffer_rgba())[..., :3]).quantize(
+                    colors=255, method=Image.Quantize.MEDIANCUT))
+            frames[0].save(tmp, save_all=True, append_images=frames[1:], duration=int(round(1000 / fps)), loop=0)
+            anim._draw_was_started = True  # drawn: no "deleted without rendering" warning
         tmp.replace(path)
     finally:
         tmp.unlink(missing_ok=True)

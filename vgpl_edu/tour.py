@@ -2,7 +2,8 @@
 
 Writes a house's layout (JSON) and top-down map, the camera's RGB / semantic / depth views
 from its start in four headings and three pitches, a target image, a shortest path to a goal
-pose, and the Random-vs-Oracle table (Table 3.1's reference rows).
+pose, the Random-vs-Oracle table (Table 3.1's reference rows) and notebook 00's animation of
+Random and Oracle from the same start, as a GIF.
 """
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ import cv2
 import numpy as np
 
 from .budget import get_budget
-from .experiments import reproduce, side_by_side
+from .experiments import reproduce, side_by_side, world_tour
 from .utils.io import atomic_write_text
 
 
@@ -65,9 +66,28 @@ def tour(out: str | Path, house_seed: int = 0, target: str = "tv", budget: str |
     _write_png(out / "target_image.png", target_image(target, 9999, cfg), scale=3)
     files["target_image"] = out / "target_image.png"
 
+    # notebook 00's animation: Random and Oracle from the same start, every few steps
+    import gymnasium as gym
+
+    from .budget import pick
+    from .plotting import animate_episode, save_animation
+
+    env = gym.make("vgpl/ObjectSearch-v0", house=house, backend="tabulated")
+    watched = target if target in env.unwrapped.ctx.searchable else env.unwrapped.ctx.searchable[0]
+    env = gym.make("vgpl/ObjectSearch-v0", house=house, target=watched, backend="tabulated")
+    cap, stride = pick(smoke=30, lesson=500, paper=500, budget=budget), pick(smoke=3, lesson=5, paper=5, budget=budget)
+    watch = world_tour.watch_random_and_oracle(env, max_steps=cap)
+    anim = animate_episode(watch, stride=stride, title=f"find the {watched}: every {stride} steps", dpi=60)
+    save_animation(anim, out / "random_vs_oracle.gif")
+    import matplotlib.pyplot as plt
+
+    plt.close(anim._fig)
+    files["animation"] = out / "random_vs_oracle.gif"
+    steps = {name: len(recs) - 1 for name, recs in watch.items()}
+
     result = reproduce("table3.1-baselines", budget, out_dir=out)
     text = str(side_by_side(result, ("SR", "AS", "MS", "SPL", "AR")))
     atomic_write_text(out / "random_vs_oracle.txt", text + "\n")
     files["table"] = out / "random_vs_oracle.txt"
     return {"files": {k: str(v) for k, v in files.items()}, "table": text, "target": target,
-            "shortest_path_steps": len(path) - 1, "poses": len(lattice)}
+            "shortest_path_steps": len(path) - 1, "poses": len(lattice), "animation_steps": steps}

@@ -19,6 +19,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 from dataclasses import dataclass
+from collections.abc import Sequence
 from pathlib import Path
 from typing import ClassVar
 
@@ -34,10 +35,12 @@ from ..agents.hiem import TrainConfig
 from ..agents.search import MultiSearchTask, SearchTask
 from ..budget import Scale
 from ..envs import context, object_search, observations
+from ..envs.records import EpisodeRecord
 from ..envs.vector import house as vector_house
 from ..evaluation import evaluate, spl, success_rate
 from ..graphs import grg as grg_module
 from ..graphs.grg import GoalsRelationalGraph
+from ..playback import StepRecord, house_records
 from ..utils import TorchThreads
 from ..utils.checkpoint import SHIPPED_DIR, CacheEntry, ModelCache
 from ..utils.executor import run_jobs
@@ -756,3 +759,89 @@ def random_walk_table(budget: str, goal_ks=RANDOM_WALK_GOAL_K, table: dict | Non
             lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines)
 
+
+
+# ---------------------------------------------------------------- playback: one test episode beside a baseline's
+PLAYBACK_BASELINE = {"rooms": "SCENE PRIORS", "house": "HRL", "houses": "HRL"}
+"""The method a setting's table sets against HRL-GRG, shown beside it in an animation: Table 5.5's SCENE PRIORS in
+the rooms; in Table 5.6's houses HRL, the same hierarchy without the GRG."""
+
+
+def playback_baseline(setting: str, budget: str, seed: int = 1) -> str:
+    """The baseline an animation shows beside HRL-GRG: `PLAYBACK_BASELINE[setting]` where its `budget` model of
+    training seed `seed` is shipped (data/models/grg_search/<budget>/), else Random, which needs no model (so that a
+    budget without shipped models, smoke, trains nothing for the picture)."""
+    _check("setting", setting, tuple(SETTINGS))
+    method = PLAYBACK_BASELINE[setting]
+    return method if (SHIPPED / budget / f"{model_name(method, setting, seed)}.pt").exists() else "Random"
+
+
+@TorchThreads(1)
+def cell_episode(method: str, setting: str, cell: tuple[str, str], budget: str, seed: int, k: int = 0
+                 ) -> tuple[EpisodeRecord, list[str] | None]:
+    """Episode k of a test cell's fixed list (the tasks `test_cell` runs: the same house, target and start for every
+    method), run alone by a method's model of training seed `seed` and reset with the seed `test_cell` gives that
+    episode (seed + k). Returns its record and, for HRL and HRL-GRG, the sub-goal of each step (`run_episodes`'
+    `subgoals`: a category or "random"); None for the flat methods."""
+    spec = SETTINGS[setting]["cells"][cell]
+    task = setting_task(spec, budget)
+    tests = task.test_tasks(RoomScale.at(budget).tests, TEST_SEED)
+    if not 0 <= k < len(tests):
+        raise ValueError(f"k must be in [0, {len(tests)}): the cell's test episodes at {budget}; got {k}")
+    actor = policy_on(method, setting, spec, budget, seed)
+    if method in HIERARCHICAL:
+        labels: list = []
+        record = grg_agent.evaluate_grg_search(actor, [tests[k]], seed=seed + k, epsilon=TEST_EPSILON,
+                                               subgoals=labels)[0]
+        return record, labels[0]
+    env = task.env(1)
+    try:
+        record = evaluate(actor, env, 1, seed=seed + k, tasks=[tests[k]], progress=False).records[0]
+    finally:
+        env.close()
+    return record, None
+
+
+def option_name(subgoal: str) -> str:
+    """A sub-goal as the option it runs: "approach <category>", or "random" (the random low level)."""
+    return subgoal if subgoal == "random" else f"approach {subgoal}"
+
+
+def grg_plans(agent: grg_agent.GRGSearchAgent, target: str, subgoals: Sequence[str]) -> list[tuple[str, ...] | None]:
+    """The GRG's plan tau*(sg, g) from each step's sub-goal (a category, or "random") to the target g, as node names
+    (node K is "random"): the path whose categories after sg end the option early when they appear. None where
+    C(tau*) = 0 (no plan) and everywhere for a method that plans on no GRG (HRL)."""
+    if not agent.cfg.flags.uses_grg:
+        return [None] * len(subgoals)
+    names = [*agent.nodes.categories, "random"]
+    goal, plans = agent.nodes.node(target), {}
+    for s in set(subgoals):
+        path, value = agent.grg.plan(names.index(s), goal)
+        plans[s] = tuple(names[v] for v in path) if value > 0 else None
+    return [plans[s] for s in subgoals]
+
+
+def search_playback(task: MultiSearchTask, record: EpisodeRecord, subgoals: Sequence[str] | None = None,
+                    agent: grg_agent.GRGSearchAgent | None = None, max_steps: int | None = None) -> list[StepRecord]:
+    """One search episode of `task` (an `EpisodeRecord` of its test loop) as playback records
+    (`playback.house_records`): its house and lattice, the target's goal poses and goal test, and with `subgoals`
+    (one per action, `run_episodes`' list) the option of each step, named as in `plot_option_trajectory`
+    (`option_name`), with `agent` also the GRG's plan of each step (`grg_plans`). Record t shows the option that
+    chose the action into it (the start has none). `max_steps` keeps the first max_steps actions."""
+    if not 0 <= record.house < len(task.tasks):
+        raise ValueError(f"the record's house {record.house!r} is not one of the task's {len(task.tasks)} houses")
+    path = list(record.path)
+    if subgoals is not None and len(subgoals) != len(path) - 1:
+        raise ValueError(f"subgoals: {len(subgoals)} for {len(path) - 1} actions (one per action)")
+    if max_steps is not None:
+        path = path[: max(int(max_steps), 0) + 1]
+    options = plans = None
+    if subgoals is not None:
+        subs = list(subgoals)[: len(path) - 1]
+        options = [None] + [option_name(s) for s in subs]
+        if agent is not None:
+            plans = [None] + grg_plans(agent, record.target, subs)
+    house = task.tasks[record.house]
+    ids, flags, _ = house.context.goals(record.target)
+    return house_records(house.house, house.context.lattice, path, record.target, goals=ids, is_goal=flags,
+                         options=options, grg_paths=plans)

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import ClassVar
@@ -43,6 +44,7 @@ from ..budget import Scale
 from ..envs import context, object_search
 from ..envs.vector import house as vector_house
 from ..evaluation import EvaluationResult, evaluate
+from ..playback import StepRecord, house_records
 from ..utils import TorchThreads
 from ..utils.checkpoint import SHIPPED_DIR, CacheEntry, ModelCache
 from ..utils.executor import run_jobs
@@ -340,6 +342,35 @@ def figure_3_3(budget: str, seed: int, methods=("DQN", "H-DQN", "HIEM-low", "HIE
         runs[m], records[m] = (record.path, options), record
         env.close()
     return {"task": chosen, "runs": runs, "records": records}
+
+
+def episode_records(path: Sequence[int], options: Sequence[str] | None, target: str, house_seed: int = HOUSE_3_1,
+                    max_steps: int | None = None) -> list[StepRecord]:
+    """One run of `figure_3_3` (its pose ids, start included, and the option label of each action,
+    or None for a flat policy) as `vgpl_edu.playback` records, for `plotting.animate_episode`.
+
+    The map shows the house with the target outlined and its goal poses; the views are the camera's;
+    Phi is the target's share of the view; the reward is the env's extrinsic one (1 at a goal pose,
+    `rewards.SparseGoalReward`) and the goal test the env's. Record t >= 1 carries the option that
+    chose action t, the one that led to it (e.g. "approach sofa (proxy)": the sub-goal and who acted
+    for it); the start has none. max_steps keeps the first max_steps actions.
+    """
+    path = [int(p) for p in path]
+    if not path:
+        raise ValueError("path: an empty path; give at least the start")
+    if options is not None and len(options) != len(path) - 1:
+        raise ValueError(f"options: one label per action ({len(path) - 1}); got {len(options)}")
+    if max_steps is not None and max_steps < 0:
+        raise ValueError(f"max_steps must be >= 0 or None; got {max_steps!r}")
+    task = search_task(house_seed)
+    ctx = task.context
+    goals, is_goal, _ = ctx.goals(target)
+    opts = None if options is None else [None, *options]
+    if max_steps is not None:  # cut here, so the per-step lists match the cut path
+        path, opts = path[:max_steps + 1], None if opts is None else opts[:max_steps + 1]
+    rewards = [1.0 if is_goal[p] else 0.0 for p in path[1:]]
+    return house_records(task.house, ctx.lattice, path, target, goals=goals, is_goal=is_goal, camera=ctx.camera,
+                         options=opts, rewards=rewards)
 
 
 def learning_curves(budget: str, seed: int, methods=LEARNED, house_seed: int = HOUSE_3_1) -> dict[str, list]:

@@ -37,3 +37,16 @@ def run(budget: str, options=None) -> tuple[list[dict], list[int]]:
                      "episodes": episodes})
     env.close()
     return rows, [HOUSE_SEED, EVAL_SEED]
+
+
+WATCH_SEED = 3  # the start that notebook 00's panel, its animation and the tour's GIF share
+
+
+def watch_random_and_oracle(env, seed: int = WATCH_SEED, max_steps: int | None = None) -> dict[str, list]:
+    """Random and Oracle from the same start (`env` reset with `seed`), one `playback.StepRecord`
+    per step, for `plotting.animate_episode`: {"Random": records, "Oracle": records}. max_steps
+    caps each episode (default: the env's own cap)."""
+    from ..playback import run_records
+
+    policies = {"Random": RandomPolicy.for_env(env, seed=0), "Oracle": OraclePolicy(env, seed=0)}
+    return {name: run_records(env, policy, seed=seed, max_steps=max_steps) for name, policy in policies.items()}
