@@ -48,7 +48,9 @@ from ..budget import Scale
 from ..envs import context, object_search, observations
 from ..envs.context import WorldContext
 from ..envs.vector import house as vector_house
-from ..evaluation import average_minimal_steps, average_steps, evaluate, success_rate, success_within
+from ..evaluation import (EpisodeRecord, average_minimal_steps, average_steps, evaluate, success_rate,
+                          success_within)
+from ..playback import StepRecord, house_records
 from ..utils import TorchThreads
 from ..utils.checkpoint import SHIPPED_DIR, ModelCache, code_hash
 from ..utils.executor import run_jobs
@@ -60,6 +62,7 @@ from ..vision.segdepth import SegDepthConfig, SegDepthNet
 from ..world import camera, generate, lattice
 from ..world.camera import CameraConfig, target_image
 from ..world.catalog import CATEGORY_NAMES
+from ..world.draw import colorize_depth, colorize_semantic
 from ..world.generate import generate_house
 from ..world.physics import MotionConfig
 from ..world.sensor import SensorShift
@@ -425,8 +428,26 @@ def test_method(method: str, setting: str, condition: str, budget: str, seed: in
     path = CHECKPOINTS / budget / "tests" / f"{setting}-{condition}-{method}-{domain}-seed{seed}-{digest}.json"
     if path.exists():
         return json.loads(path.read_text())
-    tasks = setting_tasks(setting, condition, budget)
+    out = metrics(run_tests(method, setting, condition, budget, seed, domain)[1])
+    atomic_write_json(path, out)
+    return out
+
+
+@TorchThreads(1)
+def run_tests(method: str, setting: str, condition: str, budget: str, seed: int, domain: str = "rendered",
+              houses: int | None = None, per_target: int | None = None) -> tuple[list[dict], list[EpisodeRecord]]:
+    """A method's model of a training seed on a condition's fixed test list, not cached: the tests
+    (`test_tasks`: house index, target, start pose) and `evaluate`'s records, one per test, their
+    pose ids (`EpisodeRecord.path`) included. `test_method` scores the whole list; `houses` keeps
+    the condition's first houses and `per_target` the first starts of each (house, target) of that
+    list (e.g. to watch a few episodes: `episode_steps`)."""
+    tasks = setting_tasks(setting, condition, budget)[:houses]
     tests = test_tasks(tasks, ApproachScale.at(budget).tests, _domain(domain)[1])
+    if per_target is not None:
+        if per_target < 1:
+            raise ValueError(f"per_target must be a positive int; got {per_target!r}")
+        n = ApproachScale.at(budget).tests  # test_tasks lists n starts per (house, target), in blocks
+        tests = [t for i, t in enumerate(tests) if i % n < per_target]
     cfg = approach_config(method if method != "a" else "c", setting, budget, seed)
     tables = tables_for(cfg, tasks, budget, domain)
     env = tables.env(len(tests), max_steps=ApproachScale.at(budget).test_cap, motion=MOTION[DOMAINS[domain][1]])
@@ -434,9 +455,55 @@ def test_method(method: str, setting: str, condition: str, budget: str, seed: in
         tables, trained_net(method, setting, budget, seed), seed=seed)
     result = evaluate(policy, env, episodes=len(tests), seed=seed, tasks=tests, method=method, progress=False)
     env.close()
-    out = metrics(result.records)
-    atomic_write_json(path, out)
-    return out
+    return tests, result.records
+
+
+# ---------------------------------------------------------------- one episode to watch (notebook 03)
+def shown_test(method_records: list[EpisodeRecord], baseline_records: list[EpisodeRecord], k: int = max(KS)) -> int:
+    """Which of the same tests to watch, two methods' records of them in the same order: the first
+    where `method` succeeds within k times the minimal steps and the baseline does not; else the
+    first where both do and `method` takes fewer steps; else the first where `method` succeeds
+    within k x; else the first test (0). The notebook prints every test's outcome beside it, so the
+    pick shows one episode, not the table's rate."""
+    if len(method_records) != len(baseline_records) or not method_records:
+        raise ValueError(f"give both methods' records of the same tests; got {len(method_records)} and "
+                         f"{len(baseline_records)}")
+    ok = [[r.success and r.steps <= k * r.min_steps for r in recs] for recs in (method_records, baseline_records)]
+    rules = (lambda i: ok[0][i] and not ok[1][i],
+             lambda i: ok[0][i] and ok[1][i] and method_records[i].steps < baseline_records[i].steps,
+             lambda i: ok[0][i])
+    for rule in rules:
+        found = [i for i in range(len(method_records)) if rule(i)]
+        if found:
+            return found[0]
+    return 0
+
+
+PREDICTED_VIEWS = ("predicted semantic", "predicted depth")
+"""the view names `episode_steps(..., predicted=True)` adds: the network's output at each pose"""
+
+
+def episode_steps(record: EpisodeRecord, test: dict, setting: str, condition: str, budget: str,
+                  max_steps: int | None = None, predicted: bool = False) -> list[StepRecord]:
+    """A test episode as playback records (`vgpl_edu.playback.house_records`): its house (the
+    test's house index among the condition's houses), its target with the target's goal poses and
+    goal test, and the camera's images at every pose of `record.path`, the first `max_steps`
+    actions. predicted: also the segmentation network's labels and depth there (`PREDICTED_VIEWS`,
+    what methods d), e) and b-pred read; `predicted_views` of the budget's network)."""
+    if record.path[:1] != [test["start"]]:
+        raise ValueError(f"the record's path starts at {record.path[:1]}, the test at pose {test['start']}: "
+                         "not this test's episode")
+    house = setting_tasks(setting, condition, budget)[test["house"]][0]
+    ctx = house_context(house)
+    goal_ids, is_goal, _ = ctx.goals(test["target"])
+    steps = house_records(ctx.house, ctx.lattice, record.path, test["target"], goals=goal_ids, is_goal=is_goal,
+                          max_steps=max_steps)
+    if predicted:
+        labels, depth = predicted_views(house, budget)
+        for s in steps:
+            s.views[PREDICTED_VIEWS[0]] = colorize_semantic(labels[s.where])
+            s.views[PREDICTED_VIEWS[1]] = colorize_depth(depth[s.where], ctx.camera.max_depth)
+    return steps
 
 
 def test_all(methods, budget: str, seeds, options=None, domains=("rendered",)) -> dict[tuple, dict]:

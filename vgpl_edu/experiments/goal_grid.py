@@ -40,7 +40,8 @@ from ..utils.checkpoint import SHIPPED_DIR, CacheEntry, ModelCache
 from ..utils.executor import run_jobs
 from ..utils.seeding import DISSERTATION_SEEDS
 from ..utils.stats import DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, bootstrap_ci, seed_fields, verdict
-from ..world.gridworld import NUM_GOALS, TEST_MAPS, TRAIN_GOALS, UNSEEN_GOALS, load_maps
+from ..playback import StepRecord, grid_records
+from ..world.gridworld import GRID_SIZE, NUM_GOALS, TEST_MAPS, TRAIN_GOALS, UNSEEN_GOALS, load_maps
 from . import training_seeds
 
 SEEDS = DISSERTATION_SEEDS  # the dissertation's training seeds (chapter 5 names them)
@@ -309,6 +310,59 @@ def evaluate_method(method: str, budget: str, tasks: list[dict], seed: int) -> E
     result = EvaluationResult(records, method=method)
     result.options = option_outcomes(run.traces)  # why the options ended (the rows' "subgoal_reached", ...)
     return result
+
+
+# ---------------------------------------------------------------- episodes to watch (notebook 04)
+def goal_name(g: int) -> str:
+    """A GRG node's name: "g3" for goal 3, "random" for the random sub-goal (node 16)."""
+    return "random" if int(g) == hrl_grg.RANDOM else f"g{int(g)}"
+
+
+def trace_steps(trace: dict, max_steps: int | None = None) -> list[StepRecord]:
+    """A recorded hierarchical test episode (a trace of `evaluate_hierarchical(..., records=True)`)
+    as playback records (`vgpl_edu.playback.grid_records`), the first `max_steps` actions: at step
+    t >= 1 the sub-goal whose option chose the action that led there and that option's plan
+    tau*(sg, g) over the GRG; at t = 0 the first option's (proposed at the start). A method without
+    a GRG (H-DQN) has no plan. Names as `goal_name`."""
+    cells = [int(r) * GRID_SIZE + int(c) for r, c in trace["cells"]]
+    options = trace["options"]
+    if len(trace["subgoals"]) != len(cells) - 1:
+        raise ValueError(f"a trace holds one sub-goal per action: {len(trace['subgoals'])} for {len(cells) - 1} actions")
+    owner = [0] * len(cells)  # the option that chose the action of step t (the first at t = 0)
+    for k, o in enumerate(options):
+        last = o.get("last", len(cells) - 1)  # an option still running when the episode ended
+        for t in range(o["first"] + 1, last + 1):
+            owner[t] = k
+
+    def plan(k: int) -> tuple[str, ...] | None:
+        o = options[k]
+        return None if np.isnan(o["plan_value"]) else tuple(goal_name(v) for v in o["plan"])
+
+    subgoals = [goal_name(options[0]["subgoal"]) if options else None] + [goal_name(g) for g in trace["subgoals"]]
+    grg_paths = [plan(owner[t]) if options else None for t in range(len(cells))]
+    n = len(cells) if max_steps is None else max_steps + 1
+    return grid_records(trace["map"], trace["goal"], cells[:n], subgoals=subgoals[:n], grg_paths=grg_paths[:n])
+
+
+def flat_episode(method: str, budget: str, task: dict, seed: int | None = None) -> EpisodeRecord:
+    """A flat method (Oracle, Random, DQN, DQN_ONEHOT, DQN_FULL) on one task (map, goal, start),
+    tested as `evaluate_method` tests it (its model of training seed `seed`, the budget's first by
+    default, epsilon 0.1): the episode's record, its cells (`path`, row * 16 + col) included."""
+    if method not in ("Oracle", "Random") and METHOD_KEYS.get(method) not in dqn.VARIANTS:
+        raise ValueError(f"method must be Oracle, Random or a flat DQN ({', '.join(METHOD_NAMES[v] for v in dqn.VARIANTS)}); "
+                         f"got {method!r}")
+    task = {"map": int(task["map"]), "goal": int(task["goal"]), "start": tuple(int(v) for v in task["start"])}
+    return evaluate_method(method, budget, [task], _seed(budget, seed)).records[0]
+
+
+def flat_steps(record: EpisodeRecord, task: dict, max_steps: int | None = None) -> list[StepRecord]:
+    """A flat method's episode (`flat_episode`) on its task as playback records, the first
+    `max_steps` actions."""
+    path = record.path if max_steps is None else record.path[:max_steps + 1]
+    start = int(task["start"][0]) * GRID_SIZE + int(task["start"][1])
+    if path[:1] != [start]:
+        raise ValueError(f"the record's path starts at cell {path[:1]}, the task at {start}: not this task's episode")
+    return grid_records(task["map"], task["goal"], path)
 
 
 def option_outcomes(traces: list[dict]) -> dict[str, float]:

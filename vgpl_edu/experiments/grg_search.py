@@ -826,8 +826,9 @@ def search_playback(task: MultiSearchTask, record: EpisodeRecord, subgoals: Sequ
     """One search episode of `task` (an `EpisodeRecord` of its test loop) as playback records
     (`playback.house_records`): its house and lattice, the target's goal poses and goal test, and with `subgoals`
     (one per action, `run_episodes`' list) the option of each step, named as in `plot_option_trajectory`
-    (`option_name`), with `agent` also the GRG's plan of each step (`grg_plans`). Record t shows the option that
-    chose the action into it (the start has none). `max_steps` keeps the first max_steps actions."""
+    (`option_name`), with `agent` also the GRG's plan of each step (`grg_plans`): at t >= 1 the option that chose
+    the action into step t, at t = 0 the first option (proposed at the start), as the other chapters' playbacks
+    show them. `max_steps` keeps the first max_steps actions."""
     if not 0 <= record.house < len(task.tasks):
         raise ValueError(f"the record's house {record.house!r} is not one of the task's {len(task.tasks)} houses")
     path = list(record.path)
@@ -838,9 +839,10 @@ def search_playback(task: MultiSearchTask, record: EpisodeRecord, subgoals: Sequ
     options = plans = None
     if subgoals is not None:
         subs = list(subgoals)[: len(path) - 1]
-        options = [None] + [option_name(s) for s in subs]
+        subs = subs[:1] + subs  # the start shows the first option
+        options = [option_name(s) for s in subs] if subs else [None]
         if agent is not None:
-            plans = [None] + grg_plans(agent, record.target, subs)
+            plans = grg_plans(agent, record.target, subs) if subs else [None]
     house = task.tasks[record.house]
     ids, flags, _ = house.context.goals(record.target)
     return house_records(house.house, house.context.lattice, path, record.target, goals=ids, is_goal=flags,

@@ -14,6 +14,7 @@ The dissertation reports no numbers for section 6.1; it expects the hierarchical
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -23,6 +24,7 @@ from ..agents import vln as agent_module
 from ..agents.vln import VLNAgent, VLNConfig, evaluate, summarize
 from ..budget import Scale, get_budget
 from ..envs import vln as world
+from ..playback import StepRecord, route_records
 from ..utils import TorchThreads
 from ..utils.checkpoint import CHECKPOINTS_DIR, SHIPPED_DIR, CacheEntry, ModelCache, sha256_file
 from ..utils.executor import run_jobs
@@ -286,3 +288,47 @@ def format(result: dict) -> str:  # noqa: A001 (the experiments' report hook)
     lines.append("(the dissertation reports no numbers for section 6.1)")
     lines += [f"- {c['claim']}: {c['verdict']}" for c in result["claims"]]
     return "\n".join(lines)
+
+
+# ---------------------------------------------------------------- playback: a recorded episode, step by step
+def attended_words(tokens: Sequence[int], beta: Sequence[float], vocab, top: int = 3) -> list[tuple[str, float]]:
+    """The `top` words of an instruction (its token ids, padding included) that an attention beta (one weight per
+    token, Eq. 6.3's or 6.5's) weighs most, strongest first, as (word, weight); padding never counts, <eos> does
+    (the model may attend to it)."""
+    tokens, beta = np.asarray(tokens), np.asarray(beta, dtype=float)
+    if tokens.shape != beta.shape or tokens.ndim != 1:
+        raise ValueError(f"tokens and beta must be 1-D of the same length; got {tokens.shape} and {beta.shape}")
+    if top < 1:
+        raise ValueError(f"top must be at least 1; got {top}")
+    real = np.flatnonzero(tokens != vocab.pad_id)
+    order = real[np.argsort(-beta[real], kind="stable")][:top]
+    return [(vocab.tokens[int(tokens[j])], float(beta[j])) for j in order]
+
+
+def playback_records(batch: world.VLNBatch, trace: list[dict], b: int = 0, top_words: int | None = 3
+                     ) -> list[StepRecord]:
+    """Episode b of a rolled-out batch (`agents.vln.rollout(..., record=True)`: `trace` is its "trace") as playback
+    records (`playback.route_records`): the viewpoints visited, start first, and its last viewpoint once more where
+    the agent chose STOP, so that the playback shows the stop. With `top_words`, each step's sub-goal is the
+    `top_words` instruction words its word attention beta_t weighs most, with their weights
+    (`attended_words`: for the hierarchical model, the high level's attentive instruction of Eq. 6.5): at t >= 1
+    that of the decision that led into step t, at t = 0 that of the first decision (made at the start), as the
+    other chapters' playbacks show their first option."""
+    if not 0 <= b < len(batch):
+        raise ValueError(f"b must be in [0, {len(batch)}); got {b}")
+    steps = [t for t in trace if t["alive"][b]]
+    traj = batch.trajectory(b)
+    moves = sum(int(t["action"][b]) > 0 for t in steps)
+    if moves != len(traj) - 1:
+        raise ValueError(f"the trace has {moves} moves of episode {b} and its trajectory {len(traj) - 1}: give the "
+                         "trace of the rollout that ran this batch last")
+    stopped = bool(steps) and int(steps[-1]["action"][b]) == 0
+    if stopped:
+        traj = traj + [traj[-1]]
+    subgoals = None
+    if top_words is not None:
+        tokens = batch.instruction[b]
+        subgoals = [", ".join(f"'{w}' {p:.2f}" for w, p in attended_words(tokens, t["words"][b], batch.vocab, top_words))
+                    for t in steps]
+        subgoals = subgoals[:1] + subgoals if subgoals else [None]  # the start shows the first decision's
+    return route_records(batch.graphs[b], batch.routes[b], traj, subgoals=subgoals)
