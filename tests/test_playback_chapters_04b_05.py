@@ -97,7 +97,8 @@ def test_search_playback_of_an_episode(random_episode):
     grg = GoalsRelationalGraph(3, 5)
     agent = _stub_agent("hrl-grg", grg, ["sofa", record.target])
     recs = G.search_playback(task, record, labels, agent, max_steps=3)
-    assert len(recs) == 4 and [r.option for r in recs] == [None, "random", "random", "approach sofa"]
+    assert len(recs) == 4  # t = 0 shows the first option
+    assert [r.option for r in recs] == ["random", "random", "random", "approach sofa"]
     assert [r.grg_path for r in recs] == [None] * 4  # an empty GRG plans nothing: C(tau*) = 0
     with pytest.raises(ValueError, match="one per action"):
         G.search_playback(task, record, labels[:-1])
@@ -138,10 +139,13 @@ def test_playback_records_of_the_experts_rollout_end_with_its_stop(vln_route):
     recs = V.playback_records(batch, out["trace"])
     assert [r.where for r in recs] == [*route.path, route.goal]  # the expert's path, then its STOP at the goal
     assert recs[-1].action == "stop" and recs[-1].success and not recs[0].success
-    assert recs[0].option is None and all(r.option.count("'") == 6 for r in recs[1:])  # three quoted words each
+    assert all(r.option.count("'") == 6 for r in recs)  # three quoted words each
     alive = [t for t in out["trace"] if t["alive"][0]]
     first = V.attended_words(batch.instruction[0], alive[0]["words"][0], vocab)[0]
     assert recs[1].option.startswith(f"'{first[0]}' {first[1]:.2f}")
+    assert recs[0].option == recs[1].option  # the start shows the first decision's words
+    last = V.attended_words(batch.instruction[0], alive[-1]["words"][0], vocab)[0]
+    assert recs[-1].option.startswith(f"'{last[0]}' {last[1]:.2f}")  # the STOP's
     assert all(r.option is None for r in V.playback_records(batch, out["trace"], top_words=None))
     with pytest.raises(ValueError, match="moves"):
         V.playback_records(batch, out["trace"][1:])

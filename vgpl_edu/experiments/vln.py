@@ -328,7 +328,7 @@ def playback_records(batch: world.VLNBatch, trace: list[dict], b: int = 0, top_w
     subgoals = None
     if top_words is not None:
         tokens = batch.instruction[b]
-        subgoals = [", ".join(f"'{w}' {p:.2f}" for w, p in attended_words(tokens, t["words"][b], batch.vocab, top_words))
-                    for t in steps]
+        subgoals = [", ".join(f"'{w}' {p:.2f}" for w, p in attended_words(tokens, t["words"][b], batch.vocab,
+                                                                          top_words)) for t in steps]
         subgoals = subgoals[:1] + subgoals if subgoals else [None]  # the start shows the first decision's
     return route_records(batch.graphs[b], batch.routes[b], traj, subgoals=subgoals)
