@@ -178,3 +178,11 @@ def test_caption_names_the_step():
     r = StepRecord(3, 0, None, {}, "move_forward", 1.0, 0.25, True, "approach tv", ("tv",))
     assert r.caption() == "t=3  move_forward  r=1  Phi=0.250  goal test holds"
     assert r.detail() == "option: approach tv   GRG path: tv"
+
+
+def test_house_records_without_rewards_print_none(search_env):
+    u = search_env.unwrapped
+    recs = house_records(u.house, u.lattice, [0, 0, 0], "tv")
+    assert recs[0].reward == 0.0 and recs[1].reward is None and "r=" not in recs[1].caption()
+    recs = house_records(u.house, u.lattice, [0, 0, 0], "tv", rewards=[0.5, 0.0])
+    assert recs[1].reward == 0.5 and "r=0.5" in recs[1].caption()

@@ -13,6 +13,7 @@ nearest goal. "reset" starts a new episode with the seed in the box beside it. `
 the episode as `vgpl_edu.playback.StepRecord`s, so `plotting.animate_episode(panel.records)`
 replays your own search.
 
+With fixed `options` (a map, a goal, a start) every reset gives the same task, whatever the seed.
 The panel owns its env: stepping the same env elsewhere (an evaluation, another panel) moves the
 panel's robot too, so give other code its own `gym.make`. The callbacks (`press`, `reset`) are
 plain methods, which the tests call without a browser.

@@ -102,8 +102,9 @@ class StepRecord:
     """First-person images, RGB uint8 (H, W, 3): "rgb", "semantic", "depth" or "window"."""
     action: str | None = None
     """Name of the action that led here (None at t = 0)."""
-    reward: float = 0.0
-    """The env's reward for that action (0 at t = 0)."""
+    reward: float | None = 0.0
+    """The env's reward for that action (0 at t = 0; None where the episode's source kept no
+    per-step rewards, e.g. an `EpisodeRecord.path` rebuilt without `rewards=`)."""
     phi: float | None = None
     """Target area Phi: the target's share of the image (houses; None elsewhere)."""
     success: bool = False
@@ -118,7 +119,8 @@ class StepRecord:
         parts = [f"t={self.t}"]
         if self.action is not None:
             parts.append(self.action)
-        parts.append(f"r={self.reward:g}")
+        if self.reward is not None:
+            parts.append(f"r={self.reward:g}")
         if self.phi is not None:
             parts.append(f"Phi={self.phi:.3f}")
         parts.append("goal test holds" if self.success else "goal test fails")
@@ -206,7 +208,8 @@ def house_records(house: House, lattice, path: Sequence[int], target: str | None
     opts = _per_step(options, n, "options")
     grg = _per_step(grg_paths, n, "grg_paths")
     flags = [bool(is_goal[p]) for p in path] if is_goal is not None else [p in goal_set for p in path]
-    return [StepRecord(t, p, hmap, views[t], names[t], float(rew[t] or 0.0), phi[t], flags[t], opts[t],
+    rew = [0.0] + [None if r is None else float(r) for r in rew[1:]]  # None: no per-step reward was kept
+    return [StepRecord(t, p, hmap, views[t], names[t], rew[t], phi[t], flags[t], opts[t],
                        tuple(grg[t]) if grg[t] is not None else None) for t, p in enumerate(path)]
 
 
