@@ -186,3 +186,28 @@ def test_house_records_without_rewards_print_none(search_env):
     assert recs[0].reward == 0.0 and recs[1].reward is None and "r=" not in recs[1].caption()
     recs = house_records(u.house, u.lattice, [0, 0, 0], "tv", rewards=[0.5, 0.0])
     assert recs[1].reward == 0.5 and "r=0.5" in recs[1].caption()
+
+
+def test_house_records_max_steps_cuts_the_per_step_inputs(search_env):
+    u = search_env.unwrapped
+    path = [0] * 10
+    recs = house_records(u.house, u.lattice, path, "tv", options=list("abcdefghij"), rewards=[1.0] * 9,
+                         grg_paths=[("tv",)] * 10, max_steps=3)
+    assert len(recs) == 4 and [r.option for r in recs] == list("abcd") and recs[3].reward == 1.0
+    with pytest.raises(ValueError, match="options: 2 values"):
+        house_records(u.house, u.lattice, path, "tv", options=["a", "b"], max_steps=3)
+
+
+def test_max_frames_raises_the_stride(search_env):
+    recs = run_records(search_env, RandomPolicy.for_env(search_env, seed=0), seed=3)  # 13 records
+    assert animate_episode(recs, max_frames=5).frame_count == 5  # stride 3: t = 0, 3, 6, 9, 12
+    assert animate_episode(recs, max_frames=100).frame_count == 13
+    with pytest.raises(ValueError, match="max_frames"):
+        animate_episode(recs, max_frames=1)
+
+
+def test_a_stride_is_named_in_the_title(search_env):
+    recs = run_records(search_env, RandomPolicy.for_env(search_env, seed=0), seed=3)
+    anim = animate_episode(recs, max_frames=5, title="walk")
+    assert anim.stride == 3 and anim._fig._suptitle.get_text() == "walk (every 3 steps)"
+    assert animate_episode(recs, title="walk")._fig._suptitle.get_text() == "walk"

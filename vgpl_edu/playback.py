@@ -110,7 +110,8 @@ class StepRecord:
     success: bool = False
     """Whether the goal test holds here."""
     option: str | None = None
-    """The option or sub-goal that chose this step's action, if the agent has one."""
+    """The option or sub-goal that chose the action leading to this step, if the agent has one (at
+    t = 0, the first option: the one proposed at the start)."""
     grg_path: tuple[str, ...] | None = None
     """The GRG's planned path of sub-goals at this step (chapter 5), if there is one."""
 
@@ -162,6 +163,12 @@ def _per_step(values: Sequence | None, n: int, name: str, offset: int = 0) -> li
     return [None] * offset + values
 
 
+def _cut(values: Sequence | None, full: int, keep: int) -> list | None:
+    """The first `keep` of per-step `values` given for the whole path (`full` of them); other
+    lengths pass through, for `_per_step` to reject with a clear message."""
+    return None if values is None else list(values)[:keep] if len(values) == full else values
+
+
 def _images(scene: Scene, camera: CameraConfig, x, y, theta, pitch) -> tuple[list[dict[str, np.ndarray]], np.ndarray]:
     """Camera images at several poses in one batched render, colourised for display, and the
     semantic labels (n, H, W)."""
@@ -187,8 +194,11 @@ def house_records(house: House, lattice, path: Sequence[int], target: str | None
     rewards: one per action. max_steps keeps the first max_steps + 1 poses.
     """
     path = _check_path(path, "path")
-    if max_steps is not None:
-        path = path[: max_steps + 1]
+    if max_steps is not None and max_steps + 1 < len(path):  # cut the per-step inputs with the path
+        full, keep = len(path), max_steps + 1
+        path = path[:keep]
+        options, grg_paths = (_cut(v, full, keep) for v in (options, grg_paths))
+        actions, rewards = (_cut(v, full - 1, keep - 1) for v in (actions, rewards))
     n = len(path)
     camera = camera or CameraConfig()
     goal_set = set(int(g) for g in goals)
@@ -299,7 +309,7 @@ def route_records(graph, route, trajectory: Sequence[int], *, headings: Sequence
     out = []
     for i, v in enumerate(traj):
         action = None if i == 0 else ("stop" if v == traj[i - 1] else f"to viewpoint {v}")
-        out.append(StepRecord(i, v, rmap, views[i], action, 0.0, None,
+        out.append(StepRecord(i, v, rmap, views[i], action, None, None,
                               bool(graph.distances[v, route.goal] <= radius), subs[i]))
     return out
 

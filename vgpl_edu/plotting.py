@@ -837,8 +837,8 @@ def _episodes(records) -> list[tuple[str, list]]:
     return named
 
 
-def animate_episode(records, *, keys: Sequence[str] | None = None, stride: int = 1, fps: float = 4.0,
-                    title: str | None = None, panel_size: float = 2.2, dpi: int = 72):
+def animate_episode(records, *, keys: Sequence[str] | None = None, stride: int = 1, max_frames: int | None = None,
+                    fps: float = 4.0, title: str | None = None, panel_size: float = 2.2, dpi: int = 72):
     """An episode as a matplotlib animation: the map with the path so far on top, the first-person
     images below, the step, action, reward, Phi and goal test in the title, the option or sub-goal
     and the GRG path under it.
@@ -846,7 +846,9 @@ def animate_episode(records, *, keys: Sequence[str] | None = None, stride: int =
     records: one episode (a list of `vgpl_edu.playback.StepRecord`, start first) or a {name:
     episode} dict shown side by side (an agent beside its baseline, from the same start); a
     shorter episode holds its last frame. Frame i shows step i * stride of each episode, so with
-    stride 1 there is one frame per step. keys: the views to show (default: every view of the
+    stride 1 there is one frame per step; max_frames raises the stride as far as needed to stay
+    within that many frames (to_jshtml costs about 0.1 s a frame); a stride above 1 is named in
+    the title. keys: the views to show (default: every view of the
     first record). Show it inline with `animation_html(anim)` (`to_jshtml`, no ffmpeg) and save a
     GIF with `save_animation(anim, path)`. Returns the `matplotlib.animation.FuncAnimation`.
     """
@@ -858,12 +860,16 @@ def animate_episode(records, *, keys: Sequence[str] | None = None, stride: int =
     if not isinstance(stride, (int, np.integer)) or stride < 1:
         raise ValueError(f"stride must be a positive int; got {stride!r}")
     episodes = _episodes(records)
+    longest = max(len(r) for _, r in episodes)
+    if max_frames is not None:
+        if not isinstance(max_frames, (int, np.integer)) or max_frames < 2:
+            raise ValueError(f"max_frames must be an int >= 2; got {max_frames!r}")
+        stride = max(stride, math.ceil((longest - 1) / (max_frames - 1)))
     keys = list(keys) if keys is not None else list(episodes[0][1][0].views)
     for name, recs in episodes:
         missing = [k for k in keys if k not in recs[0].views]
         if missing:
             raise ValueError(f"episode {name!r} has no view {', '.join(missing)}; it has {', '.join(recs[0].views)}")
-    longest = max(len(r) for _, r in episodes)
     frames = (longest - 1) // stride + 1
     cols, nv = len(episodes), max(len(keys), 1)
     # per episode: the map on the left, the views stacked on its right (as the envs' render())
@@ -891,8 +897,8 @@ def animate_episode(records, *, keys: Sequence[str] | None = None, stride: int =
         head = ax_map.set_title("", fontsize=8)
         sub = ax_map.text(0.5, -0.01, "", transform=ax_map.transAxes, ha="center", va="top", fontsize=7, wrap=True)
         artists.append((name, recs, im_map, view_ims, head, sub))
-    if title:
-        fig.suptitle(title, fontsize=9)
+    if title or stride > 1:
+        fig.suptitle((title or "") + (f" (every {stride} steps)" if stride > 1 else ""), fontsize=9)
 
     def update(i: int):
         out = []
@@ -910,7 +916,7 @@ def animate_episode(records, *, keys: Sequence[str] | None = None, stride: int =
 
     update(0)
     anim = FuncAnimation(fig, update, frames=frames, interval=1000.0 / fps, blit=False)
-    anim.frame_count = frames  # FuncAnimation keeps no public count
+    anim.frame_count, anim.stride = frames, stride  # FuncAnimation keeps neither
     return anim
 
 

@@ -77,7 +77,7 @@ def tour(out: str | Path, house_seed: int = 0, target: str = "tv", budget: str |
     env = gym.make("vgpl/ObjectSearch-v0", house=house, target=watched, backend="tabulated")
     cap, stride = pick(smoke=30, lesson=500, paper=500, budget=budget), pick(smoke=3, lesson=5, paper=5, budget=budget)
     watch = world_tour.watch_random_and_oracle(env, max_steps=cap)
-    anim = animate_episode(watch, stride=stride, title=f"find the {watched}: every {stride} steps", dpi=60)
+    anim = animate_episode(watch, stride=stride, title=f"find the {watched}", dpi=60)
     save_animation(anim, out / "random_vs_oracle.gif")
     import matplotlib.pyplot as plt
 
