@@ -156,7 +156,7 @@ def test_side_by_side_episodes_hold_the_shorter_ones_last_frame(search_env):
     heads = [a.get_text() for a in texts if hasattr(a, "get_text")]
     assert any(h.startswith("short\nt=2") and "(ended)" in h for h in heads)
     assert any(h.startswith("long\nt=6") for h in heads)
-    assert animate_episode(long, stride=4).frame_count == 2
+    assert animate_episode(long, stride=4).frame_count == 3  # t = 0, 4, then the last, 6
 
 
 def test_animate_episode_rejects_bad_input(search_env, tmp_path):
@@ -211,3 +211,11 @@ def test_a_stride_is_named_in_the_title(search_env):
     anim = animate_episode(recs, max_frames=5, title="walk")
     assert anim.stride == 3 and anim._fig._suptitle.get_text() == "walk (every 3 steps)"
     assert animate_episode(recs, title="walk")._fig._suptitle.get_text() == "walk"
+
+
+def test_the_last_step_gets_a_frame_whatever_the_stride(search_env):
+    recs = run_records(search_env, RandomPolicy.for_env(search_env, seed=0), seed=3)  # t = 0 .. 12
+    anim = animate_episode(recs, stride=5)  # t = 0, 5, 10, then 12
+    assert anim.frame_count == 4
+    heads = [a.get_text() for a in anim._func(3) if hasattr(a, "get_text")]
+    assert any(h.startswith("t=12") for h in heads)

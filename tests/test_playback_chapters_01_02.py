@@ -103,7 +103,8 @@ def test_episode_records_along_a_shortest_path_reach_the_goal(scene_2_1):
     assert [r.reward for r in rf2[1:]] == pytest.approx(reward_sequence("RF2", scene.areas[0][path], k)[1:])
     rf1 = table21.episode_records([scene], _record(path, target, True), reward="RF1")
     assert rf1[-1].reward == 10.0 and all(r.reward == pytest.approx(-0.01) for r in rf1[1:-1])
-    assert all(r.reward == 0.0 for r in table21.episode_records([scene], _record(path, target, True), reward=None))
+    none = table21.episode_records([scene], _record(path, target, True), reward=None)
+    assert all(r.reward is None for r in none[1:]) and "r=" not in none[-1].caption()  # no reward shown
 
 
 def test_episode_records_max_steps_cuts_path_and_rewards(scene_2_1):

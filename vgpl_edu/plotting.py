@@ -845,8 +845,8 @@ def animate_episode(records, *, keys: Sequence[str] | None = None, stride: int =
 
     records: one episode (a list of `vgpl_edu.playback.StepRecord`, start first) or a {name:
     episode} dict shown side by side (an agent beside its baseline, from the same start); a
-    shorter episode holds its last frame. Frame i shows step i * stride of each episode, so with
-    stride 1 there is one frame per step; max_frames raises the stride as far as needed to stay
+    shorter episode holds its last frame. Frame i shows step i * stride of each episode (the last
+    frame its last step), so with stride 1 there is one frame per step; max_frames raises the stride as far as needed to stay
     within that many frames (to_jshtml costs about 0.1 s a frame); a stride above 1 is named in
     the title. keys: the views to show (default: every view of the
     first record). Show it inline with `animation_html(anim)` (`to_jshtml`, no ffmpeg) and save a
@@ -870,7 +870,7 @@ def animate_episode(records, *, keys: Sequence[str] | None = None, stride: int =
         missing = [k for k in keys if k not in recs[0].views]
         if missing:
             raise ValueError(f"episode {name!r} has no view {', '.join(missing)}; it has {', '.join(recs[0].views)}")
-    frames = (longest - 1) // stride + 1
+    frames = -(-(longest - 1) // stride) + 1  # the last step always gets a frame
     cols, nv = len(episodes), max(len(keys), 1)
     # per episode: the map on the left, the views stacked on its right (as the envs' render())
     height = max(nv, 2) * panel_size * 0.8 + 0.9

@@ -366,11 +366,11 @@ def episode_records(scenes: list[SearchScene], record: EpisodeRecord, max_steps:
 
     The map shows the episode's scene with the target outlined and its goal poses; the views are
     the camera's; Phi is the target's true share of the view; the goal test is the env's. The test
-    env pays no reward, so `reward` ("ours", "RF2", "RF1", or None for none) gives the rewards that
-    reward function would pay along this path, as training paid them: "ours" and "RF2" on the
-    detector's box areas of the scene, k per unit of image share (the A2C default, `A2CConfig.k`),
-    the record of "ours" starting with the view at the start. max_steps keeps the first max_steps
-    actions.
+    env pays no reward, so `reward` ("ours", "RF2" or "RF1") gives the rewards that reward function
+    would pay along this path, as training paid them: "ours" and "RF2" on the detector's box areas
+    of the scene, k per unit of image share (the A2C default, `A2CConfig.k`), the record of "ours"
+    starting with the view at the start; None gives no reward (the captions then show none).
+    max_steps keeps the first max_steps actions.
     """
     if not 0 <= record.house < len(scenes):
         raise ValueError(f"record.house {record.house} is not a scene index; there are {len(scenes)} scenes")
