@@ -147,8 +147,8 @@ def test_hiem_episode_records_carry_the_option_of_each_action(tv_path):
     options = ["approach sofa (proxy)" if t < n // 2 else "approach tv (extrinsic)" for t in range(n)]
     recs = exp_hiem.episode_records(path, options, "tv")
     assert len(recs) == len(path) and [r.where for r in recs] == path
-    # record t >= 1 carries the option that chose action t (the one that led there); the start none
-    assert recs[0].option is None and [r.option for r in recs[1:]] == options
+    # record t >= 1 carries the option that chose action t (the one that led there); the start the first
+    assert recs[0].option == options[0] and [r.option for r in recs[1:]] == options
     assert "option: approach sofa (proxy)" in recs[1].detail()
     # the env's extrinsic reward: 1 at the goal pose that ends the episode, 0 before it
     _, is_goal, _ = ctx.goals("tv")
@@ -164,7 +164,7 @@ def test_hiem_episode_records_flat_policy_and_max_steps(tv_path):
     assert all(r.option is None for r in flat) and flat[0].detail() == ""
     options = [f"option {t}" for t in range(len(path) - 1)]
     cut = exp_hiem.episode_records(path, options, "tv", max_steps=2)
-    assert [r.where for r in cut] == path[:3] and [r.option for r in cut] == [None, "option 0", "option 1"]
+    assert [r.where for r in cut] == path[:3] and [r.option for r in cut] == ["option 0", "option 0", "option 1"]
     assert [r.reward for r in cut] == [0.0, 0.0, 0.0]
     with pytest.raises(ValueError, match="one label per action"):
         exp_hiem.episode_records(path, options[:-1], "tv")

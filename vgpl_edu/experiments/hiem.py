@@ -353,7 +353,7 @@ def episode_records(path: Sequence[int], options: Sequence[str] | None, target: 
     Phi is the target's share of the view; the reward is the env's extrinsic one (1 at a goal pose,
     `rewards.SparseGoalReward`) and the goal test the env's. Record t >= 1 carries the option that
     chose action t, the one that led to it (e.g. "approach sofa (proxy)": the sub-goal and who acted
-    for it); the start has none. max_steps keeps the first max_steps actions.
+    for it); the start the first option (proposed there), as the other chapters' playbacks show it. max_steps keeps the first max_steps actions.
     """
     path = [int(p) for p in path]
     if not path:
@@ -365,7 +365,7 @@ def episode_records(path: Sequence[int], options: Sequence[str] | None, target: 
     task = search_task(house_seed)
     ctx = task.context
     goals, is_goal, _ = ctx.goals(target)
-    opts = None if options is None else [None, *options]
+    opts = None if options is None else [options[0] if options else None, *options]  # the start: the first option
     if max_steps is not None:  # cut here, so the per-step lists match the cut path
         path, opts = path[:max_steps + 1], None if opts is None else opts[:max_steps + 1]
     rewards = [1.0 if is_goal[p] else 0.0 for p in path[1:]]
