@@ -13,9 +13,6 @@ from vgpl_edu.playback import (GridMapView, HouseMap, StepRecord, grid_records, 
                                route_records, run_records, window_image)
 from vgpl_edu.plotting import animate_episode, animation_html, save_animation
 
-# the tests build animations they never play
-pytestmark = pytest.mark.filterwarnings("ignore:Animation was deleted without rendering")
-
 
 @pytest.fixture(autouse=True)
 def _close_figures():

@@ -1,13 +1,11 @@
 """`python -m vgpl_edu tour`: its pictures, its table and its GIF."""
 from __future__ import annotations
 
-import pytest
 from PIL import Image
 
 from vgpl_edu.__main__ import main
 
 
-@pytest.mark.filterwarnings("ignore:Animation was deleted without rendering")
 def test_tour_writes_its_files_and_the_random_vs_oracle_gif(tmp_path, capsys):
     assert main(["tour", "--out", str(tmp_path), "--budget", "smoke"]) == 0
     out = capsys.readouterr().out
