@@ -216,3 +216,21 @@ def test_the_last_step_gets_a_frame_whatever_the_stride(search_env):
     assert anim.frame_count == 4
     heads = [a.get_text() for a in anim._func(3) if hasattr(a, "get_text")]
     assert any(h.startswith("t=12") for h in heads)
+
+
+@pytest.mark.parametrize("args, message", [((999, 0, [0]), "map_id must be in"), ((3, 20, [0]), "goal must be in"),
+                                           ((3, 0, [300]), "cells must be flat cells")])
+def test_grid_records_reject_bad_ids(args, message):
+    with pytest.raises(ValueError, match=message):
+        grid_records(*args)
+
+
+def test_house_and_route_records_reject_ids_out_of_range(search_env):
+    from vgpl_edu.envs.vln import Route, nav_graph
+
+    u = search_env.unwrapped
+    with pytest.raises(ValueError, match=r"path \(lattice pose ids\): id -1 out of range"):
+        house_records(u.house, u.lattice, [0, -1], "tv")
+    g = nav_graph(0)
+    with pytest.raises(ValueError, match=r"trajectory \(viewpoints\): id 9999 out of range"):
+        route_records(g, Route(0, (0, 1), 0, ("go",), "r"), [0, 9999])

@@ -25,7 +25,7 @@ import numpy as np
 from .world.camera import CameraConfig, Scene, render
 from .world.catalog import label_of
 from .world.draw import colorize_depth, colorize_semantic, top_down
-from .world.gridworld import GOAL_PALETTE, GridMap, draw_grid_map
+from .world.gridworld import GOAL_PALETTE, GRID_SIZE, WINDOW, GridMap, draw_grid_map
 from .world.layout import House
 
 VIEW_KEYS = ("rgb", "semantic", "depth")
@@ -59,8 +59,7 @@ class GridMapView:
     goal: int
 
     def draw(self, path: Sequence[int]) -> np.ndarray:
-        n = self.grid.obstacles.shape[1]
-        cells = [divmod(int(c), n) for c in path]
+        cells = [divmod(int(c), GRID_SIZE) for c in path]
         return draw_grid_map(self.grid, goal=self.goal, agent=cells[-1], path=cells)
 
 
@@ -144,10 +143,15 @@ def map_image(records: Sequence[StepRecord], t: int) -> np.ndarray:
     return records[t].map.draw([r.where for r in records[: t + 1]])
 
 
-def _check_path(path: Sequence[int], what: str) -> list[int]:
+def _check_path(path: Sequence[int], what: str, size: int | None = None) -> list[int]:
+    """The path as ints; a clear error if it is empty or (with `size`) leaves [0, size)."""
     path = [int(p) for p in path]
     if not path:
         raise ValueError(f"{what}: an empty path; give at least the start")
+    if size is not None:
+        bad = [p for p in path if not 0 <= p < size]
+        if bad:
+            raise ValueError(f"{what}: id {bad[0]} out of range; there are {size}")
     return path
 
 
@@ -193,7 +197,7 @@ def house_records(house: House, lattice, path: Sequence[int], target: str | None
     a collision shows as "blocked") unless given. options / grg_paths: one per step of the path;
     rewards: one per action. max_steps keeps the first max_steps + 1 poses.
     """
-    path = _check_path(path, "path")
+    path = _check_path(path, "path (lattice pose ids)", len(lattice))
     if max_steps is not None and max_steps + 1 < len(path):  # cut the per-step inputs with the path
         full, keep = len(path), max_steps + 1
         path = path[:keep]
@@ -257,14 +261,23 @@ def grid_records(map_id: int, goal: int, cells: Sequence[int], *, subgoals: Sequ
     grg_paths: the GRG's planned path per step (goal ids or names)."""
     from .envs.goal_grid import ACTIONS, MOVES, _tables
 
+    from .world.gridworld import NUM_GOALS, NUM_MAPS
+
     cells = _check_path(cells, "cells")
-    t = _tables(int(map_id))
-    n_cells = t.grid.obstacles.shape[1]
+    if not 0 <= int(map_id) < NUM_MAPS:
+        raise ValueError(f"map_id must be in [0, {NUM_MAPS}); got {map_id!r}")
+    if not 0 <= int(goal) < NUM_GOALS:
+        raise ValueError(f"goal must be in [0, {NUM_GOALS}); got {goal!r}")
+    bad = [c for c in cells if not 0 <= c < GRID_SIZE * GRID_SIZE]
+    if bad:
+        raise ValueError(f"cells must be flat cells row * {GRID_SIZE} + col in [0, {GRID_SIZE * GRID_SIZE}); got {bad[0]}")
+    t = _tables(int(map_id))  # the env's own per-map tables: the padded channel stack it cuts windows from
+    n_cells = GRID_SIZE
     gmap = GridMapView(t.grid, int(goal))
     stack = t.stack.copy()
     stack[1] = stack[2 + int(goal)]
     goal_cell = t.goal_cells[int(goal)]
-    w = 7
+    w = WINDOW
     subs = _per_step(subgoals, len(cells), "subgoals")
     grg = _per_step(grg_paths, len(cells), "grg_paths")
     out = []
@@ -294,7 +307,7 @@ def route_records(graph, route, trajectory: Sequence[int], *, headings: Sequence
     """
     from .envs.vln import SUCCESS_RADIUS
 
-    traj = _check_path(trajectory, "trajectory")
+    traj = _check_path(trajectory, "trajectory (viewpoints)", len(graph))
     radius = SUCCESS_RADIUS if success_radius is None else float(success_radius)
     if headings is None:
         headings = [route.start_theta] + [graph.heading(a, b) if a != b else None for a, b in zip(traj, traj[1:])]
