@@ -839,18 +839,19 @@ def _episodes(records) -> list[tuple[str, list]]:
 
 def animate_episode(records, *, keys: Sequence[str] | None = None, stride: int = 1, max_frames: int | None = None,
                     fps: float = 4.0, title: str | None = None, panel_size: float = 2.2, dpi: int = 72):
-    """An episode as a matplotlib animation: the map with the path so far on top, the first-person
-    images below, the step, action, reward, Phi and goal test in the title, the option or sub-goal
+    """An episode as a matplotlib animation: the map with the path so far, the first-person images
+    beside it, the step, action, reward, Phi and goal test above the map, the option or sub-goal
     and the GRG path under it.
 
     records: one episode (a list of `vgpl_edu.playback.StepRecord`, start first) or a {name:
     episode} dict shown side by side (an agent beside its baseline, from the same start); a
-    shorter episode holds its last frame. Frame i shows step i * stride of each episode (the last
-    frame its last step), so with stride 1 there is one frame per step; max_frames raises the stride as far as needed to stay
-    within that many frames (to_jshtml costs about 0.1 s a frame); a stride above 1 is named in
-    the title. keys: the views to show (default: every view of the
+    shorter episode holds its last frame. Frame i shows step i * stride of each episode, and the
+    last frame its last step, so with stride 1 there is one frame per step. max_frames raises the
+    stride as far as needed to stay within that many frames (to_jshtml costs about 0.1 s a frame);
+    a stride above 1 is named in the title. keys: the views to show (default: every view of the
     first record). Show it inline with `animation_html(anim)` (`to_jshtml`, no ffmpeg) and save a
-    GIF with `save_animation(anim, path)`. Returns the `matplotlib.animation.FuncAnimation`.
+    GIF with `save_animation(anim, path)`. Returns the `matplotlib.animation.FuncAnimation`, with
+    `frame_count` and `stride` set.
     """
     import matplotlib.pyplot as plt
     from matplotlib.animation import FuncAnimation
@@ -880,7 +881,7 @@ def animate_episode(records, *, keys: Sequence[str] | None = None, stride: int =
     fig = plt.figure(figsize=(cols * (map_w + view_w) + 0.3 * (cols - 1), height), dpi=dpi)
     ratios = [map_w, view_w] * cols
     grid = fig.add_gridspec(nv, 2 * cols, width_ratios=ratios, hspace=0.3, wspace=0.06,
-                            left=0.01, right=0.99, bottom=0.08, top=0.86 if title else 0.9)
+                            left=0.01, right=0.99, bottom=0.08, top=0.86 if (title or stride > 1) else 0.9)
     artists = []
     for c, (name, recs) in enumerate(episodes):
         ax_map = fig.add_subplot(grid[:, 2 * c])
