@@ -165,3 +165,21 @@ def test_playback_records_of_a_greedy_rollout(vln_route):
     assert (recs[-1].action == "stop") == stopped
     assert recs[-1].success == bool(batch.metrics()[0]["success"])
     assert np.isclose(recs[0].map.headings[0], route.start_theta)
+
+
+def test_contrast_route_picks_by_its_rule(vln_route, monkeypatch):
+    route, vocab = vln_route
+    outcomes = {}
+    monkeypatch.setattr(V, "evaluate", lambda agent, batch: [{"success": float(s)} for s in outcomes[agent]])
+    agents, routes = {"hierarchical": "h", "follower": "f"}, [route] * 4
+    for h, f, shown in [([0, 1, 1, 0], [0, 1, 0, 1], 2),  # the first agent alone succeeds at 2
+                        ([0, 1, 0, 0], [0, 1, 0, 1], 3),  # else the second alone, at 3
+                        ([0, 1, 0, 0], [0, 1, 0, 0], 1),  # else both, at 1
+                        ([0, 0, 0, 0], [0, 0, 0, 0], 0)]:  # else route 0
+        outcomes.update(h=h, f=f)
+        index, success = V.contrast_route(agents, routes, vocab)
+        assert index == shown and success == {"hierarchical": [bool(v) for v in h], "follower": [bool(v) for v in f]}
+    with pytest.raises(ValueError, match="two named agents"):
+        V.contrast_route({"h": "h"}, routes, vocab)
+    with pytest.raises(ValueError, match="no route"):
+        V.contrast_route(agents, [], vocab)

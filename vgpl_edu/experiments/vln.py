@@ -332,3 +332,22 @@ def playback_records(batch: world.VLNBatch, trace: list[dict], b: int = 0, top_w
                                                                           top_words)) for t in steps]
         subgoals = subgoals[:1] + subgoals if subgoals else [None]  # the start shows the first decision's
     return route_records(batch.graphs[b], batch.routes[b], traj, subgoals=subgoals)
+
+
+def contrast_route(agents: dict[str, VLNAgent], routes: Sequence[world.Route], vocab) -> tuple[int, dict[str, list[bool]]]:
+    """Which route to watch two agents on (instruction 0 of each, greedy, as `evaluate` tests): the first of
+    `routes` where the first agent succeeds and the second does not; else the first where the second succeeds and
+    the first does not; else the first both succeed on; else route 0. Returns (that index, {agent name: success per
+    route}), so that a notebook can print how typical the pick is."""
+    if len(agents) != 2:
+        raise ValueError(f"agents: give two named agents, e.g. {{'hierarchical': a, 'follower': b}}; got {len(agents)}")
+    if not routes:
+        raise ValueError("routes: no route to choose from")
+    success = {name: [bool(m["success"]) for m in evaluate(agent, world.VLNBatch(list(routes), vocab))]
+               for name, agent in agents.items()}
+    a, b = success.values()
+    for rule in (lambda i: a[i] and not b[i], lambda i: b[i] and not a[i], lambda i: a[i] and b[i]):
+        found = next((i for i in range(len(routes)) if rule(i)), None)
+        if found is not None:
+            return found, success
+    return 0, success
