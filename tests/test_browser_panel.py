@@ -113,6 +113,11 @@ def lab(tmp_path):
     cmd = [sys.executable, "-m", "jupyterlab", "--no-browser", f"--port={port}", "--ip=127.0.0.1",
            f"--IdentityProvider.token={token}", "--LabApp.expose_app_in_browser=True", "--allow-root",
            f"--ServerApp.root_dir={ROOT}"]
+    # user settings of this server only: no "get notified about Jupyter news?" prompt over the panel
+    news = tmp_path / "settings" / "@jupyterlab" / "apputils-extension" / "notification.jupyterlab-settings"
+    news.parent.mkdir(parents=True)
+    news.write_text(json.dumps({"fetchNews": "false"}))
+    env["JUPYTERLAB_SETTINGS_DIR"] = str(tmp_path / "settings")
     log = open(tmp_path / "jupyterlab.log", "w")
     proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT)
     try:
@@ -177,7 +182,7 @@ def test_panel_moves_the_robot_in_jupyterlab(lab, browser):
     assert "rotate_left" in after, after
     shot = Path(os.environ.get("VGPL_SCREENSHOT", Path(tempfile.gettempdir()) / "panel_in_jupyterlab.png"))
     browser.js("[...document.querySelectorAll('.jupyter-widgets button')].find("
-               "b => b.textContent.includes('rotate_left')).scrollIntoView({block: 'center'}); return true;")
+               "b => b.textContent.includes('rotate_left')).scrollIntoView({block: 'start'}); return true;")
     time.sleep(0.5)
     browser.screenshot(shot)
     assert shot.stat().st_size > 10_000
