@@ -234,3 +234,12 @@ def test_house_and_route_records_reject_ids_out_of_range(search_env):
     g = nav_graph(0)
     with pytest.raises(ValueError, match=r"trajectory \(viewpoints\): id 9999 out of range"):
         route_records(g, Route(0, (0, 1), 0, ("go",), "r"), [0, 9999])
+
+
+def test_goal_names():
+    from vgpl_edu.agents.hrl_grg import RANDOM
+    from vgpl_edu.playback import goal_name
+
+    assert goal_name(3) == "g3" and goal_name(np.int64(15)) == "g15" and goal_name(RANDOM) == "random"
+    assert goal_name("tv") == "tv"
+    assert grid_records(3, 5, [0, 0], subgoals=[RANDOM, 5])[0].option == "random"

@@ -25,7 +25,7 @@ import numpy as np
 from .world.camera import CameraConfig, Scene, render
 from .world.catalog import label_of
 from .world.draw import colorize_depth, colorize_semantic, top_down
-from .world.gridworld import GOAL_PALETTE, GRID_SIZE, WINDOW, GridMap, draw_grid_map
+from .world.gridworld import GOAL_PALETTE, GRID_SIZE, NUM_GOALS, WINDOW, GridMap, draw_grid_map
 from .world.layout import House
 
 VIEW_KEYS = ("rgb", "semantic", "depth")
@@ -250,8 +250,12 @@ def window_image(window: np.ndarray, cell_px: int = 24) -> np.ndarray:
     return img
 
 
-def _goal_name(g) -> str:
-    return f"g{g}" if isinstance(g, (int, np.integer)) else str(g)
+def goal_name(g) -> str:
+    """A grid-world GRG node's name: "g3" for goal 3, "random" for node 16 (the back-up random
+    sub-goal, `agents.hrl_grg.RANDOM`); a name passes through."""
+    if not isinstance(g, (int, np.integer)):
+        return str(g)
+    return "random" if int(g) == NUM_GOALS else f"g{int(g)}"
 
 
 def grid_records(map_id: int, goal: int, cells: Sequence[int], *, subgoals: Sequence | None = None,
@@ -261,7 +265,7 @@ def grid_records(map_id: int, goal: int, cells: Sequence[int], *, subgoals: Sequ
     grg_paths: the GRG's planned path per step (goal ids or names)."""
     from .envs.goal_grid import ACTIONS, MOVES, _tables
 
-    from .world.gridworld import NUM_GOALS, NUM_MAPS
+    from .world.gridworld import NUM_MAPS
 
     cells = _check_path(cells, "cells")
     if not 0 <= int(map_id) < NUM_MAPS:
@@ -290,8 +294,8 @@ def grid_records(map_id: int, goal: int, cells: Sequence[int], *, subgoals: Sequ
             action = ACTIONS[MOVES.index(d)] if d in MOVES else "blocked" if d == (0, 0) else "jump"
         out.append(StepRecord(i, c, gmap, {"window": window_image(stack[:, r:r + w, col:col + w])}, action,
                               1.0 if (i and c == goal_cell) else 0.0, None, c == goal_cell,
-                              _goal_name(subs[i]) if subs[i] is not None else None,
-                              tuple(_goal_name(g) for g in grg[i]) if grg[i] is not None else None))
+                              goal_name(subs[i]) if subs[i] is not None else None,
+                              tuple(goal_name(g) for g in grg[i]) if grg[i] is not None else None))
     return out
 
 

@@ -40,7 +40,7 @@ from ..utils.checkpoint import SHIPPED_DIR, CacheEntry, ModelCache
 from ..utils.executor import run_jobs
 from ..utils.seeding import DISSERTATION_SEEDS
 from ..utils.stats import DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, bootstrap_ci, seed_fields, verdict
-from ..playback import StepRecord, grid_records
+from ..playback import StepRecord, goal_name, grid_records
 from ..world.gridworld import GRID_SIZE, NUM_GOALS, TEST_MAPS, TRAIN_GOALS, UNSEEN_GOALS, load_maps
 from . import training_seeds
 
@@ -313,11 +313,6 @@ def evaluate_method(method: str, budget: str, tasks: list[dict], seed: int) -> E
 
 
 # ---------------------------------------------------------------- episodes to watch (notebook 04)
-def goal_name(g: int) -> str:
-    """A GRG node's name: "g3" for goal 3, "random" for the random sub-goal (node 16)."""
-    return "random" if int(g) == hrl_grg.RANDOM else f"g{int(g)}"
-
-
 def trace_steps(trace: dict, max_steps: int | None = None) -> list[StepRecord]:
     """A recorded hierarchical test episode (a trace of `evaluate_hierarchical(..., records=True)`)
     as playback records (`vgpl_edu.playback.grid_records`), the first `max_steps` actions: at step

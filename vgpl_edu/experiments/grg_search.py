@@ -834,11 +834,9 @@ def search_playback(task: MultiSearchTask, record: EpisodeRecord, subgoals: Sequ
     path = list(record.path)
     if subgoals is not None and len(subgoals) != len(path) - 1:
         raise ValueError(f"subgoals: {len(subgoals)} for {len(path) - 1} actions (one per action)")
-    if max_steps is not None:
-        path = path[: max(int(max_steps), 0) + 1]
     options = plans = None
     if subgoals is not None:
-        subs = list(subgoals)[: len(path) - 1]
+        subs = list(subgoals)
         subs = subs[:1] + subs  # the start shows the first option
         options = [option_name(s) for s in subs] if subs else [None]
         if agent is not None:
@@ -846,4 +844,5 @@ def search_playback(task: MultiSearchTask, record: EpisodeRecord, subgoals: Sequ
     house = task.tasks[record.house]
     ids, flags, _ = house.context.goals(record.target)
     return house_records(house.house, house.context.lattice, path, record.target, goals=ids, is_goal=flags,
-                         options=options, grg_paths=plans)
+                         options=options, grg_paths=plans,
+                         max_steps=None if max_steps is None else max(int(max_steps), 0))

@@ -366,11 +366,9 @@ def episode_records(path: Sequence[int], options: Sequence[str] | None, target: 
     ctx = task.context
     goals, is_goal, _ = ctx.goals(target)
     opts = None if options is None else [options[0] if options else None, *options]  # the start: the first option
-    if max_steps is not None:  # cut here, so the per-step lists match the cut path
-        path, opts = path[:max_steps + 1], None if opts is None else opts[:max_steps + 1]
     rewards = [1.0 if is_goal[p] else 0.0 for p in path[1:]]
     return house_records(task.house, ctx.lattice, path, target, goals=goals, is_goal=is_goal, camera=ctx.camera,
-                         options=opts, rewards=rewards)
+                         options=opts, rewards=rewards, max_steps=max_steps)
 
 
 def learning_curves(budget: str, seed: int, methods=LEARNED, house_seed: int = HOUSE_3_1) -> dict[str, list]:

@@ -387,10 +387,8 @@ def episode_records(scenes: list[SearchScene], record: EpisodeRecord, max_steps:
     if reward is not None:
         areas = scene.areas[scene.targets.index(record.target)][path]
         rewards = reward_sequence(reward, areas, k / scene.image_pixels, at_goal=is_goal[path])[1:]
-    if max_steps is not None:  # cut here, so the per-action rewards match the cut path
-        path, rewards = path[:max_steps + 1], None if rewards is None else rewards[:max_steps]
     return house_records(scene.house, env.lattice, path, record.target, goals=goals, is_goal=is_goal,
-                         camera=env.camera, rewards=rewards)
+                         camera=env.camera, rewards=rewards, max_steps=max_steps)
 
 
 def seed_row(per_seed: list[dict]) -> dict:
