@@ -1,9 +1,13 @@
-"""The model cache: a hit reuses, a config or code change retrains, bad files fail loudly."""
+"""The model cache: a hit reuses, a config change or a change of what the trainer computes
+retrains (a comment does not), bad files fail loudly."""
 
 from __future__ import annotations
 
+import functools
+import importlib
 import json
 import os
+import sys
 import time
 from dataclasses import dataclass
 
@@ -15,10 +19,28 @@ from torch import nn
 import vgpl_edu.budget
 import vgpl_edu.utils.checkpoint as checkpoint
 import vgpl_edu.utils.io
-from vgpl_edu.utils.checkpoint import (CacheEntry, ModelCache, code_hash, load_checkpoint,
-                                       read_checkpoint_config, save_checkpoint)
+from vgpl_edu.utils import validity
+from vgpl_edu.utils.checkpoint import (CacheEntry, ModelCache, load_checkpoint, read_checkpoint_config,
+                                       save_checkpoint)
+from vgpl_edu.utils.validity import Family
 
-CODE = ["vgpl_edu.budget"]  # any module: the hash only needs a source file
+
+def _fixed_probe() -> tuple[dict, dict]:
+    torch.manual_seed(0)
+    return {"net": nn.Linear(3, 2)}, {"returns": [0.0, 1.0]}
+
+
+CODE = Family("test/fixed", _fixed_probe)  # a trainer family whose probe gives the same fingerprint every time
+
+
+@pytest.fixture(autouse=True)
+def _probe_caches(tmp_path, monkeypatch):
+    """The probes' caches of these tests in tmp_path, not in data/."""
+    monkeypatch.setattr(validity, "LOCAL_PROBES", tmp_path.parent / f"{tmp_path.name}-probes")
+    monkeypatch.setattr(validity, "COMMITTED_PROBES", tmp_path.parent / f"{tmp_path.name}-probes.json")
+    validity.clear_memo()
+    yield
+    validity.clear_memo()
 
 
 @dataclass
@@ -72,40 +94,107 @@ def test_config_change_retrains(tmp_path):
         cache.key({"f": object()}, CODE)
 
 
-def test_code_change_retrains(tmp_path, monkeypatch):
+TRAINER = '''"""A trainer of the tests' own package (a probe records its module)."""
+import torch
+from torch import nn
+
+LR = 0.1
+
+
+def train():
+    torch.manual_seed(0)
+    net = nn.Linear(3, 2)
+    opt = torch.optim.SGD(net.parameters(), lr=LR)
+    for _ in range(3):  # the update
+        loss = (net(torch.ones(4, 3)) - 1.0).pow(2).mean()
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    return {"net": net}, {"loss": loss.item()}
+'''
+
+
+def _tmp_probe() -> tuple[dict, dict]:
+    return importlib.import_module("vgpl_tmp.trainer").train()
+
+
+@pytest.fixture
+def tmp_trainer(tmp_path, monkeypatch):
+    """A package vgpl_tmp with a trainer module whose source a test edits; its family."""
+    root = tmp_path / "src" / "vgpl_tmp"
+    root.mkdir(parents=True)
+    (root / "__init__.py").write_text("")
+    (root / "trainer.py").write_text(TRAINER)
+    monkeypatch.syspath_prepend(str(root.parent))
+    monkeypatch.setattr(validity, "TRACKED", [*validity.TRACKED, root])
+
+    def edit(old: str, new: str) -> None:
+        path = root / "trainer.py"
+        path.write_text(path.read_text().replace(old, new))
+        sys.modules.pop("vgpl_tmp.trainer", None)
+        importlib.invalidate_caches()
+        validity.clear_memo()
+
+    yield Family("test/tmp", _tmp_probe), edit
+    sys.modules.pop("vgpl_tmp.trainer", None)
+    sys.modules.pop("vgpl_tmp", None)
+
+
+def test_a_comment_or_docstring_keeps_the_model_an_edit_of_the_update_retrains(tmp_path, tmp_trainer):
+    family, edit = tmp_trainer
     cache, train = ModelCache(tmp_path / "cache"), Trainer()
-    cache.get_or_train("m", Cfg(), CODE, train)
-    cache.get_or_train("m", Cfg(), [*CODE, "vgpl_edu.utils.io"], train)  # more code, another hash
-    assert train.calls == 2
-    monkeypatch.setattr(checkpoint, "code_hash", lambda modules: "0" * 16)
-    assert cache.get_or_train("m", Cfg(), CODE, train).trained and train.calls == 3
+    entry = cache.get_or_train("m", Cfg(), family, train)
+    assert entry.meta["family"] == "test/tmp" and "vgpl_tmp.trainer" in entry.meta["probe"]["modules"]
+    probed = validity._local_records("test/tmp")[-1]["source_hash"]
+    edit("# the update", "# the update, three steps of SGD")  # a comment
+    edit("A trainer of the tests' own package", "A trainer")  # a docstring
+    assert not cache.get_or_train("m", Cfg(), family, train).trained and train.calls == 1
+    assert validity._local_records("test/tmp")[-1]["source_hash"] == probed  # the same parsed source: no probe ran
+    edit("loss = (net", "err = (net")
+    edit("loss.backward()", "err.backward()")  # a rename: the probe runs, and gives the same fingerprint
+    edit('{"loss": loss.item()}', '{"loss": err.item()}')
+    assert not cache.get_or_train("m", Cfg(), family, train).trained and train.calls == 1
+    assert validity._local_records("test/tmp")[-1]["source_hash"] != probed  # the probe ran
+    edit("LR = 0.1", "LR = 0.2")  # what the trainer computes
+    ok, why = validity.check(entry.meta["probe"], family)
+    assert not ok and "test/tmp" in why and "vgpl_tmp.trainer" in why
+    assert cache.get_or_train("m", Cfg(), family, train).trained and train.calls == 2
+    assert validity.check(entry.meta["probe"], Family("test/other", _tmp_probe))[1].startswith("it was trained by family")
 
 
-def test_editing_the_training_code_retrains(tmp_path, monkeypatch):
-    src = tmp_path / "src"
-    src.mkdir()
-    (src / "vgpl_tmp_trainer.py").write_text("LR = 0.1\n")
-    monkeypatch.syspath_prepend(str(src))
-    cache, train = ModelCache(tmp_path / "cache"), Trainer()
-    before = code_hash(["vgpl_tmp_trainer"])
-    cache.get_or_train("m", Cfg(), ["vgpl_tmp_trainer"], train)
-    cache.get_or_train("m", Cfg(), ["vgpl_tmp_trainer"], train)
-    assert train.calls == 1
-    (src / "vgpl_tmp_trainer.py").write_text("LR = 0.2\n")  # a one-character edit
-    assert code_hash(["vgpl_tmp_trainer"]) != before
-    assert cache.get_or_train("m", Cfg(), ["vgpl_tmp_trainer"], train).trained and train.calls == 2
+def test_stale_models_are_reported_once_per_family(tmp_path, tmp_trainer, capsys):
+    family, edit = tmp_trainer
+    cache, train = ModelCache(tmp_path / "cache"), Trainer(sleep=0.01)
+    for name in ("a", "b"):
+        cache.get_or_train(name, Cfg(), family, train)
+    edit("LR = 0.1", "LR = 0.3")
+    assert cache.lookup("a", Cfg(), family) is None and cache.lookup("b", Cfg(), family) is None
+    lines = checkpoint.report_stale()
+    assert len(lines) == 1 and lines[0].startswith("retraining 2 models of family 'test/tmp' computes something else")
+    assert checkpoint.report_stale() == []  # reported once
 
 
-def test_code_hash_properties():
-    h = code_hash([vgpl_edu.budget, "vgpl_edu.utils.io"])
-    assert len(h) == 16 and int(h, 16) >= 0
-    assert h == code_hash(["vgpl_edu.utils.io", vgpl_edu.budget])  # order and form do not matter
-    assert h == code_hash([vgpl_edu.utils.io, "vgpl_edu.budget", "vgpl_edu.budget"])
-    assert code_hash("vgpl_edu.budget") == code_hash(["vgpl_edu.budget"]) != h
-    with pytest.raises(ValueError, match="no module named 'vgpl_edu.nope'"):
-        code_hash(["vgpl_edu.nope"])
-    with pytest.raises(ValueError, match="at least one module"):
-        code_hash([])
+def test_source_hash_ignores_comments_and_docstrings_not_code(tmp_path, tmp_trainer):
+    _, edit = tmp_trainer
+    before = validity.source_hash(["vgpl_tmp.trainer"])
+    assert len(before) == 16 and before == validity.source_hash({"vgpl_tmp.trainer": validity.module_hash("vgpl_tmp.trainer")})
+    edit("LR = 0.1\n", "LR = 0.1  # the step size\n\n\n")
+    assert validity.source_hash(["vgpl_tmp.trainer"]) == before
+    edit("LR = 0.1", "LR = 0.10001")
+    assert validity.source_hash(["vgpl_tmp.trainer"]) != before
+    assert validity.source_hash(["vgpl_tmp.gone"]) is None and validity.module_hash("vgpl_tmp.gone") is None
+
+
+def test_fingerprints_compare_within_the_tolerance():
+    a = validity.fingerprint({"net": nn.Linear(3, 2)}, {"returns": [1, 2.5, True]})
+    assert len(a) == 2 * (2 + validity.PROJECTIONS)
+    assert validity.same_fingerprint(a, [v * (1 + validity.RTOL / 2) for v in a])
+    assert not validity.same_fingerprint(a, [v * (1 + 3 * validity.RTOL) for v in a])
+    assert not validity.same_fingerprint(a, a[:-1])  # another shape
+    with pytest.raises(ValueError, match="chapter/variant"):
+        Family("nochapter", _fixed_probe)
+    with pytest.raises(ValueError, match="family must be a vgpl_edu.utils.validity.Family"):
+        ModelCache(".").key({}, ["vgpl_edu.budget"])
 
 
 @pytest.mark.parametrize("damage", ["truncate", "garbage"])
@@ -185,14 +274,14 @@ def test_load_into_a_wrong_network_names_the_key(tmp_path):
 def test_meta_records_seed_time_and_commit(tmp_path, monkeypatch):
     monkeypatch.setattr(checkpoint, "source_state", lambda: ("abc123", True))
     cache = ModelCache(tmp_path)
-    entry = cache.get_or_train("m", Cfg(seed=3), ["vgpl_edu.utils.io", vgpl_edu.budget], Trainer(sleep=0.05), seed=3)
+    entry = cache.get_or_train("m", Cfg(seed=3), CODE, Trainer(sleep=0.05), seed=3)
     meta = entry.meta
-    assert set(meta) == {"name", "config", "code_hash", "code_modules", "seed", "train_seconds", "commit",
-                         "dirty", "version", "date"}
+    assert set(meta) == {"name", "config", "family", "probe", "seed", "train_seconds", "commit",
+                         "dirty", "version", "torch", "cpu", "date"}
     assert meta["name"] == "m" and meta["seed"] == 3 and meta["config"]["seed"] == 3
     assert meta["commit"] == "abc123" and meta["dirty"] is True
-    assert meta["code_modules"] == ["vgpl_edu.budget", "vgpl_edu.utils.io"]
-    assert meta["code_hash"] == code_hash(["vgpl_edu.budget", "vgpl_edu.utils.io"])
+    assert meta["family"] == "test/fixed" and meta["torch"] == torch.__version__
+    assert meta["probe"]["values"] == validity.fingerprint(*_fixed_probe())
     assert 0.05 <= meta["train_seconds"] < 5
     assert cache.train_seconds("m") == meta["train_seconds"]
     assert json.loads((tmp_path / "m.json").read_text()) == meta == read_checkpoint_config(entry.path)
@@ -295,7 +384,15 @@ def test_auto_prefers_a_matching_shipped_model(tmp_path, monkeypatch):
     assert os.environ.get(checkpoint.MODELS_ENV_VAR) is None  # restored
 
 
-def test_shipped_source_never_trains(tmp_path):
+def _scaled_probe(scale: float) -> tuple[dict, dict]:
+    nets, record = _fixed_probe()
+    with torch.no_grad():
+        nets["net"].weight.mul_(scale)
+    return nets, record
+
+
+def test_shipped_source_never_trains(tmp_path, monkeypatch):
+    monkeypatch.setattr(validity, "is_current", lambda record: False)  # no source shortcut: the probes decide
     _, out, train = _shipped(tmp_path)
     cache = ModelCache(tmp_path / "empty", shipped=tmp_path / "shipped")
     with checkpoint.models_source("shipped"):
@@ -303,13 +400,14 @@ def test_shipped_source_never_trains(tmp_path):
             cache.get_or_train("other", Cfg(), CODE, train)
         with pytest.raises(ValueError, match="no shipped model 'm'"):
             cache.lookup("m", Cfg(hidden=3), CODE)  # another config
-        with pytest.warns(UserWarning, match="trained by other code"):  # code changed since: used, with a warning
-            got = cache.lookup("m", Cfg(), [*CODE, "vgpl_edu.utils.io"])
+        other = Family("test/fixed", functools.partial(_scaled_probe, 2.0))  # computes something else now
+        with pytest.warns(UserWarning, match="is used though family 'test/fixed' computes something else"):
+            got = cache.lookup("m", Cfg(), other)
         assert got.shipped
     assert train.calls == 1
-    # auto: a code change means the shipped model no longer matches: the local cache trains
+    # auto: a family that computes something else means the shipped model is stale: the local cache trains
     assert ModelCache(tmp_path / "empty", shipped=tmp_path / "shipped").get_or_train(
-        "m", Cfg(), [*CODE, "vgpl_edu.utils.io"], train).trained
+        "m", Cfg(), other, train).trained
     with pytest.raises(ValueError, match="models must be one of"):
         checkpoint.get_models_source("cloud")
 

@@ -1,4 +1,4 @@
-"""Command line: `python -m vgpl_edu tour | bench | reproduce <table> | vln-data`."""
+"""Command line: `python -m vgpl_edu tour | bench | reproduce <table> | validity | vln-data`."""
 from __future__ import annotations
 
 import argparse
@@ -48,6 +48,15 @@ def main(argv: list[str] | None = None) -> int:
     p_rep.add_argument("--ship", action="store_true",
                        help="afterwards, ship the models the run used to data/models/ (float16, with manifests) and "
                             "write the table as re-tested from them")
+    p_val = sub.add_parser("validity", help="the trainer families: check the shipped models against their probes' "
+                                            "fingerprints (docs/ARCHITECTURE.md, Validity)")
+    p_val.add_argument("--list", action="store_true", help="list the families and their probes' recorded times")
+    p_val.add_argument("--tolerance", action="store_true",
+                       help="measure what other thread counts, CPU kernels and float64 change in each probe "
+                            "(fresh processes; minutes) and write data/models/probe_tolerance.json")
+    p_val.add_argument("--stamp", action="store_true",
+                       help="maintainers: stamp every shipped manifest with its family's fingerprint at this commit")
+    p_val.add_argument("--family", action="append", default=None, help="only this family (repeatable; --tolerance)")
     p_vln = sub.add_parser("vln-data", help="regenerate section 6.1's VLN routes, instructions and vocabulary "
                                             "(data/vln/<budget>/)")
     p_vln.add_argument("--budget", default=None, help="smoke | lesson | paper | full (default: VGPL_BUDGET or lesson)")
@@ -70,6 +79,26 @@ def main(argv: list[str] | None = None) -> int:
 
             for name, path in save_dataset(args.budget, args.out).items():
                 print(f"{name:>10}: {path} ({path.stat().st_size / 1024:.0f} KiB)")
+        elif args.command == "validity":
+            from .experiments import families
+
+            if args.list:
+                committed = families.validity.committed_records()
+                for f in families.all_families():
+                    seconds = committed.get(f.id, {}).get("seconds")
+                    print(f"{f.id:<36} probe {'?' if seconds is None else seconds} s")
+            elif args.tolerance:
+                report = families.measure_tolerance(args.family)
+                print(f"written: {families.TOLERANCE_FILE} (tolerance {report['rtol']:g})")
+            elif args.stamp:
+                print(f"{families.stamp_shipped()} manifests stamped; written: {families.validity.COMMITTED_PROBES}")
+            else:
+                stale = 0
+                for fid, row in families.check_shipped().items():
+                    stale += row["stale"]
+                    print(f"{fid:<36} {row['valid']:>4} valid {row['stale']:>4} stale"
+                          + (f"  ({row['why']})" if row["why"] else ""))
+                return 1 if stale else 0
         elif args.command == "bench":
             from .bench import format_rows, run
 

@@ -16,6 +16,7 @@ share the pre-trained low level, DQN and HRL-GRG, and a code change retrains. Th
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,19 +25,17 @@ from typing import ClassVar
 import gymnasium as gym
 import numpy as np
 
-from ..agents import common, dqn, hrl_grg
+from ..agents import common, dqn
 from ..agents.baselines import OraclePolicy, RandomPolicy
 from ..agents.dqn import DQNConfig, DQNPolicy, QNetwork, check_variant, train_dqn
 from ..agents.hrl_grg import HierarchicalAgent, HRLConfig, evaluate_hierarchical, train_hierarchical
 from ..budget import Scale
-from ..envs import goal_grid as goal_grid_env
 from ..envs.goal_grid import NUM_ACTIONS
-from ..envs.vector import grid as vector_grid
 from ..evaluation import EpisodeRecord, EvaluationResult, evaluate
-from ..graphs import grg as grg_module
 from ..graphs.grg import GoalsRelationalGraph
 from ..utils import TorchThreads
 from ..utils.checkpoint import SHIPPED_DIR, CacheEntry, ModelCache
+from ..utils.validity import Family
 from ..utils.executor import run_jobs
 from ..utils.seeding import DISSERTATION_SEEDS
 from ..utils.stats import DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, bootstrap_ci, seed_fields, verdict
@@ -51,7 +50,6 @@ SHIPPED = SHIPPED_DIR / "goalgrid"  # the committed models of the three tables (
 TEST_EPSILON = 0.1  # the authors' code tests with epsilon 0.1
 METRICS = ("SR", "SPL", "AS", "MS")
 OPTION_KEYS = ("subgoal_reached", "ended_by_cap", "ended_early")  # hierarchical rows: why the options ended
-CODE = (dqn, hrl_grg, common, goal_grid_env, vector_grid, grg_module)  # the source that trains the models
 
 
 @dataclass(frozen=True)
@@ -186,6 +184,53 @@ def cache_key(key: str, budget: str, seed: int) -> tuple[str, DQNConfig | HRLCon
     return checkpoint_name(key, seed), cfg, _key(cfg, scale)
 
 
+# ---------------------------------------------------------------- the trainer families (validity by behaviour)
+PROBE_LOW = DQNConfig(variant="dqn", episodes=24, num_envs=4, max_steps=20, start_radius=3, gamma=0.9, batch_size=16,
+                      update_every=2, target_update=20, learning_starts=32, eps_episodes=12, seed=0)
+"""the probes' low level: the low level's pre-training at its smallest (docs/ARCHITECTURE.md, Validity)"""
+
+
+def _probe_low() -> tuple[dict, dict]:
+    net, run = train_dqn(PROBE_LOW, desc="probe")
+    return {"net": net}, _curves(run)
+
+
+def _probe(key: str) -> tuple[dict, dict]:
+    """A few hundred steps of a flat variant's or a hierarchical method's training, on the probe's
+    low level (trained first, inside the probe: what the model's training starts from)."""
+    low, _ = train_dqn(PROBE_LOW, desc="probe")
+    small = dict(episodes=12, num_envs=4, batch_size=16, target_update=20, learning_starts=32, eps_episodes=6,
+                 curriculum_episodes=6, seed=0)
+    if key in dqn.VARIANTS:
+        net, run = train_dqn(DQNConfig(variant=key, update_every=8, **small), init_state=low.state_dict(), desc="probe")
+        return {"net": net}, _curves(run)
+    agent, run = train_hierarchical(HRLConfig(method=key, update_every=4, **small), low, desc="probe")
+    return ({"high": agent.high} if agent.high is not None else {}), {**_curves(run), "grg": agent.grg.state_dict()}
+
+
+def family(key: str) -> Family:
+    """The trainer family of a model: "low_level", a flat variant or a hierarchical method."""
+    if key == "low_level":
+        return Family("goalgrid/low_level", _probe_low)
+    if key not in dqn.VARIANTS and key not in METHOD_KEYS.values():
+        raise ValueError(f"unknown goal-grid model {key!r}; known: low_level, {', '.join(METHOD_KEYS.values())}")
+    return Family(f"goalgrid/{key}", functools.partial(_probe, key))
+
+
+def families() -> list[Family]:
+    """Every trainer family of the chapter (`python -m vgpl_edu validity` runs their probes)."""
+    return [family("low_level"), *(family(k) for k in METHOD_KEYS.values())]
+
+
+def manifest_family(meta: dict) -> Family:
+    """The trainer family of a shipped model, from its manifest's config."""
+    config = meta["config"]
+    if "run" not in config:
+        return family("low_level")
+    run = config["run"]
+    return family(run["variant"] if "variant" in run else run["method"])
+
+
 def low_level_entry(budget: str, seed: int | None = None) -> CacheEntry:
     """A training seed's pre-trained low level (trained on the first call, then read back)."""
     name, cfg, _ = cache_key("low_level", budget, _seed(budget, seed))
@@ -194,7 +239,7 @@ def low_level_entry(budget: str, seed: int | None = None) -> CacheEntry:
         net, run = train_dqn(cfg, desc="low level")
         return {"net": net}, _curves(run)
 
-    return model_cache(budget).get_or_train(name, cfg, CODE, train, seed=cfg.seed)
+    return model_cache(budget).get_or_train(name, cfg, family("low_level"), train, seed=cfg.seed)
 
 
 def low_level(budget: str, seed: int | None = None) -> QNetwork:
@@ -209,7 +254,7 @@ def flat_dqn_entry(variant: str, budget: str, seed: int | None = None) -> CacheE
         net, run = train_dqn(cfg, init_state=low.state_dict(), desc=METHOD_NAMES[variant])
         return {"net": net}, _curves(run)
 
-    return model_cache(budget).get_or_train(name, key, CODE, train, seed=cfg.seed)
+    return model_cache(budget).get_or_train(name, key, family(variant), train, seed=cfg.seed)
 
 
 def flat_dqn(variant: str, budget: str, seed: int | None = None) -> QNetwork:
@@ -228,7 +273,7 @@ def hierarchical_entry(method: str, budget: str, seed: int | None = None) -> Cac
         nets = {"high": agent.high} if agent.high is not None else {}
         return nets, {**_curves(run), "grg": agent.grg.state_dict()}
 
-    return model_cache(budget).get_or_train(name, key, CODE, train, seed=cfg.seed)
+    return model_cache(budget).get_or_train(name, key, family(method), train, seed=cfg.seed)
 
 
 def hierarchical(method: str, budget: str, seed: int | None = None) -> HierarchicalAgent:
@@ -264,7 +309,7 @@ def train_missing(methods: list[str], budget: str, options=None) -> int:
         for seed in seeds:
             for k in keys:
                 name, _, config = cache_key(k, budget, seed)
-                if cache.lookup(name, config, CODE) is None:
+                if cache.lookup(name, config, family(k)) is None:
                     out.append((k, budget, seed))
         return out
 

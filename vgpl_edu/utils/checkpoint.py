@@ -1,18 +1,22 @@
-"""Checkpoints and the model cache: a trained model is a file keyed by its config and its code.
+"""Checkpoints and the model cache: a trained model is a file keyed by its config, valid while its code computes the same thing.
 
 A checkpoint is two files side by side (GUIDE.md, Reliability habits):
 
 - ``name.pt``: ``torch.save`` of ``{network name: state dict, ..., "extra": training record}``,
   read back with ``torch.load(..., weights_only=True)``;
 - ``name.json``: the config and version (``save_checkpoint``), or, for the cache, the whole
-  meta record (config, code hash, seed, training time, git commit, ...).
+  meta record (config, trainer family and its probe's fingerprint, seed, training time, git
+  commit, torch version, CPU, ...).
 
 Both are written to a temporary file and renamed, the ``.json`` after the ``.pt``, so a
 ``.json`` always stands next to a complete ``.pt``.
 
-``ModelCache.get_or_train(name, config, code, train)`` loads the model trained with this config
-by this code, or trains and saves it: ``code`` lists the modules whose source trains the model,
-so any edit to them retrains, and a rerun with the same code reuses the file.
+``ModelCache.get_or_train(name, config, family, train)`` loads the model trained with this config
+by code that still computes the same thing, or trains and saves it. ``family`` is the trainer's
+`vgpl_edu.utils.validity.Family`: a model is valid while its family's probe gives the fingerprint
+its manifest recorded (the same parsed source is accepted at once), so a comment, docstring,
+rename or move retrains nothing and an edit to what the trainer computes retrains its models
+(``docs/ARCHITECTURE.md``, "Validity").
 
 Shipped models. The models behind the committed tables (and the ``lesson`` models the notebooks
 use) are committed under ``data/models/<experiment>/<budget>/`` (``ship``): the same two files,
@@ -20,11 +24,12 @@ the state dicts stored as float16, and the ``.json`` (the manifest) adding the f
 size. A cache made with ``shipped=`` a folder looks there first; where it looks is the *models
 source* (``get_models_source``, ``$VGPL_MODELS``, ``reproduce --models``):
 
-- ``auto`` (the default): a shipped model whose config and code match, else the local cache,
-  trained if missing; so a notebook finds trained agents at once, and a code change retrains;
-- ``shipped``: shipped models only, matched by config; a model trained by other code is used
-  with a warning, a missing one is an error, nothing trains (``reproduce --models shipped``
-  re-tests the committed tables in minutes);
+- ``auto`` (the default): a shipped model whose config matches and which is valid, else the
+  local cache, trained if missing; so a notebook finds trained agents at once, and a change to
+  what a family computes retrains its models, saying why in one line (`report_stale`);
+- ``shipped``: shipped models only, matched by config; a model whose family computes something
+  else now is used with a warning, a missing one is an error, nothing trains (``reproduce
+  --models shipped`` re-tests the committed tables in minutes);
 - ``train``: the local cache only (trained if missing), the shipped models ignored.
 """
 from __future__ import annotations
@@ -32,10 +37,10 @@ from __future__ import annotations
 import dataclasses
 import datetime
 import hashlib
-import importlib.util
 import io
 import json
 import os
+import sys
 import tempfile
 import time
 import warnings
@@ -43,14 +48,15 @@ from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from types import ModuleType
 from typing import Any
 
 import numpy as np
 import torch
 from torch import nn
 
+from . import validity
 from .io import atomic_write_json, package_version, source_state
+from .validity import Family
 
 EXTRA = "extra"  # the key of the training record in a .pt (not a network name)
 MODEL_SOURCES = ("auto", "shipped", "train")
@@ -206,43 +212,36 @@ def read_checkpoint_config(path: str | Path) -> dict[str, Any]:
 
 
 # ---------------------------------------------------------------- the model cache
-def _source_files(modules: Sequence[ModuleType | str]) -> dict[str, Path]:
-    """Module name -> its source file, for module objects or dotted names."""
-    if isinstance(modules, (str, ModuleType)):
-        modules = [modules]
-    files: dict[str, Path] = {}
-    for mod in modules:
-        if isinstance(mod, ModuleType):
-            spec = getattr(mod, "__spec__", None)
-            name, origin = (spec.name if spec else mod.__name__), getattr(mod, "__file__", None)
-        elif isinstance(mod, str):
-            try:
-                spec = importlib.util.find_spec(mod)
-            except (ImportError, ValueError) as err:
-                raise ValueError(f"code: cannot find module {mod!r} ({err})") from None
-            if spec is None:
-                raise ValueError(f"code: no module named {mod!r}")
-            name, origin = spec.name, spec.origin
-        else:
-            raise ValueError(f"code: modules must be module objects or dotted names; got {mod!r}")
-        if not origin or not Path(origin).is_file():
-            raise ValueError(f"code: module {name!r} has no source file to hash")
-        files[name] = Path(origin)
-    if not files:
-        raise ValueError("code: list at least one module whose source trains the model")
-    return dict(sorted(files.items()))
+def _check_family(family: Any) -> Family:
+    if not isinstance(family, Family):
+        raise ValueError(f"family must be a vgpl_edu.utils.validity.Family (the trainer and its probe); "
+                         f"got {type(family).__name__}")
+    return family
 
 
-def code_hash(modules: Sequence[ModuleType | str]) -> str:
-    """sha256 (16 hex digits) of the source files of ``modules`` (module objects or dotted names).
+_STALE: dict[str, tuple[str, str, float | None]] = {}  # .pt path -> (family id, why, recorded train seconds)
 
-    The files are read in order of module name, each hashed with its name, so the hash changes
-    with any edit to any of them and not with the order they are listed in.
-    """
-    h = hashlib.sha256()
-    for name, path in _source_files(modules).items():
-        h.update(name.encode() + b"\0" + path.read_bytes().replace(b"\r\n", b"\n") + b"\0")
-    return h.hexdigest()[:16]
+
+def report_stale(out=None) -> list[str]:
+    """Print one line per family whose models were found stale since the last report (why, how
+    many models, about how long their recorded trainings took) and forget them; the lines.
+    The executor calls it before it trains (`vgpl_edu.utils.executor.run_jobs`)."""
+    by_family: dict[str, list] = {}
+    for family, why, seconds in _STALE.values():
+        by_family.setdefault(family, [why, 0, 0.0])
+        by_family[family][1] += 1
+        by_family[family][2] += seconds or 0.0
+    _STALE.clear()
+    if os.environ.get("VGPL_QUIET"):  # a worker process: the caller reported them
+        return []
+    lines = []
+    for family, (why, count, seconds) in sorted(by_family.items()):
+        took = f"about {seconds / 60:.0f} min" if seconds >= 60 else f"about {seconds:.0f} s"
+        lines.append(f"retraining {count} model{'s' * (count != 1)} of {why}; their trainings took {took} "
+                     "(--models shipped uses them anyway)")
+    for line in lines:
+        print(line, file=out or sys.stderr, flush=True)
+    return lines
 
 
 @dataclass
@@ -252,7 +251,7 @@ class CacheEntry:
     path: Path  # root/name.pt
     state: dict[str, dict]  # state dicts by network name, as saved
     extra: dict  # the training record train() returned (curves, GRG counts, ...)
-    meta: dict  # name, config, code_hash, code_modules, seed, train_seconds, commit, dirty, version, date
+    meta: dict  # name, config, family, probe, seed, train_seconds, commit, dirty, version, torch, cpu, date
     trained: bool  # True if this call trained it, False if it was loaded
     shipped: bool = False  # True if it was read from the shipped models (data/models)
 
@@ -307,10 +306,11 @@ def _as_float32(state: dict) -> dict:
 
 
 class ModelCache:
-    """Trained models under one folder, each ``name.pt`` + ``name.json``, keyed by config and code.
+    """Trained models under one folder, each ``name.pt`` + ``name.json``, keyed by config and
+    valid while their family's fingerprint holds.
 
     ``cache = ModelCache("data/checkpoints/goalgrid/lesson", shipped="data/models/goalgrid/lesson")``;
-    ``entry = cache.get_or_train("dqn", cfg, [dqn_module], lambda: ({"net": net}, {"returns": curve}))``.
+    ``entry = cache.get_or_train("dqn", cfg, family, lambda: ({"net": net}, {"returns": curve}))``.
     With ``shipped``, the committed models there come first (module docstring: the models source).
     Two processes that miss the same name at once both train; the last rename wins, and each
     file stays whole.
@@ -329,9 +329,10 @@ class ModelCache:
             raise ValueError(f"name must be a plain file name without folders, e.g. 'dqn'; got {name!r}")
         return self.root / f"{name}.pt"
 
-    def key(self, config: Any, code: Sequence[ModuleType | str]) -> dict:
-        """What a cached model must match: ``{"config": json_form(config), "code_hash": code_hash(code)}``."""
-        return {"config": json_form(config), "code_hash": code_hash(code)}
+    def key(self, config: Any, family: Family) -> dict:
+        """What a cached model must match: ``{"config": json_form(config), "family": family.id}``
+        (and, checked apart, its family's fingerprint: `vgpl_edu.utils.validity.check`)."""
+        return {"config": json_form(config), "family": _check_family(family).id}
 
     def _meta(self, name: str, folder: Path | None = None) -> dict | None:
         meta_path = ((folder or self.root) / self.path(name).name).with_suffix(".json")
@@ -342,69 +343,83 @@ class ModelCache:
             raise ValueError(f"checkpoint config {meta_path} is not a JSON object; delete it and its .pt to retrain")
         return meta
 
-    def _shipped_entry(self, name: str, key: dict, match_code: bool) -> CacheEntry | None:
-        """The shipped model of this name and config (and code, if ``match_code``), its hash checked."""
+    def _valid(self, path: Path, meta: dict, family: Family) -> tuple[bool, str]:
+        """Whether a model of this config was trained by code that computes what `family`'s does now."""
+        ok, why = validity.check(meta.get("probe"), family)
+        if not ok:
+            _STALE[str(path)] = (family.id, why, meta.get("train_seconds"))
+        return ok, why
+
+    def _shipped_entry(self, name: str, family: Family, key: dict, source: str) -> CacheEntry | None:
+        """The shipped model of this name and config, valid (or, with ``shipped``, used anyway
+        with a warning), its file checked against its manifest."""
         meta = self._meta(name, self.shipped)
         if meta is None or meta.get("config") != key["config"]:
             return None
-        if meta.get("code_hash") != key["code_hash"]:
-            if match_code:
-                return None
-            warnings.warn(f"shipped model {name!r} ({self.shipped}) was trained by other code than this checkout's "
-                          f"(code hash {meta.get('code_hash')} vs {key['code_hash']}); its results are that code's",
-                          stacklevel=3)
         path = self.shipped / f"{name}.pt"
+        ok, why = self._valid(path, meta, family)
+        if not ok:
+            if source == "auto":
+                return None
+            _STALE.pop(str(path), None)
+            warnings.warn(f"shipped model {name!r} ({self.shipped}) is used though {why}; its results are the "
+                          "old code's", stacklevel=3)
         check_shipped(path, meta)
         obj = load_checkpoint(path)
         state = {k: _as_float32(v) for k, v in obj.items() if k != EXTRA}
         return CacheEntry(path, state, obj.get(EXTRA, {}), meta, trained=False, shipped=True)
 
-    def lookup(self, name: str, config: Any, code: Sequence[ModuleType | str]) -> CacheEntry | None:
-        """The model trained with this config and code, from the models source in force
-        (``get_models_source``): shipped first, then the local cache; None if absent or stale.
+    def lookup(self, name: str, config: Any, family: Family) -> CacheEntry | None:
+        """The valid model of this config (`vgpl_edu.utils.validity`), from the models source in
+        force (`get_models_source`): shipped first, then the local cache; None if absent or stale.
 
         A corrupt file raises a ValueError naming it (delete it to retrain); so does a shipped
         model whose hash does not match its manifest, and, with ``--models shipped``, a
         missing one.
         """
         source = get_models_source()
-        key = self.key(config, code)
-        self.path(name)  # checks the name
+        key = self.key(config, family)
+        path = self.path(name)  # checks the name
         if source != "train" and self.shipped is not None:
-            entry = self._shipped_entry(name, key, match_code=source == "auto")
+            entry = self._shipped_entry(name, family, key, source)
             if entry is not None:
-                _USED[str(self.path(name))] = entry
+                _STALE.pop(str(path), None)
+                _USED[str(path)] = entry
                 return entry
         if source == "shipped":
             raise ValueError(f"models 'shipped': no shipped model {name!r} with this config under "
                              f"{self.shipped or '(no shipped folder)'}; train it with --models auto (the default)")
-        path = self.path(name)
         if not path.exists():
             return None
         meta = self._meta(name)
-        if meta is None or {k: meta.get(k) for k in key} != key:
+        if meta is None or meta.get("config") != key["config"] or not self._valid(path, meta, family)[0]:
             return None
+        _STALE.pop(str(self.shipped / f"{name}.pt") if self.shipped is not None else "", None)
         obj = load_checkpoint(path)
         extra = obj.get(EXTRA, {})
         entry = CacheEntry(path, {k: v for k, v in obj.items() if k != EXTRA}, extra, meta, trained=False)
         _USED[str(path)] = entry
         return entry
 
-    def get_or_train(self, name: str, config: Any, code: Sequence[ModuleType | str],
+    def get_or_train(self, name: str, config: Any, family: Family,
                      train: Callable[[], tuple[dict, dict]], seed: int | None = None) -> CacheEntry:
         """The cached entry, or ``train()`` timed, saved and returned (``trained=True``).
 
         ``train() -> (nets, extra)``: nets maps names to ``nn.Module`` or state dicts; extra is
         the training record (tensors, lists, dicts, numbers, strings). Numpy arrays and scalars
         in extra are stored as lists and Python numbers; other types raise a ValueError before
-        anything is written. ``seed`` is recorded in the meta. Get the models this one starts
-        from (a pre-trained low level) before the call, so ``train_seconds`` times this one only.
+        anything is written. ``family`` is the trainer's family: its fingerprint for this
+        checkout's code (`vgpl_edu.utils.validity.current_record`) goes into the meta. ``seed``
+        is recorded in the meta. Get the models this one starts from (a pre-trained low level)
+        before the call, so ``train_seconds`` times this one only.
         """
-        entry = self.lookup(name, config, code)
+        entry = self.lookup(name, config, family)
         if entry is not None:
             return entry
-        path, key = self.path(name), self.key(config, code)
-        commit, dirty = source_state()  # the code that trains, taken before training
+        report_stale()
+        path, key = self.path(name), self.key(config, family)
+        probe = validity.stamp(validity.current_record(family))  # the code that trains, before training
+        commit, dirty = source_state()
         start = time.perf_counter()
         result = train()
         seconds = time.perf_counter() - start
@@ -412,9 +427,9 @@ class ModelCache:
             raise ValueError(f"train() for {path} must return (nets, extra); got {type(result).__name__}")
         nets, extra = result
         obj = _state_dicts(nets, str(path)) | {EXTRA: plain({} if extra is None else extra)}
-        meta = {"name": name, **key, "code_modules": list(_source_files(code)), "seed": seed,
+        meta = {"name": name, **key, "probe": probe, "seed": seed,
                 "train_seconds": round(seconds, 3), "commit": commit, "dirty": bool(dirty),
-                "version": package_version(),
+                "version": package_version(), "torch": torch.__version__, "cpu": validity.cpu_name(),
                 "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")}
         path.with_suffix(".json").unlink(missing_ok=True)  # no old meta stands next to the new .pt
         _atomic_torch_save(obj, path)
@@ -436,7 +451,7 @@ class ModelCache:
 
 
 # ---------------------------------------------------------------- shipping
-MANIFEST_FIELDS = ("name", "config", "code_hash", "seed", "train_seconds", "commit", "dirty", "sha256", "bytes")
+MANIFEST_FIELDS = ("name", "config", "family", "probe", "seed", "train_seconds", "commit", "dirty", "sha256", "bytes")
 
 
 def check_shipped(path: str | Path, meta: dict | None = None) -> dict:
@@ -461,14 +476,17 @@ def ship(entry: CacheEntry, dest: str | Path) -> Path:
     """Copy a cache entry to the shipped folder ``dest``: state dicts as float16 (the training
     record as it is), the manifest = its meta + sha256 + bytes. Returns the ``.pt`` path; a
     ValueError if the file would exceed ``MAX_SHIPPED_BYTES``. An entry already shipped there
-    with the same config and code hash is left as it is (git keeps every version)."""
+    with the same config and the same fingerprint is left as it is (git keeps every version)."""
     dest = Path(dest)
     out = dest / entry.path.name
     if entry.shipped and entry.path == out:
         return out
     if out.with_suffix(".json").exists():
         old = read_checkpoint_config(out.with_suffix(".json"))
-        if old.get("config") == entry.meta.get("config") and old.get("code_hash") == entry.meta.get("code_hash"):
+        same_probe = (old.get("probe") or {}).get("values") is not None and validity.same_fingerprint(
+            old["probe"]["values"], (entry.meta.get("probe") or {}).get("values") or [])
+        if old.get("config") == entry.meta.get("config") and old.get("family") == entry.meta.get("family") \
+                and same_probe:
             return out
     half = {name: {k: v.half() if isinstance(v, torch.Tensor) and v.is_floating_point() else v for k, v in state.items()}
             for name, state in entry.state.items()}

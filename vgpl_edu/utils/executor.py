@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import sys
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -50,6 +51,9 @@ def run_jobs(fn: Callable[..., Any], jobs: Sequence[tuple], executor: str = "loc
     jobs = list(jobs)
     if not jobs:
         return []
+    cache = sys.modules.get("vgpl_edu.utils.checkpoint")
+    if cache is not None and not os.environ.get(QUIET_ENV_VAR):
+        cache.report_stale()  # why these models train again, one line per trainer family
     if executor == "ray":
         return _run_ray(fn, jobs, workers, desc)
     workers = min(default_workers() if workers is None else workers, len(jobs))
