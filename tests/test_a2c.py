@@ -17,7 +17,9 @@ from vgpl_edu.agents.baselines import RandomPolicy
 from vgpl_edu.envs.object_search import ObjectSearchEnv
 from vgpl_edu.evaluation import evaluate
 from vgpl_edu.rewards import goal_area_threshold
+from vgpl_edu.utils import validity
 from vgpl_edu.utils.checkpoint import ModelCache
+from vgpl_edu.utils.validity import Family
 from vgpl_edu.vision import DetectorConfig, SiameseDetector, Trunk, detector_area_table
 from vgpl_edu.vision.dataset import box_from_pixels
 from vgpl_edu.vision.search_scene import build_search_scene, location_maps
@@ -251,11 +253,17 @@ def test_learning_curve_by_hand():
         learning_curve(history, 100, points=0)
 
 
-def test_network_round_trip_through_the_cache(tmp_path):
+def _nothing_trained() -> tuple[dict, dict]:
+    """The probe of a test's family: the round trip needs a family, not what its probe computes."""
+    return {}, {}
+
+
+def test_network_round_trip_through_the_cache(tmp_path, monkeypatch):
+    monkeypatch.setattr(validity, "LOCAL_PROBES", tmp_path / "probes")  # the test family's record stays here
     cfg = A2CConfig(proj_dim=8, fusion_dim=8, head_dim=8)
     net = make_net(cfg, 12, 2, target_features=np.ones((len(CATEGORY_NAMES), 12), np.float32))
-    entry = ModelCache(tmp_path).get_or_train("a2c", {"a2c": dataclasses.asdict(cfg)}, ["vgpl_edu.agents.a2c"],
-                                              lambda: ({"net": net}, {}))
+    entry = ModelCache(tmp_path).get_or_train("a2c", {"a2c": dataclasses.asdict(cfg)},
+                                              Family("test/a2c", _nothing_trained), lambda: ({"net": net}, {}))
     back = entry.load_into(make_net(cfg, 12, 2))
     for k, v in net.state_dict().items():
         assert torch.equal(v, back.state_dict()[k])

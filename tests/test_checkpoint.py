@@ -127,6 +127,7 @@ def tmp_trainer(tmp_path, monkeypatch):
     (root / "trainer.py").write_text(TRAINER)
     monkeypatch.syspath_prepend(str(root.parent))
     monkeypatch.setattr(validity, "TRACKED", [*validity.TRACKED, root])
+    validity.clear_memo()
 
     def edit(old: str, new: str) -> None:
         path = root / "trainer.py"

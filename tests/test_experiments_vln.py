@@ -37,7 +37,7 @@ def test_the_follower_learns_to_follow_in_a_small_house():
                                   world.FEATURE_DIM + world.ANGLE_DIM, "smoke")
     batch = V.episode_batch(V.episodes(routes), vocab)
     assert len(batch) == sum(len(r.instructions) for r in routes)
-    learned = agent_module.summarize(agent_module.evaluate(agent, batch))["SR"]
+    learned = agent_module.summarize(agent_module.evaluate_routes(agent, batch))["SR"]
     floor = agent_module.summarize(V.run_baseline("random walk", batch, V.random_walk_hops("lesson")))["SR"]
     assert learned >= floor + 0.3, (learned, floor)
 

@@ -1,6 +1,6 @@
 """The package's layers: every module imports alone, and none imports a higher layer or a cycle.
 
-Data flows one way (GUIDE.md): world -> envs -> agents -> evaluation -> experiments. The rule
+Data flows one way (docs/ARCHITECTURE.md, Layers): world -> envs -> agents -> evaluation -> experiments. The rule
 is checked statically on the source (every import statement, those inside functions too) and
 dynamically by importing each module by itself in a fresh interpreter.
 """

@@ -170,7 +170,7 @@ def test_playback_records_of_a_greedy_rollout(vln_route):
 def test_contrast_route_picks_by_its_rule(vln_route, monkeypatch):
     route, vocab = vln_route
     outcomes = {}
-    monkeypatch.setattr(V, "evaluate", lambda agent, batch: [{"success": float(s)} for s in outcomes[agent]])
+    monkeypatch.setattr(V, "evaluate_routes", lambda agent, batch: [{"success": float(s)} for s in outcomes[agent]])
     agents, routes = {"hierarchical": "h", "follower": "f"}, [route] * 4
     for h, f, shown in [([0, 1, 1, 0], [0, 1, 0, 1], 2),  # the first agent alone succeeds at 2
                         ([0, 1, 0, 0], [0, 1, 0, 1], 3),  # else the second alone, at 3

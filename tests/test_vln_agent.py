@@ -6,6 +6,7 @@ import torch
 from torch import nn
 
 from vgpl_edu.agents import vln
+from vgpl_edu.utils import TorchThreads
 
 D, L, K, V = 6, 5, 4, 20  # feature size, words, candidates, vocabulary
 
@@ -129,20 +130,70 @@ def test_both_models_learn_to_stop_where_the_word_says(model):
     agent, record = vln.train(cfg, make, vocab_size=8, feature_dim=D, budget="smoke")
     assert record["phase"].count("teacher") == 100 and record["phase"][-1] == "student"
     assert np.mean(record["loss"][-20:]) < np.mean(record["loss"][:20])
-    result = vln.summarize(vln.evaluate(agent, ToyBatch(np.repeat(goals, 3))))
+    result = vln.summarize(vln.evaluate_routes(agent, ToyBatch(np.repeat(goals, 3))))
     assert result["SR"] >= 0.9  # a random stop would be right a quarter of the time
     assert 0 <= result["SPL"] <= result["SR"] <= result["OSR"] <= 1
 
 
-def test_a2c_fine_tuning_runs_and_mixes_in_the_imitation_loss():
-    cfg = vln.VLNConfig(hidden=16, embedding=8, dropout=0.0, teacher_iterations=5, student_iterations=0,
-                        a2c_iterations=5, batch=4, seed=3)
+@TorchThreads(1)  # one thread: deterministic and, on a busy machine, fast
+def _a2c_training(il_weight: float, monkeypatch=None, imitation_scale: float = 1.0):
+    """The weights after three batches of A2C fine-tuning alone (no imitation before it) and the record;
+    with `monkeypatch`, the rollouts' imitation loss is multiplied by `imitation_scale`."""
+    if monkeypatch is not None:
+        rollout = vln.rollout
+
+        def scaled(*args, **kwargs):
+            out = rollout(*args, **kwargs)
+            return {**out, "loss": imitation_scale * out["loss"]}
+        monkeypatch.setattr(vln, "rollout", scaled)
+    cfg = vln.VLNConfig(hidden=16, embedding=8, dropout=0.0, teacher_iterations=0, student_iterations=0,
+                        a2c_iterations=3, il_weight=il_weight, batch=4, seed=3)
     agent, record = vln.train(cfg, lambda rng: ToyBatch(rng.integers(1, 5, size=4)), 8, D, "smoke")
-    assert record["phase"] == ["teacher"] * 5 + ["a2c"] * 5
+    return torch.cat([p.detach().flatten() for p in agent.parameters()]), record
+
+
+def test_a2c_fine_tuning_mixes_in_the_imitation_loss_by_il_weight(monkeypatch):
+    mixed, record = _a2c_training(1.0)
+    assert record["phase"] == ["a2c"] * 3
+    assert not torch.equal(mixed, _a2c_training(0.0)[0])  # il_weight is used
+    with monkeypatch.context() as m:  # il_weight 0: the imitation loss gives no gradient, whatever its size
+        assert torch.equal(_a2c_training(0.0, m, imitation_scale=1e3)[0], _a2c_training(0.0)[0])
+    with monkeypatch.context() as m:  # il_weight 1: it does
+        assert not torch.equal(_a2c_training(1.0, m, imitation_scale=1e3)[0], mixed)
+    agent = vln.VLNAgent(8, D, vln.VLNConfig(hidden=16, embedding=8, dropout=0.0))
     batch = ToyBatch([2, 3])
-    out = vln.rollout(agent, batch, "student")
-    loss = vln.a2c_loss(out, batch.metrics(), 0.9)
+    loss = vln.a2c_loss(vln.rollout(agent, batch, "student"), batch.metrics(), 0.9)
     assert torch.isfinite(loss) and loss.requires_grad
+
+
+class NoTeacherBatch(ToyBatch):
+    def teacher_actions(self):
+        raise AssertionError("a greedy test asked the expert")
+
+
+def test_a_greedy_test_never_asks_the_teacher():
+    agent = vln.VLNAgent(8, D, vln.VLNConfig(hidden=8, embedding=4))
+    out = vln.rollout(agent, NoTeacherBatch([1, 3]), "greedy", record=True)
+    assert out["loss"] is None and len(out["trace"]) == out["alive"].shape[1]
+    assert len(vln.evaluate_routes(agent, NoTeacherBatch([1, 2, 4]))) == 3
+    with pytest.raises(AssertionError, match="expert"):  # training does ask it
+        vln.rollout(agent, NoTeacherBatch([1]), "student")
+
+
+def test_the_experiments_test_path_never_asks_the_teacher(monkeypatch):
+    """Table 6.1's test of a learned method (`experiments.vln._test`, on both smoke splits), with an untrained
+    agent in place of the trained one and the world's expert refusing to answer."""
+    from vgpl_edu.envs import vln as world
+    from vgpl_edu.experiments import vln as V
+
+    def refuse(self):
+        raise AssertionError("a greedy test asked the expert")
+    vocab = world.load_vocab("smoke")
+    agent = vln.VLNAgent(len(vocab), world.FEATURE_DIM + world.ANGLE_DIM, vln.VLNConfig(hidden=8, embedding=4))
+    monkeypatch.setattr(V, "trained_agent", lambda method, budget, seed: agent)
+    monkeypatch.setattr(world.VLNBatch, "teacher_actions", refuse)
+    out = V._test("follower", "smoke", 1)
+    assert set(out) == set(V.SPLITS) and all(r["episodes"] > 0 and 0 <= r["SR"] <= 1 for r in out.values())
 
 
 def test_rollout_records_the_attention_per_step():

@@ -17,8 +17,10 @@ word is sometimes dropped (seeded), so three instructions of one route differ as
 Only objects seen in some panorama view of a route viewpoint and rooms the route passes are
 named (`describe_route` holds the facts, `realise` the words).
 
-The grammar reads a navigation graph (`vgpl_edu.envs.vln.NavGraph`): its viewpoints' rooms,
-move headings and panorama areas.
+The grammar reads a route and its navigation graph as plain data: the route's viewpoints and start
+heading (`RouteLike`), the graph's viewpoint rooms, move headings and panorama areas (`NavGraphLike`).
+It names no world type, so the world side (section 6.1's navigation graph and routes, which have
+these members) imports it and never the other way round.
 """
 from __future__ import annotations
 
@@ -27,14 +29,11 @@ import re
 from collections import Counter
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
 from .world.catalog import CATEGORY_NAMES
-
-if TYPE_CHECKING:  # the world side imports this module, not the other way round
-    from .envs.vln import NavGraph, Route
 
 PAD, UNK, EOS = "<pad>", "<unk>", "<eos>"  # ids 0, 1, 2
 SPECIALS = (PAD, UNK, EOS)
@@ -173,6 +172,35 @@ class RouteDescription:
     rooms: frozenset[str]  # rooms of the route's viewpoints (all it may name)
 
 
+class RouteLike(Protocol):
+    """What the grammar reads of a route: its viewpoints, start to goal, and the agent's start heading."""
+
+    @property
+    def path(self) -> Sequence[int]: ...
+
+    @property
+    def start_theta(self) -> float:
+        """radians, world frame (counter-clockwise from east)"""
+
+
+class NavGraphLike(Protocol):
+    """What the grammar reads of a navigation graph."""
+
+    @property
+    def view_areas(self) -> np.ndarray:
+        """(V, 36, NUM_CLASSES) pixel area of every class in every panorama view of every viewpoint"""
+
+    @property
+    def room(self) -> np.ndarray:
+        """(V,) room type of each viewpoint ("kitchen", ...)"""
+
+    def heading(self, a: int, b: int) -> float:
+        """Direction of the move a -> b, radians in the world frame."""
+
+    def views_towards(self, theta: float, spread: int = 1) -> np.ndarray:
+        """Indices of the panorama views (every pitch) within `spread` headings of direction theta."""
+
+
 def _largest(areas: np.ndarray, exclude: Iterable[str] = ()) -> str | None:
     """The category with the largest area in a (NUM_CLASSES,) row, if large enough to name."""
     obj = areas[3:].astype(np.int64)
@@ -183,7 +211,7 @@ def _largest(areas: np.ndarray, exclude: Iterable[str] = ()) -> str | None:
     return CATEGORY_NAMES[c] if obj[c] >= MIN_LANDMARK_AREA else None
 
 
-def describe_route(route: "Route", graph: "NavGraph") -> RouteDescription:
+def describe_route(route: RouteLike, graph: NavGraphLike) -> RouteDescription:
     """The segments, landmarks, rooms and stop of a route (deterministic)."""
     path, areas, room = list(route.path), graph.view_areas, graph.room
     moves = [graph.heading(a, b) for a, b in zip(path, path[1:])]
@@ -320,6 +348,6 @@ def _join(parts: Sequence[str], rng: np.random.Generator) -> str:
     return out
 
 
-def instruction_for(route: "Route", graph: "NavGraph", rng: np.random.Generator) -> str:
+def instruction_for(route: RouteLike, graph: NavGraphLike, rng: np.random.Generator) -> str:
     """An R2R-like instruction for a route: `realise(describe_route(route, graph), rng)`."""
     return realise(describe_route(route, graph), rng)

@@ -186,17 +186,23 @@ def _tensors(obs: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:
     return {k: torch.from_numpy(np.ascontiguousarray(v)) for k, v in obs.items()}
 
 
+TRAINING_MODES = ("teacher", "student")  # the rollouts that imitate the expert (its actions, the loss)
+
+
 def rollout(agent: VLNAgent, batch, mode: str = "greedy", record: bool = False) -> dict:
     """Run one batch of episodes (`envs.vln.VLNBatch`, reset here) to the end.
 
     mode: "teacher" (take the expert's action), "student" (sample from the policy, with torch's
-    generator), "greedy" (the policy's most likely action; how agents are tested). Returns {"loss": the imitation loss
-    (mean cross-entropy against the expert's action over the live steps), "log_probs", "values",
-    "entropies", "rewards" (lists over steps of (B,) tensors / arrays, for A2C), "alive" (B, T)
-    mask, and with `record` the per-step attention and actions}.
+    generator), "greedy" (the policy's most likely action; how agents are tested). Only the training
+    modes (`TRAINING_MODES`) ask the expert (`batch.teacher_actions`): a test never does. Returns
+    {"loss": the imitation loss (mean cross-entropy against the expert's action over the live steps;
+    None in a greedy test), "log_probs", "values", "entropies", "rewards" (lists over steps of (B,)
+    tensors / arrays, for A2C), "alive" (B, T) mask, and with `record` the per-step attention and
+    actions}.
     """
-    if mode not in ("teacher", "student", "greedy"):
+    if mode not in (*TRAINING_MODES, "greedy"):
         raise ValueError(f"mode must be 'teacher', 'student' or 'greedy'; got {mode!r}")
+    imitate = mode in TRAINING_MODES
     obs = batch.reset()
     u, u_mask = agent.encode_instruction(torch.from_numpy(obs["instruction"]))
     B = u.shape[0]
@@ -207,9 +213,10 @@ def rollout(agent: VLNAgent, batch, mode: str = "greedy", record: bool = False) 
     while not done.all():
         t_obs = _tensors(obs)
         logits, h, state, attention = agent.step(u, u_mask, t_obs, state)
-        teacher = torch.from_numpy(batch.teacher_actions())
         live = torch.from_numpy(~done)
-        losses.append(F.cross_entropy(logits, teacher, reduction="none") * live)
+        if imitate:
+            teacher = torch.from_numpy(batch.teacher_actions())
+            losses.append(F.cross_entropy(logits, teacher, reduction="none") * live)
         probs = torch.softmax(logits, 1)
         if mode == "teacher":
             action = teacher
@@ -235,7 +242,7 @@ def rollout(agent: VLNAgent, batch, mode: str = "greedy", record: bool = False) 
         distance = after
         done = done | now_done
     steps = np.stack(alive, 1)
-    loss = torch.stack(losses, 1).sum() / max(int(steps.sum()), 1)
+    loss = torch.stack(losses, 1).sum() / max(int(steps.sum()), 1) if imitate else None
     out = {"loss": loss, "log_probs": log_probs, "values": values, "entropies": entropies, "rewards": rewards,
            "alive": steps}
     if record:
@@ -301,9 +308,9 @@ def train(cfg: VLNConfig, make_batch, vocab_size: int, feature_dim: int, budget:
 
 
 @torch.no_grad()
-def evaluate(agent: VLNAgent, batch) -> list[dict]:
-    """Greedy episodes on a batch (`VLNBatch`): its per-episode metrics (success, oracle success,
-    nav error, path length, shortest, spl)."""
+def evaluate_routes(agent: VLNAgent, batch) -> list[dict]:
+    """Test an agent: greedy episodes on a batch of routes (`VLNBatch`), the expert never asked; the
+    batch's per-episode metrics (success, oracle success, nav error, path length, shortest, spl)."""
     agent.eval()
     rollout(agent, batch, "greedy")
     return batch.metrics()

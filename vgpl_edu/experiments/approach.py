@@ -41,25 +41,27 @@ from typing import ClassVar
 import numpy as np
 import torch
 
-from ..agents import a2c, gaple, search
+from ..agents import gaple
 from ..agents.baselines import RandomPolicy
 from ..agents.gaple import ApproachConfig, ApproachPolicy, ApproachTables, HouseViews
 from ..budget import Scale
-from ..envs import context, object_search, observations
+from ..envs import context
 from ..envs.context import WorldContext
-from ..envs.vector import house as vector_house
 from ..evaluation import (EpisodeRecord, average_minimal_steps, average_steps, evaluate, success_rate,
                           success_within)
 from ..playback import StepRecord, house_records
 from ..utils import TorchThreads
-from ..utils.checkpoint import SHIPPED_DIR, ModelCache, code_hash
+from ..utils.checkpoint import SHIPPED_DIR, CacheEntry, ModelCache
 from ..utils.executor import run_jobs
 from ..utils.io import atomic_write_json, atomic_write_npz
 from ..utils.stats import bootstrap_ci, interval_text, seed_fields, verdict
+from ..utils.validity import Family, source_hash
 from ..vision import detector as detector_module
 from ..vision import segdepth
+from ..vision.dataset import TRAIN_INSTANCES, build_dataset, object_crops
+from ..vision.detector import TrunkConfig, pretrain_trunk
 from ..vision.segdepth import SegDepthConfig, SegDepthNet
-from ..world import camera, generate, lattice
+from ..world import camera
 from ..world.camera import CameraConfig, target_image
 from ..world.catalog import CATEGORY_NAMES
 from ..world.draw import colorize_depth, colorize_semantic
@@ -69,9 +71,8 @@ from ..world.sensor import SensorShift
 
 CHECKPOINTS = Path(__file__).resolve().parents[2] / "data" / "checkpoints" / "approach"
 SHIPPED = SHIPPED_DIR / "approach"
-SEG_CODE = (segdepth, detector_module, camera, lattice, generate)  # what trains the segmentation network
-CODE = (gaple, a2c, search, "vgpl_edu.rewards", vector_house, object_search, context, observations, generate)
-TEST_CODE = ("vgpl_edu.evaluation", gaple)
+TEST_MODULES = ("vgpl_edu.evaluation", "vgpl_edu.agents.gaple")
+"""what scores a model on its test list (with the model's identity, the test cache's key)"""
 TEST_SEED = 404
 TARGET_SEED = 4  # draws each house's targets
 SEG_TRAIN_HOUSES = tuple(range(100, 120))
@@ -159,6 +160,15 @@ def house_context(seed: int, step: float = 0.2) -> WorldContext:
     return WorldContext.get(generate_house(seed), "nav6", MOTION[step], CameraConfig())
 
 
+def fresh_context(house, step: float = 0.2) -> WorldContext:
+    """A house's world context built anew (not from a cache) and put in `WorldContext`'s cache, so
+    the envs made next on the house use it: what the probes start from, so that every module
+    which builds a house's tables runs inside them (docs/ARCHITECTURE.md, Validity)."""
+    ctx = WorldContext(house, "nav6", MOTION[step], CameraConfig())
+    _pin([ctx])
+    return ctx
+
+
 def _pin(contexts) -> None:
     """Put these contexts back in `WorldContext`'s cache, so the envs built next find them
     instead of building them again (its key: house fingerprint, action set, motion, camera, goal_k)."""
@@ -201,22 +211,28 @@ def segdepth_config(budget: str) -> dict:
             "held_out": list(SEG_HELD_OUT[:s.seg_held_out]), "views_per_house": s.seg_views, "max_background": 0.8}
 
 
-def segdepth_entry(budget: str):
+def train_segdepth_model(cfg: dict, train_houses, held_out, budget: str | None = None) -> tuple[dict, dict]:
+    """The network of `cfg` (`segdepth_config`'s form) trained on the views of the `train_houses`
+    (WorldContexts) and scored on those of `held_out`: ({"net": net}, its training record with
+    "train_views" and the "held_out" scores). The budget's model and the family's probe train here."""
+    net_cfg = SegDepthConfig(**cfg["net"])
+    data = segdepth.build_segdepth_data(train_houses, cfg["max_background"], cfg["views_per_house"], seed=net_cfg.seed)
+    net, record = segdepth.train_segdepth(data, net_cfg, budget)
+    held = segdepth.build_segdepth_data(held_out, cfg["max_background"], cfg["views_per_house"], seed=net_cfg.seed + 1)
+    record |= {"train_views": len(data), "held_out": segdepth.evaluate_segdepth(net, held)}
+    return {"net": net}, record
+
+
+def segdepth_entry(budget: str) -> CacheEntry:
     """The budget's segmentation + depth network (trained on first use): its cache entry, whose
     record holds the training curve and the held-out scores."""
     cfg = segdepth_config(budget)
 
     def train():
-        net_cfg = SegDepthConfig(**cfg["net"])
-        data = segdepth.build_segdepth_data([house_context(h) for h in cfg["train_houses"]], cfg["max_background"],
-                                            cfg["views_per_house"], seed=net_cfg.seed)
-        net, record = segdepth.train_segdepth(data, net_cfg, budget)
-        held = segdepth.build_segdepth_data([house_context(h) for h in cfg["held_out"]], cfg["max_background"],
-                                            cfg["views_per_house"], seed=net_cfg.seed + 1)
-        record |= {"train_views": len(data), "held_out": segdepth.evaluate_segdepth(net, held)}
-        return {"net": net}, record
+        return train_segdepth_model(cfg, [house_context(h) for h in cfg["train_houses"]],
+                                    [house_context(h) for h in cfg["held_out"]], budget)
 
-    return model_cache(budget).get_or_train("segdepth", cfg, SEG_CODE, train, seed=0)
+    return model_cache(budget).get_or_train("segdepth", cfg, family("segdepth"), train, seed=0)
 
 
 _SEGDEPTH_NETS: dict[tuple, SegDepthNet] = {}
@@ -227,14 +243,32 @@ def segdepth_net(budget: str) -> SegDepthNet:
     model up, so that a run which uses it (chapter 3's `-predicted` rows) ships it with `--ship`,
     even where an earlier run in the same process loaded it first."""
     entry = segdepth_entry(budget)
-    key = (budget, str(entry.path), entry.meta.get("sha256", entry.meta.get("date")))
+    key = (budget, str(entry.path), entry.meta.get("sha256") or entry.meta.get("date"))
     if key not in _SEGDEPTH_NETS:
         _SEGDEPTH_NETS[key] = entry.load_into(SegDepthNet(SegDepthConfig(**segdepth_config(budget)["net"])), "net")
     return _SEGDEPTH_NETS[key]
 
 
 def segdepth_key(budget: str) -> dict:
-    return model_cache(budget).key(segdepth_config(budget), SEG_CODE)
+    """What a model trained on the network's predictions names it by in its config (its config and family)."""
+    return model_cache(budget).key(segdepth_config(budget), family("segdepth"))
+
+
+def model_id(entry: CacheEntry) -> dict:
+    """A trained model's identity, for the caches of what it computes (its predicted views, its
+    tests): its name, its version (a shipped model's sha256, else its training date) and the
+    fingerprint of the code that trained it, so a retrained model computes them anew."""
+    meta = entry.meta
+    return {"name": meta.get("name"), "version": meta.get("sha256") or meta.get("date"),
+            "fingerprint": (meta.get("probe") or {}).get("values")}
+
+
+def weights_id(net: torch.nn.Module) -> str:
+    """A digest of a network's weights (the frozen pixel trunk's: the identity of the model its features come from)."""
+    h = hashlib.sha256()
+    for name, t in sorted(net.state_dict().items()):
+        h.update(name.encode() + b"\0" + t.detach().contiguous().cpu().numpy().tobytes())
+    return h.hexdigest()[:16]
 
 
 def textured(rgb: np.ndarray) -> np.ndarray:
@@ -261,11 +295,15 @@ def embed(trunk, images: np.ndarray, batch: int = 512) -> np.ndarray:
                           for i in range(0, len(images), batch)]).numpy().astype(np.float32)
 
 
+def catalog_features(trunk) -> np.ndarray:
+    """A trunk's features of each catalog category's target image (an instance no house holds)."""
+    return embed(trunk, np.stack([target_image(c, camera.TARGET_INSTANCE) for c in CATEGORY_NAMES]))
+
+
 @functools.lru_cache(maxsize=2)
 def target_features(budget: str) -> np.ndarray:
-    """The trunk's features of each catalog category's target image (an instance no house holds)."""
-    trunk, _ = pixel_trunk(budget)
-    return embed(trunk, np.stack([target_image(c, camera.TARGET_INSTANCE) for c in CATEGORY_NAMES]))
+    """The budget's trunk's features of each catalog category's target image."""
+    return catalog_features(pixel_trunk(budget)[0])
 
 
 def _domain(domain: str):
@@ -275,14 +313,15 @@ def _domain(domain: str):
     return (textured if transform else None), step
 
 
-VIEW_CODE = (camera, lattice, generate, context, observations, "vgpl_edu.world.sensor", "vgpl_edu.world.physics")
-"""what renders a house's views at every pose (with the network's key, the views cache's key)"""
+VIEW_MODULES = ("vgpl_edu.world.camera", "vgpl_edu.world.lattice", "vgpl_edu.world.generate", "vgpl_edu.envs.context",
+                "vgpl_edu.envs.observations", "vgpl_edu.world.sensor", "vgpl_edu.world.physics")
+"""what renders a house's views at every pose (with the network's identity, the views cache's key)"""
 
 
 def _views_cached(kind: str, key: dict, compute) -> tuple[np.ndarray, ...]:
     """`compute()`'s arrays, kept on disk beside the models (CHECKPOINTS/views) under a digest of
     `key`, so that worker processes and tables share one computation of a house's views."""
-    key = {"kind": kind, **key, "code": code_hash(VIEW_CODE), "transform": inspect.getsource(textured),
+    key = {"kind": kind, **key, "code": source_hash(VIEW_MODULES), "transform": inspect.getsource(textured),
            "shift": repr(SHIFT), "texture": TEXTURE_CONTRAST}
     digest = hashlib.sha256(json.dumps(key, sort_keys=True, default=str).encode()).hexdigest()[:16]
     path = CHECKPOINTS / "views" / f"{kind}-house{key['house']}-{key['domain']}-{digest}.npz"
@@ -299,7 +338,8 @@ def predicted_views(seed: int, budget: str, domain: str = "rendered") -> tuple[n
     """The network's semantic labels and depth at every pose of a house, seen in a domain
     (computed once per network, house and domain; then read from disk)."""
     transform, step = _domain(domain)
-    return _views_cached("predicted", {"segdepth": segdepth_key(budget), "house": seed, "domain": domain, "step": step},
+    net_id = segdepth_key(budget) | model_id(segdepth_entry(budget))
+    return _views_cached("predicted", {"segdepth": net_id, "house": seed, "domain": domain, "step": step},
                          lambda: segdepth.predict_views(segdepth_net(budget), house_context(seed, step), transform))
 
 
@@ -313,8 +353,9 @@ def pixel_features(seed: int, budget: str, domain: str = "rendered") -> np.ndarr
         rgb = house_context(seed, step).image_table("rgb")
         return (embed(pixel_trunk(budget)[0], transform(rgb) if transform else rgb),)
 
-    return _views_cached("pixel", {"trunk": pixel_trunk(budget)[1], "house": seed, "domain": domain, "step": step},
-                         compute)[0]
+    trunk, key = pixel_trunk(budget)
+    return _views_cached("pixel", {"trunk": key, "weights": weights_id(trunk), "house": seed, "domain": domain,
+                                   "step": step}, compute)[0]
 
 
 def house_views(seed: int, budget: str, needs: tuple[bool, bool], domain: str = "rendered") -> tuple:
@@ -330,8 +371,13 @@ def tables_for(cfg: ApproachConfig, tasks, budget: str, domain: str = "rendered"
     for seed, targets in tasks:
         ctx, predicted, features = house_views(seed, budget, (cfg.needs_prediction, cfg.pixel), domain)
         views.append(HouseViews(ctx, tuple(targets), predicted, features))
+    return build_tables(cfg, views, target_features(budget) if cfg.pixel else None)
+
+
+def build_tables(cfg: ApproachConfig, views: list[HouseViews], target_feats: np.ndarray | None) -> ApproachTables:
+    """A method's tables over its houses' views (their contexts pinned for the envs made next)."""
     _pin([v.ctx for v in views])
-    return ApproachTables(cfg, views, target_features(budget) if cfg.pixel else None)
+    return ApproachTables(cfg, views, target_feats if cfg.pixel else None)
 
 
 # ---------------------------------------------------------------- the models
@@ -360,7 +406,7 @@ def model_entry(method: str, setting: str, budget: str, seed: int):
                                            desc=f"{setting} {method} seed {seed}")
         return {"net": net}, record
 
-    return model_cache(budget).get_or_train(name, key, CODE, train, seed=seed)
+    return model_cache(budget).get_or_train(name, key, family(method), train, seed=seed)
 
 
 def trained_net(method: str, setting: str, budget: str, seed: int):
@@ -387,9 +433,115 @@ def train_missing(methods, budget: str, seeds, options=None) -> int:
         pixel_trunk(budget)
     cache = model_cache(budget)
     jobs = [(m, st, budget, s) for st in SETTINGS for m in learned for s in seeds
-            if cache.lookup(*_key(m, st, budget, s), CODE) is None]
+            if cache.lookup(*_key(m, st, budget, s), family(m)) is None]
     run_jobs(train_model, jobs, desc="approach trainings", **where)
     return len(jobs)
+
+
+# ---------------------------------------------------------------- the trainer families (validity by behaviour)
+PROBE_HOUSE = 4
+"""the probes' house: `generate_house(4, room_types=("bedroom",))`, one furnished 4.6 m x 4 m bedroom
+(96 poses, a 37th of a 4-room house's lattice: its tables and predicted views cost little)"""
+PROBE_TARGETS = ("bed", "dresser")
+"""its two (house, target) pairs for the schedule: the probe network predicts pixels of both, so
+the reward on the predicted mask pays (held-out mIoU about 0.6)"""
+PROBE_SEGDEPTH = {"net": dataclasses.asdict(SegDepthConfig(channels=(4, 8, 8), aspp_channels=8, skip_channels=4,
+                                                           lr=0.3, epochs=5, batch_size=8)),
+                  "views_per_house": 24, "max_background": 0.8}
+"""the segmentation network's training at its smallest: 24 views, 3 batches of 8, 5 epochs (the poly
+schedule runs down); its held-out scores on other views of the same house"""
+PROBE_TRUNK = TrunkConfig(channels=(4, 8, 8), epochs=1, batch_size=16, seed=0)
+"""the pixel trunk's pre-training (chapter 2's, `vision.detector.pretrain_trunk`) at its smallest"""
+PROBE_TRUNK_VIEWS = 16  # rendered views whose object crops pre-train it
+PROBE_TRUNK_HOUSE = "single_room-0"  # of this house
+PROBE_POLICY = {"total_steps": 320, "num_envs": 4, "n_steps": 10, "train_cap": 20, "hidden": 64, "branch": 8, "seed": 0}
+"""a policy's A2C at its smallest: 8 updates of 4 envs x 10 steps, episodes cut at 20 steps (so the
+least-trained schedule restarts some)"""
+
+
+def _timeless(record: dict) -> dict:
+    """A training record without its wall times (a probe's fingerprint is of what was computed)."""
+    return {k: v for k, v in record.items() if k not in ("train_seconds", "seconds")}
+
+
+def _probe_context() -> WorldContext:
+    return fresh_context(generate_house(PROBE_HOUSE, room_types=("bedroom",), name=f"probe-bedroom-{PROBE_HOUSE}"))
+
+
+def train_probe_segdepth(ctx: WorldContext) -> tuple[SegDepthNet, dict]:
+    """The segmentation network's probe training on a house's views (`train_segdepth_model` with
+    `PROBE_SEGDEPTH`; the house is its own held-out set): the network and its record. A probe of
+    a model that sees the network's predictions trains it first (docs/ARCHITECTURE.md, Validity)."""
+    nets, record = train_segdepth_model(PROBE_SEGDEPTH, [ctx], [ctx])
+    return nets["net"], _timeless(record)
+
+
+def train_probe_trunk() -> tuple[torch.nn.Module, dict]:
+    """Chapter 2's pixel trunk pre-trained at its smallest (`PROBE_TRUNK`) on the object crops of
+    a few views of a one-room house (chapter 2's data set names houses by key): the stand-in,
+    inside a probe, for the trained detector's trunk."""
+    views = build_dataset([PROBE_TRUNK_HOUSE], PROBE_TRUNK_VIEWS, TRAIN_INSTANCES,
+                          np.random.default_rng(PROBE_TRUNK.seed))
+    crops, labels = object_crops(views)
+    trunk, record = pretrain_trunk(crops, labels, PROBE_TRUNK)
+    return trunk, {**_timeless(record), "crops": len(labels)}
+
+
+def _probe_segdepth() -> tuple[dict, dict]:
+    net, record = train_probe_segdepth(_probe_context())
+    return {"net": net}, record
+
+
+def _probe(method: str) -> tuple[dict, dict]:
+    """A few hundred steps of a method's A2C training (`gaple.train_approach`, `PROBE_POLICY`) on
+    `PROBE_TARGETS` of the probe house, through the same tables as its models; a method that sees
+    predicted images trains the probe's segmentation network first and sees its predictions at
+    every pose, method b) a probe trunk whose features it sees."""
+    ctx = _probe_context()
+    cfg = ApproachConfig(**METHOD_CONFIG[method], **PROBE_POLICY)
+    nets, record = {}, {}
+    predicted = features = target_feats = None
+    if cfg.needs_prediction:
+        seg, record["segdepth"] = train_probe_segdepth(ctx)
+        predicted = segdepth.predict_views(seg, ctx)
+        nets["segdepth"] = seg
+    if cfg.pixel:
+        trunk, record["trunk"] = train_probe_trunk()
+        features, target_feats = embed(trunk, ctx.image_table("rgb")), catalog_features(trunk)
+        nets["trunk"] = trunk
+    views = [HouseViews(ctx, PROBE_TARGETS, predicted, features)]
+    net, record["policy"] = gaple.train_approach(cfg, build_tables(cfg, views, target_feats), desc="probe")
+    record["policy"] = _timeless(record["policy"])
+    return {**nets, "net": net}, record
+
+
+def family(key: str) -> Family:
+    """The trainer family of a model: "segdepth" (the segmentation + depth network) or a learned
+    method (`METHOD_CONFIG`: each input variant trains its own network on its own inputs)."""
+    if key == "segdepth":
+        return Family("approach/segdepth", _probe_segdepth)
+    if key not in METHOD_CONFIG:
+        raise ValueError(f"unknown approach model {key!r}; known: segdepth, {', '.join(METHOD_CONFIG)}")
+    return Family(f"approach/{key}", functools.partial(_probe, key))
+
+
+def families() -> list[Family]:
+    """Every trainer family of the chapter (`python -m vgpl_edu validity` runs their probes)."""
+    return [family("segdepth"), *(family(m) for m in METHOD_CONFIG)]
+
+
+def manifest_family(meta: dict) -> Family:
+    """The trainer family of a shipped model, from its manifest: the network ("segdepth") or the
+    method whose input flags its config's "approach" holds (its name, "<setting>-<method>-seed<n>", agreeing)."""
+    name, config = meta["name"], meta["config"]
+    if name == "segdepth":
+        return family("segdepth")
+    flags = {k: config["approach"][k] for k in ("segmentation", "depth", "pixel", "block_target")}
+    found = [m for m in METHOD_CONFIG if {k: getattr(ApproachConfig(**METHOD_CONFIG[m]), k) for k in flags} == flags]
+    if len(found) != 1 or not name.startswith(tuple(f"{st}-{found[0]}-seed" for st in SETTINGS)):
+        raise ValueError(f"manifest {name!r}: its input flags {flags} name no single method of "
+                         f"{', '.join(METHOD_CONFIG)}")
+    return family(found[0])
 
 
 # ---------------------------------------------------------------- testing
@@ -413,10 +565,16 @@ def metrics(records) -> dict:
 
 
 def _test_key(method: str, setting: str, condition: str, domain: str, budget: str, seed: int) -> dict:
-    model = None if method == "a" else model_cache(budget).key(_key(method, setting, budget, seed)[1], CODE)
-    return {"model": model, "tasks": [[h, list(t)] for h, t in setting_tasks(setting, condition, budget)], "domain": domain,
+    """What a test's metrics depend on: the model (its config and identity, `model_id`), the
+    network whose predictions it sees, the test list and the source that scores it."""
+    model = None if method == "a" else {"config": _key(method, setting, budget, seed)[1],
+                                        **model_id(model_entry(method, setting, budget, seed))}
+    needs = method != "a" and approach_config(method, setting, budget, seed).needs_prediction
+    return {"model": model, "segdepth": model_id(segdepth_entry(budget)) if needs else None,
+            "tasks": [[h, list(t)] for h, t in setting_tasks(setting, condition, budget)], "domain": domain,
             "tests": ApproachScale.at(budget).tests, "cap": ApproachScale.at(budget).test_cap, "seed": seed, "method": method,
-            "test_code": code_hash(TEST_CODE if domain == "rendered" else (*TEST_CODE, "vgpl_edu.world.sensor", __name__))}
+            "test_code": source_hash(TEST_MODULES if domain == "rendered"
+                                     else (*TEST_MODULES, "vgpl_edu.world.sensor", __name__))}
 
 
 @TorchThreads(1)

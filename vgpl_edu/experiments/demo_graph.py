@@ -10,7 +10,9 @@ over training seeds.
    (nodes and edges seen in at least MIN_SHARE of them; a cycle left by perception errors loses its
    least-seen edge) and from their ground-truth quads. The modules and both graphs are one model
    (`trained`): in the model cache, and shipped under `data/models/demo_graph/<budget>/`
-   (`<task>-seed<N>`), so `--models shipped` re-tests without rendering a training video.
+   (`<task>-seed<N>`), so `--models shipped` re-tests without rendering a training video; a model
+   stays valid while its task's trainer family computes what it did (`family`; docs/ARCHITECTURE.md,
+   Validity).
 2. Testing on one fixed list, the same for every seed and method: perception scored on the
    held-out demonstrations (seeds from HELD_OUT_SEED); the perceived graph against the
    ground-truth one and the task's true order (edge precision / recall); the graph-driven policy
@@ -34,6 +36,7 @@ where the demonstration was made and the graph policy works anywhere (`claims`).
 """
 from __future__ import annotations
 
+import functools
 from collections import Counter
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -54,6 +57,7 @@ from ..utils.checkpoint import CHECKPOINTS_DIR, SHIPPED_DIR, CacheEntry, ModelCa
 from ..utils.executor import run_jobs
 from ..utils.seeding import DISSERTATION_SEEDS
 from ..utils.stats import HOLDS, interval_text, seed_fields, verdict
+from ..utils.validity import Family
 from . import training_seeds
 
 NAME = "demo-graph"
@@ -71,9 +75,6 @@ METHODS = ("replay", "graph policy", "graph policy, random ties", "graph policy 
 LEARNED = METHODS[1:]  # the methods that use the trained modules and graph
 PERCEPTION_METRICS = ("action_frames", "segments_precision", "segments_recall", "object", "state_before",
                       "state_after", "quads", "videos_exact")
-# the modules whose source makes a model (training videos, perception, graphs): an edit retrains it
-MODEL_CODE = ("vgpl_edu.demos.perception", "vgpl_edu.demos.demonstrator", "vgpl_edu.demos.primitives",
-              "vgpl_edu.demos.tabletop", "vgpl_edu.demos.tasks", "vgpl_edu.graphs.precedence")
 CHECKPOINTS = CHECKPOINTS_DIR / "demo_graph"
 SHIPPED = SHIPPED_DIR / "demo_graph"  # the committed models (`reproduce demo-graph --ship`)
 
@@ -152,17 +153,28 @@ def _train(folders: tuple[Path, Path], name: str, config: dict, budget: str) -> 
     task, (first, last) = config["task"], config["demo_seeds"]
 
     def train():
-        videos = [record(demonstrate(task, s)) for s in progress(range(first, last + 1), budget, desc=f"{name} demos")]
-        perception = train_perception(videos, PerceptionConfig(**config["perception"]))
-        min_count = max(1, round(config["min_share"] * len(videos)))
-        graph = build_precedence_graph([perception.perceive(v.frames)[0] for v in videos], min_count=min_count,
-                                       break_cycles=True)
-        truth = build_precedence_graph([v.quads for v in videos])
-        nets = {"action": perception.action_net, "object": perception.object_net, "state": perception.state_net}
-        return nets, {"objects": list(perception.objects), "states": list(perception.states), "min_count": min_count,
-                      "graph": graph_record(graph), "truth_graph": graph_record(truth)}
+        return train_demo_model(task, range(first, last + 1), PerceptionConfig(**config["perception"]),
+                                config["min_share"], budget, desc=f"{name} demos")
 
-    ModelCache(*folders).get_or_train(name, config, MODEL_CODE, train, seed=config["perception"]["seed"])
+    ModelCache(*folders).get_or_train(name, config, family(task), train, seed=config["perception"]["seed"])
+
+
+def train_demo_model(task: str, demo_seeds: range, perception_cfg: PerceptionConfig, min_share: float,
+                     budget: str, desc: str = "demos") -> tuple[dict, dict]:
+    """What `_train` trains, as the model cache stores it: render the demonstrations, train the
+    three perception modules on their ground truth, build the graphs from the perceived quads
+    (nodes and edges in at least `min_share` of them) and from the true ones. Returns
+    ({"action", "object", "state": the networks}, {"objects", "states", "min_count", "graph",
+    "truth_graph"})."""
+    videos = [record(demonstrate(task, s)) for s in progress(demo_seeds, budget, desc=desc)]
+    perception = train_perception(videos, perception_cfg)
+    min_count = max(1, round(min_share * len(videos)))
+    graph = build_precedence_graph([perception.perceive(v.frames)[0] for v in videos], min_count=min_count,
+                                   break_cycles=True)
+    truth = build_precedence_graph([v.quads for v in videos])
+    nets = {"action": perception.action_net, "object": perception.object_net, "state": perception.state_net}
+    return nets, {"objects": list(perception.objects), "states": list(perception.states), "min_count": min_count,
+                  "graph": graph_record(graph), "truth_graph": graph_record(truth)}
 
 
 def _model(entry: CacheEntry) -> DemoModel:
@@ -183,9 +195,9 @@ def trained(task: str, budget: str | None = None, seed: int = 1) -> DemoModel:
     if task not in TASKS:
         raise ValueError(f"unknown task {task!r}; known: {', '.join(TASKS)}")
     cache, name, config = model_cache(budget), checkpoint_name(task, seed), model_config(task, budget, seed)
-    if cache.lookup(name, config, MODEL_CODE) is None:
+    if cache.lookup(name, config, family(task)) is None:
         _train((cache.root, cache.shipped), name, config, budget)
-    return _model(cache.lookup(name, config, MODEL_CODE))
+    return _model(cache.lookup(name, config, family(task)))
 
 
 def train_missing(budget: str, seeds: tuple[int, ...], executor: str = "local", workers: int | None = None) -> int:
@@ -194,7 +206,7 @@ def train_missing(budget: str, seeds: tuple[int, ...], executor: str = "local", 
     cache = model_cache(budget)
     jobs = [((cache.root, cache.shipped), checkpoint_name(task, seed), model_config(task, budget, seed), budget)
             for seed in seeds for task in TASKS
-            if cache.lookup(checkpoint_name(task, seed), model_config(task, budget, seed), MODEL_CODE) is None]
+            if cache.lookup(checkpoint_name(task, seed), model_config(task, budget, seed), family(task)) is None]
     run_jobs(_train, jobs, executor, workers, desc="perception trainings")
     return len(jobs)
 
@@ -212,6 +224,42 @@ def train_models(budget: str | None = None, options=None) -> int:
     """Train (or find) every model of the table, nothing tested (`reproduce --ship` trains, ships,
     then tests once from the shipped files). Returns how many trained."""
     return _models(get_budget(budget), options)[2]
+
+
+# ---------------------------------------------------------------- the trainer families (validity by behaviour)
+PROBE_DEMOS = 2  # demonstrations a probe renders (training seed 0's first two)
+PROBE_PERCEPTION = PerceptionConfig(epochs_action=10, epochs_crops=1, crops_per_video=8, seed=0)
+"""the probes' perception training at its smallest (docs/ARCHITECTURE.md, Validity): one epoch of the
+crop networks, since their max-pooled training drifts past the tolerance under other CPU kernels
+within a few more (4 epochs: 4e-2; 1 epoch: 2e-4 relative)"""
+
+
+def _probe(task: str) -> tuple[dict, dict]:
+    """A task's model trained at its smallest (`train_demo_model`): two demonstrations rendered, ten
+    epochs of the action detector, one of the object and state networks, both graphs built."""
+    return train_demo_model(task, train_demo_seeds(0, PROBE_DEMOS), PROBE_PERCEPTION, MIN_SHARE, "smoke", desc="probe")
+
+
+def family(task: str) -> Family:
+    """The trainer family of a task's models: one per task, since each task's demonstrations run
+    their own primitives (peel, cut, ... or pick, put on top) through the renderer and perception."""
+    if task not in TASKS:
+        raise ValueError(f"unknown task {task!r}; known: {', '.join(TASKS)}")
+    return Family(f"demo/{task}", functools.partial(_probe, task))
+
+
+def families() -> list[Family]:
+    """Every trainer family of section 6.2 (`python -m vgpl_edu validity` runs their probes)."""
+    return [family(task) for task in TASKS]
+
+
+def manifest_family(meta: dict) -> Family:
+    """The family of a shipped model from its manifest: its config's task (its name "<task>-seed<N>" agrees)."""
+    task = (meta.get("config") or {}).get("task")
+    if task not in TASKS or not str(meta.get("name", "")).startswith(f"{task}-seed"):
+        raise ValueError(f"shipped model {meta.get('name')!r}: its config names task {task!r}; "
+                         f"known: {', '.join(TASKS)}")
+    return family(task)
 
 
 # ---------------------------------------------------------------- the fixed test list

@@ -31,6 +31,12 @@ MODULES = {  # shipped folder (data/models/<folder>) -> the experiment module wh
 }
 
 
+CHAPTERS = {  # a family id's chapter -> its experiment module
+    "rfv": MODULES["reward_from_vision"], "hiem": MODULES["hiem"], "approach": MODULES["approach"],
+    "goalgrid": MODULES["goalgrid"], "grg": MODULES["grg_search"], "vln": MODULES["vln"], "demo": MODULES["demo_graph"],
+}
+
+
 def all_families() -> list[Family]:
     """Every family of every experiment module, in the order of `MODULES`."""
     return [f for name in MODULES.values() for f in importlib.import_module(name).families()]
@@ -38,7 +44,10 @@ def all_families() -> list[Family]:
 
 def by_id(family_id: str) -> Family:
     """A family by its id; a ValueError lists the known ids."""
-    known = {f.id: f for f in all_families()}
+    chapter = family_id.split("/", 1)[0]
+    if chapter not in CHAPTERS:
+        raise ValueError(f"unknown family {family_id!r}: its chapter must be one of {', '.join(CHAPTERS)}")
+    known = {f.id: f for f in importlib.import_module(CHAPTERS[chapter]).families()}
     if family_id not in known:
         raise ValueError(f"unknown family {family_id!r}; known: {', '.join(known)}")
     return known[family_id]
@@ -75,7 +84,8 @@ def in_history(commit: str | None) -> bool:
 
 def stamp_shipped(root: Path = SHIPPED_DIR, out=sys.stdout) -> int:
     """Stamp every shipped manifest with its family and the family's fingerprint at this commit
-    (the migration to validity by behaviour: the models are the ones this code trained), and
+    (the migration to validity by behaviour, where the models are the ones this code trained; and
+    after a refactor, where every fingerprint is unchanged: a ValueError names any that moved), and
     write `validity.COMMITTED_PROBES`. A manifest whose commit is not in main's history is
     re-stamped with this commit, the old one kept as ``trained_commit``. The .pt files are not
     touched. Returns how many manifests changed."""
@@ -84,18 +94,66 @@ def stamp_shipped(root: Path = SHIPPED_DIR, out=sys.stdout) -> int:
         raise ValueError("stamp: run it in a git checkout whose vgpl_edu/ has no uncommitted changes "
                          "(the fingerprints name the commit they were verified at)")
     records: dict[str, dict] = {}
-    changed = 0
-    for pt, meta, family in shipped_models(root):
+    models = list(shipped_models(root))
+    for _, meta, family in models:
         if family.id not in records:
             records[family.id] = validity.current_record(family)
             print(f"{family.id}: probe {records[family.id]['seconds']} s", file=out, flush=True)
-        new = dict(meta, family=family.id, probe=validity.stamp(records[family.id]))
+    moved = sorted({f.id for _, meta, f in models if meta.get("probe")
+                    and not validity.same_fingerprint(meta["probe"]["values"], records[f.id]["values"])})
+    if moved:
+        raise ValueError(f"stamp: the fingerprints of {', '.join(moved)} changed: their shipped models were trained by "
+                         "code that computed something else; retrain and ship them (reproduce ... --ship), "
+                         "do not stamp them")
+    changed = 0
+    for pt, meta, family in models:
+        new = dict(meta, config=migrate_config(meta["config"]), family=family.id,
+                   probe=validity.stamp(records[family.id]))
         if not in_history(meta.get("commit")):
             new["trained_commit"], new["commit"] = meta.get("commit"), commit
         if new != meta:
             atomic_write_json(pt.with_suffix(".json"), new)
             changed += 1
     atomic_write_json(validity.COMMITTED_PROBES, {k: records[k] for k in sorted(records)})
+    return changed + restamp_results(commit)
+
+
+UPSTREAM = {"detector": "rfv/detector", "trunk": "rfv/detector", "segdepth": "approach/segdepth"}
+"""a config's field that holds an upstream model's cache key -> that model's family"""
+
+
+def migrate_config(config):
+    """A config as validity by behaviour keys it: an upstream model's cache key inside it
+    (``{"config", "code_hash"}``, under a field of `UPSTREAM`) becomes ``{"config", "family"}``,
+    what `ModelCache.key` gives now (the downstream probe trains the upstream one inside, so
+    the upstream code is covered by the downstream fingerprint)."""
+    if isinstance(config, list):
+        return [migrate_config(v) for v in config]
+    if not isinstance(config, dict):
+        return config
+    out = {}
+    for key, value in config.items():
+        if key in UPSTREAM and isinstance(value, dict) and set(value) == {"config", "code_hash"}:
+            value = {"config": value["config"], "family": UPSTREAM[key]}
+        out[key] = migrate_config(value)
+    return out
+
+
+def restamp_results(commit: str, root: Path | None = None) -> int:
+    """Results JSONs whose provenance names a commit outside main's history (a rewritten one)
+    name `commit` instead, the one at which their models' fingerprints were verified; the old
+    commit is kept as ``rewritten_commit``. Returns how many changed."""
+    from . import RESULTS_DIR
+
+    changed = 0
+    for path in sorted((root or RESULTS_DIR).rglob("*.json")):
+        result = json.loads(path.read_text(encoding="utf-8"))
+        prov = result.get("provenance")
+        if not isinstance(prov, dict) or in_history(prov.get("commit")):
+            continue
+        prov["rewritten_commit"], prov["commit"] = prov.get("commit"), commit
+        atomic_write_json(path, result)
+        changed += 1
     return changed
 
 
@@ -104,16 +162,32 @@ SETTINGS = {  # a stand-in for another machine -> (environment, threads, dtype)
     "2 threads": ({}, 2, None),
     "generic CPU kernels": ({"ATEN_CPU_CAPABILITY": "default", "ONEDNN_MAX_CPU_ISA": "SSE41",
                              "MKL_ENABLE_INSTRUCTIONS": "SSE4_2"}, 1, None),
-    "float64": ({}, 1, "float64"),
+    "float64 accumulation": ({}, 1, "float64"),
 }
 
 
-def _probe_values(family_id: str, threads: int, dtype: str | None) -> list[float]:
-    import torch
+def _float64_layers() -> None:
+    """Linear and convolution layers that accumulate in float64 and return float32 (a stand-in
+    for a CPU whose kernels sum in another order or width)."""
+    import torch.nn.functional as F
 
+    linear, conv1d, conv2d = F.linear, F.conv1d, F.conv2d
+
+    def wide(fn):
+        def call(x, w, b=None, *args, **kwargs):
+            if x.dtype != w.dtype or x.dtype.is_complex:
+                return fn(x, w, b, *args, **kwargs)
+            out = fn(x.double(), w.double(), None if b is None else b.double(), *args, **kwargs)
+            return out.to(x.dtype)
+        return call
+
+    F.linear, F.conv1d, F.conv2d = wide(linear), wide(conv1d), wide(conv2d)
+
+
+def _probe_values(family_id: str, threads: int, dtype: str | None) -> list[float]:
     family = by_id(family_id)
-    if dtype is not None:
-        torch.set_default_dtype(getattr(torch, dtype))
+    if dtype == "float64":
+        _float64_layers()
     return validity.run_probe(family, threads=threads)["values"]
 
 

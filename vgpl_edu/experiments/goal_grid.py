@@ -25,7 +25,7 @@ from typing import ClassVar
 import gymnasium as gym
 import numpy as np
 
-from ..agents import common, dqn
+from ..agents import common, dqn, hrl_grg  # noqa: F401 - hrl_grg: the module the tables train (tests reach it as goal_grid.hrl_grg)
 from ..agents.baselines import OraclePolicy, RandomPolicy
 from ..agents.dqn import DQNConfig, DQNPolicy, QNetwork, check_variant, train_dqn
 from ..agents.hrl_grg import HierarchicalAgent, HRLConfig, evaluate_hierarchical, train_hierarchical
@@ -486,7 +486,7 @@ def claims(results: dict[str, dict]) -> list[dict]:
 
     Each claim: {"table", "claim", "verdict"} with verdict "holds", "not separated at this
     budget" or "does not hold" from the 95% bootstrap intervals over the training seeds of SR on the split named
-    (section "Experiments and statistics" of GUIDE.md); the GRG claim compares
+    (`vgpl_edu.utils.stats.verdict`); the GRG claim compares
     `grg_chain_fraction` with chance (CHANCE_CHAIN_FRACTION) and with one half.
     """
     out = []

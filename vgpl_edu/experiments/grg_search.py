@@ -26,7 +26,7 @@ from typing import ClassVar
 import numpy as np
 import torch
 
-from ..agents import a2c, common, flat, gaple, hiem, hrl_grg, scene_priors, search
+from ..agents import flat, gaple, scene_priors
 from ..agents import grg_search as grg_agent
 from ..agents.baselines import RandomPolicy
 from ..agents.gaple import ApproachConfig
@@ -34,17 +34,15 @@ from ..agents.grg_search import GRGSearchConfig
 from ..agents.hiem import TrainConfig
 from ..agents.search import MultiSearchTask, SearchTask
 from ..budget import Scale
-from ..envs import context, object_search, observations
 from ..envs.records import EpisodeRecord
-from ..envs.vector import house as vector_house
 from ..evaluation import evaluate, spl, success_rate
-from ..graphs import grg as grg_module
 from ..graphs.grg import GoalsRelationalGraph
 from ..playback import StepRecord, house_records
 from ..utils import TorchThreads
 from ..utils.checkpoint import SHIPPED_DIR, CacheEntry, ModelCache
 from ..utils.executor import run_jobs
 from ..utils.stats import NOT_SEPARATED, bootstrap_ci, interval_text, seed_fields, verdict
+from ..utils.validity import Family
 from ..world import generate
 from ..world.catalog import CATALOG, CATEGORY_NAMES, label_of
 from ..world.generate import generate_house
@@ -246,8 +244,6 @@ CHECKPOINTS = Path(__file__).resolve().parents[2] / "data" / "checkpoints" / "gr
 SHIPPED = SHIPPED_DIR / "grg_search"
 TEST_SEED = 5402
 TEST_EPSILON = 0.1  # the authors' code tests the high level with epsilon 0.1
-CODE = (grg_agent, scene_priors, flat, search, gaple, hiem, a2c, common, hrl_grg, grg_module, vector_house,
-        object_search, context, observations, generate, "vgpl_edu.rewards")
 
 
 def model_cache(budget: str) -> ModelCache:
@@ -315,11 +311,16 @@ def final_training_success(method: str, setting: str, seed: int, budget: str = "
 EMBEDDINGS = {"dim": 16, "kind": "svd"}  # SCENE PRIORS' fixed category embeddings (the GloVe stand-in)
 
 
+def corpus_of(cfg: scene_priors.CorpusConfig):
+    """SCENE PRIORS' relation graph and embeddings from an external corpus (never an experiment's room)."""
+    graph = scene_priors.corpus_graph(cfg)
+    return graph, scene_priors.category_embeddings(graph, EMBEDDINGS["dim"], EMBEDDINGS["kind"])
+
+
 @functools.lru_cache(maxsize=1)
 def corpus():
-    """SCENE PRIORS' relation graph and embeddings, from the external corpus (never an experiment's room)."""
-    graph = scene_priors.corpus_graph(scene_priors.CorpusConfig())
-    return graph, scene_priors.category_embeddings(graph, EMBEDDINGS["dim"], EMBEDDINGS["kind"])
+    """SCENE PRIORS' relation graph and embeddings, from the external corpus (`corpus_of` the default corpus)."""
+    return corpus_of(scene_priors.CorpusConfig())
 
 
 def model_entry(method: str, setting: str, budget: str, seed: int) -> CacheEntry:
@@ -348,7 +349,7 @@ def model_entry(method: str, setting: str, budget: str, seed: int) -> CacheEntry
         _, record = trainer(task, flat_config(budget, seed), desc=method, net=net)
         return {"net": net.net}, record
 
-    return model_cache(budget).get_or_train(name, cfg, CODE, train, seed=seed)
+    return model_cache(budget).get_or_train(name, cfg, family(method), train, seed=seed)
 
 
 def _flat_net(method: str, task: MultiSearchTask):
@@ -366,6 +367,87 @@ def low_inputs(spec: tuple, setting: str, budget: str):
 def low_net(setting: str, budget: str, seed: int):
     entry = model_entry("low", setting, budget, seed)
     return entry.load_into(gaple.build_net(low_config(setting, budget, seed)), "net")
+
+
+# ---------------------------------------------------------------- the trainer families (validity by behaviour)
+METHOD_KEYS = ("low", "HRL", "HRL-GRG", "SCENE PRIORS", "DQN", "A2C")  # every trained model's method
+PROBE_ROOM = (ROOM_SEED_BASE, "kitchen", ("fridge", "dining_table"))
+"""the probes' task: the first training kitchen (seed, kind), two of its goals (docs/ARCHITECTURE.md, Validity)"""
+PROBE_LIMITS = {"size": 10, "max_steps": 20, "max_low_steps": 5, "low_hidden": 32}
+"""the probes' images, episode cap and N_max^l: a setting's `limits` at their smallest"""
+PROBE_LOW = ApproachConfig(size=PROBE_LIMITS["size"], hidden=PROBE_LIMITS["low_hidden"], total_steps=160, num_envs=4,
+                           n_steps=5, train_cap=12, seed=0)
+"""the probes' low level: the approach policy's pre-training (`low_config`) at its smallest: 8 A2C updates"""
+PROBE_HIER = {"episodes": 12, "num_envs": 4, "max_low_steps": PROBE_LIMITS["max_low_steps"], "curriculum_episodes": 40,
+              "eps_episodes": 4, "batch_size": 8, "replay_size": 500, "target_update": 4, "learning_starts": 8,
+              "seed": 0}
+"""HRL's and HRL-GRG's training (`hier_config`) at its smallest: the curriculum below its end (fraction < 1),
+epsilon annealed, several high-level updates and target copies"""
+PROBE_FLAT = TrainConfig(steps=1_600, num_envs=16, batch_size=16, buffer=2_000, learning_starts=64, target_update=20,
+                         seed=0)
+"""DQN's, A2C's and SCENE PRIORS' training (`flat_config`) at its smallest that reaches a goal (the sparse reward
+is 0 otherwise): 80 episodes, epsilon annealed, 96 DQN updates with 4 target copies, 10 A2C updates"""
+PROBE_CORPUS = scene_priors.CorpusConfig(rooms=8)
+"""SCENE PRIORS' external corpus at its smallest (two rooms of each kind)"""
+
+
+def probe_task() -> MultiSearchTask:
+    """The probes' search task, built as a setting's (`_task`, `room`): one room, two targets. The room is
+    generated anew (not `room`'s cache), so that every run of a probe runs, and records, the generator."""
+    seed, kind, goals = PROBE_ROOM
+    return MultiSearchTask((_task(room.__wrapped__(seed, kind), goals, PROBE_LIMITS, "ground_truth", None),))
+
+
+def _probe_low_level(task: MultiSearchTask):
+    """The probe's low level, trained as `model_entry` trains "low": its tables and the trained network."""
+    tables = grg_agent.low_tables(task, PROBE_LOW)
+    net, record = gaple.train_approach(PROBE_LOW, tables, desc="probe")
+    record = {k: v for k, v in record.items() if k != "train_seconds"}  # a time, not what it computed
+    return tables, net, record
+
+
+def _probe(method: str) -> tuple[dict, dict]:
+    """A few hundred steps of a method's training on the probe's room, through `model_entry`'s trainers; HRL
+    and HRL-GRG on the probe's low level, trained first inside the probe (what their training stands on)."""
+    task = probe_task()
+    if method == "low":
+        _, net, record = _probe_low_level(task)
+        return {"net": net}, record
+    if method in HIERARCHICAL:
+        tables, low, _ = _probe_low_level(task)
+        cfg = GRGSearchConfig(method=HIERARCHICAL[method], **PROBE_HIER)
+        agent, episodes = grg_agent.train_grg_search(cfg, task, PROBE_LOW, low, desc="probe", low_inputs=tables)
+        nets = {} if agent.high is None else {"high": agent.high}
+        return nets, {"grg": agent.grg.state_dict(), "success": [bool(r.success) for r in episodes],
+                      "steps": [r.steps for r in episodes]}
+    if method == "SCENE PRIORS":
+        nets, record = scene_priors.train_scene_priors(task, PROBE_FLAT, *corpus_of(PROBE_CORPUS), desc="probe")
+        return nets, record
+    net = _flat_net(method, task)
+    _, record = (flat.train_dqn if method == "DQN" else flat.train_a2c)(task, PROBE_FLAT, desc="probe", net=net)
+    return {"net": net.net}, record
+
+
+def family(method: str) -> Family:
+    """The trainer family of a method's models (every setting): "grg/low", "grg/HRL-GRG", ... (`METHOD_KEYS`)."""
+    if method not in METHOD_KEYS:
+        raise ValueError(f"unknown grg_search model {method!r}; known: {', '.join(METHOD_KEYS)}")
+    return Family(f"grg/{method}", functools.partial(_probe, method))
+
+
+def families() -> list[Family]:
+    """Every trainer family of the chapter (`python -m vgpl_edu validity` runs their probes)."""
+    return [family(m) for m in METHOD_KEYS]
+
+
+def manifest_family(meta: dict) -> Family:
+    """The trainer family of a shipped model, from its manifest's name (`model_name`: setting, method, seed)."""
+    name, setting = meta["name"], meta["config"]["setting"]
+    by_name = {m.replace(" ", "_"): m for m in METHOD_KEYS}
+    middle = name[len(setting) + 1:name.rfind("-seed")] if name.startswith(f"{setting}-") else None
+    if middle not in by_name:
+        raise ValueError(f"manifest {name!r}: not a model of grg_search's methods ({', '.join(METHOD_KEYS)})")
+    return family(by_name[middle])
 
 
 def policy_on(method: str, setting: str, spec: tuple, budget: str, seed: int):
@@ -431,7 +513,7 @@ def train_missing(methods, settings, budget: str, seeds, options=None) -> int:
     for group, desc in ((keys[:1] if keys[:1] == ["low"] else [], "low-level pre-trainings"),
                         ([k for k in keys if k != "low"], "trainings")):
         jobs = [(m, st, budget, s) for st in settings for s in seeds for m in group
-                if cache.lookup(*_key(m, st, budget, s), CODE) is None]
+                if cache.lookup(*_key(m, st, budget, s), family(m)) is None]
         run_jobs(train_job, jobs, desc=desc, **where)
         count += len(jobs)
     return count

@@ -20,13 +20,16 @@ living rooms, each method trained anew in each house.
 
 Each HIEM variant and H-DQN acts with the proxy low level of its training seed, pre-trained once
 per (house, seed) and frozen (`hiem.train_proxy`). Models live in the model cache under
-`data/checkpoints/hiem/<budget>/`, keyed by their config and the source of the code that trains
-them; the `lesson` and `paper` models are shipped in `data/models/hiem/<budget>/`.
+`data/checkpoints/hiem/<budget>/`, keyed by their config and valid while their trainer family
+computes the same thing (`family`: one per method, the proxies and the `-predicted` rows apart;
+docs/ARCHITECTURE.md, Validity); the `lesson` and `paper` models are shipped in
+`data/models/hiem/<budget>/`.
 """
 from __future__ import annotations
 
 import dataclasses
 import functools
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,15 +37,14 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..agents import a2c, common, flat, hiem, option_critic, search
+from ..agents import flat, hiem, option_critic
 from ..agents.baselines import OraclePolicy, RandomPolicy
 from ..agents.flat import FlatNet, FlatPolicy
 from ..agents.hiem import HIEMConfig, HIEMPolicy, LowLevelNet, TrainConfig
 from ..agents.option_critic import OCConfig, OptionCriticNet, OptionCriticPolicy
-from ..agents.search import SearchTask
+from ..agents.search import IMAGES, SearchTask
 from ..budget import Scale
-from ..envs import context, object_search
-from ..envs.vector import house as vector_house
+from ..envs import context
 from ..evaluation import EvaluationResult, evaluate
 from ..playback import StepRecord, house_records
 from ..utils import TorchThreads
@@ -50,13 +52,14 @@ from ..utils.checkpoint import SHIPPED_DIR, CacheEntry, ModelCache
 from ..utils.executor import run_jobs
 from ..utils.seeding import DISSERTATION_SEEDS
 from ..utils.stats import bootstrap_ci, interval_text, seed_fields, verdict
+from ..utils.validity import Family
 from ..vision import segdepth
-from ..world import generate
+from ..vision.segdepth import SegDepthConfig
 from ..world.generate import generate_house
+from ..world.layout import House
 
 CHECKPOINTS = Path(__file__).resolve().parents[2] / "data" / "checkpoints" / "hiem"
 SHIPPED = SHIPPED_DIR / "hiem"  # the committed models (`reproduce table3.1 --ship`)
-CODE = (hiem, search, flat, option_critic, common, a2c, vector_house, object_search, context, generate)
 TEST_EPSILON = 0.05  # the value-based choices at test time (high level, low levels, DQN, OC's options)
 TEST_SEED = 331  # draws the fixed test list (target, start) of a house
 METRICS = ("SR", "AS", "MS", "SPL", "AR")
@@ -108,24 +111,27 @@ def proxies(methods) -> list[str]:
     return [p for p in ("proxy", "proxy" + PREDICTED) if any(uses_proxy(m) and proxy_of(m) == p for m in methods)]
 
 
+def house_task(h: House, segmenter=None, max_steps: int = SearchTask.max_steps) -> SearchTask:
+    """Object search in house `h`, every searchable category a target: on the camera's images, or
+    (`segmenter`: ctx -> predicted labels and depth at every pose) on a network's predictions."""
+    targets = tuple(SearchTask(h, tuple(h.categories)).context.searchable)
+    if segmenter is None:
+        return SearchTask(h, targets, max_steps)
+    return SearchTask(h, targets, max_steps, images="predicted", segmenter=segmenter)
+
+
 @functools.lru_cache(maxsize=8)
 def search_task(house_seed: int, images: str = "ground_truth", budget: str = "paper") -> SearchTask:
     """Object search in a living room: every searchable category is a target (6 in Table 3.1's),
     on the camera's images or on chapter 4's network's predictions (`SEGMENTER_BUDGET[budget]`'s).
     One per house, images and budget in a process: its world context and tables are built once."""
-    h = house(house_seed)
-    probe = SearchTask(h, tuple(h.categories))
+    if images not in IMAGES:
+        raise ValueError(f"images must be one of {IMAGES}; got {images!r}")
     if images == "ground_truth":
-        return SearchTask(h, tuple(probe.context.searchable))
+        return house_task(house(house_seed))
     from .approach import segdepth_net
 
-    segmenter = functools.partial(segdepth.predict_views, segdepth_net(SEGMENTER_BUDGET[budget]))
-    return SearchTask(h, tuple(probe.context.searchable), images=images, segmenter=segmenter)
-
-
-def code_of(method: str) -> tuple:
-    """The modules whose source trains a method's model (the segmentation network's too on predicted images)."""
-    return CODE + ((segdepth,) if split(method)[1] == "predicted" else ())
+    return house_task(house(house_seed), functools.partial(segdepth.predict_views, segdepth_net(SEGMENTER_BUDGET[budget])))
 
 
 @dataclass(frozen=True)
@@ -216,19 +222,31 @@ def model_entry(method: str, house_seed: int, budget: str, seed: int) -> CacheEn
     task = search_task(house_seed, images, budget)
     proxy = trained_proxy(house_seed, budget, seed, images) if uses_proxy(method) else None
     train_cfg = train_config(budget, seed, base == "proxy", house_seed)
+    cfg_hiem = hiem_config(method, budget, house_seed) if base in VARIANT_OF else None
 
     @TorchThreads(1)
     def train():
-        if base == "proxy":
-            net, record = hiem.train_proxy(task, train_cfg)
-            return {"net": net}, record
-        if base in VARIANT_OF:
-            return hiem.train_hiem(task, hiem_config(method, budget, house_seed), train_cfg, proxy)
-        if base == "OC":
-            return option_critic.train_option_critic(task, train_cfg)
-        return (flat.train_dqn if base == "DQN" else flat.train_a2c)(task, train_cfg)
+        return train_method(method, task, train_cfg, cfg_hiem, proxy)
 
-    return model_cache(budget).get_or_train(name, cfg, code_of(method), train, seed=seed)
+    return model_cache(budget).get_or_train(name, cfg, family(method), train, seed=seed)
+
+
+def train_method(method: str, task: SearchTask, train_cfg: TrainConfig, cfg: HIEMConfig | None = None,
+                 proxy: LowLevelNet | None = None) -> tuple[dict, dict]:
+    """One model's training on `task` (its models and its family's probe train here): the proxy's
+    pre-training, a HIEM variant's (`cfg`, on the frozen `proxy`), OC's, DQN's or A2C's.
+    Returns ({network name: net}, the training record)."""
+    base = split(method)[0]
+    if base == "proxy":
+        net, record = hiem.train_proxy(task, train_cfg)
+        return {"net": net}, record
+    if base in VARIANT_OF:
+        return hiem.train_hiem(task, cfg, train_cfg, proxy)
+    if base == "OC":
+        return option_critic.train_option_critic(task, train_cfg)
+    if base in ("DQN", "A2C"):
+        return (flat.train_dqn if base == "DQN" else flat.train_a2c)(task, train_cfg)
+    raise ValueError(f"{method!r} trains nothing; the trained models are {', '.join(FAMILY_KEYS)}")
 
 
 def trained_proxy(house_seed: int, budget: str, seed: int, images: str = "ground_truth") -> LowLevelNet:
@@ -275,13 +293,94 @@ def train_missing(methods, houses, budget: str, seeds, options=None) -> int:
 
     def missing(keys) -> list[tuple]:
         return [(k, h, budget, s) for h in houses for s in seeds for k in keys
-                if cache.lookup(*_key(k, h, budget, s), code_of(k)) is None]
+                if cache.lookup(*_key(k, h, budget, s), family(k)) is None]
 
     first = missing(proxies(learned))
     run_jobs(train_model, first, desc="proxy pre-trainings", **where)
     rest = missing(learned)
     run_jobs(train_model, rest, desc="trainings", **where)
     return len(first) + len(rest)
+
+
+# ---------------------------------------------------------------- the trainer families (validity by behaviour)
+FAMILY_KEYS = ("proxy", "proxy" + PREDICTED, *LEARNED, *METHODS_PREDICTED)
+"""the models that train, one trainer family each ("hiem/HIEM", "hiem/proxy-predicted", ...)"""
+PROBE_HOUSE = 4
+"""the probes' house: `generate_house(4, room_types=("bedroom",))`, one small bedroom with 3 searchable
+categories and 96 poses, the smallest house a search task takes (its tables and predicted views cost little)"""
+PROBE_MAX_STEPS = 30
+"""the probes' episode cap: episodes end often, by success and by the cap (alpha's schedule counts episodes)"""
+PROBE_TRAIN = TrainConfig(steps=320, num_envs=4, batch_size=16, buffer=1_000, learning_starts=32, target_update=20,
+                          seed=0)
+"""every learner's training (`train_config`) at its smallest: 80 vector steps, epsilon annealed over the first 96
+steps, 73 updates with 3 target copies (OC: a copy every 5 steps; A2C: 8 updates of 10-step rollouts)"""
+PROBE_ALPHA = {"alpha_delay_episodes": 2, "alpha_decay_episodes": 6}
+"""HIEM's alpha (`hiem_config`) in the probe: 1 for 2 episodes, then down to 0 within the probe's episodes"""
+PROBE_SEGDEPTH = SegDepthConfig(channels=(8, 16, 16), aspp_channels=16, skip_channels=8, epochs=1, batch_size=8, seed=1)
+"""the segmentation network behind the probes' predicted images: `approach.SMOKE_NET`'s widths, two SGD steps of
+Eq. 4.1 on `PROBE_SEG_VIEWS` views of the probe's house (seed 1: its predictions show the bed, one of the house's
+searchable categories, so the sub-goals and the low levels act on predicted images too)"""
+PROBE_SEG_VIEWS = 16  # views of the probe's house (at most 80% background, as chapter 4's data set) it trains on
+
+
+def _probe_house() -> House:
+    """The probes' house, generated anew and without a cached world context, so that every run of a
+    probe builds (and records) the generator, the lattice and the pose tables."""
+    h = generate_house(PROBE_HOUSE, room_types=("bedroom",))
+    for key in [k for k in context._CACHE if k[0] == h.fingerprint()]:
+        del context._CACHE[key]
+    return h
+
+
+def _probe_task(images: str) -> tuple[SearchTask, dict, dict]:
+    """The probes' search task (`house_task`, as `search_task` builds it), on the camera's images or on
+    the predictions of a segmentation network trained inside the probe (`PROBE_SEGDEPTH`), used through
+    `segdepth.predict_views` as `search_task` uses chapter 4's: (task, its networks, their records)."""
+    h = _probe_house()
+    if images == "ground_truth":
+        return house_task(h, max_steps=PROBE_MAX_STEPS), {}, {}
+    data = segdepth.build_segdepth_data([SearchTask(h, tuple(h.categories)).context], 0.8, PROBE_SEG_VIEWS,
+                                        seed=PROBE_SEGDEPTH.seed)
+    net, record = segdepth.train_segdepth(data, PROBE_SEGDEPTH, desc="probe")
+    record = {k: v for k, v in record.items() if k != "train_seconds"}  # a time, not what it computed
+    task = house_task(h, functools.partial(segdepth.predict_views, net), PROBE_MAX_STEPS)
+    return task, {"segdepth": net}, {"segdepth": record}
+
+
+def _probe(method: str) -> tuple[dict, dict]:
+    """A few hundred steps of a model's training (`train_method`, `PROBE_TRAIN`) on the probe's house; a
+    method that acts with the proxy trains the proxy's probe first, on the same images (what its model
+    stands on), and a `-predicted` one sees the predictions of a segmentation network trained first."""
+    task, nets, record = _probe_task(split(method)[1])
+    proxy = None
+    if uses_proxy(method):
+        proxy_nets, record["proxy"] = train_method("proxy", task, PROBE_TRAIN)
+        proxy = nets["proxy"] = proxy_nets["net"]
+    base = split(method)[0]
+    cfg = HIEMConfig(variant=VARIANT_OF[base], **PROBE_ALPHA) if base in VARIANT_OF else None
+    trained, record["model"] = train_method(method, task, PROBE_TRAIN, cfg, proxy)
+    return nets | trained, record
+
+
+def family(method: str) -> Family:
+    """The trainer family of a method's models (every house and seed): "hiem/proxy", "hiem/HIEM-predicted", ...
+    (docs/ARCHITECTURE.md, Validity)."""
+    if method not in FAMILY_KEYS:
+        raise ValueError(f"unknown hiem model {method!r}; known: {', '.join(FAMILY_KEYS)}")
+    return Family(f"hiem/{method}", functools.partial(_probe, method))
+
+
+def families() -> list[Family]:
+    """Every trainer family of the chapter (`python -m vgpl_edu validity` runs their probes)."""
+    return [family(m) for m in FAMILY_KEYS]
+
+
+def manifest_family(meta: dict) -> Family:
+    """The trainer family of a shipped model, from its manifest's name (`_key`: "house2-HIEM-predicted-seed13")."""
+    found = re.fullmatch(r"house(\d+)-(.+)-seed(\d+)", str(meta.get("name")))
+    if found is None or found[2] not in FAMILY_KEYS:
+        raise ValueError(f"manifest {meta.get('name')!r}: not a model of hiem's methods ({', '.join(FAMILY_KEYS)})")
+    return family(found[2])
 
 
 # ---------------------------------------------------------------- testing

@@ -26,7 +26,8 @@ scenario, seed); a row has each metric's mean over the seeds, its 95% bootstrap 
 them (`SR_ci`, `AL_ci`) and the per-seed values (`SR_seeds`, `AL_seeds`), and the training
 curve (`curve`: the training episodes' success rate and AL against environment steps, the mean
 over seeds and `SR_seeds`). The models are cached under data/checkpoints/reward_from_vision/
-and shipped under data/models/reward_from_vision/ (`reproduce table2.1 --ship`).
+and shipped under data/models/reward_from_vision/ (`reproduce table2.1 --ship`), each valid
+while its trainer family's probe computes what it did (`family`; docs/ARCHITECTURE.md, Validity).
 
 Ablation ("ablation" in the JSON): "RF1-detector", RF1 paid where the detector's box is at
 least the goal size (the 5th largest true box, Sec. 2.3.2) instead of at the task's goal
@@ -43,6 +44,7 @@ never seen in training: view features, detector maps recomputed on the shifted v
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -60,11 +62,13 @@ from ..utils.checkpoint import SHIPPED_DIR, ModelCache
 from ..utils.executor import run_jobs
 from ..utils.seeding import DISSERTATION_SEEDS
 from ..utils.stats import DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, bootstrap_ci, interval_text, seed_fields, verdict
+from ..utils.validity import Family
 from ..vision.dataset import DatasetConfig, house_from_key
 from ..vision.detector import DetectorConfig, SiameseDetector, Trunk, TrunkConfig, fit_detector, roc_auc
 from ..vision.search_scene import SearchScene, build_search_scene
 from ..world.camera import CameraConfig
 from ..world.catalog import label_of
+from ..world.layout import Box, House, PlacedObject, RobotStart, Room, Wall
 from ..world.sensor import SensorShift
 from . import training_seeds
 
@@ -103,11 +107,6 @@ SENSOR = SensorShift(hue_deg=40.0, saturation=0.7, brightness=0.85, noise_std=10
 EVAL_SEED = 2024  # test episode i starts from the env seeded EVAL_SEED + i: the same starts for every method
 SEEDS = DISSERTATION_SEEDS  # the dissertation's training seeds (chapter 5 names them)
 CURVE_POINTS = 20  # windows of a training curve
-# the modules whose source trains a model: an edit to any of them retrains it (the model cache's key)
-DETECTOR_CODE = ("vgpl_edu.vision.detector", "vgpl_edu.vision.dataset", "vgpl_edu.world.camera",
-                 "vgpl_edu.world.generate")
-POLICY_CODE = ("vgpl_edu.agents.a2c", "vgpl_edu.rewards", "vgpl_edu.vision.search_scene", "vgpl_edu.envs.vector.house",
-               "vgpl_edu.envs.object_search", "vgpl_edu.envs.context", "vgpl_edu.envs.observations")
 
 
 @dataclass(frozen=True)
@@ -194,16 +193,21 @@ def detector(budget: str) -> tuple[SiameseDetector, dict, dict]:
     config = {"detector": asdict(cfg), "trunk": asdict(trunk_cfg), "image_shape": [cam.height, cam.width],
               "data": asdict(data)}
 
-    def train():
-        net, report = fit_detector(budget, data=data, trunk_cfg=trunk_cfg, cfg=cfg)
-        return {"detector": net}, {"report": report}
-
     cache = model_cache(budget)
-    entry = cache.get_or_train("detector", config, DETECTOR_CODE, train, seed=cfg.seed)
+    entry = cache.get_or_train("detector", config, family("detector"),
+                               lambda: train_detector(budget, data, trunk_cfg, cfg), seed=cfg.seed)
     net = SiameseDetector(Trunk(trunk_cfg.channels), (cam.height, cam.width), cfg)
     entry.load_into(net, "detector")
     net.trunk.freeze()
-    return net.eval(), entry.extra["report"], cache.key(config, DETECTOR_CODE)
+    return net.eval(), entry.extra["report"], cache.key(config, family("detector"))
+
+
+def train_detector(budget: str, data: DatasetConfig, trunk_cfg: TrunkConfig, cfg: DetectorConfig
+                   ) -> tuple[dict, dict]:
+    """The detector's training (`fit_detector`: render, pre-train the trunk, train, evaluate) as
+    the model cache stores it: ({"detector": net}, {"report": its report})."""
+    net, report = fit_detector(budget, data=data, trunk_cfg=trunk_cfg, cfg=cfg)
+    return {"detector": net}, {"report": report}
 
 
 def detector_scores(report: dict, houses: tuple[str, ...]) -> dict:
@@ -237,9 +241,9 @@ def scene_tables(net: SiameseDetector, scenario: str, cache: dict | None = None)
 
 def policy_config(method: str, budget: str, scenario: str, scenes: list[SearchScene], detector_key: dict,
                   seed: int) -> dict:
-    """What a trained policy is keyed by in the model cache (with `POLICY_CODE`): its A2C config
-    (its training seed included), the scenes and targets it trains on, and the detector whose
-    outputs it sees."""
+    """What a trained policy is keyed by in the model cache (with its method's `family`): its A2C
+    config (its training seed included), the scenes and targets it trains on, and the detector
+    whose outputs it sees (its config and family: `detector`'s key)."""
     return {"a2c": asdict(a2c_config(method, budget, scenario, seed)),
             "scenes": {s.name: list(s.targets) for s in scenes}, "detector": detector_key}
 
@@ -260,11 +264,17 @@ def _train_policy(folders: tuple[Path, Path], method: str, config: dict, scenes:
 
     def train():
         net, history = train_a2c(cfg, scenes, budget, desc=desc)
-        return {"net": net}, {"train_steps": cfg.total_steps, "train_episodes": len(history["success"]),
-                              "curve": learning_curve(history, cfg.total_steps, CURVE_POINTS)}
+        return {"net": net}, training_record(cfg, history)
 
     name = checkpoint_name(method, cfg.seed)
-    return ModelCache(*folders).get_or_train(name, config, POLICY_CODE, train, seed=cfg.seed).extra
+    return ModelCache(*folders).get_or_train(name, config, family(method), train, seed=cfg.seed).extra
+
+
+def training_record(cfg: A2CConfig, history: dict) -> dict:
+    """What the model cache keeps of a policy's training history: its steps, how many training
+    episodes ended, and the learning curve (`learning_curve`), not every episode."""
+    return {"train_steps": cfg.total_steps, "train_episodes": len(history["success"]),
+            "curve": learning_curve(history, cfg.total_steps, CURVE_POINTS)}
 
 
 def policy(method: str, budget: str, scenario: str, scenes: list[SearchScene], detector_key: dict, seed: int):
@@ -273,9 +283,9 @@ def policy(method: str, budget: str, scenario: str, scenes: list[SearchScene], d
     code made it, else trained now."""
     config = policy_config(method, budget, scenario, scenes, detector_key, seed)
     cache, name = model_cache(budget, scenario), checkpoint_name(method, seed)
-    if cache.lookup(name, config, POLICY_CODE) is None:
+    if cache.lookup(name, config, family(method)) is None:
         _train_policy((cache.root, cache.shipped), method, config, scenes, budget, f"{scenario} {name}")
-    entry = cache.lookup(name, config, POLICY_CODE)
+    entry = cache.lookup(name, config, family(method))
     cfg = A2CConfig(**config["a2c"])
     net = entry.load_into(make_net(cfg, scenes[0].feature_dim, len(scenes), target_features=target_table(scenes)))
     return net, entry.extra | {"train_seconds": round(entry.meta["train_seconds"], 1)}
@@ -294,13 +304,94 @@ def train_missing(budget: str, tables: dict[str, list[SearchScene]], detector_ke
         for seed in seeds:
             for method in TRAINED:
                 config = policy_config(method, budget, scenario, scenes, detector_key, seed)
-                if cache.lookup(checkpoint_name(method, seed), config, POLICY_CODE) is None:
+                if cache.lookup(checkpoint_name(method, seed), config, family(method)) is None:
                     jobs.append((config["a2c"]["total_steps"] * len(scenes),
                                  ((cache.root, cache.shipped), method, config, scenes, budget,
                                   f"{scenario} {checkpoint_name(method, seed)}")))
     jobs = [args for _, args in sorted(jobs, key=lambda j: -j[0])]
     run_jobs(_train_policy, jobs, executor, workers, desc="policy trainings")
     return len(jobs)
+
+
+# ---------------------------------------------------------------- the trainer families (validity by behaviour)
+PROBE_BUDGET = "smoke"  # the probes' progress bars stay silent (their sizes are all given below)
+PROBE_DATA = DatasetConfig(train_houses=("single_room-11",), test_houses=("single_room-100",), views_per_house=60)
+"""the detector probe's renders: one living room of the table's (its tv and houseplant) and one held-out room"""
+PROBE_TRUNK = TrunkConfig(epochs=2, batch_size=32)
+PROBE_DETECTOR = DetectorConfig(epochs=10, batch_size=32)
+PROBE_A2C = dict(total_steps=2000, num_envs=4, n_steps=10, max_steps=40, seed=0)
+"""the policy probes' A2C at its smallest: 50 updates of 4 x 10 steps, episodes capped at 40 steps"""
+PROBE_SCENES = (("probe-corridor", 2.8, ("houseplant", "tv")), ("probe-short", 2.2, ("houseplant",)))
+"""(name, length in metres, targets) of the policy probes' two scenes (two scene heads, as 16obj-4scene has four)"""
+
+
+def probe_house(name: str = "probe-corridor", length: float = 2.8) -> House:
+    """A policy probe's scene: a 1.1 m wide corridor of a living room (about 200 poses, a tenth of
+    a second to tabulate, where a generated room's 6,500 take seconds), a houseplant at its far
+    end behind a coffee table that keeps the robot away (so its goal size, the 5th largest true
+    box, is small enough for a tiny detector's boxes to reach: RF1-detector pays there), a tv
+    along the west wall."""
+    width, t = 1.1, 0.06
+    walls = [Wall(Box(0.0, 0.0, width, t), "living_room"), Wall(Box(0.0, length - t, width, length), "living_room"),
+             Wall(Box(0.0, t, t, length - t), "living_room"), Wall(Box(width - t, t, width, length - t), "living_room")]
+    objects = [PlacedObject("houseplant", width / 2, length - 0.27, 270),
+               PlacedObject("coffee_table", width / 2, length - 0.73, 270), PlacedObject("tv", 0.22, 0.7, 0)]
+    return House(width, length, [Room("room", "living_room", Box(0.0, 0.0, width, length))], walls, objects,
+                 RobotStart(width / 2 + 0.1, 0.35, 1), name=name).validate()
+
+
+def _probe_detector() -> tuple[dict, dict]:
+    """The detector's training (`train_detector`) at its smallest: 60 views of a training and of a
+    held-out room, two trunk epochs, ten of the heads (docs/ARCHITECTURE.md, Validity). Its report
+    without the wall times."""
+    nets, record = train_detector(PROBE_BUDGET, PROBE_DATA, PROBE_TRUNK, PROBE_DETECTOR)
+    return nets, {"report": {k: v for k, v in record["report"].items() if k != "seconds"}}
+
+
+def _probe_policy(method: str) -> tuple[dict, dict]:
+    """2,000 steps of a method's A2C training (`train_a2c`, `training_record`) on the tables that
+    the probe's detector (trained first, inside the probe: what the policy sees) gives of two small
+    scenes (`build_search_scene`); the record keeps the losses too (docs/ARCHITECTURE.md, Validity)."""
+    net = _probe_detector()[0]["detector"]
+    scenes = [build_search_scene(net, probe_house(name, length), targets, name=name)
+              for name, length, targets in PROBE_SCENES]
+    cfg = A2CConfig(**TRAINED[method], **PROBE_A2C)
+    policy_net, history = train_a2c(cfg, scenes, PROBE_BUDGET, desc="probe")
+    losses = {k: history[k] for k in ("policy_loss", "value_loss", "entropy")}
+    return {"net": policy_net}, training_record(cfg, history) | {"losses": losses}
+
+
+def family(key: str) -> Family:
+    """The trainer family of a model: "detector" (chapter 2's object recognition module) or a
+    trained method of `TRAINED` (one per reward and exploration)."""
+    if key == "detector":
+        return Family("rfv/detector", _probe_detector)
+    if key not in TRAINED:
+        raise ValueError(f"unknown Table 2.1 model {key!r}; known: detector, {', '.join(TRAINED)}")
+    return Family(f"rfv/{key}", functools.partial(_probe_policy, key))
+
+
+def families() -> list[Family]:
+    """Every trainer family of the chapter (`python -m vgpl_edu validity` runs their probes)."""
+    return [family("detector"), *(family(m) for m in TRAINED)]
+
+
+def manifest_family(meta: dict) -> Family:
+    """The family of a shipped model from its manifest: "detector", or the method of a policy's
+    name ("<method>-seed<N>"), checked against its A2C config's reward and exploration."""
+    name = meta.get("name")
+    if name == "detector":
+        return family("detector")
+    method, _, seed = str(name).rpartition("-seed")
+    if method not in TRAINED or not seed.isdigit():
+        raise ValueError(f"shipped model {name!r} is neither the detector nor '<method>-seed<N>' of a method of "
+                         f"{', '.join(TRAINED)}")
+    a2c = (meta.get("config") or {}).get("a2c", {})
+    wanted = asdict(A2CConfig(**TRAINED[method]))
+    if (a2c.get("reward"), a2c.get("exploration")) != (wanted["reward"], wanted["exploration"]):
+        raise ValueError(f"shipped model {name!r}: its config's reward / exploration ({a2c.get('reward')!r}, "
+                         f"{a2c.get('exploration')!r}) are not those of method {method!r}")
+    return family(method)
 
 
 def _context(scene: SearchScene):

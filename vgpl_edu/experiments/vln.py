@@ -14,6 +14,7 @@ The dissertation reports no numbers for section 6.1; it expects the hierarchical
 """
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -21,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ..agents import vln as agent_module
-from ..agents.vln import VLNAgent, VLNConfig, evaluate, summarize
+from ..agents.vln import VLNAgent, VLNConfig, evaluate_routes, summarize
 from ..budget import Scale, get_budget
 from ..envs import vln as world
 from ..playback import StepRecord, route_records
@@ -30,6 +31,7 @@ from ..utils.checkpoint import CHECKPOINTS_DIR, SHIPPED_DIR, CacheEntry, ModelCa
 from ..utils.executor import run_jobs
 from ..utils.seeding import DISSERTATION_SEEDS
 from ..utils.stats import NOT_SEPARATED, bootstrap_ci, interval_text, seed_fields, verdict
+from ..utils.validity import Family
 from . import training_seeds
 
 NAME = "table6.1"
@@ -46,8 +48,6 @@ LEARNED = {  # method -> its VLNConfig fields: the ablation is a flag
 SPLITS = {"val seen": "val_seen", "val unseen": "val_unseen"}  # row name -> data split
 METRICS = ("SR", "SPL", "NE", "OSR")
 TEST_SEED = 6100  # the random walk's draws
-CODE = (agent_module, world, "vgpl_edu.language", "vgpl_edu.world.camera", "vgpl_edu.world.generate",
-        "vgpl_edu.world.lattice", "vgpl_edu.world.catalog")  # what makes a model: an edit retrains
 CHECKPOINTS = CHECKPOINTS_DIR / "vln"
 SHIPPED = SHIPPED_DIR / "vln"  # the committed models (`reproduce table6.1 --ship`)
 
@@ -123,29 +123,73 @@ def _sampler(routes: list, vocab, batch: int):
     return make
 
 
+def train_agent(cfg: VLNConfig, data: str, budget: str | None = None) -> tuple[dict, dict]:
+    """Train one agent on the training routes of `data/vln/<data>/` (and its object routes, with
+    `cfg.extra_low_level`): ({"net": the agent}, its record: loss and phase per batch, the vocabulary's size).
+    `budget` only labels the progress bar."""
+    routes, vocab = world.load_dataset(data), world.load_vocab(data)
+    extra = _sampler(world.load_object_routes(data), vocab, cfg.batch) if cfg.extra_low_level else None
+    agent, record = agent_module.train(cfg, _sampler(routes["train"], vocab, cfg.batch), len(vocab),
+                                       world.FEATURE_DIM + world.ANGLE_DIM, budget, extra)
+    return {"net": agent}, {"loss": record["loss"], "phase": record["phase"], "vocab_size": len(vocab)}
+
+
+# ---------------------------------------------------------------- the trainer families (validity by behaviour)
+PROBE_DATA = "smoke"  # the probes train on the committed smoke routes (data/vln/smoke/)
+PROBE_TRAIN = {"teacher_iterations": 4, "student_iterations": 4, "batch": 4, "seed": 0}
+"""the probes' training (`agent_config`) at its smallest: four batches of each phase, so that with the extra data
+both phases also see object-route batches (every other batch) (docs/ARCHITECTURE.md, Validity)"""
+
+
+def _probe(method: str) -> tuple[dict, dict]:
+    """A few batches of a method's training (`train_agent`, as `_train` runs it), teacher then student forcing.
+    The record keeps the losses (and phases), not the vocabulary's size: a constant of the data, it would
+    outweigh the losses in the record's fingerprint."""
+    nets, record = train_agent(VLNConfig(**LEARNED[method], **PROBE_TRAIN), PROBE_DATA)
+    return nets, {k: v for k, v in record.items() if k != "vocab_size"}
+
+
+def family(method: str) -> Family:
+    """The trainer family of a learned method's models: "vln/follower", "vln/hierarchical", ..."""
+    if method not in LEARNED:
+        raise ValueError(f"unknown VLN model {method!r}; known: {', '.join(LEARNED)}")
+    return Family(f"vln/{method}", functools.partial(_probe, method))
+
+
+def families() -> list[Family]:
+    """Every trainer family of the section (`python -m vgpl_edu validity` runs their probes)."""
+    return [family(m) for m in LEARNED]
+
+
+def manifest_family(meta: dict) -> Family:
+    """The trainer family of a shipped model, from its manifest's agent config (model and the extra-data flag)."""
+    agent = meta["config"]["agent"]
+    found = [m for m, fields in LEARNED.items()
+             if all(agent.get(k, False) == v for k, v in {"extra_low_level": False, **fields}.items())]
+    if len(found) != 1:
+        raise ValueError(f"manifest {meta.get('name')!r}: its agent config matches no learned method "
+                         f"({', '.join(LEARNED)})")
+    return family(found[0])
+
+
 @TorchThreads(1)  # small networks: one thread is the fastest on 2 cores
 def _train(folders: tuple[Path, Path], name: str, method: str, budget: str, seed: int) -> None:
     """Train one (method, seed) model into the cache of `folders`, or find it there (a worker job)."""
     config = model_config(method, budget, seed)
 
     def train():
-        data, vocab = world.load_dataset(budget), world.load_vocab(budget)
-        cfg = agent_config(method, budget, seed)
-        extra = _sampler(world.load_object_routes(budget), vocab, cfg.batch) if cfg.extra_low_level else None
-        agent, record = agent_module.train(cfg, _sampler(data["train"], vocab, cfg.batch), len(vocab),
-                                           world.FEATURE_DIM + world.ANGLE_DIM, budget, extra)
-        return {"net": agent}, {"loss": record["loss"], "phase": record["phase"], "vocab_size": len(vocab)}
+        return train_agent(agent_config(method, budget, seed), budget, budget)
 
-    ModelCache(*folders).get_or_train(name, config, CODE, train, seed=seed)
+    ModelCache(*folders).get_or_train(name, config, family(method), train, seed=seed)
 
 
 def model_entry(method: str, budget: str | None = None, seed: int = 1) -> CacheEntry:
     """A (method, seed) model at a budget: shipped, else the local cache's, else trained now."""
     budget = get_budget(budget)
     cache, name, config = model_cache(budget), model_name(method, seed), model_config(method, budget, seed)
-    if cache.lookup(name, config, CODE) is None:
+    if cache.lookup(name, config, family(method)) is None:
         _train((cache.root, cache.shipped), name, method, budget, seed)
-    return cache.lookup(name, config, CODE)
+    return cache.lookup(name, config, family(method))
 
 
 def trained_agent(method: str, budget: str | None = None, seed: int = 1) -> VLNAgent:
@@ -160,7 +204,7 @@ def train_missing(budget: str, seeds, options=None) -> int:
     """Train every (method, seed) model the cache lacks on the run's executor; how many trained."""
     cache = model_cache(budget)
     jobs = [((cache.root, cache.shipped), model_name(m, s), m, budget, s) for s in seeds for m in LEARNED
-            if cache.lookup(model_name(m, s), model_config(m, budget, s), CODE) is None]
+            if cache.lookup(model_name(m, s), model_config(m, budget, s), family(m)) is None]
     where = {} if options is None else {"executor": options.executor, "workers": options.workers}
     run_jobs(_train, jobs, desc="VLN trainings", **where)
     return len(jobs)
@@ -220,7 +264,7 @@ def _test(method: str, budget: str, seed: int | None) -> dict[str, dict]:
     for row_split, split in SPLITS.items():
         batch = test_batch(split, budget)
         if method in LEARNED:
-            metrics = evaluate(trained_agent(method, budget, seed), batch)
+            metrics = evaluate_routes(trained_agent(method, budget, seed), batch)
         else:
             metrics = run_baseline(method, batch, random_walk_hops(budget), TEST_SEED + len(out))
         out[row_split] = summarize(metrics) | {"episodes": len(metrics)}
@@ -335,7 +379,7 @@ def playback_records(batch: world.VLNBatch, trace: list[dict], b: int = 0, top_w
 
 
 def contrast_route(agents: dict[str, VLNAgent], routes: Sequence[world.Route], vocab) -> tuple[int, dict[str, list[bool]]]:
-    """Which route to watch two agents on (instruction 0 of each, greedy, as `evaluate` tests): the first of
+    """Which route to watch two agents on (instruction 0 of each, greedy, as `evaluate_routes` tests): the first of
     `routes` where the first agent succeeds and the second does not; else the first where the second succeeds and
     the first does not; else the first both succeed on; else route 0. Returns (that index, {agent name: success per
     route}), so that a notebook can print how typical the pick is."""
@@ -343,7 +387,7 @@ def contrast_route(agents: dict[str, VLNAgent], routes: Sequence[world.Route], v
         raise ValueError(f"agents: give two named agents, e.g. {{'hierarchical': a, 'follower': b}}; got {len(agents)}")
     if not routes:
         raise ValueError("routes: no route to choose from")
-    success = {name: [bool(m["success"]) for m in evaluate(agent, world.VLNBatch(list(routes), vocab))]
+    success = {name: [bool(m["success"]) for m in evaluate_routes(agent, world.VLNBatch(list(routes), vocab))]
                for name, agent in agents.items()}
     a, b = success.values()
     for rule in (lambda i: a[i] and not b[i], lambda i: b[i] and not a[i], lambda i: a[i] and b[i]):

@@ -1,6 +1,6 @@
 """Checkpoints and the model cache: a trained model is a file keyed by its config, valid while its code computes the same thing.
 
-A checkpoint is two files side by side (GUIDE.md, Reliability habits):
+A checkpoint is two files side by side (docs/ARCHITECTURE.md, Validity):
 
 - ``name.pt``: ``torch.save`` of ``{network name: state dict, ..., "extra": training record}``,
   read back with ``torch.load(..., weights_only=True)``;

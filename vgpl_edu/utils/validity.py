@@ -122,6 +122,7 @@ def changed_modules(recorded: Mapping[str, str]) -> list[str]:
     return [m for m, h in sorted(recorded.items()) if module_hash(m) != h]
 
 
+@functools.lru_cache(maxsize=None)
 def _module_name(filename: str) -> str | None:
     path = Path(filename).resolve()
     for root in TRACKED:
@@ -137,6 +138,47 @@ def _module_name(filename: str) -> str | None:
     if parts[-1] == "__init__":
         parts = parts[:-1]
     return ".".join(parts)
+
+
+def _imports(name: str) -> set[str]:
+    """The modules of the tracked packages that module `name` imports anywhere in its source."""
+    path = module_file(name)
+    if path is None:
+        return set()
+    try:
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+    except SyntaxError:
+        return set()
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    roots = {root.name for root in TRACKED}
+    out: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            targets = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                parts = package.split(".")
+                base = ".".join(parts[:len(parts) - node.level + 1] + ([node.module] if node.module else []))
+            targets = [base] + [f"{base}.{a.name}" for a in node.names]
+        else:
+            continue
+        for target in targets:
+            if target.split(".")[0] in roots and module_file(target) is not None:
+                out.add(target)
+    return out
+
+
+def import_closure(modules: Sequence[str]) -> list[str]:
+    """`modules` and every tracked module they import, directly or not."""
+    seen, todo = set(), list(modules)
+    while todo:
+        name = todo.pop()
+        if name in seen:
+            continue
+        seen.add(name)
+        todo.extend(_imports(name) - seen)
+    return sorted(seen)
 
 
 def executed_modules(fn: Callable[[], Any]) -> tuple[Any, list[str]]:
@@ -158,6 +200,14 @@ def executed_modules(fn: Callable[[], Any]) -> tuple[Any, list[str]]:
         sys.settrace(old)
     names = {_module_name(c.co_filename) for c in codes}
     return result, sorted(n for n in names if n and n != __name__)
+
+
+def probed_modules(executed: Sequence[str]) -> list[str]:
+    """What a probe's record covers: the modules it ran and every module they import. The
+    imports count because a call the process answered from a cache (an ``lru_cache`` of a
+    house's tables) runs no code of the module that computed it the first time; with them, a
+    probe records the same modules in a fresh process and in a warm one."""
+    return [m for m in import_closure(executed) if m != __name__]
 
 
 # ---------------------------------------------------------------- fingerprints
@@ -272,17 +322,19 @@ def run_probe(family: Family, threads: int = 1) -> dict:
     seed_everything(PROBE_SEED)
     quiet = os.environ.get("VGPL_QUIET")
     os.environ["VGPL_QUIET"] = "1"  # no progress bars inside a probe
+    cap, TorchThreads.cap = TorchThreads.cap, threads  # every block of the trainer on the probe's threads
     try:
         with TorchThreads(threads):
             (nets, record), modules = executed_modules(family.run)
     finally:
+        TorchThreads.cap = cap
         if quiet is None:
             os.environ.pop("VGPL_QUIET", None)
         else:
             os.environ["VGPL_QUIET"] = quiet
     values = fingerprint(nets, record)
     commit, dirty = source_state()
-    hashes = module_hashes(modules)
+    hashes = module_hashes(probed_modules(modules))
     return {"family": family.id, "values": values, "modules": hashes, "source_hash": source_hash(hashes),
             "seconds": round(time.perf_counter() - start, 2), "torch": torch.__version__, "cpu": cpu_name(),
             "commit": commit, "dirty": bool(dirty),
@@ -367,3 +419,4 @@ def clear_memo() -> None:
     """Forget the records found in this process (tests that edit source files call it)."""
     _CURRENT.clear()
     _file_hash.cache_clear()
+    _module_name.cache_clear()
