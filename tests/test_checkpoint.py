@@ -145,7 +145,8 @@ def test_a_comment_or_docstring_keeps_the_model_an_edit_of_the_update_retrains(t
     family, edit = tmp_trainer
     cache, train = ModelCache(tmp_path / "cache"), Trainer()
     entry = cache.get_or_train("m", Cfg(), family, train)
-    assert entry.meta["family"] == "test/tmp" and "vgpl_tmp.trainer" in entry.meta["probe"]["modules"]
+    assert entry.meta["family"] == "test/tmp" and entry.meta["probe"]["values"] == validity.fingerprint(*_tmp_probe())
+    assert "vgpl_tmp.trainer" in validity._local_records("test/tmp")[-1]["modules"]
     probed = validity._local_records("test/tmp")[-1]["source_hash"]
     edit("# the update", "# the update, three steps of SGD")  # a comment
     edit("A trainer of the tests' own package", "A trainer")  # a docstring

@@ -107,8 +107,10 @@ def stamp_shipped(root: Path = SHIPPED_DIR, out=sys.stdout) -> int:
                          "do not stamp them")
     changed = 0
     for pt, meta, family in models:
-        new = dict(meta, config=migrate_config(meta["config"]), family=family.id,
-                   probe=validity.stamp(records[family.id]))
+        probe = meta.get("probe")
+        if not probe or set(probe) != set(validity.stamp(records[family.id])):  # else it holds: keep it as it is
+            probe = validity.stamp(records[family.id])
+        new = dict(meta, config=migrate_config(meta["config"]), family=family.id, probe=probe)
         if not in_history(meta.get("commit")):
             new["trained_commit"], new["commit"] = meta.get("commit"), commit
         if new != meta:

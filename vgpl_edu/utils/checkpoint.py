@@ -451,6 +451,7 @@ class ModelCache:
 
 
 # ---------------------------------------------------------------- shipping
+NOT_MANIFESTS = ("probes.json", "probe_tolerance.json")  # data/models/'s JSON files that describe no model
 MANIFEST_FIELDS = ("name", "config", "family", "probe", "seed", "train_seconds", "commit", "dirty", "sha256", "bytes")
 
 
@@ -510,5 +511,6 @@ def ship(entry: CacheEntry, dest: str | Path) -> Path:
 
 
 def shipped_manifests(root: str | Path = SHIPPED_DIR) -> list[Path]:
-    """The ``.pt`` files of every shipped model under ``root`` (those with a manifest beside them)."""
-    return sorted(p.with_suffix(".pt") for p in Path(root).rglob("*.json"))
+    """The ``.pt`` files of every shipped model under ``root`` (those with a manifest beside them;
+    `NOT_MANIFESTS`, the trainer families' files, aside)."""
+    return sorted(p.with_suffix(".pt") for p in Path(root).rglob("*.json") if p.name not in NOT_MANIFESTS)

@@ -393,26 +393,33 @@ def current_record(family: Family) -> dict:
 
 
 def stamp(record: Mapping) -> dict:
-    """What a manifest keeps of a probe record (its ``"probe"`` field)."""
-    return {k: record[k] for k in ("family", "values", "modules", "source_hash", "commit") if k in record}
+    """What a manifest keeps of a probe record (its ``"probe"`` field): the family, the
+    fingerprint, the source hash and the commit it was taken at. The modules and their hashes
+    stay in the record (`committed_records`, the local cache), so a refactor that keeps every
+    fingerprint refreshes one file, ``data/models/probes.json``, not every manifest."""
+    return {k: record[k] for k in ("family", "values", "source_hash", "commit") if k in record}
 
 
 def check(meta_probe: Mapping | None, family: Family) -> tuple[bool, str]:
     """Whether a model whose manifest holds ``meta_probe`` is valid for `family`'s code now, and
-    why not (a short reason) where it is not."""
+    why not (a short reason) where it is not: its fingerprint against the family's current one
+    (`current_record`: no probe runs while the committed or a local record is current)."""
     if not meta_probe:
         return False, "its manifest holds no fingerprint (trained before validity by behaviour)"
     if meta_probe.get("family") != family.id:
         return False, f"it was trained by family {meta_probe.get('family')!r}, not {family.id!r}"
-    if is_current(meta_probe):
+    if isinstance(meta_probe.get("modules"), Mapping) and is_current(meta_probe):
         return True, ""
+    known = [r for r in [committed_records().get(family.id), *_local_records(family.id)]
+             if r and isinstance(r.get("modules"), Mapping) and same_fingerprint(r["values"], meta_probe["values"])]
     now = current_record(family)
     if same_fingerprint(now["values"], meta_probe["values"]):
         return True, ""
     dist = fingerprint_distance(now["values"], meta_probe["values"])
-    changed = changed_modules(meta_probe["modules"])
+    changed = changed_modules(known[0]["modules"]) if known else []  # since a record of the model's fingerprint
     return False, (f"family {family.id!r} computes something else now: its probe's fingerprint moved by "
-                   f"{dist:.2g} (relative; tolerance {RTOL:g}) after edits to {', '.join(changed) or 'no module'}")
+                   f"{dist:.2g} (relative; tolerance {RTOL:g})"
+                   + (f" after edits to {', '.join(changed)}" if changed else ""))
 
 
 def clear_memo() -> None:
