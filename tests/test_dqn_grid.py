@@ -115,13 +115,13 @@ def test_network_round_trip_through_the_model_cache(tmp_path):
     torch.manual_seed(0)
     net = QNetwork(2, 4)
     cache = ModelCache(tmp_path)
-    entry = cache.get_or_train("low", DQNConfig(), [ch5.dqn], lambda: ({"net": net}, {"returns": [0.0, 1.0]}))
-    again = cache.lookup("low", DQNConfig(), [ch5.dqn])
+    entry = cache.get_or_train("low", DQNConfig(), ch5.family("low_level"), lambda: ({"net": net}, {"returns": [0.0, 1.0]}))
+    again = cache.lookup("low", DQNConfig(), ch5.family("low_level"))
     other = again.load_into(QNetwork(2, 4), "net")
     x = torch.randn(3, 2, 7, 7)
     assert entry.trained and not again.trained and again.extra["returns"] == [0.0, 1.0]
     assert torch.allclose(net(x), other(x))
-    assert cache.lookup("low", DQNConfig(episodes=1), [ch5.dqn]) is None  # another config: not this model
+    assert cache.lookup("low", DQNConfig(episodes=1), ch5.family("low_level")) is None  # another config: not this model
 
 
 def test_method_flags_follow_table_5_4():

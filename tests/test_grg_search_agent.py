@@ -2,6 +2,7 @@
 and termination, and every method's training and test loop at a tiny scale on two rooms."""
 import numpy as np
 import pytest
+import torch
 
 from vgpl_edu.agents import gaple
 from vgpl_edu.agents import grg_search as S
@@ -56,6 +57,12 @@ def test_every_method_trains_and_tests_on_two_rooms(rooms, low, method):
         assert agent.grg.counts.sum() > 0
     else:
         assert agent.grg.counts.sum() == 0
+    if agent.high is not None:  # the high level learned: gradient steps moved it off its start (the target
+        # net, not synced yet), one replayed option per option the GRG counted
+        assert 0 < agent.learner.updates < cfg.target_update
+        assert any(not torch.equal(p, q) for p, q in zip(agent.high.parameters(), agent.learner.q_target.parameters()))
+        if cfg.flags.uses_grg:
+            assert len(agent.replay) == agent.grg.runs.sum()
     tests = rooms.test_tasks(3, seed=1)
     records = S.evaluate_grg_search(agent, tests, seed=0)
     again = S.evaluate_grg_search(agent, tests, seed=0)
@@ -90,3 +97,109 @@ def test_the_plan_and_relations_come_from_the_grid_worlds_grg(rooms, low):
     assert (flat.relations(np.array([g])) == 1.0).all()
     with pytest.raises(ValueError, match="method must be one of"):
         S.GRGSearchConfig(method="grg")
+
+
+def test_the_grg_learns_what_the_trained_options_saw(rooms, low, monkeypatch):
+    """After training (one env, so that each option's steps are known), the GRG's counts are exactly the
+    events of the options the episodes ran: for every option (sg, its steps) and every other node j,
+    event k if j was first in view after k steps of the option, else event N + 1 (RANDOM: never in view)."""
+    low_cfg, low_net = low
+    cfg = S.GRGSearchConfig(method="hrl-grg", episodes=12, num_envs=1, max_low_steps=5, curriculum_episodes=12,
+                            learning_starts=16, batch_size=8, eps_episodes=12, seed=0)
+    starts, steps = [], [0]  # (env step at which each option began, its sub-goal); env steps so far
+    choose, low_actions = S.GRGSearchAgent.choose, S.GRGSearchAgent.low_actions
+
+    def logged_choose(self, *args):
+        sg = choose(self, *args)
+        starts.append((steps[0], int(sg[0])))
+        return sg
+
+    def counted_low_actions(self, *args):
+        steps[0] += 1
+        return low_actions(self, *args)
+
+    monkeypatch.setattr(S.GRGSearchAgent, "choose", logged_choose)
+    monkeypatch.setattr(S.GRGSearchAgent, "low_actions", counted_low_actions)
+    agent, train = S.train_grg_search(cfg, rooms, low_cfg, low_net)
+    monkeypatch.undo()
+    assert [r.episode for r in train] == list(range(12)) and steps[0] == sum(r.steps for r in train)
+    # the (house, pose) row after each env step, the episodes one after another
+    rows = np.concatenate([rooms.tables.rows({"house": np.full(r.steps, r.house), "pose_id": np.array(r.path[1:])})
+                           for r in train])
+    ends = [s for s, _ in starts[1:]] + [steps[0]]
+    K, N = agent.K, cfg.max_low_steps
+    expected = np.zeros((K + 1, K + 1, N + 1), np.int64)
+    for (begin, sg), end in zip(starts, ends):
+        assert 1 <= end - begin <= N  # no option outlasts N_max^l
+        seen = agent.nodes.visible[rows[begin:end]]  # (steps of the option, K)
+        for j in range(K + 1):
+            if j != sg:
+                expected[sg, j, int(np.argmax(seen[:, j])) if j < K and seen[:, j].any() else N] += 1
+    assert np.array_equal(agent.grg.counts, expected)
+    assert expected[:, :, :N].sum() > 0  # something was seen: the GRG holds relations, not only "not seen"
+    goal = np.array([agent.nodes.node(t) for t in rooms.tasks[0].targets])
+    assert (agent.relations(goal)[:, :K] > 0).any()
+
+
+def _scripted_episode(agent, start, target, actions, subgoal):
+    """One test episode in room 0 where the high level always picks `subgoal` and the low level plays
+    `actions`: (the env steps at which the high level chose, the record)."""
+    chosen, steps = [], [0]
+
+    def choose(poses, *_):
+        chosen.append(steps[0])
+        return np.full(len(poses), subgoal)
+
+    def low_actions(inputs, sg, rng, generator):
+        steps[0] += 1
+        return np.array([actions[steps[0] - 1]])
+
+    agent.choose, agent.low_actions = choose, low_actions
+    (record,) = S.evaluate_grg_search(agent, [{"house": 0, "target": target, "start": start}], seed=0)
+    return chosen, record
+
+
+def test_an_option_ends_on_its_subgoal_on_the_plan_or_after_n_max_steps(rooms, low):
+    """Room 0 (the kitchen), target stove, from pose 0 turning right: the views cycle through
+    {fridge, toaster} (pose 0), {dining_table}, {microwave}, {fridge, stove, kitchen_sink, microwave}."""
+    low_cfg, low_net = low
+    ctx, lattice = rooms.tasks[0].context, rooms.tasks[0].context.lattice
+    agent = S.GRGSearchAgent(S.GRGSearchConfig(max_low_steps=5), rooms, low_cfg, low_net)
+    K, node = agent.K, agent.nodes.node
+    turn = [5] * 40  # rotate_right
+    walk = [0]
+    for _ in range(4):
+        walk.append(int(lattice.next_pose[walk[-1], 5]))
+    views = [{agent.nodes.categories[k] for k in np.flatnonzero(agent.nodes.visible[p])} for p in walk]
+    assert walk[4] == walk[0] and views == [{"fridge", "toaster"}, {"dining_table"}, {"microwave"},
+                                            {"fridge", "stove", "kitchen_sink", "microwave"}, {"fridge", "toaster"}]
+    assert not ctx.goals("stove")[1][walk].any()  # the episode runs its 40 steps
+    # no plan yet (C = 0 everywhere): a RANDOM option lasts N_max^l = 5 steps
+    chosen, record = _scripted_episode(agent, 0, "stove", turn, K)
+    assert record.path == (walk[:4] * 11)[:41] and not record.success
+    assert chosen == [0, 5, 10, 15, 20, 25, 30, 35]
+    # the plan tau*(RANDOM, stove) = RANDOM -> microwave -> stove: an option ends when microwave or stove
+    # comes into view, unless it was in view when the option began
+    for _ in range(20):
+        agent.grg.record(K, {node("microwave"): 1})
+        agent.grg.record(node("microwave"), {node("stove"): 1})
+    assert agent.grg.plan(K, node("stove"))[0] == [K, node("microwave"), node("stove")]
+    chosen, _ = _scripted_episode(agent, 0, "stove", turn, K)
+    # 0 -> 2 (microwave appears), 2 -> 3 (stove appears; microwave was in view), 3 -> 8 (all in view at 3:
+    # nothing on the plan can appear, N_max^l), and again every 8 steps; the last option ends with the episode
+    assert chosen == [0, 2, 3, 8, 10, 11, 16, 18, 19, 24, 26, 27, 32, 34, 35]
+    no_termination = S.GRGSearchAgent(S.GRGSearchConfig(method="-termination", max_low_steps=5), rooms, low_cfg,
+                                      low_net, grg=agent.grg, low_inputs=agent.low_tables)
+    assert _scripted_episode(no_termination, 0, "stove", turn, K)[0] == [0, 5, 10, 15, 20, 25, 30, 35]
+    short = S.GRGSearchAgent(S.GRGSearchConfig(max_low_steps=3), rooms, low_cfg, low_net,
+                             low_inputs=agent.low_tables)  # a new GRG: no plan, N_max^l = 3
+    assert _scripted_episode(short, 0, "stove", turn, K)[0] == list(range(0, 40, 3))
+    # a sub-goal reached ends its option: the shortest path from pose 0 to the kitchen sink (8 steps)
+    path, actions = lattice.shortest_path(0, ctx.goals("kitchen_sink")[0])
+    assert len(actions) == 8 and not ctx.goals("stove")[1][path].any()
+    long = S.GRGSearchAgent(S.GRGSearchConfig(max_low_steps=10), rooms, low_cfg, low_net, low_inputs=agent.low_tables)
+    walk_on = actions + turn
+    chosen, record = _scripted_episode(long, 0, "stove", walk_on, node("kitchen_sink"))
+    assert record.path[:9] == path and chosen[:2] == [0, 8]
+    chosen, _ = _scripted_episode(long, 0, "stove", walk_on, K)  # RANDOM on the same walk: N_max^l = 10 steps
+    assert chosen[:2] == [0, 10]

@@ -94,7 +94,7 @@ def test_the_network_runs_and_learns_only_what_it_should():
 def test_scene_priors_trains_by_chapter_3s_a2c_and_tests_in_rooms_it_never_saw():
     """The net sees a task's channels laid out over the graph's categories (`OnTables`): trained on one
     room, the same weights act in a room of another kind."""
-    from vgpl_edu.agents.hiem import TrainConfig
+    from vgpl_edu.agents.common import TrainConfig
     from vgpl_edu.agents.search import MultiSearchTask, SearchTask
     from vgpl_edu.evaluation import evaluate
     from vgpl_edu.world.generate import generate_house

@@ -63,13 +63,53 @@ def test_the_env_and_the_inputs_follow_each_episode_into_its_house(two_rooms):
     assert tests[4:] == [{"house": 1, **t} for t in two_rooms.tasks[1].test_tasks(4, 4)]
 
 
-def test_a_flat_learner_trains_and_tests_on_two_houses(two_rooms):
+class _CountingEnv:
+    """A vector env that keeps what its episodes did: each ended episode's (env, steps, success) and
+    the steps of the episodes still running."""
+
+    def __init__(self, env):
+        self.env, self.ended, self.running = env, [], None
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self.running = info["steps"].copy()
+        return obs, info
+
+    def step(self, actions):
+        obs, reward, terminated, truncated, info = self.env.step(actions)
+        for i in np.flatnonzero(terminated | truncated):
+            self.ended.append((int(i), int(info["final_info"]["steps"][i]), bool(terminated[i])))
+        self.running = info["steps"].copy()
+        return obs, reward, terminated, truncated, info
+
+    def __getattr__(self, name):
+        return getattr(self.env, name)
+
+
+def test_a_flat_learner_trains_and_tests_on_two_houses(two_rooms, monkeypatch):
     from vgpl_edu.agents.flat import FlatPolicy, train_dqn
     from vgpl_edu.agents.hiem import TrainConfig
     from vgpl_edu.evaluation import evaluate
 
-    nets, record = train_dqn(two_rooms, TrainConfig(steps=640, num_envs=8, learning_starts=64, seed=0))
-    assert nets["net"].trunk.reduce.in_channels == len(two_rooms.tables.categories) and record["episodes"] >= 0
+    made, env_of = [], MultiSearchTask.env
+
+    def counting_env(self, *args, **kwargs):
+        made.append(_CountingEnv(env_of(self, *args, **kwargs)))
+        return made[-1]
+
+    with monkeypatch.context() as m:
+        m.setattr(MultiSearchTask, "env", counting_env)
+        nets, record = train_dqn(two_rooms, TrainConfig(steps=640, num_envs=8, learning_starts=64, seed=0))
+    assert nets["net"].trunk.reduce.in_channels == len(two_rooms.tables.categories)
+    (env,) = made
+    # 640 steps on 8 envs: 80 per env, and each env's ended episodes and its running one take all 80;
+    # the 60-step cap ends at least one episode per env, a truncated one after exactly 60 steps
+    for i in range(8):
+        assert sum(steps for j, steps, _ in env.ended if j == i) + env.running[i] == 80
+        assert any(j == i for j, _, _ in env.ended)
+    assert all(steps == 60 for _, steps, success in env.ended if not success)
+    assert all(1 <= steps <= 60 for _, steps, _ in env.ended)
+    assert record["episodes"] == len(env.ended) >= 8  # every ended episode counted, successes and failures
     tests = two_rooms.test_tasks(3, seed=0)
     env = two_rooms.env(len(tests))
     result = evaluate(FlatPolicy(two_rooms, nets["net"], seed=0), env, len(tests), seed=0, tasks=tests, progress=False)

@@ -42,6 +42,7 @@ from ..rewards import REWARD_NAMES, DetectorAreaTable, SparseGoalReward, make_re
 from ..utils import TorchThreads, seed_everything
 from ..vision.search_scene import GRID, SearchScene
 from ..world.catalog import CATEGORY_NAMES
+from .common import a2c_loss, n_step_returns
 
 EXPLORATION = ("high", "low")
 ENV_ID = "vgpl/ObjectSearch-v0"
@@ -215,33 +216,9 @@ def as_tensors(obs: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:
             "target": torch.as_tensor(obs["target"], dtype=torch.float32)}
 
 
-# ---------------------------------------------------------------- the update
-def n_step_returns(rewards: torch.Tensor, dones: torch.Tensor, bootstrap: torch.Tensor, gamma: float) -> torch.Tensor:
-    """R_t = r_t + gamma (1 - done_t) R_{t+1}, with R_n = V(s_n) (Sec. 2.3.2: R_t = sum_i gamma^i
-    r_{t+i} + V(s_{T+1}, g)); a done_t (the episode ended at step t) cuts the sum there.
-    rewards, dones: (n, N); bootstrap: (N,). Returns (n, N)."""
-    returns = torch.zeros_like(rewards)
-    running = bootstrap
-    for t in range(len(rewards) - 1, -1, -1):
-        running = rewards[t] + gamma * (1.0 - dones[t]) * running
-        returns[t] = running
-    return returns
-
-
-def a2c_loss(logits: torch.Tensor, values: torch.Tensor, actions: torch.Tensor, returns: torch.Tensor,
-             entropy_weight: float, value_weight: float = 0.5) -> tuple[torch.Tensor, dict[str, float]]:
-    """L = L_p + lambda L_v - beta H (Sec. 2.3.2 with A3C's entropy bonus):
-    L_p = -mean (R_t - V(s_t)) log pi(a_t | s_t) (the advantage held fixed), L_v = mean (R_t - V(s_t))^2."""
-    log_pi = torch.log_softmax(logits, dim=1)  # (B, A)
-    advantage = returns - values
-    policy_loss = -(advantage.detach() * log_pi.gather(1, actions[:, None]).squeeze(1)).mean()
-    value_loss = advantage.pow(2).mean()
-    entropy = -(log_pi.exp() * log_pi).sum(1).mean()
-    loss = policy_loss + value_weight * value_loss - entropy_weight * entropy
-    return loss, {"policy_loss": policy_loss.item(), "value_loss": value_loss.item(), "entropy": entropy.item()}
-
-
-# ---------------------------------------------------------------- training
+# ---------------------------------------------------------------- the update and training
+# The update's n-step returns R_t and loss L = L_p + lambda L_v - beta H (Sec. 2.3.2) are the core's
+# (`agents.common.n_step_returns`, `a2c_loss`): every actor-critic of the package trains with them.
 @TorchThreads(1)  # small networks: one thread is the fastest on 2 cores (restored on return)
 def train_a2c(cfg: A2CConfig, scenes: Sequence[SearchScene], budget: str | None = None,
               desc: str = "A2C") -> tuple[SearchPolicyNet, dict[str, Any]]:

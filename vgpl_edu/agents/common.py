@@ -1,11 +1,17 @@
-"""Shared machinery of the value-based agents, written once: replay, epsilon, the Double-DQN
-loss, optimisers, the episodes that N vector envs share. (Checkpoints: `vgpl_edu.utils.checkpoint`.)
+"""The core of the agents: every piece that more than one method uses, written once.
+
+In reading order: replay, the episodes that N vector envs share, exploration (epsilon's schedule and
+epsilon-greedy, `epsilon_greedy_choices`), the Double-DQN target and its learner (chapter 5), the
+option's 1-step target and termination loss (chapter 3: HIEM and Option-Critic), the n-step returns
+and the A2C loss (chapter 2: every actor-critic), and the training sizes of the house-search
+learners (`TrainConfig`, over the `NUM_ACTIONS` nav6 actions). A method module imports these and
+never another method module. (Checkpoints: `vgpl_edu.utils.checkpoint`.)
 """
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import torch
@@ -136,6 +142,61 @@ def linear_epsilon(step, start: float, end: float, duration: int):
     return end + (start - end) * np.clip(1.0 - np.asarray(step, dtype=float) / duration, 0.0, 1.0)
 
 
+DrawOrder = Literal["coins_first", "choices_first"]
+
+
+def epsilon_greedy_choices(q: torch.Tensor | np.ndarray | Callable[[np.ndarray], torch.Tensor], epsilon,
+                           rng: np.random.Generator, allowed: np.ndarray | None = None, *, draws: DrawOrder,
+                           shape: tuple[int, int] | None = None, may_exploit: np.ndarray | None = None) -> np.ndarray:
+    """Epsilon-greedy choices for a batch of B rows, (B,) ints: with probability `epsilon` (a float or
+    (B,)) a uniform choice, else the argmax of the row's values (among `allowed` (B, K) bool where given:
+    the sub-goals in view).
+
+    q: (B, K) values (a tensor, gradient or not, or an array), or a function of the rows' indices that
+    returns their (n, K) values (a batched net's forward pass, run under inference mode); then `shape`
+    is (B, K). A trained model depends on the order of the random draws, so each caller names its own:
+    - "coins_first" (chapter 3 and its baselines): every row's values, then a coin per row,
+      `rng.random(B) < epsilon`, then one `rng.integers(allowed count)` per exploring row, in row order;
+    - "choices_first" (chapter 5's goal grid): a uniform choice for every row, `rng.integers(K, size=B)`,
+      then the coins, `rng.random(B) >= epsilon` greedy (and `may_exploit` (B,) bool where given), and
+      the values of the greedy rows alone (one forward pass); no `allowed` mask.
+    """
+    lazy = callable(q)
+    if lazy and shape is None:
+        raise ValueError("shape=(B, K) is needed where q is a function of the rows")
+    rows, k = shape if lazy else q.shape
+    if draws == "coins_first":
+        if may_exploit is not None:
+            raise ValueError("may_exploit goes with draws='choices_first'")
+        values = _values(q, np.arange(rows)) if lazy else q
+        values = values.detach().numpy().copy() if torch.is_tensor(values) else np.array(values)
+        if allowed is not None:
+            values[~allowed] = -np.inf
+        choice = values.argmax(axis=1)
+        for i in np.flatnonzero(rng.random(rows) < epsilon).tolist():
+            options = np.flatnonzero(allowed[i]) if allowed is not None else np.arange(k)
+            choice[i] = options[rng.integers(options.size)]
+        return choice
+    if draws != "choices_first":
+        raise ValueError(f"draws must be 'coins_first' or 'choices_first'; got {draws!r}")
+    if allowed is not None:
+        raise ValueError("an allowed mask goes with draws='coins_first' (its uniform draw counts each row's choices)")
+    choice = rng.integers(k, size=rows)
+    greedy = rng.random(rows) >= epsilon
+    if may_exploit is not None:
+        greedy &= np.asarray(may_exploit, bool)
+    idx = np.flatnonzero(greedy)
+    if idx.size:
+        values = _values(q, idx) if lazy else q[idx]
+        choice[idx] = torch.as_tensor(values).argmax(1).numpy()
+    return choice
+
+
+def _values(q: Callable[[np.ndarray], torch.Tensor], rows: np.ndarray) -> torch.Tensor:
+    with torch.inference_mode():
+        return q(rows)
+
+
 def double_dqn_targets(reward: torch.Tensor, discount: torch.Tensor, done: torch.Tensor,
                        next_online: torch.Tensor, next_target: torch.Tensor) -> torch.Tensor:
     """Double DQN (van Hasselt et al. 2016): y = r + discount (1 - done) Q'(s', argmax_a Q(s', a)).
@@ -194,3 +255,93 @@ def load_matching(net: nn.Module, state: dict[str, torch.Tensor]) -> list[str]:
     own.update({k: state[k] for k in taken})
     net.load_state_dict(own)
     return taken
+
+
+# ---------------------------------------------------------------- an option's target and termination (chapter 3)
+def extrinsic_target(reward: torch.Tensor, done: torch.Tensor, gamma: float, beta_next: torch.Tensor,
+                     q_next_option: torch.Tensor, q_next_best: torch.Tensor) -> torch.Tensor:
+    """R_1^e of Eq. 3.2 with the greedy high level: r^e + gamma (1 - done) U(g, sg, s'), where
+    U = (1 - term(s')) Q_h^e(s', g, sg) + term(s') V_h^e(s', g), the option continuing with
+    probability 1 - beta_next. Eq. 3.3 regresses Q_h^e(s, g, sg) and Eq. 3.4 Q_l^e(s, g, sg, a) to it;
+    Option-Critic's critic target U is the same equation."""
+    return reward + gamma * (1.0 - done) * ((1.0 - beta_next) * q_next_option + beta_next * q_next_best)
+
+
+def termination_loss(term_next: torch.Tensor, q_next_option: torch.Tensor, v_next: torch.Tensor,
+                     margin: float = 0.005) -> torch.Tensor:
+    """Eq. 3.5 (Bacon et al.'s termination gradient), as the public code writes it: the mean of
+    term(s', g, sg) * (stopgrad(Q_h^e(s', g, sg) - V_h^e(s', g)) + margin). Its gradient raises
+    term where the option is worse than the best one by more than the margin, and lowers it
+    elsewhere; only term's parameters get a gradient."""
+    advantage = (q_next_option - v_next).detach() + margin
+    return (term_next * advantage).mean()
+
+
+# ---------------------------------------------------------------- the A2C update (chapter 2, section 2.3.2)
+def n_step_returns(rewards: torch.Tensor, dones: torch.Tensor, bootstrap: torch.Tensor, gamma: float) -> torch.Tensor:
+    """R_t = r_t + gamma (1 - done_t) R_{t+1}, with R_n = V(s_n) (Sec. 2.3.2, unnumbered: R_t = sum_i
+    gamma^i r_{t+i} + V(s_{T+1}, g)); a done_t (the episode ended at step t) cuts the sum there.
+    rewards, dones: (n, N); bootstrap: (N,). Returns (n, N)."""
+    returns = torch.zeros_like(rewards)
+    running = bootstrap
+    for t in range(len(rewards) - 1, -1, -1):
+        running = rewards[t] + gamma * (1.0 - dones[t]) * running
+        returns[t] = running
+    return returns
+
+
+def a2c_loss(logits: torch.Tensor, values: torch.Tensor, actions: torch.Tensor, returns: torch.Tensor,
+             entropy_weight: float, value_weight: float = 0.5) -> tuple[torch.Tensor, dict[str, float]]:
+    """L = L_p + lambda L_v - beta H (Sec. 2.3.2, unnumbered, with A3C's entropy bonus):
+    L_p = -mean (R_t - V(s_t)) log pi(a_t | s_t) (the advantage held fixed), L_v = mean (R_t - V(s_t))^2.
+    (`agents.vln.a2c_loss` is another function: the VLN agent's loss on its rollout.)"""
+    log_pi = torch.log_softmax(logits, dim=1)  # (B, A)
+    advantage = returns - values
+    policy_loss = -(advantage.detach() * log_pi.gather(1, actions[:, None]).squeeze(1)).mean()
+    value_loss = advantage.pow(2).mean()
+    entropy = -(log_pi.exp() * log_pi).sum(1).mean()
+    loss = policy_loss + value_weight * value_loss - entropy_weight * entropy
+    return loss, {"policy_loss": policy_loss.item(), "value_loss": value_loss.item(), "entropy": entropy.item()}
+
+
+# ---------------------------------------------------------------- the house-search learners' sizes (chapters 3, 5.4.2)
+NUM_ACTIONS = 6  # nav6: forward, backward, left, right (0.2 m), rotate left, right (90 degrees)
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """How long and how fast a house-search learner trains (HIEM, the proxy, every baseline): our laptop scale."""
+
+    steps: int = 100_000
+    """atomic env steps of training (all envs together)"""
+    num_envs: int = 16
+    """episodes stepped side by side (one vector env)"""
+    lr: float = 1e-3
+    """Adam (the dissertation: RMSProp 1e-4 over 2 days)"""
+    batch_size: int = 64
+    """transitions per gradient step of a replay learner"""
+    buffer: int = 100_000
+    """replay capacity, in transitions"""
+    learning_starts: int = 1_000
+    """transitions in the replay before the first gradient step"""
+    updates_per_step: int = 1
+    """gradient steps per vector step of num_envs transitions (the dissertation: one every 100 steps)"""
+    target_update: int = 500
+    """gradient steps between target-network syncs"""
+    epsilon_fraction: float = 0.3
+    """epsilon falls from 1 to `epsilon_end` over this share of the steps (the dissertation: 10,000 steps)"""
+    epsilon_end: float = 0.1
+    """epsilon after its fall"""
+    proxy_epsilon: float = 0.1
+    """the frozen proxy's share of random actions (the public code: 0.1)"""
+    seed: int = 0
+    """seeds the weights, the draws and the envs' resets"""
+
+    def __post_init__(self) -> None:
+        for name in ("steps", "num_envs", "batch_size", "buffer", "updates_per_step", "target_update"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be positive; got {getattr(self, name)}")
+
+    def epsilon(self, step: int) -> float:
+        """Epsilon at env step `step`: linear from 1 to `epsilon_end` over `epsilon_fraction` of the steps."""
+        return float(linear_epsilon(step, 1.0, self.epsilon_end, int(self.epsilon_fraction * self.steps)))

@@ -31,7 +31,8 @@ from ..envs.goal_grid import NUM_ACTIONS
 from ..envs.vector.grid import GoalGridVectorEnv
 from ..utils import TorchThreads, seed_everything
 from ..world.gridworld import NUM_GOALS, WINDOW
-from .common import Learner, ReplayBuffer, Rollout, VectorEpisodes, double_dqn_targets, linear_epsilon, load_matching
+from .common import (Learner, ReplayBuffer, Rollout, VectorEpisodes, double_dqn_targets, epsilon_greedy_choices,
+                     linear_epsilon, load_matching)
 
 # window channels: 0 obstacles, 1 designated goal, 2 + i goal i
 VARIANTS: dict[str, tuple[tuple[int, ...], bool]] = {
@@ -140,19 +141,16 @@ def to_input(window: np.ndarray, channels: tuple[int, ...]) -> np.ndarray:
 
 def epsilon_greedy(net: QNetwork, x: np.ndarray, extra: np.ndarray | None, epsilon, rng: np.random.Generator,
                    num_actions: int = NUM_ACTIONS) -> np.ndarray:
-    """Epsilon-greedy actions for a batch, (B,): one forward pass for the rows that act greedily.
+    """Epsilon-greedy actions of the network for a batch, (B,): one forward pass for the rows that act
+    greedily (the core's `epsilon_greedy_choices`, chapter 5's draw order "choices_first").
 
     x: (B, C, 7, 7) inputs; extra: (B, 16) goal one-hots or None; epsilon: a float or (B,).
     """
-    n = len(x)
-    actions = rng.integers(num_actions, size=n)
-    greedy = rng.random(n) >= epsilon
-    if greedy.any():
-        with torch.inference_mode():
-            q = net(torch.from_numpy(np.ascontiguousarray(x[greedy], dtype=np.float32)),
-                    None if extra is None else torch.from_numpy(np.ascontiguousarray(extra[greedy])))
-        actions[greedy] = q.argmax(1).numpy()
-    return actions
+    def q(rows: np.ndarray) -> torch.Tensor:
+        return net(torch.from_numpy(np.ascontiguousarray(x[rows], dtype=np.float32)),
+                   None if extra is None else torch.from_numpy(np.ascontiguousarray(extra[rows])))
+
+    return epsilon_greedy_choices(q, epsilon, rng, draws="choices_first", shape=(len(x), num_actions))
 
 
 class DQNPolicy:

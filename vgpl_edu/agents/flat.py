@@ -16,9 +16,8 @@ from torch import nn
 
 from .. import budget as _budget
 from ..utils.seeding import seed_everything
-from .a2c import a2c_loss, n_step_returns
-from .common import Learner, ReplayBuffer, double_dqn_targets
-from .hiem import NUM_ACTIONS, TrainConfig, _greedy
+from .common import (NUM_ACTIONS, Learner, ReplayBuffer, TrainConfig, a2c_loss, double_dqn_targets,
+                     epsilon_greedy_choices, n_step_returns)
 from .search import HIDDEN, SIZE, AnySearchTask, SearchInputs, SearchTrunk, state_spec, to_tensors
 
 
@@ -64,7 +63,7 @@ def train_dqn(task: AnySearchTask, train: TrainConfig, desc: str = "DQN",
         state = inputs.state()
         with torch.no_grad():
             q = net(*inputs.tensors(state))
-        actions = _greedy(q, train.epsilon(step), rng)
+        actions = epsilon_greedy_choices(q, train.epsilon(step), rng, draws="coins_first")
         obs, reward, terminated, truncated, info = env.step(actions)
         nxt = inputs.step(obs, info)
         replay.add_batch(**state, **{"next_" + k: v for k, v in nxt.items()}, action=actions,
@@ -153,5 +152,5 @@ class FlatPolicy:
         with torch.no_grad():
             out = self.net(*self.inputs.tensors(self.inputs.state()))
         if self.net.value is None:
-            return _greedy(out, self.epsilon, self.rng)
+            return epsilon_greedy_choices(out, self.epsilon, self.rng, draws="coins_first")
         return torch.multinomial(torch.softmax(out[0], dim=1), 1, generator=self.generator).squeeze(1).numpy()

@@ -9,7 +9,7 @@ label, and the depth map, each resized to 10 x 10; 8 history frames of each stre
 1600 -> 512 -> two branches of 20 -> {6 action logits, the value}. The reward is the incremental
 area reward of chapter 2 (`vgpl_edu.rewards.IncrementalAreaReward`) on the attention mask: k times
 the mask's share of the image whenever it beats the episode's record. Training is chapter 2's A2C
-core (its n-step returns and loss, `vgpl_edu.agents.a2c`), RMSProp at 1e-4, and each finished
+core (its n-step returns and loss, `vgpl_edu.agents.common`), RMSProp at 1e-4, and each finished
 episode is replaced by the least-trained (house, target) pair (`least_trained`, section 4.3.3).
 
 One module for every method of section 4.4.3; where the inputs come from is a flag
@@ -39,12 +39,12 @@ from ..envs.observations import resize_area
 from ..rewards import IncrementalAreaReward, _per_target
 from ..utils import TorchThreads, seed_everything
 from ..world.catalog import CATEGORY_NAMES, label_of
-from .a2c import SearchPolicyNet, a2c_loss, n_step_returns
+from .a2c import SearchPolicyNet  # method b)'s network is chapter 2's policy network
+from .common import NUM_ACTIONS, a2c_loss, n_step_returns
 from .search import FrameHistory
 
 HISTORY = 8  # frames of each stream (Figure 4.3)
 SIZE = 10  # the 10 x 10 attention mask and depth
-NUM_ACTIONS = 6  # nav6: forward, backward, left, right (0.2 m), rotate left, right (90 degrees)
 SOURCES = ("ground_truth", "predicted")
 ENV_ID = "vgpl/ObjectApproach-v0"
 

@@ -11,13 +11,15 @@ Reading order, as section 3.3:
 3. the equations, one named function each: Q_h^e as the low level's expected value (Eq. 3.1,
    `option_value`), the extrinsic 1-step return R_1^e of Eq. 3.2 that Eq. 3.3 (the high level) and
    Eq. 3.4 (the extrinsic low level) regress to (`extrinsic_target`; the squared error is chapter
-   5's `Learner.step`), the termination loss of Eq. 3.5 (`termination_loss`), the intrinsic return
-   of Eq. 3.6 (`intrinsic_target`), and alpha's schedule (`alpha_schedule`);
+   5's `Learner.step`), the termination loss of Eq. 3.5 (`termination_loss`; these two live in the
+   core, `agents.common`, since Option-Critic computes them too), the intrinsic return of Eq. 3.6
+   (`intrinsic_target`), and alpha's schedule (`alpha_schedule`);
 4. training: the proxy's pre-training (`train_proxy`), then who acts when (Figure 3.1,
    `HIEMAgent`) and the loop (`train_hiem`, one replay of atomic transitions, Double DQN);
 5. testing: `HIEMPolicy` (and `ProxyPolicy`) for `vgpl_edu.evaluation.evaluate`.
 
-The Double-DQN core is chapter 5's (`agents.common`), reused here; the baselines of Table 3.1 are
+The core of the agents (`agents.common`) brings the Double-DQN learner, epsilon-greedy, the training
+sizes (`TrainConfig`) and the nav6 `NUM_ACTIONS`; the baselines of Table 3.1 are
 `agents.flat` (DQN, A2C) and `agents.option_critic`; `experiments.hiem` runs the tables.
 """
 from __future__ import annotations
@@ -32,7 +34,8 @@ from torch import nn
 
 from ..utils.seeding import seed_everything
 from ..world.catalog import label_of
-from .common import Learner, ReplayBuffer, double_dqn_targets, linear_epsilon
+from .common import (NUM_ACTIONS, Learner, ReplayBuffer, TrainConfig, double_dqn_targets, epsilon_greedy_choices,
+                     extrinsic_target, termination_loss)
 from .search import (HIDDEN, HISTORY, SIZE, SearchInputs, SearchTables, SearchTask, SearchTrunk, state_spec,
                      subgoal_inputs, to_tensors)
 
@@ -222,6 +225,8 @@ class LowLevelNet(nn.Module):
 
 
 # ---------------------------------------------------------------- the updates (Eq. 3.2-3.6)
+# Eq. 3.2's R_1^e (`extrinsic_target`) and Eq. 3.5 (`termination_loss`) are in the core, `agents.common`:
+# Option-Critic computes them too.
 def best_option_value(next_online: torch.Tensor, next_target: torch.Tensor) -> torch.Tensor:
     """V_h^e(s', g) with the greedy high level, evaluated the Double-DQN way: Q'(s', argmax_sg Q(s', sg))
     (the online network picks, the target network values; sub-goals not available at s' set to -inf
@@ -239,24 +244,6 @@ def option_value(q_low: torch.Tensor, policy: torch.Tensor | None = None) -> tor
     return (policy * q_low).sum(dim=1)
 
 
-def extrinsic_target(reward: torch.Tensor, done: torch.Tensor, gamma: float, beta_next: torch.Tensor,
-                     q_next_option: torch.Tensor, q_next_best: torch.Tensor) -> torch.Tensor:
-    """R_1^e of Eq. 3.2 with the greedy high level: r^e + gamma (1 - done) U(g, sg, s'), where
-    U = (1 - term(s')) Q_h^e(s', g, sg) + term(s') V_h^e(s', g), the option continuing with
-    probability 1 - beta_next. Eq. 3.3 regresses Q_h^e(s, g, sg) and Eq. 3.4 Q_l^e(s, g, sg, a) to it."""
-    return reward + gamma * (1.0 - done) * ((1.0 - beta_next) * q_next_option + beta_next * q_next_best)
-
-
-def termination_loss(term_next: torch.Tensor, q_next_option: torch.Tensor, v_next: torch.Tensor,
-                     margin: float = 0.005) -> torch.Tensor:
-    """Eq. 3.5 (Bacon et al.'s termination gradient), as the public code writes it: the mean of
-    term(s', g, sg) * (stopgrad(Q_h^e(s', g, sg) - V_h^e(s', g)) + margin). Its gradient raises
-    term where the option is worse than the best one by more than the margin, and lowers it
-    elsewhere; only term's parameters get a gradient."""
-    advantage = (q_next_option - v_next).detach() + margin
-    return (term_next * advantage).mean()
-
-
 def intrinsic_target(reward: torch.Tensor, done: torch.Tensor, gamma: float, q_next: torch.Tensor,
                      q_next_online: torch.Tensor | None = None) -> torch.Tensor:
     """R_1^i of Eq. 3.6: r^i(s', sg) + gamma (1 - done) max_a Q_l^i(s', sg, a); `done` where the
@@ -268,53 +255,6 @@ def intrinsic_target(reward: torch.Tensor, done: torch.Tensor, gamma: float, q_n
 
 
 # ---------------------------------------------------------------- training (section 3.3.3)
-NUM_ACTIONS = 6  # nav6
-
-
-@dataclass(frozen=True)
-class TrainConfig:
-    """How long and how fast a learner trains (HIEM, the proxy, every baseline): our laptop scale."""
-
-    steps: int = 100_000
-    """atomic env steps of training (all envs together)"""
-    num_envs: int = 16
-    lr: float = 1e-3
-    """Adam (the dissertation: RMSProp 1e-4 over 2 days)"""
-    batch_size: int = 64
-    buffer: int = 100_000
-    learning_starts: int = 1_000
-    updates_per_step: int = 1
-    """gradient steps per vector step of num_envs transitions (the dissertation: one every 100 steps)"""
-    target_update: int = 500
-    """gradient steps between target-network syncs"""
-    epsilon_fraction: float = 0.3
-    """epsilon falls from 1 to `epsilon_end` over this share of the steps (the dissertation: 10,000 steps)"""
-    epsilon_end: float = 0.1
-    proxy_epsilon: float = 0.1
-    """the frozen proxy's share of random actions (the public code: 0.1)"""
-    seed: int = 0
-
-    def __post_init__(self) -> None:
-        for name in ("steps", "num_envs", "batch_size", "buffer", "updates_per_step", "target_update"):
-            if getattr(self, name) < 1:
-                raise ValueError(f"{name} must be positive; got {getattr(self, name)}")
-
-    def epsilon(self, step: int) -> float:
-        return float(linear_epsilon(step, 1.0, self.epsilon_end, int(self.epsilon_fraction * self.steps)))
-
-
-def _greedy(q: torch.Tensor, epsilon: float, rng: np.random.Generator, allowed: np.ndarray | None = None) -> np.ndarray:
-    """Epsilon-greedy choices over the rows of q (B, K), among `allowed` (B, K) where given."""
-    q = q.detach().numpy().copy()
-    if allowed is not None:
-        q[~allowed] = -np.inf
-    choice = q.argmax(axis=1)
-    for i in np.flatnonzero(rng.random(len(q)) < epsilon).tolist():
-        options = np.flatnonzero(allowed[i]) if allowed is not None else np.arange(q.shape[1])
-        choice[i] = options[rng.integers(options.size)]
-    return choice
-
-
 def _curve_point(curve: list, step: int, successes: list[bool], every: int, *more: float) -> None:
     """Append (step, success rate of the last 100 episodes, ...) every `every` steps."""
     if successes and step % every == 0:
@@ -350,7 +290,7 @@ def train_proxy(task: SearchTask, train: TrainConfig, max_option_steps: int = 25
         state = inputs.state()
         with torch.no_grad():
             q = net(*subgoal_inputs(state, tables, channel))
-        actions = _greedy(q, train.epsilon(step), rng)
+        actions = epsilon_greedy_choices(q, train.epsilon(step), rng, draws="coins_first")
         obs, reward, terminated, truncated, info = env.step(actions)
         ended = terminated | truncated
         nxt = inputs.step({"target": no_target}, info)
@@ -413,7 +353,8 @@ class HIEMAgent:
         idx = np.flatnonzero(self.needs_option)
         if idx.size == 0:
             return
-        sg = _greedy(q[idx], epsilon, self.rng, self.space.available(state["poses"][idx, -1]))
+        sg = epsilon_greedy_choices(q[idx], epsilon, self.rng, self.space.available(state["poses"][idx, -1]),
+                                    draws="coins_first")
         self.subgoal[idx], self.option_steps[idx] = sg, 0
         by_proxy = self.rng.random(idx.size) < np.asarray(alpha)[idx]
         self.actor[idx] = np.where(by_proxy, PROXY, EXTRINSIC)
@@ -430,7 +371,7 @@ class HIEMAgent:
             if rows.size:
                 with torch.no_grad():
                     q = self.proxy(mask[rows], depth[rows]) if who == PROXY else self.low(mask[rows], depth[rows], target[rows])
-                actions[rows] = _greedy(q, eps, self.rng)
+                actions[rows] = epsilon_greedy_choices(q, eps, self.rng, draws="coins_first")
         return actions
 
     def end_options(self, next_pose_ids, episode_ended: np.ndarray) -> np.ndarray:
@@ -626,7 +567,7 @@ class ProxyPolicy:
         channel = np.array([self.tables.channel(t) for t in info["target"]])
         with torch.no_grad():
             q = self.proxy(*subgoal_inputs(self.inputs.state(), self.tables, channel))
-        return _greedy(q, self.epsilon, self.rng)
+        return epsilon_greedy_choices(q, self.epsilon, self.rng, draws="coins_first")
 
 
 def approach_env(task: SearchTask, num_envs: int, max_option_steps: int = 25):

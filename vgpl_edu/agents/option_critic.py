@@ -9,9 +9,9 @@ draws the actions; after each step the option ends at s' with probability beta(s
 
 Learning, online on the N envs' transitions (s, w, a, r, s'), as the paper's Algorithm 1:
 - critic: Q_Omega(s, w) regresses to U = r + gamma (1 - done) [(1 - beta(s', w)) Q'(s', w) +
-  beta(s', w) max_w' Q'(s', w')] (`hiem.extrinsic_target`, the same equation; Q' the target net);
+  beta(s', w) max_w' Q'(s', w')] (Eq. 3.2's `extrinsic_target`, the same equation; Q' the target net);
 - intra-option policy gradient: -log pi_w(a | s) (U - Q_Omega(s, w)), plus an entropy bonus;
-- termination gradient: beta(s', w) (Q_Omega(s', w) - V(s') + xi) with xi = 0.01 (`hiem.termination_loss`).
+- termination gradient: beta(s', w) (Q_Omega(s', w) - V(s') + xi) with xi = 0.01 (Eq. 3.5's `termination_loss`).
 Two pitfalls of public ports are avoided: the termination is evaluated at s' (not s), and no
 gradient flows through U (it is computed under no_grad).
 """
@@ -24,8 +24,7 @@ import torch
 from torch import nn
 
 from .. import budget as _budget
-from .common import _copy_net
-from .hiem import NUM_ACTIONS, TrainConfig, _greedy, extrinsic_target, termination_loss
+from .common import NUM_ACTIONS, TrainConfig, _copy_net, epsilon_greedy_choices, extrinsic_target, termination_loss
 from .search import HIDDEN, SIZE, AnySearchTask, SearchInputs, SearchTrunk
 
 
@@ -105,7 +104,7 @@ def train_option_critic(task: AnySearchTask, train: TrainConfig, cfg: OCConfig =
         x = inputs.tensors(inputs.state())
         q, _, logits = net(*x)
         if needs.any():
-            option[needs] = _greedy(q[needs], train.epsilon(step), rng)
+            option[needs] = epsilon_greedy_choices(q[needs], train.epsilon(step), rng, draws="coins_first")
             needs[:] = False
         opt_t = torch.from_numpy(option)
         action = torch.distributions.Categorical(logits=logits.detach()[torch.arange(N), opt_t]).sample()
@@ -161,7 +160,7 @@ class OptionCriticPolicy:
             self.needs |= self.rng.random(len(self.option)) < term.numpy()[np.arange(len(self.option)), self.option]
         self.first = False
         if self.needs.any():
-            self.option[self.needs] = _greedy(q[self.needs], self.epsilon, self.rng)
+            self.option[self.needs] = epsilon_greedy_choices(q[self.needs], self.epsilon, self.rng, draws="coins_first")
             self.needs[:] = False
         self.log.append(self.option.copy())
         probs = torch.softmax(logits[torch.arange(len(self.option)), torch.from_numpy(self.option)], dim=1)

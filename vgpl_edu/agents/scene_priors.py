@@ -268,8 +268,8 @@ def train_scene_priors(task, train, graph: CorpusGraph, embeddings: np.ndarray, 
     """SCENE PRIORS trained by chapter 3's A2C (`flat.train_a2c`: n-step returns and loss of chapter 2,
     the A3C stand-in) on a search task; returns ({"net": the ScenePriorsNet}, the training record)."""
     from ..utils import seed_everything
-    from .flat import train_a2c
-    from .hiem import NUM_ACTIONS
+    from .common import NUM_ACTIONS
+    from .flat import train_a2c  # chapter 3's A2C loop, shared with the flat baseline
 
     if tuple(graph.categories) != tuple(CATEGORY_NAMES):
         raise ValueError("the graph must cover the catalog's categories: the target arrives as the catalog one-hot")

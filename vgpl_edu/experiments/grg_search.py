@@ -29,9 +29,9 @@ import torch
 from ..agents import flat, gaple, scene_priors
 from ..agents import grg_search as grg_agent
 from ..agents.baselines import RandomPolicy
+from ..agents.common import TrainConfig
 from ..agents.gaple import ApproachConfig
 from ..agents.grg_search import GRGSearchConfig
-from ..agents.hiem import TrainConfig
 from ..agents.search import MultiSearchTask, SearchTask
 from ..budget import Scale
 from ..envs.records import EpisodeRecord

@@ -285,8 +285,10 @@ def train_model(method: str, house_seed: int, budget: str, seed: int) -> None:
 
 
 def train_missing(methods, houses, budget: str, seeds, options=None) -> int:
-    """Train what the cache lacks: each (house, seed)'s proxy first, then the methods' models, on
-    `options`' executor. Returns how many were trained."""
+    """Train what the cache lacks: chapter 4's segmentation network first, here, where a
+    `-predicted` model needs it (once, not by every worker), then each (house, seed)'s proxy,
+    then the methods' models, on `options`' executor. Returns how many were trained (the
+    segmentation network not counted: it is chapter 4's model)."""
     cache = model_cache(budget)
     where = {} if options is None else {"executor": options.executor, "workers": options.workers}
     learned = [m for m in methods if is_learned(m)]
@@ -296,6 +298,10 @@ def train_missing(methods, houses, budget: str, seeds, options=None) -> int:
                 if cache.lookup(*_key(k, h, budget, s), family(k)) is None]
 
     first = missing(proxies(learned))
+    if any(split(job[0])[1] == "predicted" for job in first + missing(learned)):
+        from .approach import segdepth_entry
+
+        segdepth_entry(SEGMENTER_BUDGET[budget])  # trained here if missing, before the workers read it
     run_jobs(train_model, first, desc="proxy pre-trainings", **where)
     rest = missing(learned)
     run_jobs(train_model, rest, desc="trainings", **where)

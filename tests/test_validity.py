@@ -1,0 +1,121 @@
+"""Validity by behaviour (docs/ARCHITECTURE.md, Validity): every family's probe is fast and gives
+the fingerprint its shipped models were stamped with; a comment anywhere keeps every shipped model
+valid; a change to what one family computes moves that family's fingerprint and no other's; a
+model that several trainings need is trained once, before them."""
+
+from __future__ import annotations
+
+import functools
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from vgpl_edu.experiments import families
+from vgpl_edu.utils import validity
+
+ROOT = Path(__file__).resolve().parents[1]
+COMMITTED = validity.committed_records()
+FAMILIES = families.all_families()
+
+
+def test_every_family_has_a_committed_fingerprint_and_every_shipped_model_a_family():
+    assert sorted(COMMITTED) == sorted(f.id for f in FAMILIES)
+    assert len({f.id for f in FAMILIES}) == len(FAMILIES) == 46
+    used = {family.id for _, _, family in families.shipped_models()}
+    assert used == set(COMMITTED)  # every family trained a shipped model, and none is without its probe
+
+
+@pytest.mark.parametrize("family", FAMILIES, ids=[f.id for f in FAMILIES])
+def test_each_probe_is_fast_and_gives_its_committed_fingerprint(family):
+    """The code computes what trained the shipped models (within the tolerance: another CPU
+    differs in the last bits), and a probe takes at most 10 s."""
+    record = validity.run_probe(family)
+    assert record["seconds"] <= 10, f"{family.id}: the probe took {record['seconds']} s"
+    dist = validity.fingerprint_distance(record["values"], COMMITTED[family.id]["values"])
+    assert dist <= validity.RTOL, f"{family.id} computes something else than its shipped models' code ({dist:.3g})"
+
+
+def _wider_gamma(original, reward, done, gamma, *args, **kwargs):
+    return original(reward, done, gamma * 0.9, *args, **kwargs)
+
+
+def test_a_changed_constant_in_one_update_moves_that_family_only(monkeypatch):
+    """Eq. 3.2's discount, edited in `hiem.extrinsic_target`: HIEM's fingerprint moves far past the
+    tolerance; families that never call it (HIEM's proxy and flat DQN in chapter 3, the grid world,
+    chapter 4, 5.4.2 and 6.1) keep theirs exactly."""
+    from vgpl_edu.agents import hiem
+
+    monkeypatch.setattr(hiem, "extrinsic_target", functools.partial(_wider_gamma, hiem.extrinsic_target))
+    moved = validity.run_probe(families.by_id("hiem/HIEM"))["values"]
+    assert validity.fingerprint_distance(moved, COMMITTED["hiem/HIEM"]["values"]) > 100 * validity.RTOL
+    for other in ("hiem/proxy", "hiem/DQN", "goalgrid/hrl-grg", "grg/low", "approach/e", "vln/follower"):
+        assert validity.run_probe(families.by_id(other))["values"] == COMMITTED[other]["values"], other
+
+
+def _copy_package(tmp_path: Path) -> Path:
+    """The package in tmp_path/vgpl_edu with the checkout's data (a link), for editing its source."""
+    shutil.copytree(ROOT / "vgpl_edu", tmp_path / "vgpl_edu", ignore=shutil.ignore_patterns("__pycache__"))
+    (tmp_path / "data").mkdir()
+    for part in (ROOT / "data").iterdir():
+        if part.name != "checkpoints":  # a cache of its own: what the run writes shows there
+            (tmp_path / "data" / part.name).symlink_to(part)
+    return tmp_path
+
+
+def _validity(where: Path) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PYTHONPATH": str(where), "VGPL_QUIET": "1"}
+    return subprocess.run([sys.executable, "-m", "vgpl_edu", "validity"], cwd=where, env=env,
+                          capture_output=True, text=True, timeout=900)
+
+
+def test_a_comment_added_to_every_module_keeps_every_shipped_model_valid(tmp_path):
+    """A comment line and a changed docstring in every module of the package: `validity` finds
+    every shipped model valid from the parsed source alone (no probe runs, seconds)."""
+    where = _copy_package(tmp_path)
+    for path in sorted((where / "vgpl_edu").rglob("*.py")):
+        text = path.read_text()
+        text = text.replace('"""', '"""An edited docstring. ', 1) if text.startswith('"""') else text
+        path.write_text(text + "\n# a comment a learner added\n")
+    run = _validity(where)
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert " 0 stale" in run.stdout and " stale  (" not in run.stdout
+    assert not (where / "data" / "checkpoints" / "probes").exists()  # no probe ran
+
+
+@pytest.mark.paper
+def test_an_edit_of_an_update_in_the_source_stales_that_family_only(tmp_path):
+    """The learner's experience: edit the discount in `extrinsic_target`'s source (Eq. 3.2, in
+    agents.common: HIEM and Option-Critic compute it); `validity` runs the probes whose source
+    changed and reports chapter 3's families stale, every other family valid (minutes: most
+    families import agents.common and re-probe)."""
+    where = _copy_package(tmp_path)
+    path = where / "vgpl_edu" / "agents" / "common.py"
+    text = path.read_text()
+    start = text.index("def extrinsic_target(")
+    body = text[start:text.index("\ndef ", start + 1)]
+    assert "gamma" in body
+    path.write_text(text.replace(body, body.replace("gamma *", "0.9 * gamma *", 1)))
+    run = _validity(where)
+    stale = {line.split()[0] for line in run.stdout.splitlines() if " 0 stale" not in line and "stale" in line}
+    assert run.returncode == 1 and stale and all(s.startswith("hiem/") for s in stale), run.stdout
+
+
+def test_the_segmentation_network_trains_once_before_chapter_3s_workers(tmp_path, monkeypatch):
+    """`hiem.train_missing` with `-predicted` methods: chapter 4's network is looked up (trained if
+    missing) here, before any job goes to the workers, not by each of them."""
+    from vgpl_edu.experiments import approach, hiem
+    from vgpl_edu.utils.checkpoint import ModelCache
+
+    calls: list[str] = []
+    monkeypatch.setattr(hiem, "model_cache", lambda budget: ModelCache(tmp_path / budget))
+    monkeypatch.setattr(approach, "segdepth_entry", lambda budget: calls.append(f"segdepth {budget}"))
+    monkeypatch.setattr(hiem, "run_jobs", lambda fn, jobs, desc="", **where: calls.append(f"{desc}: {len(jobs)}"))
+    hiem.train_missing(["HIEM-predicted", "DQN"], [hiem.HOUSE_3_1], "smoke", (1,))
+    assert calls == ["segdepth smoke", "proxy pre-trainings: 1", "trainings: 2"]
+    calls.clear()
+    hiem.train_missing(["HIEM", "DQN"], [hiem.HOUSE_3_1], "smoke", (1,))  # no predicted images: not needed
+    assert calls == ["proxy pre-trainings: 1", "trainings: 2"]
