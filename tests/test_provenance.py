@@ -60,4 +60,6 @@ def test_every_shipped_manifest_has_a_family_and_a_fingerprint():
     for pt in shipped_manifests(SHIPPED_DIR):
         meta = json.loads(pt.with_suffix(".json").read_text())
         assert meta["family"] == meta["probe"]["family"] and len(meta["probe"]["values"]) >= 2 + validity.PROJECTIONS
-        assert meta["probe"]["modules"] and all(len(h) == 16 for h in meta["probe"]["modules"].values())
+        assert len(meta["probe"]["source_hash"]) == 16 and meta["probe"]["commit"]
+    for family, record in validity.committed_records().items():  # the modules each probe runs, with their hashes
+        assert record["family"] == family and record["modules"] and all(len(h) == 16 for h in record["modules"].values())

@@ -55,16 +55,20 @@ def test_reproduce_ship_then_shipped_gives_the_same_rows(tmp_path, monkeypatch):
         reproduce("table5.1", "smoke", tmp_path / "c", RunOptions(workers=1, models="shipped"), ship=True)
 
 
-@pytest.mark.paper
-@pytest.mark.parametrize("table", ["table2.1", "table5.1", "table5.3", "table5.4", "demo-graph"])
-def test_the_committed_tables_are_what_the_shipped_models_give(table, tmp_path):
-    """`reproduce <table> --budget paper --models shipped` writes exactly the committed rows (minutes each;
-    run with `-m paper`)."""
+def _paper_results():
     from vgpl_edu.experiments import RESULTS_DIR
 
-    committed = json.loads((RESULTS_DIR / f"{table}.json").read_text())
-    assert committed["provenance"]["models"] == "shipped" and not committed["provenance"]["dirty"]
-    again = reproduce(table, "paper", tmp_path, RunOptions(models="shipped"))
+    return sorted(RESULTS_DIR.glob("*.json"))
+
+
+@pytest.mark.paper
+@pytest.mark.parametrize("path", _paper_results(), ids=lambda p: p.stem)
+def test_the_committed_tables_are_what_the_shipped_models_give(path, tmp_path):
+    """`reproduce <table> --budget paper --models shipped` writes exactly the committed rows, for every
+    committed paper table (minutes each, chapter 4's and 5.4.2's longest; run with `-m paper`)."""
+    committed = json.loads(path.read_text())
+    assert committed["provenance"]["budget"] == "paper" and not committed["provenance"]["dirty"]
+    again = reproduce(committed["table"], "paper", tmp_path, RunOptions(models="shipped"))
     assert again["rows"] == committed["rows"]
     assert again.get("ablation") == committed.get("ablation")
 

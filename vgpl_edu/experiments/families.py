@@ -196,10 +196,12 @@ def _probe_values(family_id: str, threads: int, dtype: str | None) -> list[float
 def measure_tolerance(families: list[str] | None = None, out=sys.stdout) -> dict:
     """Each family's probe in fresh processes: as it runs (one thread) and under each of
     `SETTINGS`; the largest relative difference of the fingerprints per setting. Written to
-    `TOLERANCE_FILE`; a setting the probe cannot run under (float64 where a trainer casts to
-    float32) is recorded with its error."""
+    `TOLERANCE_FILE` (with `families` named, the rows of the others already there are kept); a
+    setting the probe cannot run under is recorded with its error."""
     ids = families or [f.id for f in all_families()]
-    report: dict = {"rtol": validity.RTOL, "cpu": validity.cpu_name(), "families": {}}
+    report: dict = {"rtol": validity.RTOL, "cpu": validity.cpu_name(), "settings": list(SETTINGS), "families": {}}
+    if families and TOLERANCE_FILE.exists():  # a partial run keeps the other families' rows
+        report["families"] = json.loads(TOLERANCE_FILE.read_text(encoding="utf-8")).get("families", {})
     for fid in ids:
         base = _run_in_process(fid, {}, 1, None)
         row = {}
@@ -209,7 +211,7 @@ def measure_tolerance(families: list[str] | None = None, out=sys.stdout) -> dict
                          else {"error": other if isinstance(other, str) else base})
         report["families"][fid] = row
         print(fid, json.dumps(row), file=out, flush=True)
-    atomic_write_json(TOLERANCE_FILE, report)
+        atomic_write_json(TOLERANCE_FILE, report)  # after every family: an interrupted run keeps what it measured
     return report
 
 
