@@ -52,9 +52,11 @@ LOCAL_PROBES = DATA_DIR / "checkpoints" / "probes"  # probe runs of this checkou
 PROBE_SEED = 0
 PROJECTIONS = 3  # random projections per network and record
 RTOL = 1e-3
-"""relative tolerance of a fingerprint's values. Measured (`tolerance_report`, data/models/probe_tolerance.json):
-other thread counts and another CPU kernel set change a probe's values by far less; an edit to an
-update changes them by far more"""
+"""relative tolerance of a fingerprint's values. Measured (`experiments.families.measure_tolerance`,
+data/models/probe_tolerance.json): ATen's generic CPU kernels and float64 accumulation move 39 of
+the 46 probes by at most 8.3e-4, an edit of an update moves them by 1e-2 to 2; seven probes that
+take discrete choices on a segmentation or a plan diverge under other kernels (docs/ARCHITECTURE.md,
+Validity, "Known limit")"""
 ATOL = 1e-6  # absolute tolerance (values that are 0 on both sides)
 
 
