@@ -29,7 +29,15 @@ def test_every_family_has_a_committed_fingerprint_and_every_shipped_model_a_fami
     assert used == set(COMMITTED)  # every family trained a shipped model, and none is without its probe
 
 
-@pytest.mark.parametrize("family", FAMILIES, ids=[f.id for f in FAMILIES])
+SAMPLE = ("rfv/ours-low", "hiem/HIEM-predicted", "approach/e", "goalgrid/hrl-grg", "grg/HRL-GRG", "vln/hierarchical",
+          "demo/salad")  # one family per chapter, each the one whose probe trains the most upstream models
+
+
+PROBES = [f if f.id in SAMPLE else pytest.param(f, marks=pytest.mark.paper) for f in FAMILIES]
+"""a chapter's sample family runs in the default suite, the other 39 with `-m paper` (about a minute)"""
+
+
+@pytest.mark.parametrize("family", PROBES, ids=[f.id for f in FAMILIES])
 def test_each_probe_is_fast_and_gives_its_committed_fingerprint(family):
     """The code computes what trained the shipped models (within the tolerance: another CPU
     differs in the last bits), and a probe takes at most 10 s."""
