@@ -353,13 +353,21 @@ def _local_path(family_id: str) -> Path:
 
 
 def committed_records() -> dict[str, dict]:
-    """``data/models/probes.json``: family id -> the probe record verified at a commit of main."""
+    """``data/models/probes.json``: family id -> the probe record verified at a commit of main
+    (read once per version of the file: a check of every shipped model asks for it 499 times)."""
     try:
-        return json.loads(COMMITTED_PROBES.read_text(encoding="utf-8"))
+        st = COMMITTED_PROBES.stat()
     except FileNotFoundError:
         return {}
+    return _read_records(str(COMMITTED_PROBES), st.st_mtime_ns, st.st_size)
+
+
+@functools.lru_cache(maxsize=4)
+def _read_records(path: str, mtime_ns: int, size: int) -> dict[str, dict]:
+    try:
+        return json.loads(Path(path).read_text(encoding="utf-8"))
     except json.JSONDecodeError as err:
-        raise ValueError(f"{COMMITTED_PROBES} is not valid JSON ({err}); restore it with git") from None
+        raise ValueError(f"{path} is not valid JSON ({err}); restore it with git") from None
 
 
 def _local_records(family_id: str) -> list[dict]:
@@ -429,3 +437,4 @@ def clear_memo() -> None:
     _CURRENT.clear()
     _file_hash.cache_clear()
     _module_name.cache_clear()
+    _read_records.cache_clear()
