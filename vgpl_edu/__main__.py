@@ -56,6 +56,9 @@ def main(argv: list[str] | None = None) -> int:
                             "(fresh processes; minutes) and write data/models/probe_tolerance.json")
     p_val.add_argument("--stamp", action="store_true",
                        help="maintainers: stamp every shipped manifest with its family's fingerprint at this commit")
+    p_val.add_argument("--exact", action="store_true",
+                       help="maintainers, after a refactor: re-run the probes whose source moved and require "
+                            "fingerprints identical to data/models/probes.json (exit 1 otherwise)")
     p_val.add_argument("--family", action="append", default=None, help="only this family (repeatable; --tolerance)")
     p_vln = sub.add_parser("vln-data", help="regenerate section 6.1's VLN routes, instructions and vocabulary "
                                             "(data/vln/<budget>/)")
@@ -90,6 +93,8 @@ def main(argv: list[str] | None = None) -> int:
             elif args.tolerance:
                 report = families.measure_tolerance(args.family)
                 print(f"written: {families.TOLERANCE_FILE} (tolerance {report['rtol']:g})")
+            elif args.exact:
+                return 1 if families.exact_check(args.family) else 0
             elif args.stamp:
                 print(f"{families.stamp_shipped()} manifests stamped; written: {families.validity.COMMITTED_PROBES}")
             else:

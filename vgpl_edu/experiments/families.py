@@ -75,6 +75,29 @@ def check_shipped(root: Path = SHIPPED_DIR) -> dict[str, dict]:
     return out
 
 
+def exact_check(family_ids: list[str] | None = None, out=sys.stdout) -> int:
+    """A refactor's proof: re-run the probe of every family whose parsed source moved since
+    `data/models/probes.json` and compare its fingerprint bit for bit with the committed one
+    (a behaviour-preserving change keeps every value exactly). Prints one line per family;
+    returns how many moved at all."""
+    committed = validity.committed_records()
+    moved = 0
+    for family in ([by_id(i) for i in family_ids] if family_ids else all_families()):
+        old = committed.get(family.id)
+        if old is None:
+            print(f"{family.id:<36} new (no committed record)", file=out)
+            continue
+        if validity.is_current(old):
+            print(f"{family.id:<36} same source", file=out)
+            continue
+        now = validity.run_probe(family)
+        dist = validity.fingerprint_distance(now["values"], old["values"])
+        same = len(now["values"]) == len(old["values"]) and dist == 0.0
+        moved += not same
+        print(f"{family.id:<36} {'identical' if same else f'MOVED by {dist:.3g}'} ({now['seconds']} s)", file=out)
+    return moved
+
+
 def in_history(commit: str | None) -> bool:
     """Whether a commit is reachable from HEAD (False outside a git checkout)."""
     if not commit:
