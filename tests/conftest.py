@@ -52,14 +52,20 @@ def open_room():
 
 
 def model_sandbox(tmp_path, monkeypatch, *modules):
-    """Point the model cache and the shipped models, and each experiment module's own folders
-    (`CHECKPOINTS`, `SHIPPED`, e.g. data/checkpoints/vln), into tmp_path: a test trains and ships
-    without touching the repository's models. Returns tmp_path."""
+    """Point the model cache and the shipped models into tmp_path: a test trains and ships without
+    touching the repository's models. Each experiment module's `CHAPTER` (`experiments.base.Chapter`)
+    follows `utils.checkpoint`'s roots; a module still holding its own `CHECKPOINTS` / `SHIPPED`
+    folders has them pointed there too. Returns tmp_path."""
     from vgpl_edu.utils import checkpoint
 
     for module in modules:
-        monkeypatch.setattr(module, "CHECKPOINTS", tmp_path / "checkpoints" / module.CHECKPOINTS.name)
-        monkeypatch.setattr(module, "SHIPPED", tmp_path / "models" / module.SHIPPED.name)
+        chapter = getattr(module, "CHAPTER", None)
+        if chapter is not None:
+            monkeypatch.setattr(chapter, "checkpoints", None)
+            monkeypatch.setattr(chapter, "shipped", None)
+        if hasattr(module, "CHECKPOINTS"):
+            monkeypatch.setattr(module, "CHECKPOINTS", tmp_path / "checkpoints" / module.CHECKPOINTS.name)
+            monkeypatch.setattr(module, "SHIPPED", tmp_path / "models" / module.SHIPPED.name)
     monkeypatch.setattr(checkpoint, "CHECKPOINTS_DIR", tmp_path / "checkpoints")
     monkeypatch.setattr(checkpoint, "SHIPPED_DIR", tmp_path / "models")
     return tmp_path

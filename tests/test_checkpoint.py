@@ -20,8 +20,8 @@ import vgpl_edu.budget
 import vgpl_edu.utils.checkpoint as checkpoint
 import vgpl_edu.utils.io
 from vgpl_edu.utils import validity
-from vgpl_edu.utils.checkpoint import (CacheEntry, ModelCache, load_checkpoint, read_checkpoint_config,
-                                       save_checkpoint)
+from vgpl_edu.utils.checkpoint import CacheEntry, ModelCache
+from vgpl_edu.utils.checkpoint_files import load_checkpoint, read_checkpoint_config, save_checkpoint
 from vgpl_edu.utils.validity import Family
 
 

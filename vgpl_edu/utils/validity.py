@@ -300,6 +300,28 @@ class Family:
             raise ValueError(f"a family id is 'chapter/variant'; got {self.id!r}")
 
 
+@dataclass(frozen=True)
+class ChapterFamilies:
+    """A chapter's trainer families: one per key (a method, a flag or input variant), each probed
+    by ``probe(key)``. ``FAMILIES("HIEM")`` is the family "hiem/HIEM"; ``FAMILIES.all()`` every one,
+    in the order of `keys` (what an experiment module's ``family`` / ``families`` return)."""
+
+    chapter: str
+    """the ids' prefix ("hiem", "grg", ...), `experiments.families.CHAPTERS`' key"""
+    keys: tuple[str, ...]
+    """the models that train, one family each"""
+    probe: Callable[[str], tuple[Mapping, Mapping]] = field(compare=False, repr=False)
+    """``probe(key) -> (nets, record)``: a module-level function, so that the families pickle"""
+
+    def __call__(self, key: str) -> Family:
+        if key not in self.keys:
+            raise ValueError(f"unknown {self.chapter} model {key!r}; known: {', '.join(self.keys)}")
+        return Family(f"{self.chapter}/{key}", functools.partial(self.probe, key))
+
+    def all(self) -> list[Family]:
+        return [self(k) for k in self.keys]
+
+
 def cpu_name() -> str:
     """The CPU's model name (provenance: bit-identical retraining holds on one kind of CPU)."""
     try:

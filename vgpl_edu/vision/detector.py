@@ -30,7 +30,7 @@ from torch import nn
 from ..budget import pick, progress
 from ..rewards import DetectorAreaTable
 from ..utils import TorchThreads, seed_everything
-from ..utils.checkpoint import load_checkpoint, read_checkpoint_config, save_checkpoint
+from ..utils.checkpoint_files import load_checkpoint, read_checkpoint_config, save_checkpoint
 from ..world.catalog import CATEGORY_NAMES
 from .dataset import DatasetConfig, DetectionDataset, make_splits, object_crops
 
