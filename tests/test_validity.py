@@ -127,3 +127,14 @@ def test_the_segmentation_network_trains_once_before_chapter_3s_workers(tmp_path
     calls.clear()
     hiem.train_missing(["HIEM", "DQN"], [hiem.HOUSE_3_1], "smoke", (1,))  # no predicted images: not needed
     assert calls == ["proxy pre-trainings: 1", "trainings: 2"]
+
+
+def _toy_probe(key: str) -> tuple[dict, dict]:
+    return {}, {"key": len(key)}
+
+
+def test_a_chapters_families_are_one_per_key_and_reject_an_unknown_one():
+    fams = validity.ChapterFamilies("toy", ("a", "bb"), _toy_probe)
+    assert [f.id for f in fams.all()] == ["toy/a", "toy/bb"] and fams("bb").run() == ({}, {"key": 2})
+    with pytest.raises(ValueError, match="unknown toy model 'c'; known: a, bb"):
+        fams("c")
