@@ -11,9 +11,11 @@ import numpy as np
 import pytest
 import torch
 
-from vgpl_edu.agents.a2c import (A2CConfig, A2CPolicy, SearchPolicyNet, a2c_loss, learning_curve, make_net,
-                                 n_step_returns, search_env, search_reward, target_table, train_a2c)
+from vgpl_edu.agents.a2c import (A2CConfig, A2CPolicy, learning_curve, make_net, search_env, search_reward,
+                                 target_table, train_a2c)
 from vgpl_edu.agents.baselines import RandomPolicy
+from vgpl_edu.agents.common import a2c_loss, n_step_returns
+from vgpl_edu.agents.nets import SearchPolicyNet
 from vgpl_edu.envs.object_search import ObjectSearchEnv
 from vgpl_edu.evaluation import evaluate
 from vgpl_edu.rewards import goal_area_threshold
@@ -223,7 +225,7 @@ def test_a2c_learns_on_a_tiny_room(tables):
         presence=(boxes[:, 2] > 0)[None].astype(np.float32),
         location=location_maps((boxes[:, 2] > 0).astype(float), box_from_pixels(boxes, 64, 48), 0.5)[None])
     cfg = A2CConfig(total_steps=100_000, num_envs=16, max_steps=200, proj_dim=64, fusion_dim=64, head_dim=64, seed=0)
-    net, history = train_a2c(cfg, [truth], budget="smoke")
+    net, history = train_a2c(cfg, [truth], quiet=True)
     assert len(history["success"]) > 100 and history["train_seconds"] > 0
     assert len(history["end_step"]) == len(history["success"]) and history["end_step"][-1] <= cfg.total_steps
     curve = learning_curve(history, cfg.total_steps, points=5)
@@ -291,16 +293,12 @@ def test_bad_scene_input(tables):
 
 # ---------------------------------------------------------------- Table 2.1 at smoke
 def test_table_2_1_at_smoke(tmp_path, monkeypatch):
-    from vgpl_edu.experiments import reproduce
+    from conftest import model_sandbox
+    from vgpl_edu.experiments import RunOptions, reproduce
     from vgpl_edu.experiments import reward_from_vision as exp
-    from vgpl_edu.experiments import RunOptions
+    from vgpl_edu.experiments.base import find_claim
 
-    import vgpl_edu.utils.checkpoint as checkpoint
-
-    monkeypatch.setattr(checkpoint, "CHECKPOINTS_DIR", tmp_path / "checkpoints")
-    monkeypatch.setattr(checkpoint, "SHIPPED_DIR", tmp_path / "models")
-    monkeypatch.setattr(exp, "CHECKPOINTS", tmp_path / "checkpoints" / "reward_from_vision")
-    monkeypatch.setattr(exp, "SHIPPED", tmp_path / "models" / "reward_from_vision")  # nothing shipped yet
+    model_sandbox(tmp_path, monkeypatch, exp)  # nothing shipped yet
     # two scenes stand in for the four of 16obj-4scene (each scene costs ~5 s to tabulate);
     # `python -m vgpl_edu reproduce table2.1 --budget smoke` runs all four (~1 min)
     two = dict(list(exp.SCENES.items())[:2])
@@ -313,7 +311,7 @@ def test_table_2_1_at_smoke(tmp_path, monkeypatch):
     shipped = tmp_path / "models" / "reward_from_vision" / "smoke"
     assert (shipped / "detector.pt").exists() and len(list(shipped.rglob("*-seed*.pt"))) == 2 * len(exp.TRAINED) * 4
     # ... then from the shipped files alone, in an empty cache: the same rows, nothing trained
-    monkeypatch.setattr(exp, "CHECKPOINTS", tmp_path / "empty")
+    monkeypatch.setattr(exp.CHAPTER, "checkpoints", tmp_path / "empty")
     again = reproduce("table2.1", "smoke", out_dir=tmp_path / "b", options=RunOptions(seeds=(1, 2), models="shipped"))
     assert again["rows"] == saved["rows"] and again["ablation"] == saved["ablation"]
     assert not (tmp_path / "empty").exists()
@@ -341,9 +339,14 @@ def test_table_2_1_at_smoke(tmp_path, monkeypatch):
     assert set(splits) == {"train", "held_out_houses", "unseen_instances"}
     assert all(0 <= v["accuracy"] <= 1 and v["n"] > 0 for v in splits.values())
     assert set(exp.HOUSES) <= set(saved["detector"]["train_houses"])
-    text = exp.format(saved)
+    text = exp.TABLE_2_1.format(saved)
     assert "ours-low" in text and "Ablation: RF1-detector" in text and "held_out_houses" in text
     assert "Claims, on the 95% intervals" in text
+    found = exp.TABLE_2_1.claims(saved)  # every claim in every scenario (each has its rows), one id each
+    assert len(found) == len({c["id"] for c in found}) == len(exp.CLAIMS) * len(exp.SCENARIOS)
+    low = find_claim(found, "table2.1/al_below/ours-low/random-walk/1obj-multiroom")
+    assert low["claim"] == "ours-low: shorter AL than random walk" and low["scenario"] == "1obj-multiroom"
+    assert f"1obj-multiroom: ours-low: shorter AL than random walk: {low['verdict']}" in text
     # the two seeds' policies are two trainings, one file per seed
     assert {p.name for p in (shipped / "1obj-1scene").glob("ours-low-seed*.pt")} == {
         "ours-low-seed1.pt", "ours-low-seed2.pt"}
@@ -353,12 +356,15 @@ def test_worker_processes_train_what_one_process_trains(tables, tmp_path, monkey
     """`train_missing` in two spawned worker processes saves the same networks as in this one."""
     from vgpl_edu.experiments import reward_from_vision as exp
 
+    from vgpl_edu.experiments import RunOptions
+
     weights = {}
     for workers in (1, 2):
-        monkeypatch.setattr(exp, "CHECKPOINTS", tmp_path / f"workers{workers}")
-        monkeypatch.setattr(exp, "SHIPPED", tmp_path / "shipped")
-        assert exp.train_missing("smoke", {"1obj-1scene": [tables]}, {"id": "test"}, workers=workers) == len(exp.TRAINED)
-        assert exp.train_missing("smoke", {"1obj-1scene": [tables]}, {"id": "test"}, workers=workers) == 0  # cached
+        monkeypatch.setattr(exp.CHAPTER, "checkpoints", tmp_path / f"workers{workers}")
+        monkeypatch.setattr(exp.CHAPTER, "shipped", tmp_path / "shipped")
+        options = RunOptions(workers=workers)
+        assert exp.train_missing("smoke", {"1obj-1scene": [tables]}, {"id": "test"}, (1,), options) == len(exp.TRAINED)
+        assert exp.train_missing("smoke", {"1obj-1scene": [tables]}, {"id": "test"}, (1,), options) == 0  # cached
         weights[workers] = {m: exp.policy(m, "smoke", "1obj-1scene", [tables], {"id": "test"}, seed=1)[0]
                             for m in exp.TRAINED}
     for m in exp.TRAINED:
@@ -379,8 +385,9 @@ def test_mean_curve_over_seeds_after_the_warmup():
 
 
 def test_claims_are_read_off_a_result():
-    """The claims cell of notebook 01 is this function: verdicts follow the intervals given."""
+    """The claims cell of notebook 01 is this method: verdicts follow the intervals given."""
     from vgpl_edu.experiments import reward_from_vision as exp
+    from vgpl_edu.experiments.base import find_claim
 
     def row(method, scenario, al, sr, al_ci=None, sr_ci=None):
         return {"method": method, "scenario": scenario, "AL": al, "SR": sr, "AL_ci": al_ci, "SR_ci": sr_ci}
@@ -397,21 +404,30 @@ def test_claims_are_read_off_a_result():
             row("ours-high", sh, 45.0, 0.35, [20, 60], [0.3, 0.4])]
     result = {"rows": rows, "ablation": [row("RF1-detector", s, 20.0, 0.0, [20, 20], [0.0, 0.0])],
               "dissertation": []}
-    found = {c["claim"]: c for c in exp.claims(result)}
-    assert {c["scenario"] for c in found.values()} == {s}  # no other scenario has rows
-    assert found["ours-low: shorter AL than random walk"]["verdict"] == "holds"
-    assert found["ours-high: higher SR than random walk"]["verdict"] == "not separated at this budget"
-    assert found["RF1: higher SR than random walk"] == {
-        "scenario": s, "claim": "RF1: higher SR than random walk", "verdict": "not separated at this budget",
+    found = exp.TABLE_2_1.claims(result)
+    assert {c["scenario"] for c in found} == {s}  # no other scenario has rows
+    verdicts = {c["id"]: c["verdict"] for c in found}
+    assert verdicts == {
+        f"table2.1/al_below/ours-low/random-walk/{s}": "holds",
+        f"table2.1/sr_above/ours-high/random-walk/{s}": "not separated at this budget",
+        f"table2.1/al_below/ours-low/RF1/{s}": "holds",
+        f"table2.1/sr_above/RF1/random-walk/{s}": "not separated at this budget",
+        f"table2.1/sr_above/RF2/random-walk/{s}": "does not hold",
+        f"table2.1/al_above/ours-high/ours-low/{s}": "holds",
+        f"table2.1/sr_above/RF1/RF1-detector/{s}": "not separated at this budget",
+        f"table2.1/learns_faster/ours-low/RF1/{s}": "holds"}
+    assert find_claim(found, f"table2.1/sr_above/RF1/random-walk/{s}") == {
+        "id": f"table2.1/sr_above/RF1/random-walk/{s}", "table": "table2.1", "scenario": s,
+        "claim": "RF1: higher SR than random walk", "verdict": "not separated at this budget",
         "dissertation": "does not hold"}
-    assert found["RF2: higher SR than random walk"]["verdict"] == "does not hold"
-    assert found["ours-high: longer AL than ours-low"]["verdict"] == "holds"
-    assert found["RF1: higher SR than RF1-detector (the ablation)"]["verdict"] == "not separated at this budget"
-    assert found["ours-low: learns faster than RF1 (mean success of the training episodes)"]["verdict"] == "holds"
     # a method that never succeeds has the longer AL
-    assert exp._compare(row("a", s, None, 0.0), row("b", s, 10.0, 1.0, [9, 11]), "AL", higher=False) == "does not hold"
-    sensor = {c["method"]: c["verdict"] for c in exp.sensor_claims(result)}
-    assert sensor == {"random walk": "not separated at this budget", "ours-low": "holds",
-                      "ours-high": "not separated at this budget"}
-    text = exp.format_claims(exp.claims(result))
+    assert exp.row_verdict(row("a", s, None, 0.0), row("b", s, 10.0, 1.0, [9, 11]), "AL", higher=False) == (
+        "does not hold")
+    sensor = exp.sensor_claims(result)
+    assert {c["id"]: c["verdict"] for c in sensor} == {
+        "table2.1/shifted_al_above/random-walk": "not separated at this budget",
+        "table2.1/shifted_al_above/ours-low": "holds",
+        "table2.1/shifted_al_above/ours-high": "not separated at this budget"}
+    assert find_claim(sensor, "table2.1/shifted_al_above/ours-low")["AL"] == [30.0, 200.0]
+    text = exp.format_claims(found)
     assert "1obj-1scene: RF2: higher SR than random walk: does not hold (dissertation: does not hold)" in text

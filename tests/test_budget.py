@@ -55,6 +55,19 @@ def test_progress_is_silent_at_smoke(monkeypatch, capsys):
     assert "loud" in capsys.readouterr().err
 
 
+def test_a_trainers_quiet_overrides_the_budget(monkeypatch, capsys):
+    """A library trainer's `quiet` (what an experiment passes as `is_quiet(budget)`) decides; None
+    falls back on the budget in force."""
+    monkeypatch.setenv("VGPL_BUDGET", "lesson")
+    assert list(progress(range(2), quiet=True, desc="hushed")) == [0, 1]
+    assert "hushed" not in capsys.readouterr().err
+    monkeypatch.setenv("VGPL_BUDGET", "smoke")
+    assert list(progress(range(2), quiet=False, desc="asked")) == [0, 1]
+    assert "asked" in capsys.readouterr().err
+    assert list(progress(range(2), quiet=None, desc="default")) == [0, 1]
+    assert "default" not in capsys.readouterr().err
+
+
 @dataclass(frozen=True)
 class GridScale(Scale):
     episodes: int

@@ -9,6 +9,7 @@ import pytest
 import vgpl_edu.utils.checkpoint as checkpoint
 from vgpl_edu.experiments import RunOptions, reproduce
 from vgpl_edu.experiments import demo_graph as exp
+from vgpl_edu.experiments.base import find_claim
 from vgpl_edu.utils.stats import DOES_NOT_HOLD, HOLDS, NOT_SEPARATED
 
 
@@ -27,15 +28,13 @@ def test_training_seeds_render_their_own_demonstrations():
 def test_demo_graph_at_smoke_ships_and_retests_from_the_shipped_models(tmp_path, monkeypatch):
     monkeypatch.setattr(checkpoint, "CHECKPOINTS_DIR", tmp_path / "checkpoints")
     monkeypatch.setattr(checkpoint, "SHIPPED_DIR", tmp_path / "models")
-    monkeypatch.setattr(exp, "CHECKPOINTS", tmp_path / "checkpoints" / "demo_graph")
-    monkeypatch.setattr(exp, "SHIPPED", tmp_path / "models" / "demo_graph")
     result = reproduce("demo-graph", "smoke", tmp_path / "a", RunOptions(seeds=(1, 2)), ship=True)
     shipped = tmp_path / "models" / "demo_graph" / "smoke"
     assert sorted(p.name for p in shipped.glob("*.pt")) == ["salad-seed1.pt", "salad-seed2.pt",
                                                             "stacking-seed1.pt", "stacking-seed2.pt"]
     assert result["provenance"]["models"] == "shipped" and result["provenance"]["seeds"] == [1, 2]
     # from the shipped files alone, in an empty cache: the same rows, nothing trained or rendered for training
-    monkeypatch.setattr(exp, "CHECKPOINTS", tmp_path / "empty")
+    monkeypatch.setattr(exp.CHAPTER, "checkpoints", tmp_path / "empty")
     again = reproduce("demo-graph", "smoke", tmp_path / "b", RunOptions(seeds=(1, 2), models="shipped"))
     assert again["rows"] == result["rows"] and not (tmp_path / "empty").exists()
     assert json.loads((tmp_path / "b" / "demo-graph.json").read_text())["rows"] == result["rows"]
@@ -64,9 +63,15 @@ def test_demo_graph_at_smoke_ships_and_retests_from_the_shipped_models(tmp_path,
     model = exp.trained("salad", "smoke", 2)
     graph_row = next(r for r in rows if r["part"] == "graph" and r["task"] == "salad" and r["against"] == "true order")
     assert model.graph.number_of_edges() == graph_row["edges_seeds"][1]
-    found = exp.claims(result)
+    found = exp.DEMO_GRAPH.claims(result)
     assert {c["verdict"] for c in found} <= {HOLDS, NOT_SEPARATED, DOES_NOT_HOLD}
-    assert {(c["task"], c["scenario"]) for c in found if c["claim"].startswith("graph policy: higher SR than replay")} \
-        == {(t, s) for t in exp.TASKS for s in exp.AWAY}
-    text = exp.format(result)
+    assert len({c["id"] for c in found}) == len(found) == len(exp.TASKS) * (3 + 1 + 4 + 4)  # per task and setting
+    for t in exp.TASKS:  # the section's claim: in every setting away from the demonstration, the dissertation's word
+        for s in exp.AWAY:
+            c = find_claim(found, exp.claim_id("graph policy", "replay", t, s))
+            assert (c["task"], c["scenario"], c["table"], c["dissertation"]) == (t, s, "demo-graph", HOLDS)
+            assert c["claim"] == "graph policy: higher SR than replay away from the demonstration"
+    assert exp.claim_id("graph policy, random ties", "replay", "salad", "new layout, other hand") == \
+        "demo-graph/sr_above/graph-policy-random-ties/replay/salad/new-layout-other-hand"
+    text = exp.DEMO_GRAPH.format(result)
     assert "Claims, on the 95% intervals" in text and "replay" in text

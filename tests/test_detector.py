@@ -159,9 +159,9 @@ def trained():
     torch.manual_seed(0)
     splits = make_splits(DatasetConfig(views_per_house=250))
     crops, labels = object_crops(splits["train"])
-    trunk, pre = pretrain_trunk(crops, labels, TrunkConfig(epochs=5), budget="smoke")
+    trunk, pre = pretrain_trunk(crops, labels, TrunkConfig(epochs=5), quiet=True)
     before = {k: v.clone() for k, v in trunk.state_dict().items()}
-    net, history = train_detector(splits["train"], trunk, DetectorConfig(epochs=16), budget="smoke")
+    net, history = train_detector(splits["train"], trunk, DetectorConfig(epochs=16), quiet=True)
     return {"splits": splits, "net": net, "trunk_before": before, "history": history, "pretrain": pre}
 
 

@@ -9,15 +9,17 @@ import torch
 
 import vgpl_edu  # noqa: F401 - registers the envs
 from vgpl_edu.agents.common import ReplayBuffer, VectorEpisodes, double_dqn_targets, linear_epsilon
-from vgpl_edu.agents.dqn import DQNConfig, QNetwork, check_variant, epsilon_greedy, train_dqn
-from vgpl_edu.agents.hrl_grg import (METHODS, NONE, NUM_NODES, RANDOM, HierarchicalAgent, HRLConfig, OptionState,
-                                     candidate_mask, evaluate_hierarchical, make_env, run_episodes,
-                                     train_hierarchical)
+from vgpl_edu.agents.dqn import DQNConfig, check_variant, epsilon_greedy, train_dqn
+from vgpl_edu.agents.hrl_grg import (NUM_NODES, RANDOM, HierarchicalAgent, HRLConfig, candidate_mask,
+                                     evaluate_hierarchical, high_inputs, make_env, run_episodes, train_hierarchical)
+from vgpl_edu.agents.nets import QNetwork
+from vgpl_edu.agents.options import METHODS, NONE
 from vgpl_edu.envs.vector.grid import GoalGridVectorEnv
 from vgpl_edu.experiments import goal_grid as ch5
+from vgpl_edu.experiments.base import find_claim
 from vgpl_edu.utils import TorchThreads
 from vgpl_edu.utils.checkpoint import ModelCache
-from vgpl_edu.world.gridworld import load_maps
+from vgpl_edu.world.gridworld import UNSEEN_GOALS, load_maps
 
 
 @pytest.fixture(autouse=True)
@@ -182,11 +184,12 @@ def test_relation_ablation_ignores_the_grg_counts():
         counted.high.load_state_dict(blank.high.state_dict())
         choices = []
         for agent in (blank, counted):
-            opt = OptionState.empty(32)
+            opt = agent.option_state(32)
             agent.plan_episodes(opt, np.arange(32), goal)
             if method == "-relation":
                 assert (opt.weight == 1).all()
-            agent.begin_options(opt, np.arange(32), obs, np.full(32, 0.5), np.random.default_rng(7))
+            agent.begin_options(opt, np.arange(32), high_inputs(obs["window"], obs["goal"]), np.full(32, 0.5),
+                                np.random.default_rng(7))
             choices.append(opt.subgoal.copy())
         assert np.isin(choices[0], np.arange(NUM_NODES)).all()
         assert candidate_mask(obs["window"])[np.arange(32), choices[0]].all()
@@ -240,7 +243,7 @@ def test_one_model_per_method_and_training_seed():
 
 def test_test_tasks_are_fixed_and_valid():
     a, b = ch5.test_tasks("unseen", 10), ch5.test_tasks("unseen", 10)
-    assert a == b and all(t["goal"] in ch5.UNSEEN_GOALS and t["map"] >= 100 for t in a)
+    assert a == b and all(t["goal"] in UNSEEN_GOALS and t["map"] >= 100 for t in a)
     assert ch5.test_tasks("seen", 10) != a
 
 
@@ -269,21 +272,28 @@ def test_claims_from_results():
         "table5.4": {"rows": _rows({"HRL-GRG": [0.6, 0.7], "-relation": [0.1, 0.15], "-termination": [0.4, 0.5],
                                     "-high-level": [0.55, 0.6]})},
     }
-    verdicts = {c["claim"]: c["verdict"] for c in ch5.claims(results)}
-    assert verdicts["DQN above DQN_ONEHOT on unseen goals (SR)"] == "holds"
-    assert verdicts["DQN above DQN_FULL on unseen goals (SR)"] == "not separated at this budget"
-    assert verdicts["HRL-GRG above H-DQN on unseen goals (SR)"] == "holds"
-    assert verdicts["HRL-GRG above DQN on unseen goals (SR)"] == "not separated at this budget"
-    assert verdicts["-relation is the most harmful ablation on unseen goals (SR)"] == "holds"
-    assert verdicts["HRL-GRG above -relation on unseen goals (SR)"] == "holds"
-    assert verdicts["HRL-GRG above -termination on unseen goals (SR)"] == "holds"
-    assert verdicts["HRL-GRG above -high-level on unseen goals (SR)"] == "not separated at this budget"
-    assert any(c.startswith("the GRG finds the goal chains (chain fraction 0.90") and v == "holds"
-               for c, v in verdicts.items())
+    found = ch5.claims(results)
+    verdict = lambda claim_id: find_claim(found, claim_id)["verdict"]  # noqa: E731
+    assert [c["id"] for c in found] == [
+        "table5.1/sr_above/DQN/DQN_ONEHOT", "table5.1/sr_above/DQN/DQN_FULL", "table5.3/sr_above/HRL-GRG/H-DQN",
+        "table5.3/sr_above/HRL-GRG/DQN", "table5.3/grg_chains/HRL-GRG", "table5.4/most_harmful/-relation",
+        "table5.4/sr_above/HRL-GRG/-relation", "table5.4/sr_above/HRL-GRG/-termination",
+        "table5.4/sr_above/HRL-GRG/-high-level"]
+    assert verdict("table5.1/sr_above/DQN/DQN_ONEHOT") == "holds"
+    assert verdict("table5.1/sr_above/DQN/DQN_FULL") == "not separated at this budget"
+    assert verdict("table5.3/sr_above/HRL-GRG/H-DQN") == "holds"
+    assert verdict("table5.3/sr_above/HRL-GRG/DQN") == "not separated at this budget"
+    assert verdict("table5.4/most_harmful/-relation") == "holds"
+    assert verdict("table5.4/sr_above/HRL-GRG/-relation") == "holds"
+    assert verdict("table5.4/sr_above/HRL-GRG/-termination") == "holds"
+    assert verdict("table5.4/sr_above/HRL-GRG/-high-level") == "not separated at this budget"
+    chains = find_claim(found, "table5.3/grg_chains/HRL-GRG")
+    assert chains["verdict"] == "holds" and chains["chain_fraction"] == 0.9 and chains["table"] == "table5.3"
+    assert found[0]["claim"] == "DQN above DQN_ONEHOT on unseen goals (SR)"  # the wording, as the notebook prints it
+    assert [c["id"] for c in ch5.TABLE_5_4.claims(results["table5.4"])] == [c["id"] for c in found[5:]]
     results["table5.4"]["rows"] = _rows({"HRL-GRG": [0.6], "-relation": [0.5, 0.55], "-termination": [0.1, 0.15],
                                          "-high-level": [0.6, 0.6]})
-    assert {c["claim"]: c["verdict"] for c in ch5.claims(results)}[
-        "-relation is the most harmful ablation on unseen goals (SR)"] == "does not hold"
+    assert find_claim(ch5.claims(results), "table5.4/most_harmful/-relation")["verdict"] == "does not hold"
     with pytest.raises(ValueError, match="no row for 'DQN'"):
         ch5.claims({"table5.1": {"rows": []}})
 
@@ -296,8 +306,9 @@ def test_training_throughput_counts_steps():
 
 
 def test_option_state_starts_empty():
-    opt = OptionState.empty(3)
-    assert (opt.subgoal == NONE).all() and opt.on_plan.shape == (3, NUM_NODES, 16) and opt.view.dtype == bool
+    opt = HierarchicalAgent(HRLConfig(), QNetwork(2, 4)).option_state(3)
+    assert (opt.subgoal == NONE).all() and opt.on_plan.shape == (3, NUM_NODES, 16)
+    assert opt.start["view"].dtype == bool and opt.start["goal"].shape == (3, 16)
 
 
 def test_rows_carry_seed_intervals():
@@ -306,8 +317,22 @@ def test_rows_carry_seed_intervals():
         assert r["n_seeds"] == 3 and len(r["SR_seeds"]) == 3
         assert r["SR"] == pytest.approx(np.mean(r["SR_seeds"]), abs=1e-4)
         assert r["SR_ci"][0] <= r["SR"] <= r["SR_ci"][1]
-    assert ch5.train_seeds("smoke") == ch5.GridScale.at("smoke").train_seeds
-    assert ch5.train_seeds("smoke", ch5_options(seeds=(7, 8))) == (7, 8)
+    assert ch5.TABLE_5_3.seeds("smoke") == list(ch5.GridScale.at("smoke").train_seeds)
+    assert ch5.TABLE_5_3.seeds("smoke", ch5_options(seeds=(7, 8))) == [7, 8]
+
+
+def test_a_tables_test_jobs_give_the_rows_tested_in_process():
+    """A table's run (`base.Table.run`: one test job per method and seed) gives the rows
+    `evaluate_methods` tests in this process; Oracle and Random train nothing and have no training time."""
+    import dataclasses
+
+    table = dataclasses.replace(ch5.TABLE_5_3, methods=("Oracle", "Random"))
+    assert table.test_jobs("smoke", [1, 2]) == [("Oracle", "smoke", 1), ("Oracle", "smoke", 2), ("Random", "smoke", 1),
+                                                ("Random", "smoke", 2)]
+    rows, seeds, extra = table.run("smoke", ch5_options(workers=1, seeds=(1, 2)))
+    assert seeds == [1, 2] and extra == {} and table.train("smoke", seeds) == 0
+    assert rows == [r | {"train_seconds": None} for r in ch5.evaluate_methods(["Oracle", "Random"], "smoke", (1, 2))]
+    assert [(r["method"], r["split"]) for r in rows] == [(m, s) for m in ("Oracle", "Random") for s in ch5.SPLITS]
 
 
 def ch5_options(**kw):
@@ -356,7 +381,7 @@ def test_chapter_5_figures_draw_what_the_agent_recorded_and_sees():
 
 
 def test_full_estimate_scales_the_paper_training_times(tmp_path, monkeypatch):
-    monkeypatch.setattr(ch5, "SHIPPED", tmp_path)
+    monkeypatch.setattr(ch5.CHAPTER, "shipped", tmp_path)
     folder = tmp_path / "paper"
     folder.mkdir()
     for seed in ch5.SEEDS:
@@ -368,8 +393,9 @@ def test_full_estimate_scales_the_paper_training_times(tmp_path, monkeypatch):
     assert est["trainings"] == 20 and est["paper_core_hours"] == 0.2  # 20 x 36 s
     expected = 5 * 36 * (full.low_episodes / paper.low_episodes + 3 * full.hier_episodes / paper.hier_episodes) / 3600
     assert est["full_core_hours"] == round(expected, 1)
+    assert "100,000 / 2,000 per model" in est["basis"]  # what `reproduce --estimate` prints
     (folder / "hrl-grg-seed99.json").unlink()
-    with pytest.raises(ValueError, match="no paper model 'hrl-grg' of seed 99"):
+    with pytest.raises(ValueError, match="no paper model 'hrl-grg-seed99'"):
         ch5.TABLE_5_3.full_estimate()
 
 

@@ -1,7 +1,11 @@
 """Chapter 4's experiments at smoke: the tables' rows, the fixed test list, the claims' logic."""
+import json
+
 import pytest
 
 from vgpl_edu.experiments import RunOptions, approach as A, reproduce
+from vgpl_edu.experiments.base import find_claim
+from vgpl_edu.world.catalog import CATEGORY_NAMES
 
 
 @pytest.fixture(scope="module")
@@ -27,25 +31,34 @@ def test_test_list_is_fixed():
     first, again = A.test_tasks(tasks, 5), A.test_tasks(tasks, 5)
     assert first == again and len(first) == 5 * len(tasks[0][1])
     ctx = A.house_context(A.S1_HOUSE)
-    assert all(ctx.table.areas[t["start"], A.CATEGORY_NAMES.index(t["target"]) + 3] > 0 for t in first)
+    assert all(ctx.table.areas[t["start"], CATEGORY_NAMES.index(t["target"]) + 3] > 0 for t in first)
 
 
 def test_growth_and_claims_logic():
     assert A.growth([1.0, 2, 2, 2, 2, 2, 2, 2, 3.0]) == pytest.approx(2.0)
     rows = [{"method": m, "setting": st, **{f"{f}_{k}x_ci": ci for f in ("drop", "trained") for k in A.KS}}
             for m, st, ci in (("d", "s1", [0.0, 0.1]), ("b-gt", "s1", [0.3, 0.5]))]
-    found = {c["claim"]: c["verdict"] for c in A.claims(rows)}
-    assert found["s1: d) drops less than b-gt from trained to new (within 1x)"] == "holds"
-    assert found["s1: on trained objects b-gt above d (within 1x; it may overfit)"] == "holds"
+    found = A.drop_claims(rows)
+    assert len({c["id"] for c in found}) == len(found) == 2 * len(A.KS)  # d vs b-gt only: each k, two kinds
+    assert find_claim(found, "table4.1/drops_less/d/b-gt/s1/1x")["verdict"] == "holds"
+    assert find_claim(found, "table4.1/trained_above/b-gt/d/s1/1x")["verdict"] == "holds"
+    assert find_claim(found, "table4.1/trained_above/b-gt/d/s1/1x")["table"] == "table4.1"
+    with pytest.raises(KeyError, match="no claim"):  # e) and b-pred have no rows: no claim on them
+        find_claim(found, "table4.1/drops_less/e/b-pred/s1/1x")
     blocked = [{"method": A.BLOCKED, "setting": "s2", "drop_5x_ci": [0.2, 0.3]}]
     e_rows = [{"method": "e", "setting": "s2", "drop_5x_ci": [0.0, 0.25]}]
-    assert [c["verdict"] for c in A.blocked_claims(blocked, e_rows)] == ["not separated at this budget"]
+    assert [(c["id"], c["verdict"]) for c in A.blocked_claims(blocked, e_rows)] == [
+        ("table4.3/drops_more/b-pred-blocked/e/s2/5x", "not separated at this budget")]
+    assert A.TABLE_4_3.claims({"rows": blocked, "e_rows": e_rows}) == A.blocked_claims(blocked, e_rows)
+    assert A.TABLE_4_3.claims({"rows": blocked}, e_rows=e_rows) == A.blocked_claims(blocked, e_rows)
+    with pytest.raises(ValueError, match="e_rows"):
+        A.TABLE_4_3.claims({"rows": blocked})
     shifted = [{"method": "e", "setting": "s1", "domain": d, "within_5x_new_ci": ci, "within_5x_trained_ci": [0.5, 0.6]}
                for d, ci in (("rendered", [0.7, 0.8]), ("shifted", [0.2, 0.3]), ("shifted+0.3m", [0.55, 0.65]))]
-    found = {c["claim"]: c["verdict"] for c in A.shift_claims(shifted)}
-    assert found["s1: the shifted camera costs e) success on new objects / houses (within 5x)"] == "holds"
-    assert found["s1 [shifted]: e) succeeds less often on new than on trained (within 5x)"] == "holds"
-    assert found["s1 [shifted+0.3m]: e) succeeds less often on new than on trained (within 5x)"] == "not separated at this budget"
+    found = A.TABLE_4_4.claims({"rows": shifted})
+    assert find_claim(found, "table4.4/shift_costs/e/s1/shifted/5x")["verdict"] == "holds"
+    assert find_claim(found, "table4.4/new_below_trained/e/s1/shifted/5x")["verdict"] == "holds"
+    assert find_claim(found, "table4.4/new_below_trained/e/s1/shifted+0.3m/5x")["verdict"] == "not separated at this budget"
     assert len(found) == 4  # s2 has no rows: no claim
 
 
@@ -54,7 +67,7 @@ def test_the_views_cache_computes_once_per_key(tmp_path, monkeypatch):
     exactly (dtypes too), computed again for another key, never half written."""
     import numpy as np
 
-    monkeypatch.setattr(A, "CHECKPOINTS", tmp_path)
+    monkeypatch.setattr(A.CHAPTER, "checkpoints", tmp_path)
     calls = []
 
     def compute():
@@ -62,9 +75,9 @@ def test_the_views_cache_computes_once_per_key(tmp_path, monkeypatch):
         return np.arange(6, dtype=np.uint8).reshape(2, 3), np.linspace(0, 1, 4, dtype=np.float32)
 
     key = {"segdepth": {"net": 1}, "house": 7, "domain": "rendered", "step": 0.2}
-    first, again = A._views_cached("predicted", key, compute), A._views_cached("predicted", key, compute)
+    first, again = A.cached_views("predicted", key, compute), A.cached_views("predicted", key, compute)
     assert len(calls) == 1 and all(a.dtype == b.dtype and np.array_equal(a, b) for a, b in zip(first, again))
-    A._views_cached("predicted", {**key, "segdepth": {"net": 2}}, compute)
+    A.cached_views("predicted", {**key, "segdepth": {"net": 2}}, compute)
     assert len(calls) == 2 and len(list((tmp_path / "views").glob("predicted-house7-rendered-*.npz"))) == 2
     assert not list((tmp_path / "views").glob(".*"))  # no temporary file left
 
@@ -77,17 +90,26 @@ def test_tables_at_smoke(tmp_path, one_process):
     for k in A.KS:
         assert row[f"drop_{k}x"] == pytest.approx(row[f"trained_{k}x"] - row[f"new_{k}x"], abs=1e-3)
         assert 0 <= row[f"trained_{k}x"] <= 1 and len(row[f"drop_{k}x_seeds"]) == 1
-    assert r41["segdepth"]["held_out"]["mIoU"] > 0 and r41["claims"]
+    assert r41["segdepth"]["held_out"]["mIoU"] > 0 and r41["claims"] == A.TABLE_4_1.claims(r41)
+    assert len({c["id"] for c in r41["claims"]}) == len(r41["claims"]) == 6 * len(A.KS) * len(A.SETTINGS)
     assert (tmp_path / "table4.1.json").exists()
     r42 = reproduce("table4.2", "smoke", out_dir=tmp_path, options=one_process)  # the same tests, from their cache
     assert {"steps_trained", "steps_new", "minimal_trained"} <= set(r42["rows"][0])
     r43 = reproduce("table4.3", "smoke", out_dir=tmp_path, options=one_process)
     assert [r["method"] for r in r43["rows"]] == [A.BLOCKED] * 2
-    assert [c["claim"][:4] for c in r43["claims"]] == ["s1: ", "s2: "] and "still drops more" in A.format_result(r43)
+    assert [c["id"] for c in r43["claims"]] == [f"table4.3/drops_more/{A.BLOCKED}/e/{st}/5x" for st in A.SETTINGS]
+    assert [r["method"] for r in r43["e_rows"]] == ["e"] * 2 and r43["claims"] == A.TABLE_4_3.claims(r43)
+    e41 = [r for r in r41["rows"] if r["method"] == "e"]  # e)'s rows: the same tests as Table 4.1's
+    assert json.dumps(r43["e_rows"]) == json.dumps(e41)  # as text: a NaN (no success to average) is not equal to itself
+    assert A.TABLE_4_3.claims(r43, e_rows=e41) == r43["claims"]
+    assert "still drops more" in A.format_result(r43)
+    assert "still drops more" in A.format_result({k: v for k, v in r43.items() if k != "e_rows"})  # an older JSON
     r48 = reproduce("fig4.8", "smoke", out_dir=tmp_path, options=one_process)
     house = next(iter(r48["houses"].values()))
     assert house["distance_steps"][:3] == [1, 2, 3] and len(house["depth"]) == len(house["pixel"]) == 20
     assert r48["claim"]["verdict"] in ("holds", "not separated at this budget", "does not hold")
+    assert find_claim(A.FIG_4_8.claims(r48), "fig4.8/grows_more/depth/pixel") == r48["claim"]
+    assert r48["rows"][0]["depth_growth"] == r48["claim"]["depth_growth"]
     assert "depth" in A.format_result(r48)
 
 
@@ -95,4 +117,5 @@ def test_table_4_4_at_smoke(tmp_path, one_process):
     r = reproduce("table4.4", "smoke", out_dir=tmp_path, options=one_process)
     assert {(x["setting"], x["domain"]) for x in r["rows"]} == {(st, d) for st in A.SETTINGS for d in A.DOMAINS}
     assert "SR_new" in r["rows"][0] and "shifted" in A.format_result(r)
-    assert len(A.shift_claims(r["rows"])) == 2 * len(A.SETTINGS) * (len(A.DOMAINS) - 1) and "costs e)" in A.format_result(r)
+    assert len(A.TABLE_4_4.claims(r)) == 2 * len(A.SETTINGS) * (len(A.DOMAINS) - 1) and "costs e)" in A.format_result(r)
+    assert "claims" not in r  # Table 4.4's claims are computed from its rows, not kept

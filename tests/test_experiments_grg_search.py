@@ -6,8 +6,9 @@ import json
 import pytest
 import torch
 
-from vgpl_edu.experiments import RunOptions, reproduce
+from vgpl_edu.experiments import RunOptions, committed_path, load, reproduce
 from vgpl_edu.experiments import grg_search as G
+from vgpl_edu.experiments.base import find_claim
 from conftest import model_sandbox
 
 
@@ -31,8 +32,10 @@ def test_table_5_5_at_smoke_ships_and_retests_from_the_shipped_models(sandbox, m
     shipped = {p.name for p in (sandbox / "models" / "grg_search" / "smoke").glob("*.pt")}
     assert shipped == {"rooms-low-seed1.pt", "rooms-SCENE_PRIORS-seed1.pt", "rooms-HRL-GRG-seed1.pt"}
     assert {c["verdict"] for c in result["claims"]} <= {"holds", "not separated at this budget", "does not hold"}
-    assert len(result["claims"]) == 2 * (2 * 2 + 2)
-    monkeypatch.setattr(G, "CHECKPOINTS", sandbox / "empty")  # from the shipped files alone: nothing trains
+    assert len(result["claims"]) == 2 * (2 * 2 + 2) and G.TABLE_5_5.claims(result) == result["claims"]
+    found = find_claim(result["claims"], "table5.5/sr_gain_above/HRL-GRG/SCENE_PRIORS/unseen_rooms/unseen_goals")
+    assert found["claim"] == "unseen rooms, unseen goals: HRL-GRG improves SR over Random more than SCENE PRIORS"
+    monkeypatch.setattr(G.CHAPTER, "checkpoints", sandbox / "empty")  # from the shipped files alone: nothing trains
     again = reproduce("table5.5", "smoke", sandbox / "b", RunOptions(workers=1, models="shipped"))
     assert again["rows"] == result["rows"] and not (sandbox / "empty").exists()
     assert json.loads((sandbox / "b" / "table5.5.json").read_text())["rows"] == result["rows"]
@@ -44,15 +47,33 @@ def test_table_5_6_at_smoke(sandbox):
     assert cells == {("single house", "seen goals"), ("single house", "unseen goals"),
                      ("multiple houses", "seen houses"), ("multiple houses", "unseen houses")}
     assert {r["method"] for r in result["rows"]} == set(G.METHODS_5_6) and "SR_gain" not in result["rows"][0]
-    claims = {c["claim"] for c in result["claims"]}
-    assert "single house, unseen goals: HRL-GRG's SR above DQN's" in claims
-    assert "single house: HRL's SR drops from seen to unseen goals" in claims
+    assert G.TABLE_5_6.claims(result) == result["claims"] and len(result["claims"]) == 2 * 4 + 3
+    assert find_claim(result["claims"], "table5.6/sr_above/HRL-GRG/DQN/single_house/unseen_goals")["claim"] == (
+        "single house, unseen goals: HRL-GRG's SR above DQN's")
+    assert find_claim(result["claims"], "table5.6/sr_drops_unseen/HRL/single_house")["claim"] == (
+        "single house: HRL's SR drops from seen to unseen goals")
     assert "HRL-GRG" in G.TABLE_5_6.format(result)
     fig = reproduce("fig5.6", "smoke", sandbox / "a", RunOptions(workers=1))  # the same HRL-GRG models
     row = fig["rows"][0]
     assert 0 < row["chance"] < row["room_chance"] < 1 and len(row["strong_edges"]) == 1
-    assert [c["verdict"] for c in fig["claims"]] and len(fig["claims"]) == 2
+    assert [c["verdict"] for c in fig["claims"]] and len(fig["claims"]) == 2 and G.FIG_5_6.claims(fig) == fig["claims"]
+    above = find_claim(fig["claims"], "fig5.6/true_share_above_chance/HRL-GRG")
+    assert f"({row['chance']:.3f})" in above["claim"] and above["table"] == "fig5.6"
     assert ["sofa", "tv"] in fig["relations"] and all(e[2] >= G.STRONG for e in fig["edges"]["1"])
+
+
+@pytest.mark.parametrize("name", ["table5.5", "table5.6", "fig5.6"])
+@pytest.mark.parametrize("budget", ["paper", "lesson"])
+def test_the_claims_computed_from_a_committed_results_rows_are_the_ones_it_stores(name, budget):
+    path = committed_path(name, budget)
+    if not path.exists():
+        pytest.skip(f"no committed {budget} result of {name}")
+    result = json.loads(path.read_text())
+    found = load(name).claims(result)
+    assert [(c["claim"], c["verdict"]) for c in found] == [(c["claim"], c["verdict"]) for c in result["claims"]]
+    ids = [c["id"] for c in found]
+    assert len(set(ids)) == len(ids) and all(i.startswith(f"{name}/") and c["table"] == name
+                                             for i, c in zip(ids, found))
 
 
 def test_strong_edges_and_the_true_relations_by_hand():
@@ -127,7 +148,7 @@ def test_random_walk_success_grows_with_the_goal_region_and_uses_the_envs_goal_p
 
 
 def test_the_full_estimate_scales_each_shipped_paper_model_by_its_training_length():
-    shipped = {p.stem: json.loads(p.read_text()) for p in (G.SHIPPED / "paper").glob("rooms-*.json")}
+    shipped = {p.stem: json.loads(p.read_text()) for p in (G.CHAPTER.shipped_root / "paper").glob("rooms-*.json")}
     if not shipped:
         pytest.skip("no shipped paper models of Table 5.5")
     paper, full = G.RoomScale.at("paper"), G.RoomScale.at("full")
@@ -143,7 +164,7 @@ def test_the_full_estimate_scales_each_shipped_paper_model_by_its_training_lengt
 
 
 def test_final_training_success_reads_the_last_share_of_a_shipped_record(sandbox):
-    folder = G.SHIPPED / "paper"
+    folder = G.CHAPTER.shipped_root / "paper"
     folder.mkdir(parents=True)
     torch.save({"extra": {"success": [False] * 90 + [True] * 10}}, folder / "rooms-HRL-GRG-seed1.pt")
     torch.save({"extra": {"curve": [(1600, 1.0), (3200, 0.0), (4800, 0.25), (6400, 0.75)]}},

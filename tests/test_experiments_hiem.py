@@ -8,19 +8,16 @@ import pytest
 
 from vgpl_edu.experiments import RunOptions, reproduce
 from vgpl_edu.experiments import hiem as exp
-from vgpl_edu.utils import checkpoint
+from vgpl_edu.experiments.base import find_claim
+
+from conftest import model_sandbox
 
 
 @pytest.fixture
 def sandbox(tmp_path, monkeypatch):
-    monkeypatch.setattr(checkpoint, "CHECKPOINTS_DIR", tmp_path / "checkpoints")
-    monkeypatch.setattr(checkpoint, "SHIPPED_DIR", tmp_path / "models")
-    monkeypatch.setattr(exp, "CHECKPOINTS", tmp_path / "checkpoints" / "hiem")
-    monkeypatch.setattr(exp, "SHIPPED", tmp_path / "models" / "hiem")
     from vgpl_edu.experiments import approach  # the predicted rows' segmentation network
 
-    monkeypatch.setattr(approach, "CHECKPOINTS", tmp_path / "checkpoints" / "approach")
-    monkeypatch.setattr(approach, "SHIPPED", tmp_path / "models" / "approach")
+    model_sandbox(tmp_path, monkeypatch, exp, approach)
     exp.search_task.cache_clear()
     return tmp_path
 
@@ -42,17 +39,22 @@ def test_table_3_1_at_smoke_ships_and_retests_from_the_shipped_models(sandbox, m
     assert list((sandbox / "models" / "approach" / "smoke").glob("segdepth*.pt"))
     assert result["provenance"]["models"] == "shipped"
     # from the shipped files alone, in an empty cache: the same rows, nothing trained
-    monkeypatch.setattr(exp, "CHECKPOINTS", sandbox / "empty")
+    monkeypatch.setattr(exp.CHAPTER, "checkpoints", sandbox / "empty")
     again = reproduce("table3.1", "smoke", sandbox / "b", RunOptions(workers=1, seeds=(1, 2), models="shipped"))
     assert again["rows"] == result["rows"] and not (sandbox / "empty").exists()
     assert json.loads((sandbox / "b" / "table3.1.json").read_text())["rows"] == result["rows"]
-    # the claims of section 3.4.3, each with a verdict
-    found = exp.claims({"table3.1": result})
-    assert len(found) == ((len(exp.LEARNED) - 1) + len(exp.INTRINSIC) * len(exp.NO_INTRINSIC) + 2
-                          + len(exp.METHODS_PREDICTED) + 2)
-    assert "on predicted images too, HIEM's SPL above DQN's" in {c["claim"] for c in found}
+    # the claims of section 3.4.3, each with a verdict, found by their ids
+    found = exp.TABLE_3_1.claims(result)
+    assert len(found) == len({c["id"] for c in found}) == ((len(exp.LEARNED) - 1) + len(exp.INTRINSIC) * len(
+        exp.NO_INTRINSIC) + 2 + len(exp.METHODS_PREDICTED) + 2)
     assert {c["verdict"] for c in found} <= {"holds", "not separated at this budget", "does not hold"}
-    assert "termination helps: HIEM's SPL above HIEM-term's" in {c["claim"] for c in found}
+    assert find_claim(found, "table3.1/predicted_spl_above/HIEM-predicted/DQN-predicted")["claim"] == (
+        "on predicted images too, HIEM's SPL above DQN's")
+    assert find_claim(found, "table3.1/termination_helps/HIEM/HIEM-term")["claim"] == (
+        "termination helps: HIEM's SPL above HIEM-term's")
+    assert find_claim(found, "table3.1/spl_above/HIEM/HIEM-term")["claim"] == "HIEM's SPL above HIEM-term's"
+    assert "Claims, on the intervals over the training seeds:\n[table3.1] HIEM's SPL above A2C's: " in (
+        exp.TABLE_3_1.format(result))
     # Figure 3.3: four methods from one start, the hierarchical ones with one option label per step
     fig = exp.figure_3_3("smoke", 1)
     assert fig["task"]["target"] == "tv" and list(fig["runs"]) == ["DQN", "H-DQN", "HIEM-low", "HIEM"]
@@ -87,7 +89,8 @@ def test_table_3_2_averages_spl_over_four_other_houses(sandbox):
     for r in result["rows"]:
         assert set(r["SPL_houses"]) == {str(h) for h in exp.HOUSES_3_2}
         assert r["SPL"] == pytest.approx(np.mean(list(r["SPL_houses"].values())), abs=1e-3)  # one seed at smoke
-    assert len(exp.claims({"table3.2": result})) == len(exp.METHODS_3_2) - 1
+    found = exp.TABLE_3_2.claims(result)
+    assert [c["id"] for c in found] == [f"table3.2/spl_above/HIEM/{m}" for m in exp.METHODS_3_2 if m != "HIEM"]
 
 
 def test_the_test_list_is_fixed_and_shared():

@@ -4,9 +4,10 @@ import numpy as np
 import pytest
 
 from vgpl_edu.agents import vln as agent_module
-from vgpl_edu.envs import vln as world
+from vgpl_edu.envs import vln as world, vln_data
 from vgpl_edu.experiments import RunOptions, reproduce
 from vgpl_edu.experiments import vln as V
+from vgpl_edu.experiments.base import find_claim
 from conftest import model_sandbox
 
 
@@ -29,12 +30,12 @@ def test_the_baselines_bound_the_table():
 
 def test_the_follower_learns_to_follow_in_a_small_house():
     """Trained on one house's routes and tested on them: SR well above the random walk's."""
-    data, vocab = world.load_dataset("lesson"), world.load_vocab("lesson")
+    data, vocab = vln_data.load_dataset("lesson"), vln_data.load_vocab("lesson")
     house = data["train"][0].house
     routes = [r for r in data["train"] if r.house == house]
     cfg = agent_module.VLNConfig(teacher_iterations=300, student_iterations=0, batch=16, lr=3e-3, seed=1)
     agent, _ = agent_module.train(cfg, V._sampler(routes, vocab, cfg.batch), len(vocab),
-                                  world.FEATURE_DIM + world.ANGLE_DIM, "smoke")
+                                  world.FEATURE_DIM + world.ANGLE_DIM, quiet=True)
     batch = V.episode_batch(V.episodes(routes), vocab)
     assert len(batch) == sum(len(r.instructions) for r in routes)
     learned = agent_module.summarize(agent_module.evaluate_routes(agent, batch))["SR"]
@@ -51,12 +52,18 @@ def test_table_6_1_at_smoke_ships_and_retests_from_the_shipped_models(sandbox):
         assert ("SR_ci" in r) == (r["method"] in V.LEARNED)
     best = [r for r in result["rows"] if r["method"] == "shortest path"]
     assert all(r["SR"] == 1.0 and r["NE"] == 0.0 for r in best)
-    claims = {c["claim"]: c["verdict"] for c in result["claims"]}
-    assert "the hierarchical model's SR drops less from seen to unseen houses than the follower's" in claims
+    claims = V.TABLE_6_1.claims(result)  # judged on the rows; the JSON keeps those of its run
+    assert claims == result["claims"] and len({c["id"] for c in claims}) == len(claims) == 2 + 2 * len(V.LEARNED)
+    drop = find_claim(claims, "table6.1/drops_less/hierarchical/follower")
+    assert drop["claim"] == "the hierarchical model's SR drops less from seen to unseen houses than the follower's"
+    floor = next(r["SR"] for r in result["rows"] if r["method"] == "random walk" and r["split"] == "val unseen")
+    above = find_claim(claims, "table6.1/above_random_walk/hierarchical_no_extra_data")
+    assert above["random_walk_sr"] == floor and above["claim"].startswith("hierarchical, no extra data: ")
     assert len(list((sandbox / "models" / "vln" / "smoke").glob("*.pt"))) == len(V.LEARNED)
     again = reproduce("table6.1", "smoke", sandbox / "b", RunOptions(workers=1, models="shipped"))
     assert again["rows"] == result["rows"]
-    assert "hierarchical" in V.format(result)
+    text = V.TABLE_6_1.format(result)
+    assert "hierarchical" in text and f"- {drop['claim']}: {drop['verdict']}" in text
 
 
 def test_the_methods_are_flags_of_one_config():
@@ -76,7 +83,7 @@ def test_plot_route_and_the_word_attention_map():
     matplotlib.use("Agg")
     from vgpl_edu.plotting import plot_route, plot_word_attention
 
-    route = world.load_dataset("smoke")["train"][0]
+    route = vln_data.load_dataset("smoke")["train"][0]
     graph = world.nav_graph(route.house)
     fig, ax = plot_route(graph, route, trajectory=route.path[:2], instruction=1)
     drawn = {line.get_label(): line.get_xydata() for line in ax.get_lines() if not line.get_label().startswith("_")}

@@ -73,7 +73,7 @@ def test_least_trained_pair():
 def test_schedule_trains_every_pair_equally(room):
     cfg = G.ApproachConfig(total_steps=3_000, num_envs=4, train_cap=20, seed=0)
     tables = G.ApproachTables(cfg, [G.HouseViews(room, ("tv", "sofa", "houseplant"))])
-    _, record = G.train_approach(cfg, tables, budget="smoke")
+    _, record = G.train_approach(cfg, tables, quiet=True)
     steps = np.array(list(record["pair_steps"].values()))
     assert steps.sum() == 3_000 and steps.max() - steps.min() <= 2 * cfg.train_cap
 
@@ -82,7 +82,7 @@ def test_gaple_learns_to_approach_in_a_room(room):
     targets = ("tv", "sofa", "houseplant")
     cfg = G.ApproachConfig(total_steps=60_000, seed=0)
     tables = G.ApproachTables(cfg, [G.HouseViews(room, targets)])
-    net, _ = G.train_approach(cfg, tables, budget="smoke")
+    net, _ = G.train_approach(cfg, tables, quiet=True)
     rng = np.random.default_rng(0)
     tasks = [{"house": 0, "target": t, "start": int(p)} for t in targets
              for p in rng.choice(room.start_poses(t, "visible"), 20)]

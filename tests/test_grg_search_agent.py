@@ -1,11 +1,16 @@
 """HRL-GRG for object search (`vgpl_edu.agents.grg_search`): the node tables, one option's GRG events
-and termination, and every method's training and test loop at a tiny scale on two rooms."""
+and termination through the shared option loop (`agents.options`), the high level's network, and every
+method's training and test loop at a tiny scale on two rooms."""
+from pathlib import Path
+
 import numpy as np
 import pytest
 import torch
 
 from vgpl_edu.agents import gaple
 from vgpl_edu.agents import grg_search as S
+from vgpl_edu.agents.nets import LowLevelNet
+from vgpl_edu.agents.options import METHODS
 from vgpl_edu.agents.search import MultiSearchTask, SearchTask
 from vgpl_edu.evaluation import spl, success_rate
 from vgpl_edu.world.catalog import CATEGORY_NAMES
@@ -25,7 +30,7 @@ def rooms():
 @pytest.fixture(scope="module")
 def low(rooms):
     cfg = gaple.ApproachConfig(total_steps=2_000, num_envs=4, train_cap=20, seed=0)
-    net, _ = gaple.train_approach(cfg, S.low_tables(rooms, cfg), budget="smoke")
+    net, _ = gaple.train_approach(cfg, S.low_tables(rooms, cfg), quiet=True)
     return cfg, net
 
 
@@ -46,7 +51,7 @@ def test_the_nodes_are_the_catalog_and_candidates_are_approachable_categories_in
     assert absent and not nodes.candidates[:, [nodes.node(c) for c in absent]].any()
 
 
-@pytest.mark.parametrize("method", S.METHODS)
+@pytest.mark.parametrize("method", METHODS)
 def test_every_method_trains_and_tests_on_two_rooms(rooms, low, method):
     low_cfg, low_net = low
     cfg = S.GRGSearchConfig(method=method, episodes=24, num_envs=8, max_low_steps=5, curriculum_episodes=12,
@@ -141,22 +146,27 @@ def test_the_grg_learns_what_the_trained_options_saw(rooms, low, monkeypatch):
     assert (agent.relations(goal)[:, :K] > 0).any()
 
 
-def _scripted_episode(agent, start, target, actions, subgoal):
-    """One test episode in room 0 where the high level always picks `subgoal` and the low level plays
-    `actions`: (the env steps at which the high level chose, the record)."""
+def _scripted_episode(agent, start, target, actions, subgoal, episodes=1, learning=False):
+    """Episodes in room 0 (one after another where the config has one env) where the high level always picks
+    `subgoal` and the low level plays `actions`, tested (or, learning, trained: GRG counts and replay, no
+    update before `learning_starts`): (the env steps at which the high level chose, the first record)."""
     chosen, steps = [], [0]
 
-    def choose(poses, *_):
+    def choose(seen, *_):
         chosen.append(steps[0])
-        return np.full(len(poses), subgoal)
+        return np.full(len(seen.mask), subgoal)
 
     def low_actions(inputs, sg, rng, generator):
         steps[0] += 1
         return np.array([actions[steps[0] - 1]])
 
     agent.choose, agent.low_actions = choose, low_actions
-    (record,) = S.evaluate_grg_search(agent, [{"house": 0, "target": target, "start": start}], seed=0)
-    return chosen, record
+    tasks = [{"house": 0, "target": target, "start": start}] * episodes
+    if learning:
+        records = S.run_episodes(agent, episodes, np.random.default_rng(0), learning=True, epsilon=0.0, tasks=tasks)
+    else:
+        records = S.evaluate_grg_search(agent, tasks, seed=0)
+    return chosen, records[0]
 
 
 def test_an_option_ends_on_its_subgoal_on_the_plan_or_after_n_max_steps(rooms, low):
@@ -203,3 +213,38 @@ def test_an_option_ends_on_its_subgoal_on_the_plan_or_after_n_max_steps(rooms, l
     assert record.path[:9] == path and chosen[:2] == [0, 8]
     chosen, _ = _scripted_episode(long, 0, "stove", walk_on, K)  # RANDOM on the same walk: N_max^l = 10 steps
     assert chosen[:2] == [0, 10]
+    # the episode's end ends its option: with N_max^l = 3 the first episode's last option runs 1 step (39 -> 40),
+    # and the next episode (the same env) begins with a new choice at once, not 2 steps later; while learning,
+    # that option too is counted in the GRG and stored, with its 1 step's discount, not done (no goal reached)
+    one_env = S.GRGSearchAgent(S.GRGSearchConfig(method="-termination", max_low_steps=3, num_envs=1), rooms,
+                               low_cfg, low_net, low_inputs=agent.low_tables)  # the GRG learns, ends no option
+    chosen, record = _scripted_episode(one_env, 0, "stove", turn * 2, K, episodes=2, learning=True)
+    assert record.steps == 40 and chosen == list(range(0, 40, 3)) + list(range(40, 80, 3))
+    assert one_env.grg.runs.sum() == len(one_env.replay) == len(chosen) == 28
+    last = {k: v[13] for k, v in one_env.replay.data.items()}  # the first episode's last option
+    assert last["discount"] == pytest.approx(0.99) and last["done"] == 0.0 and last["subgoal"] == K
+    assert (one_env.replay.data["discount"][:12] == np.float32(0.99 ** 3)).all()
+
+
+def test_the_high_level_network_keeps_the_shipped_layout(rooms):
+    """HRL-GRG's high level in the houses (`CandidateNet`) has the layers, names and initial draws of chapter 3's
+    low level with one output (what the shipped models and the probes' fingerprints were made with), and every
+    shipped HRL-GRG model loads into it (strictly)."""
+    torch.manual_seed(3)
+    net = S.CandidateNet(size=10)
+    torch.manual_seed(3)
+    old = LowLevelNet(1, size=10)
+    mine, theirs = net.state_dict(), old.state_dict()
+    assert list(mine) == list(theirs) and all(torch.equal(mine[k], theirs[k]) for k in mine)
+    x, depth = torch.rand(5, 4, 10, 10), torch.rand(5, 4, 10, 10)
+    assert torch.equal(net(x, depth), old(x, depth).squeeze(1))  # one value per candidate, (B,)
+    models = Path(__file__).resolve().parents[1] / "data" / "models" / "grg_search"
+    shipped = sorted(models.glob("*/*-HRL-GRG-seed*.pt"))
+    assert shipped
+    for path in shipped:
+        state = torch.load(path, weights_only=True)["high"]
+        size = int(round((state["mask_fc.1.weight"].shape[1] / 4) ** 0.5))  # the setting's image size
+        S.CandidateNet(size=size).load_state_dict(state)
+    kinds = {m: type(S.build_high(S.GRGSearchConfig(method=m), rooms)).__name__ for m in METHODS}
+    assert kinds == {"h-dqn": "HighLevelNet", "hrl-grg": "CandidateNet", "-relation": "CandidateNet",
+                     "-termination": "CandidateNet", "-high-level": "NoneType"}

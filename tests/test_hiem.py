@@ -5,8 +5,9 @@ import math
 import pytest
 import torch
 
-from vgpl_edu.agents.hiem import (VARIANTS, HIEMConfig, HighLevelNet, LowLevelNet, alpha_schedule,
-                                  best_option_value, extrinsic_target, intrinsic_target, termination_loss)
+from vgpl_edu.agents.common import extrinsic_target, termination_loss
+from vgpl_edu.agents.hiem import VARIANTS, HIEMConfig, alpha_schedule, best_option_value, intrinsic_target
+from vgpl_edu.agents.nets import HighLevelNet, LowLevelNet
 
 
 def test_alpha_schedule_is_the_public_codes():
@@ -230,7 +231,7 @@ def _task():
 def _agent(variant: str, num_envs: int = 4, with_proxy: bool = True):
     import numpy as np
 
-    from vgpl_edu.agents.hiem import NUM_ACTIONS, HIEMAgent, HIEMConfig, LowLevelNet, SubgoalSpace, build_nets
+    from vgpl_edu.agents.hiem import NUM_ACTIONS, HIEMAgent, HIEMConfig, SubgoalSpace, build_nets
     from vgpl_edu.agents.search import SearchTables
 
     task = _task()
@@ -314,7 +315,8 @@ def test_the_proxy_learns_to_approach_a_visible_object():
     import torch
 
     from vgpl_edu.agents.baselines import RandomPolicy
-    from vgpl_edu.agents.hiem import NUM_ACTIONS, ProxyPolicy, TrainConfig, approach_env, train_proxy
+    from vgpl_edu.agents.common import NUM_ACTIONS, TrainConfig
+    from vgpl_edu.agents.hiem_proxy import ProxyPolicy, approach_env, train_proxy
     from vgpl_edu.evaluation import evaluate
 
     torch.set_num_threads(1)
@@ -330,7 +332,6 @@ def test_the_proxy_learns_to_approach_a_visible_object():
 def test_the_extrinsic_low_level_can_start_as_the_proxy():
     import torch
 
-    from vgpl_edu.agents.hiem import LowLevelNet
 
     torch.manual_seed(0)
     proxy, low = LowLevelNet(6), LowLevelNet(6, n_targets=5)

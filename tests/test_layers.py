@@ -176,7 +176,7 @@ def violations(graph: dict[str, set[str]]) -> dict[str, tuple[str, ...]]:
 def test_graph_reader_on_a_known_module():
     graph = import_graph()
     assert "vgpl_edu.world.camera" in graph["vgpl_edu.vision.dataset"]  # from ..world.camera import
-    assert "vgpl_edu.utils.checkpoint" in graph["vgpl_edu.vision.detector"]
+    assert "vgpl_edu.utils.checkpoint_files" in graph["vgpl_edu.vision.detector"]
     assert "vgpl_edu.vision.dataset" in graph["vgpl_edu.vision"]  # from .dataset import, in __init__
     assert "vgpl_edu.registration" in graph["vgpl_edu"]
     assert graph["vgpl_edu.registration"] == set()  # entry-point strings are not imports
@@ -234,6 +234,51 @@ def test_known_violations_are_current():
     stale_cycles = [c for c in KNOWN_CYCLES if c not in cycles(with_parent_packages(graph))]
     assert not stale and not stale_cycles, (
         f"fixed, so remove from KNOWN_VIOLATIONS: {stale}; from KNOWN_CYCLES: {stale_cycles}")
+
+
+# ---------------------------------------------------------------- the agents: methods import the shared modules
+# The agents' shared modules (docs/ARCHITECTURE.md, Layers): every other module of `agents` is a method's.
+SHARED_AGENTS = ("vgpl_edu.agents", "vgpl_edu.agents.baselines", "vgpl_edu.agents.common", "vgpl_edu.agents.nets",
+                 "vgpl_edu.agents.options", "vgpl_edu.agents.search")
+# A method split over modules by concern: part -> the method's main module, which the part may import.
+METHOD_PARTS = {"vgpl_edu.agents.hiem_proxy": "vgpl_edu.agents.hiem"}
+# Methods built on another method's trained policy, a composition and not a shared piece: chapter 5.4.2's
+# HRL and HRL-GRG in the houses take chapter 4's approach policy (GAPLE: its config, inputs and network)
+# as their low level.
+COMPOSITIONS = {"vgpl_edu.agents.grg_search": ("vgpl_edu.agents.gaple",)}
+
+
+def method_imports(graph: dict[str, set[str]]) -> dict[str, tuple[str, ...]]:
+    """Method module -> the other method modules it imports (its own parts' main module aside)."""
+    out = {}
+    for m, targets in sorted(graph.items()):
+        if not m.startswith("vgpl_edu.agents.") or m in SHARED_AGENTS:
+            continue
+        other = tuple(sorted(t for t in targets if t.startswith("vgpl_edu.agents.") and t not in SHARED_AGENTS
+                             and t != METHOD_PARTS.get(m)))
+        if other:
+            out[m] = other
+    return out
+
+
+def test_a_method_module_imports_no_other_method_module():
+    graph = import_graph()
+    found = method_imports(graph)
+    new = {m: tuple(t for t in ts if t not in COMPOSITIONS.get(m, ())) for m, ts in found.items()}
+    new = {m: ts for m, ts in new.items() if ts}
+    assert not new, ("a method module imports another (move the shared piece to agents.common, .nets or "
+                     f".search): {new}")
+    stale = [(m, t) for m, ts in COMPOSITIONS.items() for t in ts if t not in found.get(m, ())]
+    assert not stale, f"no longer imported, so remove from COMPOSITIONS: {stale}"
+    methods_of_shared = {m: sorted(t for t in graph[m] if t.startswith("vgpl_edu.agents.") and t not in SHARED_AGENTS)
+                         for m in SHARED_AGENTS}
+    assert not any(methods_of_shared.values()), f"a shared module imports a method's: {methods_of_shared}"
+
+
+def test_the_method_import_rule_on_a_known_graph():
+    graph = {"vgpl_edu.agents.a": {"vgpl_edu.agents.common", "vgpl_edu.agents.b"}, "vgpl_edu.agents.b": set(),
+             "vgpl_edu.agents.hiem_proxy": {"vgpl_edu.agents.hiem", "vgpl_edu.agents.nets"}}
+    assert method_imports(graph) == {"vgpl_edu.agents.a": ("vgpl_edu.agents.b",)}
 
 
 # ---------------------------------------------------------------- each module imports alone

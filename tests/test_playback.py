@@ -118,7 +118,8 @@ def test_window_image_marks_obstacles_and_goals():
 
 
 def test_route_records_follow_a_route():
-    from vgpl_edu.envs.vln import Route, nav_graph
+    from vgpl_edu.envs.vln import nav_graph
+    from vgpl_edu.envs.vln_routes import Route
 
     g = nav_graph(0)
     a = 0
@@ -226,7 +227,8 @@ def test_grid_records_reject_bad_ids(args, message):
 
 
 def test_house_and_route_records_reject_ids_out_of_range(search_env):
-    from vgpl_edu.envs.vln import Route, nav_graph
+    from vgpl_edu.envs.vln import nav_graph
+    from vgpl_edu.envs.vln_routes import Route
 
     u = search_env.unwrapped
     with pytest.raises(ValueError, match=r"path \(lattice pose ids\): id -1 out of range"):

@@ -6,10 +6,12 @@ import math
 import numpy as np
 import pytest
 
+from vgpl_edu.agents.hrl_grg import RANDOM, evaluate_hierarchical
 from vgpl_edu.envs.records import EpisodeRecord
 from vgpl_edu.experiments import approach as A
+from vgpl_edu.experiments.approach import playback as AP
 from vgpl_edu.experiments import goal_grid as G
-from vgpl_edu.playback import StepRecord
+from vgpl_edu.playback import StepRecord, goal_name
 
 
 def _record(success: bool, steps: int, min_steps: int, path=None) -> EpisodeRecord:
@@ -70,7 +72,7 @@ def test_episode_steps_adds_the_networks_views(monkeypatch):
     labels[path[1]] = 3
     depth = np.full((n, *ctx.table.depth.shape[1:]), 2.0, np.float32)
     calls = []
-    monkeypatch.setattr(A, "predicted_views", lambda seed, budget: calls.append((seed, budget)) or (labels, depth))
+    monkeypatch.setattr(AP, "predicted_views", lambda seed, budget: calls.append((seed, budget)) or (labels, depth))
     steps = A.episode_steps(_record(False, 2, 5, path), {"house": 0, "target": target, "start": start},
                             "s1", "new", "smoke", predicted=True)
     assert calls == [(A.S1_HOUSE, "smoke")]
@@ -104,8 +106,8 @@ def test_trace_steps_give_the_subgoal_and_plan_per_step():
         o["plan_value"] = math.nan  # no GRG: H-DQN's options have no plan
     assert all(s.grg_path is None for s in G.trace_steps(hdqn))
     rand = _trace()
-    rand["options"][0]["subgoal"], rand["subgoals"][:2] = G.hrl_grg.RANDOM, [G.hrl_grg.RANDOM] * 2
-    rand["options"][0]["plan"] = [G.hrl_grg.RANDOM, 2]
+    rand["options"][0]["subgoal"], rand["subgoals"][:2] = RANDOM, [RANDOM] * 2
+    rand["options"][0]["plan"] = [RANDOM, 2]
     assert G.trace_steps(rand)[1].option == "random" and G.trace_steps(rand)[1].grg_path == ("random", "g2")
     bad = _trace()
     bad["subgoals"] = bad["subgoals"][:-1]
@@ -117,14 +119,14 @@ def test_trace_steps_of_a_recorded_episode_match_its_subgoals():
     """A real recorded test episode (smoke HRL-GRG, trained in seconds where not cached): the record
     of step t names the sub-goal that chose its action, and the plan is that option's."""
     agent = G.hierarchical("hrl-grg", "smoke")
-    run = G.evaluate_hierarchical(agent, G.test_tasks("unseen", 2), seed=1, records=True)
+    run = evaluate_hierarchical(agent, G.test_tasks("unseen", 2), seed=1, records=True)
     trace = run.traces[0]
     steps = G.trace_steps(trace)
     assert len(steps) == trace["steps"] + 1 and all(isinstance(s, StepRecord) for s in steps)
-    assert [s.option for s in steps[1:]] == [G.goal_name(g) for g in trace["subgoals"]]
+    assert [s.option for s in steps[1:]] == [goal_name(g) for g in trace["subgoals"]]
     for o in trace["options"]:
         for t in range(o["first"] + 1, o.get("last", trace["steps"]) + 1):
-            assert steps[t].grg_path == tuple(G.goal_name(v) for v in o["plan"])
+            assert steps[t].grg_path == tuple(goal_name(v) for v in o["plan"])
 
 
 def test_flat_episode_on_one_task():

@@ -10,7 +10,8 @@ import torch
 
 from vgpl_edu.agents import vln as vln_agent
 from vgpl_edu.agents.grg_search import GRGSearchConfig
-from vgpl_edu.envs import vln as world
+from vgpl_edu.envs import vln as world, vln_data
+from vgpl_edu.envs.vln_batch import VLNBatch
 from vgpl_edu.experiments import grg_search as G
 from vgpl_edu.experiments import vln as V
 from vgpl_edu.graphs.grg import GoalsRelationalGraph
@@ -25,7 +26,7 @@ CELL = ("unseen rooms", "unseen goals")
 def test_the_baseline_shown_is_the_tables_where_its_model_is_shipped(tmp_path, monkeypatch):
     model_sandbox(tmp_path, monkeypatch, G)
     assert G.playback_baseline("rooms", "lesson") == "Random"  # nothing shipped in the sandbox
-    folder = G.SHIPPED / "lesson"
+    folder = G.CHAPTER.shipped_root / "lesson"
     folder.mkdir(parents=True)
     (folder / f"{G.model_name('SCENE PRIORS', 'rooms', 1)}.pt").write_bytes(b"")
     assert G.playback_baseline("rooms", "lesson") == "SCENE PRIORS"
@@ -39,7 +40,7 @@ def test_the_baseline_shown_is_the_tables_where_its_model_is_shipped(tmp_path, m
 
 def test_the_repositorys_lesson_models_give_scene_priors():
     assert G.playback_baseline("rooms", "lesson") == ("SCENE PRIORS" if (
-        G.SHIPPED / "lesson" / "rooms-SCENE_PRIORS-seed1.pt").exists() else "Random")
+        G.CHAPTER.shipped_root / "lesson" / "rooms-SCENE_PRIORS-seed1.pt").exists() else "Random")
 
 
 def _stub_agent(method: str, grg: GoalsRelationalGraph, categories: list[str]):
@@ -122,7 +123,7 @@ def test_attended_words_by_hand():
 
 @pytest.fixture(scope="module")
 def vln_route():
-    data, vocab = world.load_dataset("smoke"), world.load_vocab("smoke")
+    data, vocab = vln_data.load_dataset("smoke"), vln_data.load_vocab("smoke")
     return data["val_unseen"][0], vocab
 
 
@@ -133,7 +134,7 @@ def _untrained(vocab, model: str) -> vln_agent.VLNAgent:
 
 def test_playback_records_of_the_experts_rollout_end_with_its_stop(vln_route):
     route, vocab = vln_route
-    batch = world.VLNBatch([route], vocab)
+    batch = VLNBatch([route], vocab)
     with torch.no_grad():
         out = vln_agent.rollout(_untrained(vocab, "hierarchical"), batch, "teacher", record=True)
     recs = V.playback_records(batch, out["trace"])
@@ -155,7 +156,7 @@ def test_playback_records_of_the_experts_rollout_end_with_its_stop(vln_route):
 
 def test_playback_records_of_a_greedy_rollout(vln_route):
     route, vocab = vln_route
-    batch = world.VLNBatch([route], vocab)
+    batch = VLNBatch([route], vocab)
     with torch.no_grad():
         out = vln_agent.rollout(_untrained(vocab, "follower"), batch, "greedy", record=True)
     recs = V.playback_records(batch, out["trace"], top_words=None)

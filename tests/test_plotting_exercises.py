@@ -14,8 +14,9 @@ import pytest  # noqa: E402
 
 from vgpl_edu.evaluation import EpisodeRecord, spl  # noqa: E402
 from vgpl_edu.exercises import check_goal_poses, check_spl  # noqa: E402
-from vgpl_edu.plotting import (_smooth, plot_goal_poses, plot_house, plot_search_curves,  # noqa: E402
-                               plot_training_curves, plot_views)
+from vgpl_edu.plotting import (plot_goal_poses, plot_house, plot_search_curves, plot_training_curves,  # noqa: E402
+                               plot_views)
+from vgpl_edu.plotting.training_curves import moving_average  # noqa: E402
 from vgpl_edu.world import CameraConfig, SEMANTIC_CLASSES, Scene, render  # noqa: E402
 from vgpl_edu.world.lattice import Lattice, goal_poses  # noqa: E402
 
@@ -132,8 +133,8 @@ def test_plot_search_curves():
 
 
 def test_smooth_is_a_trailing_moving_average():
-    np.testing.assert_allclose(_smooth(np.array([2.0, 4.0, 6.0, 8.0]), 3), [2, 3, 4, 6])
-    np.testing.assert_allclose(_smooth(np.array([1.0, 5.0]), 1), [1, 5])
+    np.testing.assert_allclose(moving_average(np.array([2.0, 4.0, 6.0, 8.0]), 3), [2, 3, 4, 6])
+    np.testing.assert_allclose(moving_average(np.array([1.0, 5.0]), 1), [1, 5])
 
 
 def test_plot_goal_poses(multi_house):

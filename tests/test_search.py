@@ -87,8 +87,9 @@ class _CountingEnv:
 
 
 def test_a_flat_learner_trains_and_tests_on_two_houses(two_rooms, monkeypatch):
-    from vgpl_edu.agents.flat import FlatPolicy, train_dqn
-    from vgpl_edu.agents.hiem import TrainConfig
+    from vgpl_edu.agents.common import TrainConfig
+    from vgpl_edu.agents.flat import train_dqn
+    from vgpl_edu.agents.search import FlatPolicy
     from vgpl_edu.evaluation import evaluate
 
     made, env_of = [], MultiSearchTask.env

@@ -69,7 +69,7 @@ def test_data_set_drops_background_views(tiny_data):
 def test_network_learns_on_a_tiny_set(tiny_data):
     cfg = sd.SegDepthConfig(channels=(16, 24, 32), aspp_channels=24, epochs=6, batch_size=16, seed=0)
     before = sd.evaluate_segdepth(sd.SegDepthNet(cfg), tiny_data)
-    net, record = sd.train_segdepth(tiny_data, cfg, budget="smoke")
+    net, record = sd.train_segdepth(tiny_data, cfg, quiet=True)
     after = sd.evaluate_segdepth(net, tiny_data)
     assert record["loss"][-1] < 0.6 * record["loss"][0]  # the loss falls
     assert after["mIoU"] > 0.2 and after["mIoU"] > before["mIoU"] + 0.1

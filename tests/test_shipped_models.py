@@ -41,13 +41,11 @@ def test_reproduce_ship_then_shipped_gives_the_same_rows(tmp_path, monkeypatch):
     alone, in an empty cache: the same JSON rows, and nothing trained the second time."""
     monkeypatch.setattr(checkpoint, "CHECKPOINTS_DIR", tmp_path / "checkpoints")
     monkeypatch.setattr(checkpoint, "SHIPPED_DIR", tmp_path / "models")
-    monkeypatch.setattr(goal_grid, "CHECKPOINTS", tmp_path / "checkpoints" / "goalgrid")
-    monkeypatch.setattr(goal_grid, "SHIPPED", tmp_path / "models" / "goalgrid")
     first = reproduce("table5.1", "smoke", tmp_path / "a", RunOptions(workers=1), ship=True)
     shipped = sorted(p.name for p in (tmp_path / "models" / "goalgrid" / "smoke").glob("*.pt"))
     assert shipped == ["dqn-seed1.pt", "dqn_full-seed1.pt", "dqn_onehot-seed1.pt", "low_level-seed1.pt"]
     assert first["provenance"]["models"] == "shipped"
-    monkeypatch.setattr(goal_grid, "CHECKPOINTS", tmp_path / "empty")
+    monkeypatch.setattr(goal_grid.CHAPTER, "checkpoints", tmp_path / "empty")
     again = reproduce("table5.1", "smoke", tmp_path / "b", RunOptions(workers=1, models="shipped"))
     assert again["rows"] == first["rows"] and not (tmp_path / "empty").exists()
     assert json.loads((tmp_path / "b" / "table5.1.json").read_text())["rows"] == first["rows"]

@@ -116,12 +116,13 @@ def test_the_segmentation_network_trains_once_before_chapter_3s_workers(tmp_path
     """`hiem.train_missing` with `-predicted` methods: chapter 4's network is looked up (trained if
     missing) here, before any job goes to the workers, not by each of them."""
     from vgpl_edu.experiments import approach, hiem
-    from vgpl_edu.utils.checkpoint import ModelCache
 
     calls: list[str] = []
-    monkeypatch.setattr(hiem, "model_cache", lambda budget: ModelCache(tmp_path / budget))
+    monkeypatch.setattr(hiem.CHAPTER, "checkpoints", tmp_path / "checkpoints")
+    monkeypatch.setattr(hiem.CHAPTER, "shipped", tmp_path / "models")
     monkeypatch.setattr(approach, "segdepth_entry", lambda budget: calls.append(f"segdepth {budget}"))
-    monkeypatch.setattr(hiem, "run_jobs", lambda fn, jobs, desc="", **where: calls.append(f"{desc}: {len(jobs)}"))
+    monkeypatch.setattr(hiem.CHAPTER, "run_jobs",
+                        lambda fn, jobs, desc, options=None: calls.append(f"{desc}: {len(jobs)}"))
     hiem.train_missing(["HIEM-predicted", "DQN"], [hiem.HOUSE_3_1], "smoke", (1,))
     assert calls == ["segdepth smoke", "proxy pre-trainings: 1", "trainings: 2"]
     calls.clear()

@@ -127,7 +127,7 @@ def test_both_models_learn_to_stop_where_the_word_says(model):
     cfg = vln.VLNConfig(model=model, hidden=16, embedding=8, dropout=0.0, teacher_iterations=100,
                         student_iterations=60, batch=8, lr=1e-2, seed=2)
     make = lambda rng: ToyBatch(rng.choice(goals, size=8))  # noqa: E731
-    agent, record = vln.train(cfg, make, vocab_size=8, feature_dim=D, budget="smoke")
+    agent, record = vln.train(cfg, make, vocab_size=8, feature_dim=D, quiet=True)
     assert record["phase"].count("teacher") == 100 and record["phase"][-1] == "student"
     assert np.mean(record["loss"][-20:]) < np.mean(record["loss"][:20])
     result = vln.summarize(vln.evaluate_routes(agent, ToyBatch(np.repeat(goals, 3))))
@@ -148,7 +148,7 @@ def _a2c_training(il_weight: float, monkeypatch=None, imitation_scale: float = 1
         monkeypatch.setattr(vln, "rollout", scaled)
     cfg = vln.VLNConfig(hidden=16, embedding=8, dropout=0.0, teacher_iterations=0, student_iterations=0,
                         a2c_iterations=3, il_weight=il_weight, batch=4, seed=3)
-    agent, record = vln.train(cfg, lambda rng: ToyBatch(rng.integers(1, 5, size=4)), 8, D, "smoke")
+    agent, record = vln.train(cfg, lambda rng: ToyBatch(rng.integers(1, 5, size=4)), 8, D, True)
     return torch.cat([p.detach().flatten() for p in agent.parameters()]), record
 
 
@@ -181,18 +181,19 @@ def test_a_greedy_test_never_asks_the_teacher():
 
 
 def test_the_experiments_test_path_never_asks_the_teacher(monkeypatch):
-    """Table 6.1's test of a learned method (`experiments.vln._test`, on both smoke splits), with an untrained
+    """Table 6.1's test of a learned method (`experiments.vln.test_method`, on both smoke splits), with an untrained
     agent in place of the trained one and the world's expert refusing to answer."""
-    from vgpl_edu.envs import vln as world
+    from vgpl_edu.envs import vln as world, vln_data
+    from vgpl_edu.envs.vln_batch import VLNBatch
     from vgpl_edu.experiments import vln as V
 
     def refuse(self):
         raise AssertionError("a greedy test asked the expert")
-    vocab = world.load_vocab("smoke")
+    vocab = vln_data.load_vocab("smoke")
     agent = vln.VLNAgent(len(vocab), world.FEATURE_DIM + world.ANGLE_DIM, vln.VLNConfig(hidden=8, embedding=4))
     monkeypatch.setattr(V, "trained_agent", lambda method, budget, seed: agent)
-    monkeypatch.setattr(world.VLNBatch, "teacher_actions", refuse)
-    out = V._test("follower", "smoke", 1)
+    monkeypatch.setattr(VLNBatch, "teacher_actions", refuse)
+    out = V.test_method("follower", "smoke", 1)
     assert set(out) == set(V.SPLITS) and all(r["episodes"] > 0 and 0 <= r["SR"] <= 1 for r in out.values())
 
 

@@ -8,10 +8,14 @@ import networkx as nx
 import numpy as np
 import pytest
 
-from vgpl_edu.envs import vln
-from vgpl_edu.envs.vln import (FEATURE_DIM, MAX_CANDIDATES, NUM_VIEWS, SPLITS, SUCCESS_RADIUS, Route, VLNBatch,
-                               build_dataset, build_object_routes, load_dataset, load_object_routes, load_vocab,
-                               nav_graph, orientation, panorama, sample_routes, split_houses, view_features)
+from vgpl_edu.envs import vln, vln_data
+from vgpl_edu.envs.vln import (FEATURE_DIM, MAX_CANDIDATES, NUM_VIEWS, SUCCESS_RADIUS, nav_graph, orientation, panorama,
+                               view_features)
+from vgpl_edu.envs.vln_batch import VLNBatch
+from vgpl_edu.envs.vln_data import (SPLITS, build_dataset, build_object_routes, load_dataset, load_object_routes,
+                                    load_vocab, split_houses)
+from vgpl_edu.envs.vln_routes import Route, sample_routes
+from vgpl_edu.experiments.vln import VLNScale
 from vgpl_edu.language import OBJECT_NAMES, ROOM_NAMES, SPECIALS, Vocabulary, instruction_for, tokenize
 from vgpl_edu.world.camera import CameraConfig, Scene, category_areas, render
 from vgpl_edu.world.catalog import CATEGORY_NAMES, NUM_CLASSES
@@ -21,17 +25,17 @@ HOUSES = (9000, 9001, 9500)  # the smoke budget's houses: two training, one unse
 
 @pytest.fixture(scope="module")
 def smoke():
-    return build_dataset("smoke")
+    return build_dataset(VLNScale.at("smoke"))
 
 
 @pytest.fixture(scope="module")
 def objects():
-    return build_object_routes("smoke")
+    return build_object_routes(VLNScale.at("smoke"))
 
 
 @pytest.fixture(scope="module")
 def vocab(smoke, objects):
-    return vln.build_vocab(smoke, objects)
+    return vln_data.build_vocab(smoke, objects)
 
 
 def mentions(text: str) -> tuple[set[str], set[str]]:
@@ -151,18 +155,18 @@ def test_instructions_vary_and_turns_follow_the_headings():
 # ---------------------------------------------------------------------------- splits and vocabulary
 @pytest.mark.parametrize("budget", ["smoke", "lesson", "paper", "full"])
 def test_split_houses(budget):
-    train, seen, unseen = (split_houses(s, budget) for s in SPLITS)
+    train, seen, unseen = (split_houses(s, VLNScale.at(budget)) for s in SPLITS)
     assert seen == train and not set(unseen) & set(train)
-    assert min(train + unseen) >= vln.VLN_SEED_BASE and len(set(unseen)) == len(unseen)
+    assert min(train + unseen) >= vln_data.VLN_SEED_BASE and len(set(unseen)) == len(unseen)
 
 
 def test_splits_are_disjoint_where_they_should_be(smoke):
     for budget, data in [("smoke", smoke), ("lesson", load_dataset("lesson")), ("paper", load_dataset("paper"))]:
-        scale = vln.VLNScale.at(budget)
+        scale = VLNScale.at(budget)
         pairs = {s: {(r.house, r.start, r.goal) for r in data[s]} for s in SPLITS}
         assert len(pairs["train"]) == len(data["train"]) == scale.train_houses * scale.train_routes  # distinct pairs
         assert not pairs["val_seen"] & pairs["train"]
-        assert {r.house for r in data["val_seen"]} <= set(split_houses("train", budget))
+        assert {r.house for r in data["val_seen"]} <= set(split_houses("train", scale))
         assert not {r.house for r in data["val_unseen"]} & {r.house for r in data["train"]}
         for r in data["train"][:50]:
             assert len(r.instructions) == 3 and vln.MIN_HOPS <= len(r.path) - 1 <= vln.MAX_HOPS
@@ -191,20 +195,20 @@ def test_vocabulary_is_built_from_training_text_only(smoke, objects, vocab):
 
 
 def test_dataset_is_deterministic_and_the_committed_data_is_current(smoke, tmp_path):
-    again = build_dataset("smoke")
+    again = build_dataset(VLNScale.at("smoke"))
     assert [[r.to_dict() for r in again[s]] for s in SPLITS] == [[r.to_dict() for r in smoke[s]] for s in SPLITS]
     from vgpl_edu.__main__ import main
 
     assert main(["vln-data", "--budget", "smoke", "--out", str(tmp_path)]) == 0
     for name in (*SPLITS, "objects", "vocab"):  # regenerating gives the committed bytes
-        assert (tmp_path / f"{name}.json").read_text() == (vln.DATA_DIR / "smoke" / f"{name}.json").read_text()
+        assert (tmp_path / f"{name}.json").read_text() == (vln_data.DATA_DIR / "smoke" / f"{name}.json").read_text()
     assert load_dataset("smoke", tmp_path) == smoke
 
 
 def test_a_smaller_budget_draws_the_first_routes_of_a_larger_one():
     small, large = load_dataset("smoke"), load_dataset("lesson")
     for split in ("train", "val_unseen"):
-        for house in split_houses(split, "smoke"):
+        for house in split_houses(split, VLNScale.at("smoke")):
             mine = [r for r in small[split] if r.house == house]
             assert mine == [r for r in large[split] if r.house == house][:len(mine)]
 
@@ -221,9 +225,9 @@ def test_object_routes(objects):
 
 def test_bad_input_gets_a_clear_error():
     with pytest.raises(ValueError, match="split must be one of"):
-        split_houses("test")
+        split_houses("test", VLNScale.at("smoke"))
     with pytest.raises(ValueError, match="budget must be one of"):
-        split_houses("train", "huge")
+        VLNScale.at("huge")
     g = nav_graph(HOUSES[0])
     far = int(np.flatnonzero(g.hops[0] >= 3)[0])
     with pytest.raises(ValueError, match="is not a path"):

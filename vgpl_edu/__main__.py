@@ -78,9 +78,12 @@ def main(argv: list[str] | None = None) -> int:
                   + ", ".join(f"{k} {v} steps" for k, v in result["animation_steps"].items()) + "\n")
             print(result["table"])
         elif args.command == "vln-data":
-            from .envs.vln import save_dataset
+            from .budget import get_budget
+            from .envs.vln_data import save_dataset
+            from .experiments.vln import VLNScale
 
-            for name, path in save_dataset(args.budget, args.out).items():
+            budget = get_budget(args.budget)
+            for name, path in save_dataset(VLNScale.at(budget), budget, args.out).items():
                 print(f"{name:>10}: {path} ({path.stat().st_size / 1024:.0f} KiB)")
         elif args.command == "validity":
             from .experiments import families

@@ -102,7 +102,7 @@ def a2c_training() -> tuple[float, str, dict]:
                         (rng.random((1, P)) * 300).astype(np.float32), np.array([500.0], np.float32), 64 * 48)
     cfg = A2CConfig(total_steps=64_000, seed=0)
     start = time.perf_counter()
-    train_a2c(cfg, [scene], "smoke")
+    train_a2c(cfg, [scene], quiet=True)
     return cfg.total_steps / (time.perf_counter() - start), f"{cfg.num_envs} envs, n = {cfg.n_steps}", {}
 
 
@@ -113,7 +113,7 @@ def hierarchical_training(method: str) -> tuple[float, str, dict]:
     a batch of 64 options and their next candidates): the network's arithmetic, which batching
     the envs does not shorten. Their seconds per env step bound the speed-up any env loop could
     give: before / update time."""
-    from .agents.dqn import QNetwork
+    from .agents.nets import QNetwork
     from .agents.hrl_grg import HierarchicalAgent, HRLConfig, train_hierarchical
 
     import torch
@@ -157,7 +157,9 @@ def hiem_training(variant: str = "HIEM") -> tuple[float, str, dict]:
     """Chapter 3: the proxy's pre-training and then HIEM (or an ablation) on Table 3.1's living room,
     20,000 atomic steps each, one update per vector step of 16 envs; reports HIEM's rate, the
     proxy's in the extras."""
-    from .agents.hiem import HIEMConfig, TrainConfig, train_hiem, train_proxy
+    from .agents.common import TrainConfig
+    from .agents.hiem import HIEMConfig, train_hiem
+    from .agents.hiem_proxy import train_proxy
     from .experiments.hiem import HOUSE_3_1, search_task
 
     task = search_task(HOUSE_3_1)
@@ -185,12 +187,12 @@ def gaple_training() -> tuple[float, str, dict]:
     cfg = ApproachConfig(total_steps=30_000, seed=0)
     tables = ApproachTables(cfg, [HouseViews(ctx, setting_tasks("s1", "trained", "paper")[0][1])])  # not timed
     start = time.perf_counter()
-    train_approach(cfg, tables, budget="smoke", desc="GAPLE")
+    train_approach(cfg, tables, quiet=True, desc="GAPLE")
     rate = cfg.total_steps / (time.perf_counter() - start)
     data = segdepth.build_segdepth_data([ctx], per_house=256)
     with TorchThreads(2):
         start = time.perf_counter()
-        net, _ = segdepth.train_segdepth(data, segdepth.SegDepthConfig(epochs=1), budget="smoke")
+        net, _ = segdepth.train_segdepth(data, segdepth.SegDepthConfig(epochs=1), quiet=True)
         train_rate = len(data) / (time.perf_counter() - start)
         start = time.perf_counter()
         segdepth.predict(net, data.rgb)
@@ -202,7 +204,7 @@ def gaple_training() -> tuple[float, str, dict]:
 def _warm_up() -> None:
     """A short untimed training (as before_engine.json's run): right after the imports, the
     first optimizer imports torch._dynamo and the yardsticks read about a third low."""
-    from .agents.dqn import QNetwork
+    from .agents.nets import QNetwork
     from .agents.hrl_grg import HRLConfig, train_hierarchical
 
     train_hierarchical(HRLConfig(episodes=16, learning_starts=8, curriculum_episodes=8), QNetwork(2, 4), desc="warm-up")

@@ -63,9 +63,12 @@ def is_quiet(budget: str | None = None) -> bool:
     return get_budget(budget) == "smoke" or os.environ.get(QUIET_ENV_VAR, "").strip() not in ("", "0")
 
 
-def progress(iterable: Iterable[T], budget: str | None = None, **tqdm_kwargs: Any) -> Iterable[T]:
-    """``tqdm(iterable, **tqdm_kwargs)``, disabled at the smoke budget."""
-    tqdm_kwargs.setdefault("disable", is_quiet(budget))
+def progress(iterable: Iterable[T], budget: str | None = None, *, quiet: bool | None = None,
+             **tqdm_kwargs: Any) -> Iterable[T]:
+    """``tqdm(iterable, **tqdm_kwargs)``, disabled where ``quiet`` (None: ``is_quiet(budget)``, so at
+    the smoke budget). A library trainer takes ``quiet`` and passes it here; an experiment gives it
+    ``quiet=is_quiet(budget)``."""
+    tqdm_kwargs.setdefault("disable", is_quiet(budget) if quiet is None else quiet)
     return tqdm(iterable, **tqdm_kwargs)
 
 

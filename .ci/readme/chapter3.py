@@ -14,7 +14,7 @@ from pathlib import Path
 repo = Path(sys.argv[1])
 command_s = float(sys.argv[2]) if len(sys.argv) > 2 else None
 sys.path.insert(0, str(repo))
-from vgpl_edu.experiments.hiem import INTRINSIC, METHODS_PREDICTED, NO_INTRINSIC, claims, split  # noqa: E402
+from vgpl_edu.experiments.hiem import INTRINSIC, METHODS_PREDICTED, NO_INTRINSIC, TABLE_3_1, split  # noqa: E402
 from vgpl_edu.envs.object_search import ObjectSearchEnv  # noqa: E402
 from vgpl_edu.utils.stats import interval_text  # noqa: E402
 
@@ -58,11 +58,11 @@ for m, r in rows.items():
     t = theirs[m]
     w(f"| {m} | " + " | ".join(interval_text(r[k], r[k + "_ci"]) for k in ("SR", "SPL", "AR"))
       + f" | {t['SR']:.2f} / {t['SPL']:.2f} / {t['AR']:.2f} |")
-w("\nJudged on the intervals (`experiments.hiem.claims`):\n")
-found = claims({"table3.1": d})
-intrinsic = [c for c in found if c["claim"].startswith("intrinsic rewards help")]
+w("\nJudged on the intervals (`experiments.hiem.TABLE_3_1.claims`):\n")
+found = TABLE_3_1.claims(d)
+intrinsic = [c for c in found if c["id"].startswith("table3.1/intrinsic_helps/")]
 for c in found:
-    if c in intrinsic or "predicted" in c["claim"]:
+    if c in intrinsic or c["id"].split("/")[1] in ("predicted_costs", "predicted_spl_above"):
         continue
     w(f"- {c['claim']}: **{c['verdict']}**")
 verdicts = sorted({c["verdict"] for c in intrinsic})
@@ -88,7 +88,7 @@ if predicted:
                                             for r in (gt, pr)) + " |")
     w("")
     for c in found:
-        if "predicted" in c["claim"]:
+        if c["id"].split("/")[1] in ("predicted_costs", "predicted_spl_above"):
             w(f"- {c['claim']}: **{c['verdict']}**")
     gaps = [(split(m)[0], rows[split(m)[0]]["SPL"] - rows[m]["SPL"]) for m in predicted]
     w("\nOn the network's images each agent's mean SPL is " + ", ".join(

@@ -11,6 +11,7 @@ from pathlib import Path
 repo = Path(sys.argv[1])
 sys.path.insert(0, str(repo))
 from vgpl_edu.experiments import approach as A  # noqa: E402
+from vgpl_edu.experiments.base import find_claim  # noqa: E402
 R = repo / "data" / "results"
 M = repo / "data" / "models" / "approach" / "paper"
 
@@ -75,8 +76,8 @@ w("|---|---|---|---|---|")
 for m in ("a", "b-gt", "c", "d", "b-pred", "e"):
     cells = [cell(rows[m, s], f"{c}_5x") for s in ("s1", "s2") for c in ("trained", "new")]
     w(f"| {rows[m, 's1']['name']} | " + " | ".join(cells) + " |")
-w("\nJudged on the intervals (`experiments.approach.claims`):\n")
-for c in t41["claims"]:
+w("\nJudged on the intervals (`experiments.approach.TABLE_4_1.claims`):\n")
+for c in A.TABLE_4_1.claims(t41):
     w(f"- {c['claim']}: **{c['verdict']}**")
 w(f"\nTable 4.3, method b) on predicted inputs with its target channel blocked, within 5x, in % (training "
   f"seeds {seeds}; dissertation in brackets):\n")
@@ -88,7 +89,7 @@ for r in t43["rows"]:
     cells = [cell(r, f"{c}_5x", diss(t43, r["method"], r["setting"], f"{c}_5x")) for c in ("trained", "new", "drop")]
     w(f"| {r['setting']} | " + " | ".join(cells) + " |")
 w("")
-for c in A.blocked_claims(t43["rows"], [r for r in t41["rows"] if r["method"] == "e"]):
+for c in A.TABLE_4_3.claims(t43, e_rows=[r for r in t41["rows"] if r["method"] == "e"]):
     w(f"- {c['claim']}: **{c['verdict']}**")
 w("\nTable 4.4's stand-in, method e)'s policies tested without retraining through another camera (palette, "
   "stripe texture, sensor noise) and with 0.3 m moves: success within the 1000-step cap and within 5x the "
@@ -101,9 +102,9 @@ for r in t44["rows"]:
              cell(r, "within_5x_trained"), cell(r, "within_5x_new")]
     w(f"| {r['setting']} | {r['domain']} | " + " | ".join(cells) + " |")
 w("")
-for c in A.shift_claims(t44["rows"]):
+for c in A.TABLE_4_4.claims(t44):
     w(f"- {c['claim']}: **{c['verdict']}**")
-c = f48["claim"]
+c = find_claim(A.FIG_4_8.claims(f48), "fig4.8/grows_more/depth/pixel")
 w(f"\nFigure 4.8: {c['claim']}: **{c['verdict']}** (relative growth 1 -> 9 steps: depth {c['depth_growth']:+.2f}, "
   f"pixel {c['pixel_growth']:+.2f}, means over {len(f48['houses'])} houses).\n")
 e = {r["setting"]: r for r in t42["rows"] if r["method"] == "e"}

@@ -82,8 +82,8 @@ if path55.exists():
             w(f"| {scenario}, {split} | {interval_text(rnd['SR'], rnd['SR_ci'])} | {m} | "
               f"{interval_text(r['SR_gain'], r['SR_gain_ci'])} | {interval_text(r['SPL_gain'], r['SPL_gain_ci'])} | "
               f"{t['SR_gain']:.2f} / {t['SPL_gain']:.2f} |")
-    w("\nJudged on the intervals of the per-seed differences (`experiments.grg_search.claims`):\n")
-    out += claims_text(d["claims"])
+    w("\nJudged on the intervals of the per-seed differences (`experiments.grg_search.TABLE_5_5.claims`):\n")
+    out += claims_text(G.TABLE_5_5.claims(d))
     rnd_sr = [r["SR"] for r in d["rows"] if r["method"] == "Random"]
     tail = {m: [G.final_training_success(m, "rooms", s) for s in d["provenance"]["seeds"]]
             for m in ("SCENE PRIORS", "low")}
@@ -109,7 +109,7 @@ if path56.exists():
         w(f"| {r['scenario']} | {r['split']} | {r['method']} | {interval_text(r['SR'], r['SR_ci'])} | "
           f"{interval_text(r['SPL'], r['SPL_ci'])} | {t['SR']:.2f} / {t['SPL']:.2f} |")
     w("")
-    out += claims_text(d["claims"])
+    out += claims_text(G.TABLE_5_6.claims(d))
     w("\nRandom's SR is a property of the task: the chance that a 1000-step random walk passes a goal pose. "
       "`experiments.grg_search.random_walk_table` walks each fixed test task 20 times on its house's transition "
       "table, with the tables' goal region (the views with at least the 5th largest target area) and looser ones "
@@ -125,6 +125,6 @@ if path_fig.exists():
       f"relations the generator placed objects by, against {r['chance']:.3f} of all category pairs, and "
       f"{interval_text(r['room_share'], r['room_share_ci'])} join two categories that share a room type, against "
       f"{r['room_chance']:.3f}; strong edges per seed {r['strong_edges']}.\n")
-    out += claims_text(d["claims"])
+    out += claims_text(G.FIG_5_6.claims(d))
 
 print("\n".join(out))

@@ -37,6 +37,6 @@ for r in d["rows"]:
     cells = [interval_text(r[k], r[f"{k}_ci"]) if f"{k}_ci" in r else f"{r[k]:.2f}" for k in ("SR", "SPL", "NE", "OSR")]
     out.append(f"| {r['method']} | {r['split']} | " + " | ".join(cells) + " |")
 out += ["", "The dissertation reports no numbers for section 6.1. Judged on the intervals of the per-seed "
-        "differences (`experiments.vln.claims`):", ""]
+        "differences (`experiments.vln.TABLE_6_1.claims`):", ""]
 out += [f"- {c['claim']}: **{c['verdict']}**" for c in d["claims"]]
 print("\n".join(out))

@@ -75,7 +75,7 @@ sc = SceneTables("s", ("tv",), lat.next_pose.astype(np.int64), rng.random((P, 41
 cfg = A2CConfig(total_steps=64_000, seed=0)
 cart["a2c"] = yardstick()
 conv["a2c"] = conv_yardstick()
-t = time.perf_counter(); train_a2c(cfg, [sc], "smoke"); rows["a2c"] = cfg.total_steps / (time.perf_counter() - t)
+t = time.perf_counter(); train_a2c(cfg, [sc], quiet=True); rows["a2c"] = cfg.total_steps / (time.perf_counter() - t)
 rows = {k: round(v, 1) for k, v in rows.items()}
 rows["ratios"] = {k: round(v / cart[k], 5) for k, v in rows.items()}
 rows["cartpole"] = {k: round(v, 1) for k, v in cart.items()}

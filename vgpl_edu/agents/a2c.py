@@ -40,9 +40,10 @@ from torch import nn
 from ..budget import progress
 from ..rewards import REWARD_NAMES, DetectorAreaTable, SparseGoalReward, make_reward
 from ..utils import TorchThreads, seed_everything
-from ..vision.search_scene import GRID, SearchScene
+from ..vision.search_scene import SearchScene
 from ..world.catalog import CATEGORY_NAMES
 from .common import a2c_loss, n_step_returns
+from .nets import SearchPolicyNet
 
 EXPLORATION = ("high", "low")
 ENV_ID = "vgpl/ObjectSearch-v0"
@@ -151,55 +152,7 @@ def target_table(scenes: Sequence[SearchScene]) -> np.ndarray:
     return table
 
 
-# ---------------------------------------------------------------- network (Figure 2.4)
-class SceneHead(nn.Module):
-    """The scene-specific layer: FC + ReLU, then the policy logits and the value."""
-
-    def __init__(self, in_dim: int, hidden: int, num_actions: int) -> None:
-        super().__init__()
-        self.fc = nn.Linear(in_dim, hidden)
-        self.policy = nn.Linear(hidden, num_actions)
-        self.value = nn.Linear(hidden, 1)
-
-    def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        h = torch.relu(self.fc(x))
-        return self.policy(h), self.value(h).squeeze(1)
-
-
-class SearchPolicyNet(nn.Module):
-    """Figure 2.4: unshared view / target FC layers, fusion with the location map, one head per scene.
-
-    The target-image features are a frozen table (one row per catalog category, `target_table`),
-    looked up by the env's one-hot "target"; it is rebuilt from the scenes, not saved with the
-    weights (a non-persistent buffer: `make_net(..., target_features=target_table(scenes))`).
-    """
-
-    def __init__(self, feature_dim: int, num_scenes: int = 1, num_actions: int = 8, proj_dim: int = 256,
-                 fusion_dim: int = 256, head_dim: int = 128, location_dim: int = GRID * GRID) -> None:
-        super().__init__()
-        self.register_buffer("target_features", torch.zeros(len(CATEGORY_NAMES), feature_dim), persistent=False)
-        self.view_fc = nn.Linear(feature_dim, proj_dim)
-        self.target_fc = nn.Linear(feature_dim, proj_dim)  # not shared with view_fc
-        self.fusion = nn.Linear(2 * proj_dim + location_dim, fusion_dim)
-        self.heads = nn.ModuleList([SceneHead(fusion_dim, head_dim, num_actions) for _ in range(num_scenes)])
-        self.num_actions = num_actions
-
-    def forward(self, features: torch.Tensor, location: torch.Tensor, scene: torch.Tensor,
-                target: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """features: (B, D) view features; location: (B, 25); scene: (B,) ints; target: (B, C)
-        one-hot. Returns policy logits (B, A) and values (B,)."""
-        target_features = target @ self.target_features  # (B, D)
-        fused = torch.relu(self.fusion(torch.cat(
-            [torch.relu(self.view_fc(features)), torch.relu(self.target_fc(target_features)), location], dim=1)))
-        logits = fused.new_zeros(len(fused), self.num_actions)
-        value = fused.new_zeros(len(fused))
-        for s, head in enumerate(self.heads):  # each sample through its own scene's head
-            rows = scene == s
-            if rows.any():
-                logits[rows], value[rows] = head(fused[rows])
-        return logits, value
-
-
+# ---------------------------------------------------------------- network (Figure 2.4: `nets.SearchPolicyNet`)
 def make_net(cfg: A2CConfig, feature_dim: int, num_scenes: int, num_actions: int = 8,
              target_features: np.ndarray | None = None) -> SearchPolicyNet:
     net = SearchPolicyNet(feature_dim, num_scenes, num_actions, cfg.proj_dim, cfg.fusion_dim, cfg.head_dim)
@@ -220,7 +173,7 @@ def as_tensors(obs: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:
 # The update's n-step returns R_t and loss L = L_p + lambda L_v - beta H (Sec. 2.3.2) are the core's
 # (`agents.common.n_step_returns`, `a2c_loss`): every actor-critic of the package trains with them.
 @TorchThreads(1)  # small networks: one thread is the fastest on 2 cores (restored on return)
-def train_a2c(cfg: A2CConfig, scenes: Sequence[SearchScene], budget: str | None = None,
+def train_a2c(cfg: A2CConfig, scenes: Sequence[SearchScene], quiet: bool | None = None,
               desc: str = "A2C") -> tuple[SearchPolicyNet, dict[str, Any]]:
     """Train one policy on every (scene, target) of `scenes`; rewards from the detector's tables.
 
@@ -230,7 +183,7 @@ def train_a2c(cfg: A2CConfig, scenes: Sequence[SearchScene], budget: str | None 
     same step, and done_t cuts the n-step return there. Returns the network and a history: per
     finished training episode its "success", "length" and "end_step" (the environment steps
     of the whole training when it ended, for `learning_curve`); per update the losses and
-    entropy; "train_seconds".
+    entropy; "train_seconds". `quiet`: no progress bar (None: `budget.is_quiet()`).
     """
     seed_everything(cfg.seed)
     env = search_env(scenes, cfg.num_envs, cfg.reward, cfg.k, cfg.max_steps)
@@ -242,7 +195,7 @@ def train_a2c(cfg: A2CConfig, scenes: Sequence[SearchScene], budget: str | None 
     start = time.perf_counter()
     obs, _ = env.reset(seed=cfg.seed)
     x = as_tensors(obs)
-    for u in progress(range(updates), budget, desc=desc, mininterval=2.0):
+    for u in progress(range(updates), quiet=quiet, desc=desc, mininterval=2.0):
         if cfg.anneal_lr:
             for group in opt.param_groups:
                 group["lr"] = cfg.lr * (1.0 - u / updates)

@@ -1,7 +1,7 @@
 """Double DQN in the goal grid world (chapter 5): the low-level network and the flat baselines.
 
-One network and one training loop serve every DQN of chapter 5; the methods differ only in
-their inputs (Table 5.1):
+One network (`agents.nets.QNetwork`, which HRL-GRG's high level uses too) and one training loop
+serve every DQN of chapter 5; the methods differ only in their inputs (Table 5.1):
 
 - `dqn`: obstacles + the designated goal's position where visible (the dissertation's DQN,
   and the input of every low-level network: there the "designated" channel is the sub-goal's);
@@ -24,7 +24,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import torch
-from torch import nn
 
 from ..budget import progress
 from ..envs.goal_grid import NUM_ACTIONS
@@ -33,6 +32,7 @@ from ..utils import TorchThreads, seed_everything
 from ..world.gridworld import NUM_GOALS, WINDOW
 from .common import (Learner, ReplayBuffer, Rollout, VectorEpisodes, double_dqn_targets, epsilon_greedy_choices,
                      linear_epsilon, load_matching)
+from .nets import QNetwork
 
 # window channels: 0 obstacles, 1 designated goal, 2 + i goal i
 VARIANTS: dict[str, tuple[tuple[int, ...], bool]] = {
@@ -47,32 +47,6 @@ def check_variant(variant: str) -> tuple[tuple[int, ...], bool]:
         return VARIANTS[variant]
     except KeyError:
         raise ValueError(f"variant must be one of {', '.join(map(repr, VARIANTS))}; got {variant!r}") from None
-
-
-class QNetwork(nn.Module):
-    """conv(50, 3x3) - maxpool - conv(100, 3x3) - maxpool - FC100 - out, on (C, 7, 7) windows.
-
-    Pooling rounds up ("SAME" padding, as in TensorFlow): 7 -> 4 -> 2. Rounding down would
-    drop the window's last row and column, and the agent would be blind on two sides.
-    The convolutions run in torch's channels-last layout: the same numbers, about twice as fast
-    on a CPU for these small images.
-    """
-
-    def __init__(self, in_channels: int, out_dim: int, extra_dim: int = 0, hidden: int = 100) -> None:
-        super().__init__()
-        self.conv = nn.Sequential(  # pool before ReLU: the same numbers (ReLU is monotone), less to rectify
-            nn.Conv2d(in_channels, 50, 3, padding=1), nn.MaxPool2d(2, ceil_mode=True), nn.ReLU(),  # (50, 4, 4)
-            nn.Conv2d(50, 100, 3, padding=1), nn.MaxPool2d(2, ceil_mode=True), nn.ReLU(),  # (100, 2, 2)
-            nn.Flatten(),
-        )
-        self.head = nn.Sequential(nn.Linear(400 + extra_dim, hidden), nn.ReLU(), nn.Linear(hidden, out_dim))
-        self.to(memory_format=torch.channels_last)
-
-    def forward(self, x: torch.Tensor, extra: torch.Tensor | None = None) -> torch.Tensor:
-        h = self.conv(x.contiguous(memory_format=torch.channels_last))
-        if extra is not None:
-            h = torch.cat([h, extra], dim=1)
-        return self.head(h)
 
 
 @dataclass

@@ -6,7 +6,8 @@ high-level network"): 4 frames of the 10 x 10 segmentation (its channels reduced
 convolution) and depth, and the target's one-hot, through `SearchTrunk`. DQN puts one Q per atomic
 action on it, Q^e(s, g, a), learned with Double DQN (chapter 5's core) from the sparse extrinsic
 reward; A2C puts the policy pi(a | s, g) and the value V^e(s, g), learned from 10-step returns
-with chapter 2's loss (entropy weight 0.01).
+with chapter 2's loss (entropy weight 0.01) by the actor-critic loop SCENE PRIORS shares
+(`search.train_actor_critic`). Both test with `search.FlatPolicy`.
 """
 from __future__ import annotations
 
@@ -15,10 +16,9 @@ import torch
 from torch import nn
 
 from .. import budget as _budget
-from ..utils.seeding import seed_everything
-from .common import (NUM_ACTIONS, Learner, ReplayBuffer, TrainConfig, a2c_loss, double_dqn_targets,
-                     epsilon_greedy_choices, n_step_returns)
-from .search import HIDDEN, SIZE, AnySearchTask, SearchInputs, SearchTrunk, state_spec, to_tensors
+from .common import NUM_ACTIONS, Learner, ReplayBuffer, TrainConfig, double_dqn_targets, epsilon_greedy_choices
+from .nets import SearchTrunk
+from .search import HIDDEN, SIZE, AnySearchTask, start_training, state_spec, to_tensors, train_actor_critic
 
 
 class FlatNet(nn.Module):
@@ -36,21 +36,12 @@ class FlatNet(nn.Module):
         return self.head(z) if self.value is None else (self.head(z), self.value(z).squeeze(1))
 
 
-def _start(task: AnySearchTask, train: TrainConfig):
-    seed_everything(train.seed)
-    env = task.env(train.num_envs)
-    inputs = SearchInputs(train.num_envs, task.tables)
-    obs, info = env.reset(seed=train.seed)
-    inputs.start(np.arange(train.num_envs), task.tables.rows(info), obs["target"])
-    return env, inputs, obs["target"].shape[1]
-
-
 def train_dqn(task: AnySearchTask, train: TrainConfig, desc: str = "DQN",
               net: nn.Module | None = None) -> tuple[dict[str, nn.Module], dict]:
     """DQN with Double-DQN targets, epsilon-greedy, one replay of atomic transitions. `net`: the Q
     network (default `FlatNet` on the task's channels), any module of the trunk's inputs."""
     rng = np.random.default_rng(train.seed)
-    env, inputs, T = _start(task, train)
+    env, inputs, T = start_training(task, train)
     net = net if net is not None else FlatNet(len(task.tables.categories), T, size=task.size)
     learner = Learner(net, train.lr, "adam", clip=10.0, target_update=train.target_update)
     spec = state_spec(T)
@@ -89,68 +80,10 @@ def train_dqn(task: AnySearchTask, train: TrainConfig, desc: str = "DQN",
 
 def train_a2c(task: AnySearchTask, train: TrainConfig, n_steps: int = 10, entropy_weight: float = 0.01,
               desc: str = "A2C", net: nn.Module | None = None) -> tuple[dict[str, nn.Module], dict]:
-    """A2C: `n_steps`-step rollouts of the N envs, chapter 2's n-step returns and loss. `net`: the
-    actor-critic, (policy logits, value) from the trunk's inputs (default `FlatNet` with a value head;
-    chapter 5.4.2's SCENE PRIORS brings its own)."""
-    env, inputs, T = _start(task, train)
-    net = net if net is not None else FlatNet(len(task.tables.categories), T, value=True, size=task.size)
-    opt = torch.optim.Adam(net.parameters(), lr=train.lr)
-    successes: list[bool] = []
-    curve: list[tuple[int, float]] = []
-    bar = _budget.progress(None, total=train.steps, desc=desc, unit="step")
-    step = 0
-    while step < train.steps:
-        xs, actions, rewards, dones = [], [], [], []
-        for _ in range(n_steps):
-            x = inputs.tensors(inputs.state())
-            with torch.no_grad():
-                logits, _ = net(*x)
-            a = torch.distributions.Categorical(logits=logits).sample()
-            obs, reward, terminated, truncated, info = env.step(a.numpy())
-            inputs.step(obs, info)
-            xs.append(x), actions.append(a)
-            rewards.append(torch.as_tensor(reward, dtype=torch.float32))
-            dones.append(torch.as_tensor(terminated | truncated, dtype=torch.float32))
-            successes.extend(terminated[terminated | truncated].tolist())
-            step += train.num_envs
-            bar.update(train.num_envs)
-        with torch.no_grad():
-            _, bootstrap = net(*inputs.tensors(inputs.state()))
-        returns = n_step_returns(torch.stack(rewards), torch.stack(dones), bootstrap, 0.99).reshape(-1)
-        logits, values = net(*(torch.cat(parts) for parts in zip(*xs)))
-        loss, _ = a2c_loss(logits, values, torch.cat(actions), returns, entropy_weight)
-        opt.zero_grad()
-        loss.backward()
-        nn.utils.clip_grad_norm_(net.parameters(), 10.0)
-        opt.step()
-        if successes and (step // train.num_envs) % 100 < n_steps:
-            curve.append((step, float(np.mean(successes[-100:]))))
-    bar.close()
-    env.close()
-    return {"net": net}, {"curve": curve, "episodes": len(successes)}
-
-
-class FlatPolicy:
-    """A trained DQN (epsilon-greedy with `epsilon`) or A2C (sampling pi; any net with a `value` head)
-    as a test policy for `evaluate` on `task.env(N)`."""
-
-    def __init__(self, task: AnySearchTask, net: FlatNet, epsilon: float = 0.05, seed: int = 0) -> None:
-        self.task, self.net, self.epsilon = task, net.eval(), float(epsilon)
-        self.tables = task.tables
-        self.rng = np.random.default_rng(seed)
-        self.generator = torch.Generator().manual_seed(seed)
-
-    def reset(self, obs: dict, info: dict) -> None:
-        self.inputs = SearchInputs(len(info["pose_id"]), self.tables)
-        self.inputs.start(np.arange(len(info["pose_id"])), self.tables.rows(info), obs["target"])
-        self.first = True
-
-    def __call__(self, obs: dict, info: dict) -> np.ndarray:
-        if not self.first:
-            self.inputs.step(obs, info)
-        self.first = False
-        with torch.no_grad():
-            out = self.net(*self.inputs.tensors(self.inputs.state()))
-        if self.net.value is None:
-            return epsilon_greedy_choices(out, self.epsilon, self.rng, draws="coins_first")
-        return torch.multinomial(torch.softmax(out[0], dim=1), 1, generator=self.generator).squeeze(1).numpy()
+    """A2C (`search.train_actor_critic`: `n_steps`-step rollouts, chapter 2's n-step returns and loss)
+    on `FlatNet` with a value head, built once the training is seeded; or on `net`, any actor-critic
+    of the trunk's inputs."""
+    def make(num_targets: int) -> nn.Module:
+        return net if net is not None else FlatNet(len(task.tables.categories), num_targets, value=True,
+                                                   size=task.size)
+    return train_actor_critic(task, train, make, n_steps, entropy_weight, desc)

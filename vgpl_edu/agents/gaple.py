@@ -16,7 +16,7 @@ One module for every method of section 4.4.3; where the inputs come from is a fl
 (`ApproachConfig`): `segmentation` and `depth` are "ground_truth" (the camera's) or "predicted"
 (`vgpl_edu.vision.segdepth`'s network on the RGB view): c) both true, d) true segmentation and
 predicted depth, e) both predicted. `pixel=True` is method b) (Ye et al. 2018, chapter 2's policy
-network `a2c.SearchPolicyNet` with one head shared by all scenes): the frozen pixel trunk's
+network `nets.SearchPolicyNet` with one head shared by all scenes): the frozen pixel trunk's
 features of the view and of the target image, plus the binary attention mask (from the true or the
 predicted segmentation); `block_target` zeroes the target-image channel (Table 4.3).
 
@@ -39,8 +39,8 @@ from ..envs.observations import resize_area
 from ..rewards import IncrementalAreaReward, _per_target
 from ..utils import TorchThreads, seed_everything
 from ..world.catalog import CATEGORY_NAMES, label_of
-from .a2c import SearchPolicyNet  # method b)'s network is chapter 2's policy network
 from .common import NUM_ACTIONS, a2c_loss, n_step_returns
+from .nets import SearchPolicyNet  # method b)'s network is chapter 2's policy network
 from .search import FrameHistory
 
 HISTORY = 8  # frames of each stream (Figure 4.3)
@@ -298,12 +298,13 @@ def _place(env, tables: ApproachTables, envs: np.ndarray, steps: np.ndarray, run
 
 # ---------------------------------------------------------------- training
 @TorchThreads(1)
-def train_approach(cfg: ApproachConfig, tables: ApproachTables, budget: str | None = None,
+def train_approach(cfg: ApproachConfig, tables: ApproachTables, quiet: bool | None = None,
                    desc: str = "approach") -> tuple[nn.Module, dict]:
     """A2C on every (house, target) of `tables`, the least-trained pair started next.
 
     Returns the network and a record: per finished training episode "success", "length" and
-    "end_step"; "pair_steps", the training steps each pair got; "train_seconds"."""
+    "end_step"; "pair_steps", the training steps each pair got; "train_seconds". `quiet`: no
+    progress bar (None: `budget.is_quiet()`)."""
     seed_everything(cfg.seed)
     rng = np.random.default_rng(cfg.seed)
     env = tables.env(cfg.num_envs, max_steps=cfg.train_cap)
@@ -317,7 +318,7 @@ def train_approach(cfg: ApproachConfig, tables: ApproachTables, budget: str | No
     inputs.start(info)
     record: dict[str, Any] = {"success": [], "length": [], "end_step": []}
     start, done_steps = time.perf_counter(), 0
-    bar = progress(None, budget, total=cfg.total_steps, desc=desc, unit="step", mininterval=2.0)
+    bar = progress(None, quiet=quiet, total=cfg.total_steps, desc=desc, unit="step", mininterval=2.0)
     while done_steps < cfg.total_steps:
         xs, actions, rewards, dones = [], [], [], []
         for _ in range(cfg.n_steps):

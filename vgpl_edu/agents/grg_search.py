@@ -1,22 +1,22 @@
 """HRL-GRG (section 5.3) for robotic object search (section 5.4.2), and HRL (H-DQN with the
 actor-critic low level), on chapter 3's search task over one or several houses.
 
-The same pieces as the grid world's `agents.hrl_grg`, on object sub-goals:
+The grid world's option loop (`agents.options`, as `agents.hrl_grg` uses it), on object sub-goals:
 
 - **nodes**: the catalog's K categories (every category a possible goal, in every house) plus
   RANDOM (node K), so that a GRG and a high level learned in some houses apply in others; the GRG
   is `graphs.grg.GoalsRelationalGraph(K + 1, N_max^l, gamma)`, the grid world's module;
 - **candidates** at a pose: the categories in view that have a goal pose in the house (chapter 3's
   sub-goals) plus RANDOM;
-- **high level** (Double DQN over options): `hrl-grg` and its ablations score each candidate from
-  its segmentation channel (4 frames) multiplied by C(tau*(sg, g)), and depth (chapter 3's
-  `LowLevelNet` with one output; RANDOM's channel is all ones); `h-dqn` (HRL) is chapter 3's
-  `HighLevelNet`, one Q per node from every channel and the target's one-hot;
+- **high level** (Double DQN over options, Eq. 5.2): `hrl-grg` and its ablations score each candidate
+  from its segmentation channel (4 frames) multiplied by C(tau*(sg, g)), and depth (`CandidateNet`;
+  RANDOM's channel is all ones); `h-dqn` (HRL) is chapter 3's `HighLevelNet`, one Q per node from
+  every channel and the target's one-hot;
 - **low level**: a frozen actor-critic approach policy, chapter 4's GAPLE network trained to
   approach a visible object (`gaple.train_approach`), on the sub-goal's attention mask and depth
   with 8 frames; random under RANDOM;
-- an option ends when its sub-goal is reached (one of the category's goal poses, chapter 3's
-  intrinsic test), after `max_low_steps`, with termination when a goal on the plan tau*(sg, g)
+- a sub-goal is **reached** at one of the category's goal poses (chapter 3's intrinsic test); an
+  option ends then, after `max_low_steps`, with termination when a goal on the plan tau*(sg, g)
   after sg appears (not in view when the option began), or when the episode ends;
 - training starts episode k near its goal (section 5.4.1's curriculum: among the nearest
   (k + 10) / `curriculum_episodes` of the start poses).
@@ -30,27 +30,25 @@ from dataclasses import dataclass
 
 import numpy as np
 import torch
+from torch import nn
 
-from ..budget import progress
 from ..envs.records import EpisodeRecord
 from ..graphs.grg import GoalsRelationalGraph
 from ..utils import TorchThreads, seed_everything
 from ..world.catalog import CATEGORY_NAMES
-from .common import Learner, ReplayBuffer, double_dqn_targets, linear_epsilon
-from .gaple import NUM_ACTIONS, ApproachConfig, ApproachInputs, ApproachTables, HouseViews
-from .hiem import HighLevelNet, LowLevelNet
-from .hrl_grg import METHODS, HRLConfig
-from .search import HISTORY, MultiSearchTask, SearchInputs
-
-NONE = -1  # no option running: the high level chooses at the next step
+from .common import NUM_ACTIONS, linear_epsilon
+from .gaple import ApproachConfig, ApproachInputs, ApproachTables, HouseViews
+from .nets import HighLevelNet
+from .options import HighInputs, MethodFlags, OptionAgent, OptionEpisodes, OptionState, check_method, run_options
+from .search import HIDDEN, HISTORY, SIZE, MultiSearchTask, SearchInputs
 
 
 @dataclass
-class GRGSearchConfig:
+class GRGSearchConfig(MethodFlags):
     """A hierarchical method of Tables 5.5 / 5.6 and its hyperparameters (Table 5.7 where it gives them)."""
 
     method: str = "hrl-grg"
-    """one of METHODS"""
+    """one of `agents.options.METHODS`"""
     episodes: int = 2000
     """training episodes"""
     num_envs: int = 16
@@ -75,8 +73,7 @@ class GRGSearchConfig:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        if self.method not in METHODS:
-            raise ValueError(f"method must be one of {', '.join(map(repr, METHODS))}; got {self.method!r}")
+        check_method(self.method)
         for name in ("episodes", "num_envs", "max_low_steps", "curriculum_episodes", "batch_size", "replay_size",
                      "target_update", "eps_episodes"):
             if int(getattr(self, name)) < 1:
@@ -85,10 +82,10 @@ class GRGSearchConfig:
             raise ValueError(f"gamma must lie in (0, 1]; got {self.gamma}")
 
     @property
-    def flags(self) -> HRLConfig:
-        """What the method uses (`use_relation`, `use_termination`, `uses_grg`): the grid world's flags of
-        the same method name (Table 5.4)."""
-        return HRLConfig(method=self.method)
+    def flags(self) -> MethodFlags:
+        """What the method uses (`use_relation`, `use_termination`, `uses_grg`): the config's own flags
+        (`MethodFlags`, the grid world's of the same method name, Table 5.4)."""
+        return self
 
 
 class NodeTables:
@@ -127,48 +124,54 @@ def low_tables(task: MultiSearchTask, cfg: ApproachConfig) -> ApproachTables:
     return ApproachTables(cfg, views)
 
 
-def build_high(cfg: GRGSearchConfig, task: MultiSearchTask) -> torch.nn.Module | None:
+class CandidateNet(nn.Module):
+    """HRL-GRG's high level in the houses, Q_h(s, g, sg) of one candidate sg (the grid world's
+    `QNetwork(2, 1)`): `candidate` (B, H, S, S), the candidate's segmentation channel over the H frames
+    multiplied by C(tau*(sg, g)) (RANDOM: all ones), and `depth` (B, H, S, S), each through its own
+    fully connected layer, concatenated, fused, then one value, (B,). The layers of chapter 3's
+    `LowLevelNet` with one output, under the same names (the shipped models' state dicts)."""
+
+    def __init__(self, history: int = HISTORY, size: int = SIZE, hidden: int = HIDDEN) -> None:
+        super().__init__()
+        self.mask_fc = nn.Sequential(nn.Flatten(), nn.Linear(history * size * size, hidden), nn.ReLU())
+        self.depth_fc = nn.Sequential(nn.Flatten(), nn.Linear(history * size * size, hidden), nn.ReLU())
+        self.fusion = nn.Sequential(nn.Linear(2 * hidden, hidden), nn.ReLU())
+        self.q_head = nn.Linear(hidden, 1)
+
+    def forward(self, candidate: torch.Tensor, depth: torch.Tensor) -> torch.Tensor:
+        parts = torch.cat([self.mask_fc(candidate), self.depth_fc(depth)], dim=1)
+        return self.q_head(self.fusion(parts)).squeeze(1)
+
+
+def build_high(cfg: GRGSearchConfig, task: MultiSearchTask) -> nn.Module | None:
     """The method's high-level network (None for -high-level, which plans on the GRG alone)."""
     if cfg.method == "-high-level":
         return None
     K = len(CATEGORY_NAMES)
     if cfg.method == "h-dqn":
         return HighLevelNet(K, task.target_dim, K + 1, size=task.size)
-    return LowLevelNet(1, size=task.size)  # Q_h(s, sg (.) C(tau*(sg, g))): one value per candidate
+    return CandidateNet(size=task.size)  # Q_h(s, sg (.) C(tau*(sg, g))): one value per candidate
 
 
-def _argmax_random(scores: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    best = scores == scores.max(axis=1, keepdims=True)
-    return np.argmax(rng.random(scores.shape) * best, axis=1)
-
-
-class GRGSearchAgent:
+class GRGSearchAgent(OptionAgent):
     """High level + frozen approach low level + the GRG, on one task's tables."""
 
-    def __init__(self, cfg: GRGSearchConfig, task: MultiSearchTask, low_cfg: ApproachConfig, low_net: torch.nn.Module,
-                 grg: GoalsRelationalGraph | None = None, high: torch.nn.Module | None = None,
+    def __init__(self, cfg: GRGSearchConfig, task: MultiSearchTask, low_cfg: ApproachConfig, low_net: nn.Module,
+                 grg: GoalsRelationalGraph | None = None, high: nn.Module | None = None,
                  low_inputs: ApproachTables | None = None) -> None:
         """`low_inputs`: the low level's `low_tables(task, low_cfg)`, if already built (they take a while)."""
-        self.cfg, self.task, self.low_cfg = cfg, task, low_cfg
+        self.task, self.low_cfg = task, low_cfg
         self.tables, self.nodes = task.tables, NodeTables(task)
         K = len(self.nodes.categories)
-        self.K, self.size = K, task.size
+        self.size = task.size
         self.low_tables = low_inputs if low_inputs is not None else low_tables(task, low_cfg)
         self.low = low_net.eval()
         for p in self.low.parameters():
             p.requires_grad_(False)
-        self.grg = grg if grg is not None else GoalsRelationalGraph(K + 1, cfg.max_low_steps, cfg.gamma)
-        if self.grg.num_goals != K + 1:
-            raise ValueError(f"the GRG has {self.grg.num_goals} nodes; this task's categories need {K + 1}")
-        self.high = high if high is not None else build_high(cfg, task)
-        self.learner = Learner(self.high, cfg.lr, "adam", target_update=cfg.target_update) if self.high else None
         rows = ((HISTORY,), np.int64)
-        self.replay = ReplayBuffer(cfg.replay_size, {
-            "poses": rows, "target": ((task.target_dim,), np.float32), "subgoal": ((), np.int64),
-            "weight": ((K + 1,), np.float32), "reward": ((), np.float32), "discount": ((), np.float32),
-            "done": ((), np.float32), "poses2": rows, "mask2": ((K + 1,), bool)}) if self.high else None
-        self._plans: dict[tuple[int, int], np.ndarray] = {}
-        self._plans_counts = -1
+        super().__init__(cfg, K, high if high is not None else build_high(cfg, task), grg,
+                         state={"poses": rows, "target": ((task.target_dim,), np.float32)},
+                         next_state={"poses2": rows})
 
     def on(self, task: MultiSearchTask, low_inputs: ApproachTables | None = None) -> GRGSearchAgent:
         """The same agent (networks, GRG) on another task's houses, e.g. unseen rooms for testing."""
@@ -183,7 +186,8 @@ class GRGSearchAgent:
         out[ch < 0] = 0.0
         return out
 
-    def q_values(self, net, poses: np.ndarray, target: torch.Tensor, weight: torch.Tensor, mask: torch.Tensor):
+    def q_values(self, net: nn.Module, poses: np.ndarray, target: torch.Tensor, weight: torch.Tensor,
+                 mask: torch.Tensor) -> torch.Tensor:
         """Q_h(s, g, sg) of the candidates in `mask` (B, K + 1), -inf elsewhere. poses (B, H) table rows."""
         depth = torch.from_numpy(self.tables.depth[poses])
         if self.cfg.method == "h-dqn":  # every category's channel, in catalog order (zeros: not in these houses)
@@ -198,55 +202,16 @@ class GRGSearchAgent:
         maps[real] = self._channels(poses[b.numpy()[real]], c.numpy()[real])
         x = torch.from_numpy(maps) * weight[b, c][:, None, None, None]
         out = torch.full(mask.shape, float("-inf"))
-        return out.index_put((b, c), net(x, depth[b]).squeeze(1))
+        return out.index_put((b, c), net(x, depth[b]))
 
-    def choose(self, poses: np.ndarray, target: np.ndarray, goal: np.ndarray, weight: np.ndarray,
-               epsilon: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        """A sub-goal node for each of k envs: greedy in Q_h (-high-level: in C), else explore."""
-        mask = self.nodes.candidates[poses[:, -1]]
-        if self.high is None:
-            scores = np.where(mask, weight, -np.inf)
-        else:
-            with torch.inference_mode():
-                scores = self.q_values(self.high, poses, torch.from_numpy(target), torch.from_numpy(weight),
-                                       torch.from_numpy(mask)).numpy()
-        choice = _argmax_random(scores, rng)
-        explore = rng.random(len(poses)) < epsilon
-        if explore.any():
-            scale = 1.0 / self.cfg.softmax_temperature if self.cfg.flags.use_relation else 0.0  # uniform without C
-            logits = np.where(mask, weight * scale, -np.inf)
-            choice = np.where(explore, np.argmax(logits + rng.gumbel(size=logits.shape), axis=1), choice)
-        return choice
+    def replayed(self, b: dict[str, torch.Tensor]) -> tuple[tuple, tuple]:
+        return (b["poses"].numpy(), b["target"]), (b["poses2"].numpy(), b["target"])
 
-    def relations(self, goal: np.ndarray) -> np.ndarray:
-        """(n, K + 1) C(tau*(sg, g)) of every node sg for each goal node g (1 without the relation)."""
-        if self.cfg.flags.uses_grg and self.cfg.flags.use_relation:
-            return self.grg.relations()[:, goal].T.astype(np.float32)
-        return np.ones((len(goal), self.K + 1), np.float32)
-
-    def plan_mask(self, subgoal: int, goal: int) -> np.ndarray:
-        """(K,) bool: the categories on tau*(sg, g) after sg (none where C(tau*) = 0)."""
-        counts = int(self.grg.counts.sum())
-        if counts != self._plans_counts:
-            self._plans, self._plans_counts = {}, counts
-        mask = self._plans.get((subgoal, goal))
-        if mask is None:
-            mask = self._plans[subgoal, goal] = np.zeros(self.K, bool)
-            path, value = self.grg.plan(subgoal, goal)
-            if value > 0:
-                mask[[v for v in path[1:] if v < self.K]] = True
-        return mask
-
-    def update(self, rng: np.random.Generator) -> float:
-        """One Double-DQN step (Eq. 5.2 over options): y = R + gamma^N_t (1 - done) Q'(s', argmax Q(s', .))."""
-        b = self.replay.take(self.replay.sample_indices(self.cfg.batch_size, rng))
-        poses, poses2, sg = b["poses"].numpy(), b["poses2"].numpy(), b["subgoal"]
-        chosen = torch.nn.functional.one_hot(sg, self.K + 1).bool()
-        q_taken = self.q_values(self.high, poses, b["target"], b["weight"], chosen).gather(1, sg[:, None]).squeeze(1)
-        with torch.no_grad():
-            online = self.q_values(self.high, poses2, b["target"], b["weight"], b["mask2"])
-            target = self.q_values(self.learner.q_target, poses2, b["target"], b["weight"], b["mask2"])
-        return self.learner.step(q_taken, double_dqn_targets(b["reward"], b["discount"], b["done"], online, target))
+    def exploration_logits(self, mask: np.ndarray, weight: np.ndarray) -> np.ndarray:
+        """softmax(C / T) as C * (1 / T), the form the houses' models were trained with (in float32 the two
+        differ in the last bit for some C, which a Gumbel draw can tell); uniform (C * 0) without relation."""
+        scale = 1.0 / self.cfg.softmax_temperature if self.cfg.use_relation else 0.0
+        return np.where(mask, weight * scale, -np.inf)
 
     # ---------------------------------------------------------------- the low level
     def low_actions(self, inputs: ApproachInputs, subgoal: np.ndarray, rng: np.random.Generator,
@@ -269,151 +234,147 @@ def _curriculum_start(task: MultiSearchTask, house: int, target: str, fraction: 
     return int(nearest[rng.integers(max(int(len(nearest) * min(fraction, 1.0)), 1))])
 
 
-def run_episodes(agent: GRGSearchAgent, episodes: int, rng: np.random.Generator, *, learning: bool, epsilon,
-                 tasks: list[dict] | None = None, seed: int = 0, desc: str | None = None,
-                 subgoals: list | None = None) -> list[EpisodeRecord]:
-    """The two-level loop of section 5.3.1 on `agent.task`, N envs at a time. learning=True trains (GRG
-    counts, high-level replay and updates) with the curriculum; else `tasks[k]` (house, target,
-    start) gives episode k. `epsilon`: the high level's exploration, a float or a function of the
-    episode index. Returns one record per episode (chapter 3's metrics apply: SR, SPL, ...); a list
-    given as `subgoals` is filled with each episode's sub-goal per step (a category or "random")."""
-    cfg, task, K = agent.cfg, agent.task, agent.K
-    flags = cfg.flags
-    n = min(cfg.num_envs, episodes)
-    env = task.env(n)
-    pairs = [(h, c) for h, t in enumerate(task.tasks) for c in t.targets]
+class HouseEpisodes(OptionEpisodes):
+    """The option loop's view of the houses: `episodes` episodes of `agent.task` on N envs, with the
+    curriculum while learning (else `tasks[k]` gives episode k), the high level's and the low level's
+    input histories, and one `EpisodeRecord` per episode (`records`; `subgoals`, a list, gets each
+    episode's sub-goal per step, a category or "random")."""
 
-    def options_of(k: int) -> dict:
-        if tasks is not None:
-            return tasks[k]
-        h, c = pairs[int(rng.integers(len(pairs)))]
-        fraction = (k + 10) / cfg.curriculum_episodes
-        return {"house": h, "target": c, "start": _curriculum_start(task, h, c, fraction, rng)}
+    def __init__(self, agent: GRGSearchAgent, episodes: int, rng: np.random.Generator, learning: bool,
+                 tasks: list[dict] | None, seed: int, subgoals: list | None) -> None:
+        self.agent, self.total, self.rng, self.tasks, self.seed = agent, episodes, rng, tasks, seed
+        self.learning, self.subgoals = learning, subgoals
+        self.n = n = min(agent.cfg.num_envs, episodes)
+        self.env = agent.task.env(n)
+        self.pairs = [(h, c) for h, t in enumerate(agent.task.tasks) for c in t.targets]
+        self.episode, self.started = np.arange(n), n
+        self.records: list[EpisodeRecord | None] = [None] * episodes
+        if subgoals is not None:
+            subgoals[:] = [None] * episodes
+        self.labels = [[] for _ in range(n)]  # the sub-goal of each step (subgoals=[...])
+        self.obs, self.info = {}, {}
 
-    episode = np.arange(n)
-    started = n
+    def _options_of(self, k: int) -> dict:
+        if self.tasks is not None:
+            return self.tasks[k]
+        task = self.agent.task
+        h, c = self.pairs[int(self.rng.integers(len(self.pairs)))]
+        fraction = (k + 10) / self.agent.cfg.curriculum_episodes
+        return {"house": h, "target": c, "start": _curriculum_start(task, h, c, fraction, self.rng)}
 
-    def reset(mask: np.ndarray, seed_=None) -> bool:
+    def _reset(self, mask: np.ndarray, seed: int | None = None) -> bool:
         """Begin the episodes of the envs in `mask` that have one left (False: none had)."""
-        nonlocal obs, info
-        chosen = {int(i): options_of(int(episode[i])) for i in np.flatnonzero(mask) if episode[i] >= 0}
+        chosen = {int(i): self._options_of(int(self.episode[i])) for i in np.flatnonzero(mask) if self.episode[i] >= 0}
         if not chosen:
             return False
         fill = next(iter(chosen.values()))  # any valid values for the envs not reset
-        opts = {key: [chosen.get(i, fill)[key] for i in range(n)] for key in ("house", "target", "start")}
-        obs, info = env.reset(seed=seed_, options={**opts, "reset_mask": mask & (episode >= 0)})
+        opts = {key: [chosen.get(i, fill)[key] for i in range(self.n)] for key in ("house", "target", "start")}
+        self.obs, self.info = self.env.reset(seed=seed, options={**opts, "reset_mask": mask & (self.episode >= 0)})
         return True
 
-    obs, info = {}, {}
-    reset(np.ones(n, bool), seed)
-    high_in = SearchInputs(n, agent.tables)
-    high_in.start(np.arange(n), agent.tables.rows(info), obs["target"])
-    low_in = ApproachInputs(n, agent.low_tables)
-    generator = torch.Generator().manual_seed(int(rng.integers(2**31)))
-    subgoal, steps_opt = np.full(n, NONE), np.zeros(n, np.int64)
-    opt_reward, first_seen = np.zeros(n), np.zeros((n, K + 1), np.int64)
-    better, planned = np.zeros((n, K), bool), {}
-    goal = np.array([agent.nodes.node(t) for t in info["target"]])
-    weight = agent.relations(goal)
-    start_poses, start_target = high_in.state()["poses"].copy(), obs["target"].copy()
-    start_min, ep_steps, paths = info["min_steps"].copy(), np.zeros(n, np.int64), [[int(p)] for p in info["pose_id"]]
-    ep_return = np.zeros(n)
-    labels = [[] for _ in range(n)]  # the sub-goal of each step (subgoals=[...])
-    if subgoals is not None:
-        subgoals[:] = [None] * episodes
-    records: list[EpisodeRecord | None] = [None] * episodes
-    bar = progress(None, total=episodes, desc=desc or cfg.method, unit="ep", **({} if learning else {"disable": True}))
-    while (episode >= 0).any():
-        live = episode >= 0
-        # 1. the high level proposes a sub-goal wherever no option runs
-        choose = np.flatnonzero(live & (subgoal == NONE))
-        if choose.size:
-            state = high_in.state()
-            eps = epsilon(episode[choose]) if callable(epsilon) else np.full(choose.size, float(epsilon))
-            sg = agent.choose(state["poses"][choose], state["target"][choose], goal[choose], weight[choose], eps, rng)
-            subgoal[choose], steps_opt[choose], opt_reward[choose], first_seen[choose] = sg, 0, 0.0, 0
-            start_poses[choose], start_target[choose] = state["poses"][choose], state["target"][choose]
-            real = choose[sg < K]
-            if real.size:
-                low_in.start({"house": info["house"], "pose_id": info["pose_id"],
-                              "target": np.array([agent.nodes.categories[s] if s < K else "" for s in subgoal])}, real)
-            if flags.uses_grg and flags.use_termination:
-                now = agent.nodes.visible[agent.tables.rows(info)[choose]]
-                for j, (i, s) in enumerate(zip(choose.tolist(), sg.tolist())):
-                    key = (i, s, int(episode[i]))
-                    if key not in planned:
-                        planned[key] = agent.plan_mask(s, int(goal[i]))
-                    better[i] = planned[key] & ~now[j]
-        # 2. the low level acts in every env; the envs step
-        if subgoals is not None:
+    def _goals(self, idx: np.ndarray) -> np.ndarray:
+        return np.array([self.agent.nodes.node(t) for t in self.info["target"][idx]], np.int64)
+
+    def reset(self) -> np.ndarray:
+        n, tables = self.n, self.agent.tables
+        self._reset(np.ones(n, bool), self.seed)
+        self.high_in = SearchInputs(n, tables)
+        self.high_in.start(np.arange(n), tables.rows(self.info), self.obs["target"])
+        self.low_in = ApproachInputs(n, self.agent.low_tables)
+        self.generator = torch.Generator().manual_seed(int(self.rng.integers(2**31)))
+        self.start_min, self.ep_steps = self.info["min_steps"].copy(), np.zeros(n, np.int64)
+        self.paths, self.ep_return = [[int(p)] for p in self.info["pose_id"]], np.zeros(n)
+        return self._goals(np.arange(n))
+
+    def high_inputs(self, idx: np.ndarray) -> HighInputs:
+        state, nodes = self.high_in.state(), self.agent.nodes
+        poses, target = state["poses"][idx], state["target"][idx]
+        return HighInputs(inputs=(poses, torch.from_numpy(target)), mask=nodes.candidates[poses[:, -1]],
+                          in_view=nodes.visible[self.agent.tables.rows(self.info)[idx]],
+                          start={"poses": poses, "target": target})
+
+    def began(self, opt: OptionState, idx: np.ndarray) -> None:
+        """The low level's histories of the options that approach a category begin at the current pose."""
+        K, categories = self.agent.K, self.agent.nodes.categories
+        real = idx[opt.subgoal[idx] < K]
+        if real.size:
+            self.low_in.start({"house": self.info["house"], "pose_id": self.info["pose_id"],
+                               "target": np.array([categories[s] if s < K else "" for s in opt.subgoal])}, real)
+
+    def step(self, subgoal: np.ndarray, live: np.ndarray, rng: np.random.Generator):
+        agent = self.agent
+        if self.subgoals is not None:
             for i in np.flatnonzero(live).tolist():
-                labels[i].append(agent.nodes.categories[subgoal[i]] if subgoal[i] < K else "random")
-        actions = agent.low_actions(low_in, subgoal, rng, generator)
-        obs, reward, terminated, truncated, info = env.step(actions)
+                self.labels[i].append(agent.nodes.categories[subgoal[i]] if subgoal[i] < agent.K else "random")
+        actions = agent.low_actions(self.low_in, subgoal, rng, self.generator)
+        self.obs, reward, terminated, truncated, self.info = self.env.step(actions)
         ended = terminated | truncated
-        nxt = high_in.step(obs, info)
-        last = info["final_info"] if ended.any() else info  # an ended episode's last step
-        now = {k: np.where(ended, last[k], info[k]) for k in ("house", "pose_id", "target")}
-        rows_now = agent.tables.rows(now)
-        low_in.push(now)
-        ep_steps += live
-        ep_return += np.where(live, reward, 0.0)
+        self.nxt = self.high_in.step(self.obs, self.info)
+        last = self.info["final_info"] if ended.any() else self.info  # an ended episode's last step
+        self.now = {k: np.where(ended, last[k], self.info[k]) for k in ("house", "pose_id", "target")}
+        self.rows = agent.tables.rows(self.now)
+        self.low_in.push(self.now)
+        self.ep_steps += live
+        self.ep_return += np.where(live, reward, 0.0)
         for i in np.flatnonzero(live).tolist():
-            paths[i].append(int(now["pose_id"][i]))
-        # 3. the options' N_t, discounted reward and the categories that first appeared
-        steps_opt += 1
-        opt_reward += cfg.gamma ** (steps_opt - 1) * reward
-        seen = agent.nodes.visible[rows_now]
-        first_seen[:, :K] = np.where((first_seen[:, :K] == 0) & seen, steps_opt[:, None], first_seen[:, :K])
-        # 4. which options end: sub-goal reached, N_max^l steps, a goal on the plan appeared, episode over
-        reached = (subgoal >= 0) & (subgoal < K) & agent.nodes.reached[rows_now, np.clip(subgoal, 0, K - 1)]
-        on_plan = (seen & better).any(axis=1) if flags.uses_grg and flags.use_termination else np.zeros(n, bool)
-        over = live & (reached | on_plan | (steps_opt >= cfg.max_low_steps) | ended)
-        if over.any():
-            idx = np.flatnonzero(over)
-            if learning and flags.uses_grg:
-                agent.grg.record_many(subgoal[idx], np.minimum(first_seen[idx], cfg.max_low_steps))
-            if learning and agent.high is not None:
-                agent.replay.add_batch(poses=start_poses[idx], target=start_target[idx], subgoal=subgoal[idx],
-                                       weight=weight[idx], reward=opt_reward[idx], discount=cfg.gamma ** steps_opt[idx],
-                                       done=terminated[idx].astype(np.float32), poses2=nxt["poses"][idx],
-                                       mask2=agent.nodes.candidates[nxt["poses"][idx, -1]])
-                if len(agent.replay) >= cfg.learning_starts:
-                    for _ in range(idx.size):
-                        agent.update(rng)
-            subgoal[idx] = NONE
-        # 5. ended episodes: their records, then the next episodes begin
-        if ended.any():
-            done = np.flatnonzero(ended & live)
-            for i in done.tolist():
-                k = int(episode[i])
-                records[k] = EpisodeRecord(episode=k, seed=seed + k, target=str(now["target"][i]),
-                                           success=bool(terminated[i]), steps=int(ep_steps[i]),
-                                           min_steps=int(start_min[i]), total_reward=float(ep_return[i]),
-                                           discounted_reward=cfg.gamma ** int(ep_steps[i]) if terminated[i] else 0.0,
-                                           path=paths[i], house=int(now["house"][i]))
-                if subgoals is not None:
-                    subgoals[k] = labels[i]
-            bar.update(done.size)
-            for i in np.flatnonzero(ended).tolist():
-                episode[i], started = (started, started + 1) if started < episodes else (-1, started)
-            if not reset(ended):
-                continue
-            fresh = np.flatnonzero(ended & (episode >= 0))
-            high_in.start(fresh, agent.tables.rows(info), obs["target"])
-            goal[fresh] = [agent.nodes.node(t) for t in info["target"][fresh]]
-            weight[fresh] = agent.relations(goal[fresh])
-            subgoal[fresh], ep_steps[fresh], ep_return[fresh] = NONE, 0, 0.0
-            start_min[fresh] = info["min_steps"][fresh]
-            for i in fresh.tolist():
-                paths[i], labels[i] = [int(info["pose_id"][i])], []
-    bar.close()
-    env.close()
-    return records
+            self.paths[i].append(int(self.now["pose_id"][i]))
+        return reward, terminated, ended
+
+    def in_view(self) -> np.ndarray:
+        return self.agent.nodes.visible[self.rows]
+
+    def at(self, nodes: np.ndarray) -> np.ndarray:
+        """The pose is one of the category's goal poses in its house."""
+        return self.agent.nodes.reached[self.rows, nodes]
+
+    def next_state(self, idx: np.ndarray) -> dict[str, np.ndarray]:
+        poses2 = self.nxt["poses"][idx]
+        return {"poses2": poses2, "mask2": self.agent.nodes.candidates[poses2[:, -1]]}
+
+    def next_episodes(self, ended, live, reward, terminated):
+        gamma = self.agent.cfg.gamma
+        for i in np.flatnonzero(ended & live).tolist():
+            k = int(self.episode[i])
+            self.records[k] = EpisodeRecord(episode=k, seed=self.seed + k, target=str(self.now["target"][i]),
+                                            success=bool(terminated[i]), steps=int(self.ep_steps[i]),
+                                            min_steps=int(self.start_min[i]), total_reward=float(self.ep_return[i]),
+                                            discounted_reward=gamma ** int(self.ep_steps[i]) if terminated[i] else 0.0,
+                                            path=self.paths[i], house=int(self.now["house"][i]))
+            if self.subgoals is not None:
+                self.subgoals[k] = self.labels[i]
+        for i in np.flatnonzero(ended).tolist():
+            self.episode[i], self.started = (self.started, self.started + 1) if self.started < self.total \
+                else (-1, self.started)
+        if not self._reset(ended):
+            return np.zeros(0, np.int64), np.zeros(0, np.int64)
+        fresh = np.flatnonzero(ended & (self.episode >= 0))
+        self.high_in.start(fresh, self.agent.tables.rows(self.info), self.obs["target"])
+        self.ep_steps[fresh], self.ep_return[fresh] = 0, 0.0
+        self.start_min[fresh] = self.info["min_steps"][fresh]
+        for i in fresh.tolist():
+            self.paths[i], self.labels[i] = [int(self.info["pose_id"][i])], []
+        return fresh, self._goals(fresh)
+
+
+def run_episodes(agent: GRGSearchAgent, episodes: int, rng: np.random.Generator, *, learning: bool, epsilon,
+                 tasks: list[dict] | None = None, seed: int = 0, desc: str | None = None,
+                 subgoals: list | None = None) -> list[EpisodeRecord]:
+    """The two-level loop of section 5.3.1 (`options.run_options`) on `agent.task`, N envs at a time.
+    learning=True trains (GRG counts, high-level replay and updates) with the curriculum; else
+    `tasks[k]` (house, target, start) gives episode k. `epsilon`: the high level's exploration, a float
+    or a function of the episode index. Returns one record per episode (chapter 3's metrics apply: SR,
+    SPL, ...); a list given as `subgoals` is filled with each episode's sub-goal per step (a category
+    or "random")."""
+    run = HouseEpisodes(agent, episodes, rng, learning, tasks, seed, subgoals)
+    try:
+        run_options(agent, run, rng, learning=learning, epsilon=epsilon, desc=desc)
+    finally:
+        run.env.close()
+    return run.records
 
 
 @TorchThreads(1)
-def train_grg_search(cfg: GRGSearchConfig, task: MultiSearchTask, low_cfg: ApproachConfig, low_net: torch.nn.Module,
+def train_grg_search(cfg: GRGSearchConfig, task: MultiSearchTask, low_cfg: ApproachConfig, low_net: nn.Module,
                      desc: str | None = None, low_inputs: ApproachTables | None = None
                      ) -> tuple[GRGSearchAgent, list[EpisodeRecord]]:
     """Train a hierarchical method on a task with the curriculum; returns the agent and its episodes."""
@@ -431,4 +392,3 @@ def evaluate_grg_search(agent: GRGSearchAgent, tasks: list[dict], seed: int, eps
     the authors'); `subgoals`, a list, gets each episode's sub-goal per step (`run_episodes`)."""
     return run_episodes(agent, len(tasks), np.random.default_rng(seed), learning=False, epsilon=epsilon,
                         tasks=tasks, seed=seed, subgoals=subgoals)
-

@@ -5,18 +5,20 @@ Reading order, as section 3.3:
 1. the variants of Tables 3.1 and 3.2 as flags of one agent (`VARIANTS`, `HIEMConfig`), and the
    sub-goals of a house with their intrinsic reward (`SubgoalSpace`); the networks' inputs are
    `agents.search`'s (4 frames of the 10 x 10 segmentation and depth, the target's one-hot);
-2. the networks of Figure 3.2: the high level Q_h^e(s, g, sg) with the termination head
-   term(s, g, sg) on its trunk (`HighLevelNet`), the extrinsic low level Q_l^e(s, g, sg, a) and the
-   proxy Q_l^i(s, sg, a) (`LowLevelNet`, with or without the target input);
+2. the networks of Figure 3.2 (in `agents.nets`, since chapter 5.4.2's high levels in the houses
+   use them too): the high level Q_h^e(s, g, sg) with the termination head term(s, g, sg) on its
+   trunk (`HighLevelNet`), the extrinsic low level Q_l^e(s, g, sg, a) and the proxy
+   Q_l^i(s, sg, a) (`LowLevelNet`, with or without the target input);
 3. the equations, one named function each: Q_h^e as the low level's expected value (Eq. 3.1,
    `option_value`), the extrinsic 1-step return R_1^e of Eq. 3.2 that Eq. 3.3 (the high level) and
    Eq. 3.4 (the extrinsic low level) regress to (`extrinsic_target`; the squared error is chapter
    5's `Learner.step`), the termination loss of Eq. 3.5 (`termination_loss`; these two live in the
    core, `agents.common`, since Option-Critic computes them too), the intrinsic return of Eq. 3.6
    (`intrinsic_target`), and alpha's schedule (`alpha_schedule`);
-4. training: the proxy's pre-training (`train_proxy`), then who acts when (Figure 3.1,
-   `HIEMAgent`) and the loop (`train_hiem`, one replay of atomic transitions, Double DQN);
-5. testing: `HIEMPolicy` (and `ProxyPolicy`) for `vgpl_edu.evaluation.evaluate`.
+4. training: the proxy's pre-training (`agents.hiem_proxy.train_proxy`, with its test policy
+   `ProxyPolicy` on its approach task), then who acts when (Figure 3.1, `HIEMAgent`) and the loop
+   (`train_hiem`, one replay of atomic transitions, Double DQN);
+5. testing: `HIEMPolicy` for `vgpl_edu.evaluation.evaluate`.
 
 The core of the agents (`agents.common`) brings the Double-DQN learner, epsilon-greedy, the training
 sizes (`TrainConfig`) and the nav6 `NUM_ACTIONS`; the baselines of Table 3.1 are
@@ -27,7 +29,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import gymnasium as gym
 import numpy as np
 import torch
 from torch import nn
@@ -36,8 +37,8 @@ from ..utils.seeding import seed_everything
 from ..world.catalog import label_of
 from .common import (NUM_ACTIONS, Learner, ReplayBuffer, TrainConfig, double_dqn_targets, epsilon_greedy_choices,
                      extrinsic_target, termination_loss)
-from .search import (HIDDEN, HISTORY, SIZE, SearchInputs, SearchTables, SearchTask, SearchTrunk, state_spec,
-                     subgoal_inputs, to_tensors)
+from .nets import HighLevelNet, LowLevelNet
+from .search import SearchInputs, SearchTables, SearchTask, state_spec, subgoal_inputs, to_tensors
 
 # variant -> (termination learned?, how alpha behaves): the ablations of Table 3.1 are flags
 VARIANTS: dict[str, tuple[bool, str]] = {
@@ -153,77 +154,6 @@ class SubgoalSpace:
         return self._reached[np.asarray(pose_ids), np.asarray(subgoals)].astype(np.float32)
 
 
-# ---------------------------------------------------------------- the networks (Figure 3.2)
-def _mlp(n_in: int, n_out: int) -> nn.Sequential:
-    return nn.Sequential(nn.Flatten(), nn.Linear(n_in, n_out), nn.ReLU())
-
-
-class HighLevelNet(nn.Module):
-    """Q_h^e(s, g, sg) and term(s, g, sg) over every sub-goal, on one trunk (Figure 3.2): the
-    `SearchTrunk` (the segmentation's channels reduced by a 1 x 1 convolution; segmentation, depth
-    and target through their own layers, fused), then one layer to Q_h^e per sub-goal and a
-    second one (sigmoid) to term. Inputs: `semantic` (B, H, C, 10, 10), `depth` (B, H, 10, 10),
-    `target` (B, T) one-hot."""
-
-    def __init__(self, n_classes: int, n_targets: int, n_subgoals: int, history: int = HISTORY, size: int = SIZE,
-                 hidden: int = HIDDEN) -> None:
-        super().__init__()
-        self.trunk = SearchTrunk(n_classes, n_targets, history, size, hidden)
-        self.q_head = nn.Linear(hidden, n_subgoals)
-        self.term_head = nn.Linear(hidden, n_subgoals)
-
-    @property
-    def reduce(self) -> nn.Conv2d:
-        return self.trunk.reduce
-
-    def forward(self, semantic: torch.Tensor, depth: torch.Tensor, target: torch.Tensor
-                ) -> tuple[torch.Tensor, torch.Tensor]:
-        z = self.trunk(semantic, depth, target)
-        return self.q_head(z), torch.sigmoid(self.term_head(z))
-
-
-class LowLevelNet(nn.Module):
-    """Q_l^e(s, g, sg, a) (with the target input) or the proxy Q_l^i(s, sg, a) (without).
-
-    Inputs: `subgoal_mask` (B, H, 10, 10), the sub-goal's channel of the segmentation history;
-    `depth` (B, H, 10, 10); `target` (B, T) one-hot, only for the extrinsic low level. Each input
-    through its own fully connected layer, concatenated, fused, then one layer to the action values.
-    """
-
-    def __init__(self, n_actions: int, n_targets: int | None = None, history: int = HISTORY, size: int = SIZE,
-                 hidden: int = HIDDEN) -> None:
-        super().__init__()
-        self.mask_fc = _mlp(history * size * size, hidden)
-        self.depth_fc = _mlp(history * size * size, hidden)
-        self.target_fc = None if n_targets is None else _mlp(n_targets, hidden)
-        n_in = (2 if n_targets is None else 3) * hidden
-        self.fusion = nn.Sequential(nn.Linear(n_in, hidden), nn.ReLU())
-        self.q_head = nn.Linear(hidden, n_actions)
-
-    def start_from(self, proxy: "LowLevelNet") -> "LowLevelNet":
-        """Make this extrinsic low level compute exactly the proxy's values (the target's weights in
-        the fusion layer zero): Q_l^e starts as Q_l^i and learns from there. Returns self."""
-        if self.target_fc is None or proxy.target_fc is not None:
-            raise ValueError("start_from copies a proxy (no target input) into an extrinsic low level (with one)")
-        with torch.no_grad():
-            for mine, theirs in ((self.mask_fc, proxy.mask_fc), (self.depth_fc, proxy.depth_fc), (self.q_head, proxy.q_head)):
-                mine.load_state_dict(theirs.state_dict())
-            n = proxy.fusion[0].in_features
-            self.fusion[0].weight[:, :n] = proxy.fusion[0].weight
-            self.fusion[0].weight[:, n:] = 0.0
-            self.fusion[0].bias.copy_(proxy.fusion[0].bias)
-        return self
-
-    def forward(self, subgoal_mask: torch.Tensor, depth: torch.Tensor, target: torch.Tensor | None = None
-                ) -> torch.Tensor:
-        parts = [self.mask_fc(subgoal_mask), self.depth_fc(depth)]
-        if self.target_fc is not None:
-            if target is None:
-                raise ValueError("the extrinsic low level Q_l^e(s, g, sg, a) needs the target one-hot")
-            parts.append(self.target_fc(target))
-        return self.q_head(self.fusion(torch.cat(parts, dim=1)))
-
-
 # ---------------------------------------------------------------- the updates (Eq. 3.2-3.6)
 # Eq. 3.2's R_1^e (`extrinsic_target`) and Eq. 3.5 (`termination_loss`) are in the core, `agents.common`:
 # Option-Critic computes them too.
@@ -254,66 +184,11 @@ def intrinsic_target(reward: torch.Tensor, done: torch.Tensor, gamma: float, q_n
     return double_dqn_targets(reward, torch.full_like(reward, gamma), done, q_next_online, q_next)
 
 
-# ---------------------------------------------------------------- training (section 3.3.3)
-def _curve_point(curve: list, step: int, successes: list[bool], every: int, *more: float) -> None:
+# ---------------------------------------------------------------- the training curves (section 3.3.3)
+def curve_point(curve: list, step: int, successes: list[bool], every: int, *more: float) -> None:
     """Append (step, success rate of the last 100 episodes, ...) every `every` steps."""
     if successes and step % every == 0:
         curve.append((step, float(np.mean(successes[-100:])), *more))
-
-
-def train_proxy(task: SearchTask, train: TrainConfig, max_option_steps: int = 25,
-                desc: str = "proxy") -> tuple[LowLevelNet, dict]:
-    """Pre-train the proxy Q_l^i(s, sg, a) by Eq. 3.6: approach a sub-goal object from where it is
-    in view, within an option's `max_option_steps`; r^i = 1 at the object's goal poses. Returns
-    the net (frozen: the public code fixes it after pre-training) and its training record."""
-    from .. import budget as _budget
-
-    seed_everything(train.seed)
-    rng = np.random.default_rng(train.seed)
-    tables = task.tables
-    space = SubgoalSpace(task.context, tables=tables)
-    env = approach_env(task, train.num_envs, max_option_steps)
-    net = LowLevelNet(NUM_ACTIONS, size=task.size)
-    learner = Learner(net, train.lr, "adam", clip=10.0, target_update=train.target_update)
-    spec = state_spec(0)
-    replay = ReplayBuffer(train.buffer, {**spec, **{"next_" + k: v for k, v in spec.items()}, "channel": ((), np.int64),
-                                         "action": ((), np.int64), "reward": ((), np.float32), "done": ((), np.float32)})
-    inputs = SearchInputs(train.num_envs, tables)
-    obs, info = env.reset(seed=train.seed)
-    no_target = np.zeros((train.num_envs, 0), np.float32)  # the proxy does not see the final goal
-    inputs.start(np.arange(train.num_envs), info["pose_id"], no_target)
-    channel = np.array([tables.channel(t) for t in info["target"]])
-    successes: list[bool] = []
-    curve: list[tuple] = []
-    bar = _budget.progress(None, total=train.steps, desc=desc, unit="step")
-    for step in range(0, train.steps, train.num_envs):
-        state = inputs.state()
-        with torch.no_grad():
-            q = net(*subgoal_inputs(state, tables, channel))
-        actions = epsilon_greedy_choices(q, train.epsilon(step), rng, draws="coins_first")
-        obs, reward, terminated, truncated, info = env.step(actions)
-        ended = terminated | truncated
-        nxt = inputs.step({"target": no_target}, info)
-        replay.add_batch(**state, **{"next_" + k: v for k, v in nxt.items()}, channel=channel, action=actions,
-                         reward=reward.astype(np.float32), done=terminated.astype(np.float32))
-        channel = np.where(ended, [tables.channel(t) for t in info["target"]], channel)  # new episodes' sub-goals
-        successes.extend(terminated[ended].tolist())
-        if len(replay) >= train.learning_starts:
-            for _ in range(train.updates_per_step):
-                b = replay.sample(train.batch_size, rng)
-                x = subgoal_inputs(b, tables, b["channel"].numpy())
-                x_next = subgoal_inputs({"poses": b["next_poses"]}, tables, b["channel"].numpy())
-                q_taken = net(*x).gather(1, b["action"][:, None]).squeeze(1)
-                with torch.no_grad():  # Eq. 3.6, the max taken the Double-DQN way
-                    y = intrinsic_target(b["reward"], b["done"], 0.99, learner.q_target(*x_next), net(*x_next))
-                learner.step(q_taken, y)
-        _curve_point(curve, step, successes, 100 * train.num_envs)
-        bar.update(train.num_envs)
-    bar.close()
-    env.close()
-    for p in net.parameters():
-        p.requires_grad_(False)
-    return net.eval(), {"curve": curve, "episodes": len(successes)}
 
 
 # ---------------------------------------------------------------- who acts when (Figure 3.1)
@@ -457,7 +332,7 @@ def train_hiem(task: SearchTask, cfg: HIEMConfig, train: TrainConfig, proxy: Low
         if len(replay) >= train.learning_starts:
             for _ in range(train.updates_per_step):
                 _update(replay.sample(train.batch_size, rng), cfg, space, tables, high_learner, term_opt, low_learner)
-        _curve_point(curve, step, successes, 100 * N, float(alpha.mean()))
+        curve_point(curve, step, successes, 100 * N, float(alpha.mean()))
         bar.update(N)
     bar.close()
     env.close()
@@ -544,35 +419,3 @@ class HIEMPolicy:
         actors = [ACTORS[int(a[env])] for _, a, _ in log]
         ended = [int(log[t + 1][2][env]) == 0 for t in range(len(log) - 1)] + [True]
         return {"subgoals": subgoals, "actors": actors, "ended": ended}
-
-
-class ProxyPolicy:
-    """The proxy pi_l^p(a | s, sg) alone as a test policy for `evaluate` on the approach env of
-    `approach_env`: it approaches each episode's target as its sub-goal (epsilon-greedy)."""
-
-    def __init__(self, task: SearchTask, proxy: LowLevelNet, epsilon: float = 0.05, seed: int = 0) -> None:
-        self.tables, self.proxy, self.epsilon = task.tables, proxy.eval(), float(epsilon)
-        self.rng = np.random.default_rng(seed)
-
-    def reset(self, obs: dict, info: dict) -> None:
-        n = len(info["pose_id"])
-        self.inputs = SearchInputs(n, self.tables)
-        self.inputs.start(np.arange(n), info["pose_id"], np.zeros((n, 0), np.float32))
-        self.first = True
-
-    def __call__(self, obs: dict, info: dict) -> np.ndarray:
-        if not self.first:
-            self.inputs.step({"target": np.zeros((len(info["pose_id"]), 0), np.float32)}, info)
-        self.first = False
-        channel = np.array([self.tables.channel(t) for t in info["target"]])
-        with torch.no_grad():
-            q = self.proxy(*subgoal_inputs(self.inputs.state(), self.tables, channel))
-        return epsilon_greedy_choices(q, self.epsilon, self.rng, draws="coins_first")
-
-
-def approach_env(task: SearchTask, num_envs: int, max_option_steps: int = 25):
-    """The proxy's task as a vector env: approach a sub-goal category from where it is in view,
-    within one option's steps (the env the proxy pre-trains in)."""
-    return gym.make_vec("vgpl/ObjectApproach-v0", num_envs=num_envs, house=task.house,
-                        target=list(SubgoalSpace(task.context).names[:-1]), observation=("depth10",),
-                        max_steps=max_option_steps, autoreset_mode="same_step")

@@ -25,7 +25,8 @@ from torch import nn
 
 from .. import budget as _budget
 from .common import NUM_ACTIONS, TrainConfig, _copy_net, epsilon_greedy_choices, extrinsic_target, termination_loss
-from .search import HIDDEN, SIZE, AnySearchTask, SearchInputs, SearchTrunk
+from .nets import SearchTrunk
+from .search import HIDDEN, SIZE, AnySearchTask, SearchInputs
 
 
 @dataclass(frozen=True)

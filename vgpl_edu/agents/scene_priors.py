@@ -32,10 +32,13 @@ import numpy as np
 import torch
 from torch import nn
 
+from ..utils import seed_everything
 from ..world.catalog import CATEGORY_NAMES, ROOM_TYPES
 from ..world.generate import generate_house
 from ..world.layout import House
-from .search import HIDDEN, HISTORY, SIZE, SearchTrunk
+from .common import NUM_ACTIONS
+from .nets import SearchTrunk
+from .search import HIDDEN, HISTORY, SIZE, FlatPolicy, train_actor_critic
 
 CORPUS_SEED0 = 900_000  # the corpus rooms' seeds start here: no experiment draws a house this far out
 ROOM_KINDS = ROOM_TYPES[:4]  # kitchen, living room, bedroom, bathroom: AI2-THOR's four kinds
@@ -255,7 +258,7 @@ class OnTables(nn.Module):
 
     @property
     def value(self) -> nn.Linear | None:
-        return self.net.value  # None: a Q network (DQN); else an actor-critic (`flat.FlatPolicy` samples it)
+        return self.net.value  # None: a Q network (DQN); else an actor-critic (`search.FlatPolicy` samples it)
 
     def forward(self, semantic: torch.Tensor, depth: torch.Tensor, target: torch.Tensor):
         B, H, _, S, _ = semantic.shape
@@ -265,22 +268,18 @@ class OnTables(nn.Module):
 
 
 def train_scene_priors(task, train, graph: CorpusGraph, embeddings: np.ndarray, desc: str = "SCENE PRIORS"):
-    """SCENE PRIORS trained by chapter 3's A2C (`flat.train_a2c`: n-step returns and loss of chapter 2,
-    the A3C stand-in) on a search task; returns ({"net": the ScenePriorsNet}, the training record)."""
-    from ..utils import seed_everything
-    from .common import NUM_ACTIONS
-    from .flat import train_a2c  # chapter 3's A2C loop, shared with the flat baseline
-
+    """SCENE PRIORS trained by chapter 3's A2C (`search.train_actor_critic`, the loop the flat A2C
+    baseline trains with: n-step returns and loss of chapter 2, the A3C stand-in) on a search task;
+    returns ({"net": the ScenePriorsNet}, the training record)."""
     if tuple(graph.categories) != tuple(CATEGORY_NAMES):
         raise ValueError("the graph must cover the catalog's categories: the target arrives as the catalog one-hot")
     seed_everything(train.seed)
     net = ScenePriorsNet(graph, embeddings, NUM_ACTIONS, size=task.size)
-    _, record = train_a2c(task, train, desc=desc, net=OnTables(net, task.tables.categories))
+    wrapped = OnTables(net, task.tables.categories)
+    _, record = train_actor_critic(task, train, lambda num_targets: wrapped, desc=desc)
     return {"net": net}, record
 
 
-def scene_priors_policy(task, net: ScenePriorsNet, seed: int = 0):
+def scene_priors_policy(task, net: ScenePriorsNet, seed: int = 0) -> FlatPolicy:
     """A trained SCENE PRIORS net as a test policy on any search task of the catalog (`evaluate`)."""
-    from .flat import FlatPolicy
-
     return FlatPolicy(task, OnTables(net, task.tables.categories).eval(), seed=seed)

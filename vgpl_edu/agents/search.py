@@ -10,23 +10,30 @@
   camera's (`images="ground_truth"`) or a network's predictions (`images="predicted"`, chapter 4's
   segmentation + depth network, as the dissertation feeds HIEM and its baselines), one row per
   (house, pose), and `SearchInputs`: each env's last 4 rows and target, turned into the images by lookup;
-- `SearchTrunk`: the high-level network's trunk of Figure 3.2 (the segmentation's channels reduced
-  to one by a 1 x 1 convolution; segmentation, depth and target each through a fully connected
-  layer; concatenated and fused), which DQN, A2C and Option-Critic share with HIEM's high level.
+- `HISTORY`, `SIZE`, `HIDDEN`: the networks' input and layer sizes (the networks themselves, the
+  trunk of Figure 3.2 that DQN, A2C and Option-Critic share with HIEM's high level included, are
+  in `agents.nets`);
+- a one-level learner on the task: `start_training` (seed, envs, inputs), the actor-critic loop
+  `train_actor_critic` that the flat A2C baseline and SCENE PRIORS share (chapter 2's update), and
+  `FlatPolicy`, any one-level network of the trunk's inputs (DQN's, A2C's, SCENE PRIORS') as a test policy.
 """
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 import torch
 from torch import nn
 
+from .. import budget as _budget
 from ..envs.observations import resize_area
+from ..utils.seeding import seed_everything
 from ..world.catalog import label_of
 from ..world.layout import House
+from .common import TrainConfig, a2c_loss, epsilon_greedy_choices, n_step_returns
 
 HISTORY = 4  # observations fed to the networks: the current one and the 3 before it
 SIZE = 10  # the 10 x 10 images of section 3.4.2
@@ -364,29 +371,88 @@ def state_spec(num_targets: int, history: int = HISTORY) -> dict[str, tuple[tupl
     return {"poses": ((history,), np.int64), "target": ((num_targets,), np.float32)}
 
 
-def _fc(n_in: int, n_out: int) -> nn.Sequential:
-    return nn.Sequential(nn.Flatten(), nn.Linear(n_in, n_out), nn.ReLU())
+# ---------------------------------------------------------------- a one-level learner's loop and test policy
+# Chapter 3's flat A2C baseline (`agents.flat`) and chapter 5.4.2's SCENE PRIORS (`agents.scene_priors`,
+# trained with A3C by its authors) train with the same actor-critic loop; both, and DQN, test with `FlatPolicy`.
+def start_training(task: AnySearchTask, train: TrainConfig) -> tuple[Any, SearchInputs, int]:
+    """Seed the training (`train.seed`), build the task's N envs, reset them and start their inputs:
+    (env, inputs, the number of targets T)."""
+    seed_everything(train.seed)
+    env = task.env(train.num_envs)
+    inputs = SearchInputs(train.num_envs, task.tables)
+    obs, info = env.reset(seed=train.seed)
+    inputs.start(np.arange(train.num_envs), task.tables.rows(info), obs["target"])
+    return env, inputs, obs["target"].shape[1]
 
 
-class SearchTrunk(nn.Module):
-    """The high-level network's trunk of Figure 3.2 -> the embedding fusion (B, hidden).
+def train_actor_critic(task: AnySearchTask, train: TrainConfig, make_net: Callable[[int], nn.Module],
+                       n_steps: int = 10, entropy_weight: float = 0.01, desc: str = "A2C"
+                       ) -> tuple[dict[str, nn.Module], dict]:
+    """A2C, our stand-in for A3C: `n_steps`-step rollouts of the N envs, chapter 2's n-step returns
+    and loss (`common.n_step_returns`, `a2c_loss`). `make_net(T)` gives the actor-critic, (policy
+    logits, value) from the trunk's inputs for T targets; it is called once the training is seeded
+    and its envs started, so a network it builds starts from the training seed's weights (the flat
+    baseline's `FlatNet`; SCENE PRIORS brings its own). Returns ({"net": it}, {"curve", "episodes"})."""
+    env, inputs, T = start_training(task, train)
+    net = make_net(T)
+    opt = torch.optim.Adam(net.parameters(), lr=train.lr)
+    successes: list[bool] = []
+    curve: list[tuple[int, float]] = []
+    bar = _budget.progress(None, total=train.steps, desc=desc, unit="step")
+    step = 0
+    while step < train.steps:
+        xs, actions, rewards, dones = [], [], [], []
+        for _ in range(n_steps):
+            x = inputs.tensors(inputs.state())
+            with torch.no_grad():
+                logits, _ = net(*x)
+            a = torch.distributions.Categorical(logits=logits).sample()
+            obs, reward, terminated, truncated, info = env.step(a.numpy())
+            inputs.step(obs, info)
+            xs.append(x), actions.append(a)
+            rewards.append(torch.as_tensor(reward, dtype=torch.float32))
+            dones.append(torch.as_tensor(terminated | truncated, dtype=torch.float32))
+            successes.extend(terminated[terminated | truncated].tolist())
+            step += train.num_envs
+            bar.update(train.num_envs)
+        with torch.no_grad():
+            _, bootstrap = net(*inputs.tensors(inputs.state()))
+        returns = n_step_returns(torch.stack(rewards), torch.stack(dones), bootstrap, 0.99).reshape(-1)
+        logits, values = net(*(torch.cat(parts) for parts in zip(*xs)))
+        loss, _ = a2c_loss(logits, values, torch.cat(actions), returns, entropy_weight)
+        opt.zero_grad()
+        loss.backward()
+        nn.utils.clip_grad_norm_(net.parameters(), 10.0)
+        opt.step()
+        if successes and (step // train.num_envs) % 100 < n_steps:
+            curve.append((step, float(np.mean(successes[-100:]))))
+    bar.close()
+    env.close()
+    return {"net": net}, {"curve": curve, "episodes": len(successes)}
 
-    Inputs: `semantic` (B, H, K, 10, 10), H frames of K per-category masks, each frame's K channels
-    reduced to one by a 1 x 1 convolution; `depth` (B, H, 10, 10); `target` (B, T) one-hot. Each
-    goes through its own fully connected layer; the three are concatenated and fused by another.
-    """
 
-    def __init__(self, n_classes: int, n_targets: int, history: int = HISTORY, size: int = SIZE,
-                 hidden: int = HIDDEN) -> None:
-        super().__init__()
-        self.hidden = hidden
-        self.reduce = nn.Conv2d(n_classes, 1, kernel_size=1)  # the segmentation's channels -> 1
-        self.semantic_fc = _fc(history * size * size, hidden)
-        self.depth_fc = _fc(history * size * size, hidden)
-        self.target_fc = _fc(n_targets, hidden)
-        self.fusion = nn.Sequential(nn.Linear(3 * hidden, hidden), nn.ReLU())
+class FlatPolicy:
+    """A trained one-level network of the trunk's inputs as a test policy for `evaluate` on
+    `task.env(N)`: a Q network (its `value` None: DQN, epsilon-greedy with `epsilon`) or an
+    actor-critic (a `value` head: A2C, SCENE PRIORS; sampling pi)."""
 
-    def forward(self, semantic: torch.Tensor, depth: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
-        # the 1 x 1 convolution K -> 1 channel, as one contraction (the same numbers, several times faster here)
-        reduced = torch.einsum("bhkyx,k->bhyx", semantic, self.reduce.weight[0, :, 0, 0]) + self.reduce.bias[0]
-        return self.fusion(torch.cat([self.semantic_fc(reduced), self.depth_fc(depth), self.target_fc(target)], dim=1))
+    def __init__(self, task: AnySearchTask, net: nn.Module, epsilon: float = 0.05, seed: int = 0) -> None:
+        self.task, self.net, self.epsilon = task, net.eval(), float(epsilon)
+        self.tables = task.tables
+        self.rng = np.random.default_rng(seed)
+        self.generator = torch.Generator().manual_seed(seed)
+
+    def reset(self, obs: dict, info: dict) -> None:
+        self.inputs = SearchInputs(len(info["pose_id"]), self.tables)
+        self.inputs.start(np.arange(len(info["pose_id"])), self.tables.rows(info), obs["target"])
+        self.first = True
+
+    def __call__(self, obs: dict, info: dict) -> np.ndarray:
+        if not self.first:
+            self.inputs.step(obs, info)
+        self.first = False
+        with torch.no_grad():
+            out = self.net(*self.inputs.tensors(self.inputs.state()))
+        if self.net.value is None:
+            return epsilon_greedy_choices(out, self.epsilon, self.rng, draws="coins_first")
+        return torch.multinomial(torch.softmax(out[0], dim=1), 1, generator=self.generator).squeeze(1).numpy()

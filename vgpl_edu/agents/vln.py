@@ -2,7 +2,7 @@
 attentive-instruction model.
 
 Both read an instruction of L words and, at every step, a panorama of 36 views f_{t,i} and the
-navigable candidates a_{t,k} (Eq. 6.1, built by `vgpl_edu.envs.vln.VLNBatch`; candidate 0 is STOP).
+navigable candidates a_{t,k} (Eq. 6.1, built by `vgpl_edu.envs.vln_batch.VLNBatch`; candidate 0 is STOP).
 
 - The follower (EnvDrop without its augmentation, Tan et al. 2019) matches vision and language at
   every step: a Bi-LSTM encodes the words (Eq. 6.2), an attentive LSTM decoder attends to the views
@@ -190,7 +190,7 @@ TRAINING_MODES = ("teacher", "student")  # the rollouts that imitate the expert 
 
 
 def rollout(agent: VLNAgent, batch, mode: str = "greedy", record: bool = False) -> dict:
-    """Run one batch of episodes (`envs.vln.VLNBatch`, reset here) to the end.
+    """Run one batch of episodes (`envs.vln_batch.VLNBatch`, reset here) to the end.
 
     mode: "teacher" (take the expert's action), "student" (sample from the policy, with torch's
     generator), "greedy" (the policy's most likely action; how agents are tested). Only the training
@@ -274,11 +274,12 @@ def a2c_loss(out: dict, metrics: list[dict], gamma: float) -> torch.Tensor:
     return (policy + 0.5 * advantage.pow(2).sum() - 0.01 * entropy) / alive.sum().clamp(min=1)
 
 
-def train(cfg: VLNConfig, make_batch, vocab_size: int, feature_dim: int, budget: str | None = None,
+def train(cfg: VLNConfig, make_batch, vocab_size: int, feature_dim: int, quiet: bool | None = None,
           make_extra_batch=None) -> tuple[VLNAgent, dict]:
     """Train one agent. make_batch(rng) -> a `VLNBatch` of training episodes (`cfg.batch` routes,
     one instruction each); make_extra_batch(rng) -> one of object routes (with `cfg.extra_low_level`).
-    Returns (agent, record: "loss" per batch, "phase" per batch, "train_seconds")."""
+    Returns (agent, record: "loss" per batch, "phase" per batch, "train_seconds"). `quiet`: no progress
+    bar (None: `budget.is_quiet()`)."""
     if cfg.extra_low_level and make_extra_batch is None:
         raise ValueError("extra_low_level needs make_extra_batch (the object routes)")
     rng = seed_everything(cfg.seed)
@@ -289,7 +290,7 @@ def train(cfg: VLNConfig, make_batch, vocab_size: int, feature_dim: int, budget:
     record: dict = {"loss": [], "phase": []}
     start = time.perf_counter()
     agent.train()
-    for i, phase in enumerate(progress(phases, budget, desc=f"VLN {cfg.model}")):
+    for i, phase in enumerate(progress(phases, quiet=quiet, desc=f"VLN {cfg.model}")):
         extra = cfg.extra_low_level and i % 2 == 1 and phase != "a2c"
         batch = make_extra_batch(rng) if extra else make_batch(rng)
         out = rollout(agent, batch, "teacher" if phase == "teacher" else "student")

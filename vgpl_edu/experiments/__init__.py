@@ -25,7 +25,7 @@ from ..utils.executor import check_executor
 from ..utils.io import atomic_write_json, provenance, source_state
 
 EXPERIMENTS: dict[str, str] = {  # table name -> "module" or "module:object" with NAME, DESCRIPTION, DISSERTATION, run
-    "table2.1": "vgpl_edu.experiments.reward_from_vision",
+    "table2.1": "vgpl_edu.experiments.reward_from_vision:TABLE_2_1",
     "table3.1-baselines": "vgpl_edu.experiments.world_tour",  # the tour's Oracle / Random check in house 0
     "table3.1": "vgpl_edu.experiments.hiem:TABLE_3_1",
     "table3.2": "vgpl_edu.experiments.hiem:TABLE_3_2",
@@ -41,8 +41,8 @@ EXPERIMENTS: dict[str, str] = {  # table name -> "module" or "module:object" wit
     "table5.5": "vgpl_edu.experiments.grg_search:TABLE_5_5",
     "table5.6": "vgpl_edu.experiments.grg_search:TABLE_5_6",
     "fig5.6": "vgpl_edu.experiments.grg_search:FIG_5_6",
-    "demo-graph": "vgpl_edu.experiments.demo_graph",
-    "table6.1": "vgpl_edu.experiments.vln",
+    "demo-graph": "vgpl_edu.experiments.demo_graph:DEMO_GRAPH",
+    "table6.1": "vgpl_edu.experiments.vln:TABLE_6_1",
     "tradeoff": "vgpl_edu.experiments.tradeoff:TRADEOFF",  # chapter 7: optimality vs generalizability, from the committed tables
 }
 KEYS = ("method", "split", "scenario")  # what identifies a row; the other fields are metrics
@@ -77,13 +77,6 @@ class RunOptions:
             if len(set(seeds)) != len(seeds):
                 raise ValueError(f"seeds must differ from each other; got {self.seeds!r}")
             object.__setattr__(self, "seeds", seeds)
-
-
-def training_seeds(scale, budget: str, options: RunOptions | None = None) -> tuple[int, ...]:
-    """The training seeds of a run: `options.seeds` (`reproduce --seeds`), else the budget's
-    (`scale.at(budget).train_seeds`, a table's `Scale`)."""
-    seeds = getattr(options, "seeds", None)
-    return tuple(seeds) if seeds else tuple(scale.at(budget).train_seeds)
 
 
 def load(name: str):

@@ -38,6 +38,15 @@ def digest(key: Any, length: int = 16) -> str:
     return hashlib.sha256(json.dumps(key, sort_keys=True, default=str).encode()).hexdigest()[:length]
 
 
+def weights_id(net, length: int = 16) -> str:
+    """A short digest of a network's weights (its state dict, by name): the identity of the model that
+    what is computed from it depends on (a detector's scene tables, a frozen trunk's features)."""
+    h = hashlib.sha256()
+    for name, t in sorted(net.state_dict().items()):
+        h.update(name.encode() + b"\0" + t.detach().contiguous().cpu().numpy().tobytes())
+    return h.hexdigest()[:length]
+
+
 class Chapter:
     """A chapter's model caches and its run machinery.
 

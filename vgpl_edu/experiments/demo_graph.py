@@ -1,7 +1,7 @@
 """Section 6.2: perception accuracy, the precedence graph from perceived quads, and the policy table,
 over training seeds.
 
-`python -m vgpl_edu reproduce demo-graph [--seeds 1 5 ...]`. Per task (salad, stacking):
+`python -m vgpl_edu reproduce demo-graph [--seeds 1 5 ...]` (`DEMO_GRAPH`). Per task (salad, stacking):
 
 1. Training, once per training seed (the budget's, the dissertation's 1, 5, 13, 45, 99 at `paper`):
    render the seed's own training demonstrations (`train_demo_seeds`: no two seeds share one), train
@@ -32,12 +32,14 @@ executor (`--executor local|ray`), one job per (task, seed).
 
 The dissertation reports no numbers for section 6.2 (only Figure 6.4), so there is no
 dissertation column: what the run must show is the claim of the section, that replay works only
-where the demonstration was made and the graph policy works anywhere (`claims`).
+where the demonstration was made and the graph policy works anywhere (`DemoGraphTable.claims`).
 """
 from __future__ import annotations
 
 import functools
+import re
 from collections import Counter
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -53,18 +55,13 @@ from ..demos.tabletop import LOOKS, Tabletop, random_layout
 from ..evaluation import SummaryTable
 from ..graphs.precedence import build_precedence_graph, edge_precision_recall, graph_from_record, graph_record
 from ..utils import TorchThreads
-from ..utils.checkpoint import CHECKPOINTS_DIR, SHIPPED_DIR, CacheEntry, ModelCache
-from ..utils.executor import run_jobs
+from ..utils.checkpoint import CacheEntry, ModelCache
 from ..utils.seeding import DISSERTATION_SEEDS
 from ..utils.stats import HOLDS, interval_text, seed_fields, verdict
 from ..utils.validity import Family
-from . import training_seeds
+from .base import Chapter, Table, claim
 
-NAME = "demo-graph"
-DESCRIPTION = ("Section 6.2: perception accuracy, graph from perceived quads, graph policy vs replay "
-               "(SR, violations), over training seeds")
-DISSERTATION: list[dict] = []  # section 6.2 has no table
-TRAINING_SEEDS = True  # `reproduce demo-graph --seeds` sets the training seeds
+CHAPTER = Chapter("demo_graph")  # data/checkpoints/demo_graph/<budget>/, shipped: data/models/demo_graph/<budget>/
 MIN_SHARE = 0.2  # a node or edge must show in this share of the perceived demonstrations
 HELD_OUT_SEED = 10_000  # held-out demonstrations start here
 TRAIN_DEMO_STRIDE = 100_000  # training seed s renders the demonstrations (s + 1) * stride + i
@@ -75,8 +72,6 @@ METHODS = ("replay", "graph policy", "graph policy, random ties", "graph policy 
 LEARNED = METHODS[1:]  # the methods that use the trained modules and graph
 PERCEPTION_METRICS = ("action_frames", "segments_precision", "segments_recall", "object", "state_before",
                       "state_after", "quads", "videos_exact")
-CHECKPOINTS = CHECKPOINTS_DIR / "demo_graph"
-SHIPPED = SHIPPED_DIR / "demo_graph"  # the committed models (`reproduce demo-graph --ship`)
 
 
 @dataclass(frozen=True)
@@ -97,11 +92,6 @@ class DemoGraphScale(Scale):
                "paper": {"train_demos": 100, "held_out": 20, "episodes": 30, "train_seeds": DISSERTATION_SEEDS}}
 
 
-def train_seeds(budget: str, options=None) -> tuple[int, ...]:
-    """The training seeds of a run: `options.seeds` (`reproduce --seeds`) or the budget's."""
-    return training_seeds(DemoGraphScale, budget, options)
-
-
 def train_demo_seeds(seed: int, n: int) -> range:
     """The demonstration seeds training seed `seed` renders: n of them from (seed + 1) * TRAIN_DEMO_STRIDE,
     apart from every other training seed's and from the held-out ones."""
@@ -116,7 +106,7 @@ def other(hand: str) -> str:
 
 
 # ---------------------------------------------------------------- the model of one (task, seed)
-@dataclass
+@dataclass(eq=False)  # compared (and hashed) by identity: a test job holds one (`DemoGraphTable.test_jobs`)
 class DemoModel:
     """What one training seed learns of a task: the perception modules and the two graphs."""
 
@@ -139,11 +129,6 @@ def model_config(task: str, budget: str, seed: int) -> dict:
     demos = train_demo_seeds(seed, DemoGraphScale.at(budget).train_demos)
     return {"task": task, "demo_seeds": [demos.start, demos.stop - 1],
             "perception": asdict(PerceptionConfig(seed=seed)), "min_share": MIN_SHARE}
-
-
-def model_cache(budget: str) -> ModelCache:
-    """The model cache of a budget, with its shipped models (data/models/demo_graph/<budget>) first."""
-    return ModelCache(CHECKPOINTS / budget, shipped=SHIPPED / budget)
 
 
 @TorchThreads(1)  # small networks: one thread is the fastest on 2 cores (restored on return)
@@ -188,42 +173,32 @@ def _model(entry: CacheEntry) -> DemoModel:
                      round(float(entry.meta["train_seconds"]), 1))
 
 
-def trained(task: str, budget: str | None = None, seed: int = 1) -> DemoModel:
-    """The model of one task and training seed at a budget: the shipped one (notebook 05 loads the
-    `lesson` models), else the local cache's, else trained now (a few minutes at `lesson`)."""
+def model_entry(task: str, budget: str | None = None, seed: int = 1) -> CacheEntry:
+    """The model of one task and training seed at a budget, as the cache holds it: the shipped one,
+    else the local cache's, else trained now (a few minutes at `lesson`)."""
     budget = get_budget(budget)
     if task not in TASKS:
         raise ValueError(f"unknown task {task!r}; known: {', '.join(TASKS)}")
-    cache, name, config = model_cache(budget), checkpoint_name(task, seed), model_config(task, budget, seed)
+    cache, name, config = CHAPTER.model_cache(budget), checkpoint_name(task, seed), model_config(task, budget, seed)
     if cache.lookup(name, config, family(task)) is None:
         _train((cache.root, cache.shipped), name, config, budget)
-    return _model(cache.lookup(name, config, family(task)))
+    return cache.lookup(name, config, family(task))
 
 
-def train_missing(budget: str, seeds: tuple[int, ...], executor: str = "local", workers: int | None = None) -> int:
-    """Train every model of the table (each task and training seed) the model cache lacks, on
-    `executor` (`vgpl_edu.utils.executor.run_jobs`). Returns how many were trained."""
-    cache = model_cache(budget)
+def trained(task: str, budget: str | None = None, seed: int = 1) -> DemoModel:
+    """The model of one task and training seed (`model_entry`; notebook 05 loads the `lesson` models)."""
+    return _model(model_entry(task, budget, seed))
+
+
+def train_missing(budget: str, seeds: Sequence[int], options=None) -> int:
+    """Train every model of the table (each task and training seed) the model cache lacks, on the
+    run's executor (`CHAPTER.run_jobs`). Returns how many were trained."""
+    cache = CHAPTER.model_cache(budget)
     jobs = [((cache.root, cache.shipped), checkpoint_name(task, seed), model_config(task, budget, seed), budget)
             for seed in seeds for task in TASKS
             if cache.lookup(checkpoint_name(task, seed), model_config(task, budget, seed), family(task)) is None]
-    run_jobs(_train, jobs, executor, workers, desc="perception trainings")
+    CHAPTER.run_jobs(_train, jobs, "perception trainings", options)
     return len(jobs)
-
-
-def _models(budget: str, options) -> tuple[tuple[int, ...], dict[tuple[str, int], DemoModel], int]:
-    """The training seeds, every (task, seed) model (each looked up here, so `reproduce --ship`
-    ships them all) and how many had to be trained."""
-    seeds = train_seeds(budget, options)
-    where = {} if options is None else {"executor": options.executor, "workers": options.workers}
-    n = train_missing(budget, seeds, **where)
-    return seeds, {(task, seed): trained(task, budget, seed) for seed in seeds for task in TASKS}, n
-
-
-def train_models(budget: str | None = None, options=None) -> int:
-    """Train (or find) every model of the table, nothing tested (`reproduce --ship` trains, ships,
-    then tests once from the shipped files). Returns how many trained."""
-    return _models(get_budget(budget), options)[2]
 
 
 # ---------------------------------------------------------------- the trainer families (validity by behaviour)
@@ -290,7 +265,7 @@ def policies(model: DemoModel | None) -> dict:
 
 
 @TorchThreads(1)
-def _test(task: str, budget: str, model: DemoModel | None) -> dict:
+def test_model(task: str, budget: str, model: DemoModel | None) -> dict:
     """One job of the test: a model's perception, graphs and three policies on the fixed list, or
     (model None) the replay baseline. Plain results: {"perception": {...}, "graph": {against:
     {...}}, "policy": {(method, setting): [(success, goal, violations), ...]}, "aims": {...}}."""
@@ -365,27 +340,6 @@ def task_rows(task: str, seeds: tuple[int, ...], models: dict, results: dict, re
     return rows
 
 
-def run(budget: str | None = None, options=None) -> tuple[list[dict], list[int], dict]:
-    """Both tasks' rows (perception, graph, policies) over the training seeds, and {"test": the
-    fixed test list, "train_demo_seeds": each seed's training demonstrations}. Trainings and
-    tests run on `options`' executor."""
-    budget = get_budget(budget)
-    scale = DemoGraphScale.at(budget)
-    seeds, models, _ = _models(budget, options)
-    jobs = [(task, budget, models[task, s]) for task in TASKS for s in seeds] + [(task, budget, None) for task in TASKS]
-    where = {} if options is None else {"executor": options.executor, "workers": options.workers}
-    done = iter(run_jobs(_test, jobs, desc="tests", **where))
-    results = {(task, s): next(done) for task in TASKS for s in seeds}
-    replay = {task: next(done) for task in TASKS}
-    rows = [r for task in TASKS for r in task_rows(task, seeds, models, {s: results[task, s] for s in seeds},
-                                                    replay[task], scale)]
-    first = {s: train_demo_seeds(s, scale.train_demos) for s in seeds}
-    return rows, list(seeds), {
-        "test": {"held_out_seeds": [HELD_OUT_SEED, HELD_OUT_SEED + scale.held_out - 1], "episode_seed": EPISODE_SEED,
-                 "episodes_per_setting": scale.episodes},
-        "train_demo_seeds": {str(s): [r.start, r.stop - 1] for s, r in first.items()}}
-
-
 # ---------------------------------------------------------------- tables, claims, the report
 def _text(row: dict, key: str, fmt: str = "{:.2f}") -> str:
     return interval_text(row.get(key), row.get(f"{key}_ci"), fmt)
@@ -438,57 +392,105 @@ CLAIMS = (
 )
 
 
-def claims(result: dict) -> list[dict]:
-    """The section's claim (replay works only where the demonstration was made, the graph policy
-    anywhere) and our ablations' claims, judged per task and setting on the 95% intervals over
-    the training seeds (the replay baseline, which learns nothing, at its value): each {"task",
-    "scenario", "claim", "verdict" ("holds", "not separated at this budget", "does not hold"),
-    "dissertation" (its word; None where it says nothing)}."""
-    rows = {(r["task"], r["method"], r["scenario"]): r for r in result["rows"] if r["part"] == "policy"}
-    out = []
-    for task in TASKS:
-        for name, a, b, settings, key, higher, theirs in CLAIMS:
-            for setting in settings:
-                ra, rb = rows.get((task, a, setting)), rows.get((task, b, setting))
-                if ra is None or rb is None:
-                    continue
-                out.append({"task": task, "scenario": setting, "claim": name,
-                            "verdict": verdict(_ci(ra, key), _ci(rb, key), higher_is_better=higher),
-                            "dissertation": theirs})
-    return out
+def claim_id(a: str, b: str, task: str, setting: str, metric: str = "SR") -> str:
+    """The stable id of the claim "method a above method b" on a task and setting, the names in
+    lower case joined by "-", e.g. "demo-graph/sr_above/graph-policy/replay/salad/new-layout"."""
+    slug = lambda words: re.sub(r"[^a-z0-9]+", "-", words.lower()).strip("-")  # noqa: E731
+    return f"demo-graph/{metric.lower()}_above/{slug(a)}/{slug(b)}/{task}/{slug(setting)}"
 
 
 def format_claims(items: list[dict]) -> str:
     """One line per (task, claim): our verdict in each setting (once, where all settings agree) and
-    the dissertation's word."""
+    the dissertation's word (its own format, not `base.format_claims`: it groups a claim's settings
+    and prints the dissertation's word beside ours)."""
     groups: dict[tuple[str, str], list[dict]] = {}
     for c in items:
         groups.setdefault((c["task"], c["claim"]), []).append(c)
     lines = []
-    for (task, claim), cs in groups.items():
+    for (task, text), cs in groups.items():
         words = {c["verdict"] for c in cs}
         where = "every setting" if len(cs) == len(SETTINGS) else "; ".join(c["scenario"] for c in cs)
         said = (f"{words.pop()} ({where})" if len(words) == 1 else
                 "; ".join(f"{c['scenario']}: {c['verdict']}" for c in cs))
         theirs = cs[0]["dissertation"]
-        lines.append(f"{task}: {claim}: {said}" + ("" if theirs is None else f" (dissertation: {theirs})"))
+        lines.append(f"{task}: {text}: {said}" + ("" if theirs is None else f" (dissertation: {theirs})"))
     return "\n".join(lines)
 
 
-def format(result: dict) -> str:
-    """The printed report of `reproduce demo-graph`: the tables and the claims."""
-    t = tables(result)
-    seeds = result.get("provenance", {}).get("seeds")
-    out = [f"Means over the training seeds {seeds} with 95% bootstrap intervals over them (replay learns nothing: "
-           "one run per world)",
-           "Perception on held-out demonstrations (shares right)", str(t["perception"]),
-           "Precedence graph from perceived quads: edge precision / recall", str(t["graph"]),
-           "Policies (SR: goal reached in the true order; goal: reached at all; violations per episode)",
-           str(t["policy"])]
-    if "localisation" in t:
-        out += ["Localisation error of the controllers' aims (cm from the position aimed at to the true one, "
-                "every seed's aims)", str(t["localisation"])]
-    found = claims(result)
-    if found:
-        out += ["Claims, on the 95% intervals over the training seeds:\n" + format_claims(found)]
-    return "\n\n".join(out)
+# ---------------------------------------------------------------- the table
+@dataclass(frozen=True)
+class DemoGraphTable(Table):
+    """Section 6.2's experiment: one model per (task, training seed), a test job per model and one per
+    task for the replay baseline; a job holds its model, loaded here, so workers test what this process found."""
+
+    CHAPTER = CHAPTER
+
+    def default_seeds(self, budget: str) -> Sequence[int]:
+        return DemoGraphScale.at(budget).train_seeds
+
+    def train(self, budget: str, seeds: Sequence[int], options=None) -> int:
+        return train_missing(budget, seeds, options)
+
+    def model_entries(self, budget: str, seeds: Sequence[int]) -> Iterable:
+        return (model_entry(task, budget, seed) for seed in seeds for task in TASKS)
+
+    def test_jobs(self, budget: str, seeds: Sequence[int]) -> list[tuple]:
+        models = {(task, seed): trained(task, budget, seed) for seed in seeds for task in TASKS}
+        return ([(task, budget, models[task, s]) for task in TASKS for s in seeds]
+                + [(task, budget, None) for task in TASKS])
+
+    test_job = staticmethod(test_model)
+
+    def rows(self, budget: str, seeds: Sequence[int], results: dict[tuple, dict]) -> tuple[list[dict], dict]:
+        """Both tasks' rows (perception, graph, policies) over the training seeds, and {"test": the
+        fixed test list, "train_demo_seeds": each seed's training demonstrations}."""
+        scale = DemoGraphScale.at(budget)
+        models = {(task, model.seed): model for task, _, model in results if model is not None}
+        tested = {(task, None if model is None else model.seed): out for (task, _, model), out in results.items()}
+        rows = [r for task in TASKS for r in task_rows(task, tuple(seeds), models, {s: tested[task, s] for s in seeds},
+                                                        tested[task, None], scale)]
+        first = {s: train_demo_seeds(s, scale.train_demos) for s in seeds}
+        return rows, {
+            "test": {"held_out_seeds": [HELD_OUT_SEED, HELD_OUT_SEED + scale.held_out - 1],
+                     "episode_seed": EPISODE_SEED, "episodes_per_setting": scale.episodes},
+            "train_demo_seeds": {str(s): [r.start, r.stop - 1] for s, r in first.items()}}
+
+    def claims(self, result: Mapping) -> list[dict]:
+        """The section's claim (replay works only where the demonstration was made, the graph policy
+        anywhere) and our ablations', per task and setting on the 95% intervals over the seeds (replay
+        at its value): `claim_id`, with "task", "scenario" and "dissertation" (its word, or None)."""
+        rows = {(r["task"], r["method"], r["scenario"]): r for r in result["rows"] if r["part"] == "policy"}
+        out = []
+        for task in TASKS:
+            for text, a, b, settings, key, higher, theirs in CLAIMS:
+                for setting in settings:
+                    ra, rb = rows.get((task, a, setting)), rows.get((task, b, setting))
+                    if ra is None or rb is None:
+                        continue
+                    out.append(claim(claim_id(a, b, task, setting, key), self.NAME, text,
+                                     verdict(_ci(ra, key), _ci(rb, key), higher_is_better=higher),
+                                     task=task, scenario=setting, dissertation=theirs))
+        return out
+
+    def format(self, result: dict) -> str:
+        """The printed report of `reproduce demo-graph`: the tables and the claims (no dissertation table)."""
+        t = tables(result)
+        seeds = result.get("provenance", {}).get("seeds")
+        out = [f"Means over the training seeds {seeds} with 95% bootstrap intervals over them (replay learns nothing: "
+               "one run per world)",
+               "Perception on held-out demonstrations (shares right)", str(t["perception"]),
+               "Precedence graph from perceived quads: edge precision / recall", str(t["graph"]),
+               "Policies (SR: goal reached in the true order; goal: reached at all; violations per episode)",
+               str(t["policy"])]
+        if "localisation" in t:
+            out += ["Localisation error of the controllers' aims (cm from the position aimed at to the true one, "
+                    "every seed's aims)", str(t["localisation"])]
+        found = self.claims(result)
+        if found:
+            out += ["Claims, on the 95% intervals over the training seeds:\n" + format_claims(found)]
+        return "\n\n".join(out)
+
+
+DEMO_GRAPH = DemoGraphTable(NAME="demo-graph", DISSERTATION=(),  # section 6.2 has no table
+                            DESCRIPTION=("Section 6.2: perception accuracy, graph from perceived quads, graph policy "
+                                         "vs replay (SR, violations), over training seeds"))

@@ -1,21 +1,21 @@
 """Section 6.1, Table 6.1: instruction following in seen and unseen houses, over training seeds.
 
-`python -m vgpl_edu reproduce table6.1 [--seeds 1 5 ...]` trains, once per training seed, the
+`python -m vgpl_edu reproduce table6.1 [--seeds 1 5 ...]` (`TABLE_6_1`) trains, once per training seed, the
 EnvDrop-style follower, the hierarchical model and the hierarchical model without section 6.1's
 extra low-level data (`vgpl_edu.agents.vln`), on the training routes of `data/vln/<budget>/`
 (`python -m vgpl_edu vln-data`), and tests each on every (route, instruction) of val seen (new
 routes in the training houses) and val unseen (houses never trained in): SR, SPL, navigation
-error (metres) and oracle SR, R2R's metrics (`vgpl_edu.envs.vln.VLNBatch.metrics`). Two rows that
+error (metres) and oracle SR, R2R's metrics (`vgpl_edu.envs.vln_batch.VLNBatch.metrics`). Two rows that
 learn nothing frame them: the shortest path (the expert the agents imitate: SR 1) and a random
 walk of the training routes' mean length (the floor).
 
 The dissertation reports no numbers for section 6.1; it expects the hierarchical model to be
-"more robust", which we test as: it drops less from seen to unseen houses than the follower.
+"more robust", which we test as: it drops less from seen to unseen houses than the follower
+(`VLNTable.claims`).
 """
 from __future__ import annotations
 
-import functools
-from collections.abc import Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -23,22 +23,20 @@ import numpy as np
 
 from ..agents import vln as agent_module
 from ..agents.vln import VLNAgent, VLNConfig, evaluate_routes, summarize
-from ..budget import Scale, get_budget
-from ..envs import vln as world
+from ..budget import Scale, get_budget, is_quiet
+from ..envs import vln as world, vln_data
+from ..envs.vln_batch import VLNBatch
+from ..envs.vln_data import VLNSizes
+from ..envs.vln_routes import Route
 from ..playback import StepRecord, route_records
 from ..utils import TorchThreads
-from ..utils.checkpoint import CHECKPOINTS_DIR, SHIPPED_DIR, CacheEntry, ModelCache, sha256_file
-from ..utils.executor import run_jobs
+from ..utils.checkpoint import CacheEntry, ModelCache, sha256_file
 from ..utils.seeding import DISSERTATION_SEEDS
 from ..utils.stats import NOT_SEPARATED, bootstrap_ci, interval_text, seed_fields, verdict
-from ..utils.validity import Family
-from . import training_seeds
+from ..utils.validity import ChapterFamilies, Family
+from .base import Chapter, Table, claim, format_claims
 
-NAME = "table6.1"
-DESCRIPTION = ("Section 6.1: instruction following in seen and unseen houses: SR, SPL, navigation error and "
-               "oracle SR of the follower and the hierarchical model, over training seeds")
-DISSERTATION: list[dict] = []  # section 6.1 gives no table: its claim is tested below
-TRAINING_SEEDS = True
+CHAPTER = Chapter("vln")  # data/checkpoints/vln/<budget>/, shipped: data/models/vln/<budget>/
 METHODS = ("shortest path", "random walk", "follower", "hierarchical", "hierarchical, no extra data")
 LEARNED = {  # method -> its VLNConfig fields: the ablation is a flag
     "follower": {"model": "follower"},
@@ -48,13 +46,28 @@ LEARNED = {  # method -> its VLNConfig fields: the ablation is a flag
 SPLITS = {"val seen": "val_seen", "val unseen": "val_unseen"}  # row name -> data split
 METRICS = ("SR", "SPL", "NE", "OSR")
 TEST_SEED = 6100  # the random walk's draws
-CHECKPOINTS = CHECKPOINTS_DIR / "vln"
-SHIPPED = SHIPPED_DIR / "vln"  # the committed models (`reproduce table6.1 --ship`)
+
+
+@dataclass(frozen=True)
+class VLNScale(Scale, VLNSizes):
+    """The VLN dataset's sizes at a budget (`envs.vln_data.VLNSizes`; `python -m vgpl_edu vln-data`
+    writes them to data/vln/<budget>/)."""
+
+    BUDGETS = {
+        "smoke": {"train_houses": 2, "unseen_houses": 1, "train_routes": 6, "val_seen_routes": 2,
+                  "val_unseen_routes": 4, "object_routes": 6},
+        "lesson": {"train_houses": 6, "unseen_houses": 2, "train_routes": 40, "val_seen_routes": 8,
+                   "val_unseen_routes": 20, "object_routes": 40},
+        "paper": {"train_houses": 12, "unseen_houses": 4, "train_routes": 60, "val_seen_routes": 10,
+                  "val_unseen_routes": 30, "object_routes": 60},
+        "full": {"train_houses": 40, "unseen_houses": 10, "train_routes": 100, "val_seen_routes": 20,
+                 "val_unseen_routes": 50, "object_routes": 100},
+    }
 
 
 @dataclass(frozen=True)
 class VLNTrainScale(Scale):
-    """How long each agent trains at a budget (the data's sizes: `envs.vln.VLNScale`)."""
+    """How long each agent trains at a budget (the data's sizes: `VLNScale`)."""
 
     teacher_iterations: int
     """batches of imitation with teacher forcing"""
@@ -73,12 +86,13 @@ class VLNTrainScale(Scale):
                         "train_seeds": DISSERTATION_SEEDS}}
 
 
-def train_seeds(budget: str, options=None) -> tuple[int, ...]:
-    return training_seeds(VLNTrainScale, budget, options)
+def method_id(method: str) -> str:
+    """A method's name in a cache name or claim id: "hierarchical, no extra data" -> "hierarchical_no_extra_data"."""
+    return method.replace(",", "").replace(" ", "_")
 
 
 def model_name(method: str, seed: int) -> str:
-    return f"{method.replace(',', '').replace(' ', '_')}-seed{seed}"
+    return f"{method_id(method)}-seed{seed}"
 
 
 def agent_config(method: str, budget: str, seed: int) -> VLNConfig:
@@ -92,7 +106,7 @@ def agent_config(method: str, budget: str, seed: int) -> VLNConfig:
 
 def data_fingerprint(budget: str) -> dict:
     """The training data a model learns from: the sha256 of the budget's committed files."""
-    folder = world.DATA_DIR / budget
+    folder = vln_data.DATA_DIR / budget
     return {name: sha256_file(folder / name)[:16] for name in ("train.json", "objects.json", "vocab.json")}
 
 
@@ -100,25 +114,21 @@ def model_config(method: str, budget: str, seed: int) -> dict:
     return {"agent": asdict(agent_config(method, budget, seed)), "data": data_fingerprint(budget)}
 
 
-def model_cache(budget: str) -> ModelCache:
-    return ModelCache(CHECKPOINTS / budget, shipped=SHIPPED / budget)
-
-
 def episodes(routes: list) -> list[tuple]:
     """Every (route, instruction index) of some routes: one VLN episode each."""
     return [(r, i) for r in routes for i in range(len(r.instructions))]
 
 
-def episode_batch(pairs: list[tuple], vocab) -> world.VLNBatch:
+def episode_batch(pairs: list[tuple], vocab) -> VLNBatch:
     """The episodes `pairs` ((route, instruction index), `episodes`) as one VLNBatch."""
-    return world.VLNBatch([r for r, _ in pairs], vocab, instruction_index=[i for _, i in pairs])
+    return VLNBatch([r for r, _ in pairs], vocab, instruction_index=[i for _, i in pairs])
 
 
 def _sampler(routes: list, vocab, batch: int):
     """make_batch(rng): `batch` episodes drawn uniformly from every (route, instruction) of `routes`."""
     pairs = episodes(routes)
 
-    def make(rng: np.random.Generator) -> world.VLNBatch:
+    def make(rng: np.random.Generator) -> VLNBatch:
         return episode_batch([pairs[k] for k in rng.integers(len(pairs), size=batch)], vocab)
     return make
 
@@ -127,10 +137,10 @@ def train_agent(cfg: VLNConfig, data: str, budget: str | None = None) -> tuple[d
     """Train one agent on the training routes of `data/vln/<data>/` (and its object routes, with
     `cfg.extra_low_level`): ({"net": the agent}, its record: loss and phase per batch, the vocabulary's size).
     `budget` only labels the progress bar."""
-    routes, vocab = world.load_dataset(data), world.load_vocab(data)
-    extra = _sampler(world.load_object_routes(data), vocab, cfg.batch) if cfg.extra_low_level else None
+    routes, vocab = vln_data.load_dataset(data), vln_data.load_vocab(data)
+    extra = _sampler(vln_data.load_object_routes(data), vocab, cfg.batch) if cfg.extra_low_level else None
     agent, record = agent_module.train(cfg, _sampler(routes["train"], vocab, cfg.batch), len(vocab),
-                                       world.FEATURE_DIM + world.ANGLE_DIM, budget, extra)
+                                       world.FEATURE_DIM + world.ANGLE_DIM, is_quiet(budget), extra)
     return {"net": agent}, {"loss": record["loss"], "phase": record["phase"], "vocab_size": len(vocab)}
 
 
@@ -149,16 +159,10 @@ def _probe(method: str) -> tuple[dict, dict]:
     return nets, {k: v for k, v in record.items() if k != "vocab_size"}
 
 
-def family(method: str) -> Family:
-    """The trainer family of a learned method's models: "vln/follower", "vln/hierarchical", ..."""
-    if method not in LEARNED:
-        raise ValueError(f"unknown VLN model {method!r}; known: {', '.join(LEARNED)}")
-    return Family(f"vln/{method}", functools.partial(_probe, method))
-
-
-def families() -> list[Family]:
-    """Every trainer family of the section (`python -m vgpl_edu validity` runs their probes)."""
-    return [family(m) for m in LEARNED]
+family = ChapterFamilies("vln", tuple(LEARNED), _probe)
+"""the trainer families, one per learned method: ``family("follower")`` is "vln/follower", ``families()``
+every one (`python -m vgpl_edu validity` runs their probes)"""
+families = family.all
 
 
 def manifest_family(meta: dict) -> Family:
@@ -186,7 +190,7 @@ def _train(folders: tuple[Path, Path], name: str, method: str, budget: str, seed
 def model_entry(method: str, budget: str | None = None, seed: int = 1) -> CacheEntry:
     """A (method, seed) model at a budget: shipped, else the local cache's, else trained now."""
     budget = get_budget(budget)
-    cache, name, config = model_cache(budget), model_name(method, seed), model_config(method, budget, seed)
+    cache, name, config = CHAPTER.model_cache(budget), model_name(method, seed), model_config(method, budget, seed)
     if cache.lookup(name, config, family(method)) is None:
         _train((cache.root, cache.shipped), name, method, budget, seed)
     return cache.lookup(name, config, family(method))
@@ -200,45 +204,27 @@ def trained_agent(method: str, budget: str | None = None, seed: int = 1) -> VLNA
     return entry.load_into(agent)
 
 
-def train_missing(budget: str, seeds, options=None) -> int:
+def train_missing(budget: str, seeds: Sequence[int], options=None) -> int:
     """Train every (method, seed) model the cache lacks on the run's executor; how many trained."""
-    cache = model_cache(budget)
+    cache = CHAPTER.model_cache(budget)
     jobs = [((cache.root, cache.shipped), model_name(m, s), m, budget, s) for s in seeds for m in LEARNED
             if cache.lookup(model_name(m, s), model_config(m, budget, s), family(m)) is None]
-    where = {} if options is None else {"executor": options.executor, "workers": options.workers}
-    run_jobs(_train, jobs, desc="VLN trainings", **where)
+    CHAPTER.run_jobs(_train, jobs, "VLN trainings", options)
     return len(jobs)
 
 
-def _look_up_all(budget: str, seeds) -> None:
-    """Look every (method, seed) model up in this process: the trainings ran in worker processes,
-    and `reproduce --ship` ships the models this process has used (`checkpoint.used_entries`)."""
-    for m in LEARNED:
-        for s in seeds:
-            model_entry(m, budget, s)
-
-
-def train_models(budget: str | None = None, options=None) -> int:
-    """Train (or find) every model of the table (`reproduce --ship` trains, ships, then tests once)."""
-    budget = get_budget(budget)
-    seeds = train_seeds(budget, options)
-    n = train_missing(budget, seeds, options)
-    _look_up_all(budget, seeds)
-    return n
-
-
 # ---------------------------------------------------------------- the fixed test list and the baselines
-def test_batch(split: str, budget: str) -> world.VLNBatch:
+def test_batch(split: str, budget: str) -> VLNBatch:
     """Every (route, instruction) of a split as one batch: the same episodes for every method."""
-    return episode_batch(episodes(world.load_dataset(budget)[split]), world.load_vocab(budget))
+    return episode_batch(episodes(vln_data.load_dataset(budget)[split]), vln_data.load_vocab(budget))
 
 
 def random_walk_hops(budget: str) -> int:
     """The random walk's length: the training routes' mean number of hops, rounded."""
-    return int(round(np.mean([len(r.path) - 1 for r in world.load_dataset(budget)["train"]])))
+    return int(round(np.mean([len(r.path) - 1 for r in vln_data.load_dataset(budget)["train"]])))
 
 
-def run_baseline(method: str, batch: world.VLNBatch, hops: int, seed: int = TEST_SEED) -> list[dict]:
+def run_baseline(method: str, batch: VLNBatch, hops: int, seed: int = TEST_SEED) -> list[dict]:
     """The shortest path (the expert's actions) or a random walk: `hops` uniformly random moves
     among the real candidates, then STOP."""
     if method not in ("shortest path", "random walk"):
@@ -257,7 +243,7 @@ def run_baseline(method: str, batch: world.VLNBatch, hops: int, seed: int = TEST
 
 
 @TorchThreads(1)
-def _test(method: str, budget: str, seed: int | None) -> dict[str, dict]:
+def test_method(method: str, budget: str, seed: int | None) -> dict[str, dict]:
     """One job of the test: a method (a trained seed's, or a baseline with seed None) on both
     splits. Returns {row split: summarize(metrics) | {"episodes": n}}."""
     out = {}
@@ -275,63 +261,92 @@ def _paired_positive(diffs: list[float]) -> str:
     return verdict(bootstrap_ci(diffs), (0.0, 0.0)) if diffs else NOT_SEPARATED
 
 
-def claims(rows: list[dict]) -> list[dict]:
-    """The section's expectation and the checks around it, from the rows' per-seed values."""
-    at = {(r["method"], r["split"]): r for r in rows}
-    seeds = lambda m, s: at[m, s]["SR_seeds"]  # noqa: E731
-    drop = {m: [a - b for a, b in zip(seeds(m, "val seen"), seeds(m, "val unseen"))] for m in LEARNED}
-    out = [{"claim": "the hierarchical model's SR drops less from seen to unseen houses than the follower's",
-            "verdict": _paired_positive([f - h for f, h in zip(drop["follower"], drop["hierarchical"])])},
-           {"claim": "the extra low-level data raises the hierarchical model's SR in unseen houses",
-            "verdict": _paired_positive([a - b for a, b in zip(seeds("hierarchical", "val unseen"),
-                                                                seeds("hierarchical, no extra data", "val unseen"))])}]
-    floor = at["random walk", "val unseen"]["SR"]
-    for m in LEARNED:
-        out.append({"claim": f"{m}: SR in unseen houses above the random walk's ({floor:.2f})",
-                    "verdict": verdict(at[m, "val unseen"]["SR_ci"], (floor, floor))})
-        out.append({"claim": f"{m}: SR drops from seen to unseen houses", "verdict": _paired_positive(drop[m])})
-    return out
+@dataclass(frozen=True)
+class VLNTable(Table):
+    """Table 6.1: one model per (learned method, training seed); a test job per model and one per
+    baseline (seed None), each on both splits (`test_method`)."""
+
+    CHAPTER = CHAPTER
+
+    def default_seeds(self, budget: str) -> Sequence[int]:
+        return VLNTrainScale.at(budget).train_seeds
+
+    def train(self, budget: str, seeds: Sequence[int], options=None) -> int:
+        return train_missing(budget, seeds, options)
+
+    def model_entries(self, budget: str, seeds: Sequence[int]) -> Iterable:
+        """Every (method, seed) model, looked up in this process: the trainings ran in worker
+        processes, and `reproduce --ship` ships the models this process has used."""
+        return (model_entry(m, budget, s) for m in LEARNED for s in seeds)
+
+    def test_jobs(self, budget: str, seeds: Sequence[int]) -> list[tuple]:
+        baselines = [(m, budget, None) for m in METHODS if m not in LEARNED]
+        return baselines + [(m, budget, s) for m in LEARNED for s in seeds]
+
+    test_job = staticmethod(test_method)
+
+    def rows(self, budget: str, seeds: Sequence[int], results: dict[tuple, dict]) -> tuple[list[dict], dict]:
+        """Table 6.1's rows (a method x split each, metrics over the training seeds), and the JSON's
+        claims (as judged now: `claims` judges any result's rows again), the random walk's length,
+        the data's and the training's sizes."""
+        rows = []
+        for m in METHODS:
+            for split in SPLITS:
+                if m not in LEARNED:
+                    r = results[m, budget, None][split]
+                    rows.append({"method": m, "split": split, **{k: round(r[k], 4) for k in METRICS},
+                                 "episodes": r["episodes"]})
+                    continue
+                per = [results[m, budget, s][split] for s in seeds]
+                row = {"method": m, "split": split}
+                for k in METRICS:
+                    row |= seed_fields(k, [p[k] for p in per])
+                train_seconds = [CHAPTER.model_cache(budget).train_seconds(model_name(m, s)) for s in seeds]
+                rows.append(row | {"episodes": per[0]["episodes"], "n_seeds": len(seeds),
+                                   "train_seconds": round(float(np.mean(train_seconds)), 1)})
+        data = VLNScale.at(budget)
+        return rows, {"claims": self.claims({"rows": rows}), "random_walk_hops": random_walk_hops(budget),
+                      "data": asdict(data) | {"folder": f"data/vln/{budget}"},
+                      "train": asdict(VLNTrainScale.at(budget))}
+
+    def claims(self, result: Mapping) -> list[dict]:
+        """The section's expectation and the checks around it, from the rows' per-seed values."""
+        at = {(r["method"], r["split"]): r for r in result["rows"]}
+        seeds = lambda m, s: at[m, s]["SR_seeds"]  # noqa: E731
+        drop = {m: [a - b for a, b in zip(seeds(m, "val seen"), seeds(m, "val unseen"))] for m in LEARNED}
+        t = self.NAME
+        out = [claim(f"{t}/drops_less/hierarchical/follower", t,
+                     "the hierarchical model's SR drops less from seen to unseen houses than the follower's",
+                     _paired_positive([f - h for f, h in zip(drop["follower"], drop["hierarchical"])])),
+               claim(f"{t}/extra_data_raises_unseen_sr/hierarchical", t,
+                     "the extra low-level data raises the hierarchical model's SR in unseen houses",
+                     _paired_positive([a - b for a, b in zip(seeds("hierarchical", "val unseen"),
+                                                             seeds("hierarchical, no extra data", "val unseen"))]))]
+        floor = at["random walk", "val unseen"]["SR"]
+        for m in LEARNED:
+            out.append(claim(f"{t}/above_random_walk/{method_id(m)}", t,
+                             f"{m}: SR in unseen houses above the random walk's ({floor:.2f})",
+                             verdict(at[m, "val unseen"]["SR_ci"], (floor, floor)), random_walk_sr=floor))
+            out.append(claim(f"{t}/drops_to_unseen/{method_id(m)}", t, f"{m}: SR drops from seen to unseen houses",
+                             _paired_positive(drop[m])))
+        return out
+
+    def format(self, result: dict) -> str:
+        """Table 6.1 as printed: every method's metrics per split, intervals over the seeds, then the
+        claims judged on its rows."""
+        lines = [f"{'method':<28} {'split':<11} " + " ".join(f"{k:>18}" for k in METRICS)]
+        for r in result["rows"]:
+            cells = [interval_text(r[k], r.get(f"{k}_ci")) if f"{k}_ci" in r else f"{r[k]:.2f}" for k in METRICS]
+            lines.append(f"{r['method']:<28} {r['split']:<11} " + " ".join(f"{c:>18}" for c in cells))
+        lines.append("(the dissertation reports no numbers for section 6.1)")
+        lines += [f"- {line}" for line in format_claims(self.claims(result), table=False).splitlines()]
+        return "\n".join(lines)
 
 
-def run(budget: str | None = None, options=None) -> tuple[list[dict], list[int], dict]:
-    """Table 6.1's rows (a method x split each, metrics over the training seeds) and the claims."""
-    budget = get_budget(budget)
-    seeds = train_seeds(budget, options)
-    train_missing(budget, seeds, options)
-    _look_up_all(budget, seeds)
-    jobs = [(m, budget, None) for m in METHODS if m not in LEARNED] + [(m, budget, s) for m in LEARNED for s in seeds]
-    where = {} if options is None else {"executor": options.executor, "workers": options.workers}
-    results = dict(zip([(m, s) for m, _, s in jobs], run_jobs(_test, jobs, desc="VLN tests", **where)))
-    rows = []
-    for m in METHODS:
-        for split in SPLITS:
-            if m not in LEARNED:
-                r = results[m, None][split]
-                rows.append({"method": m, "split": split, **{k: round(r[k], 4) for k in METRICS},
-                             "episodes": r["episodes"]})
-                continue
-            per = [results[m, s][split] for s in seeds]
-            row = {"method": m, "split": split}
-            for k in METRICS:
-                row |= seed_fields(k, [p[k] for p in per])
-            train_seconds = [model_cache(budget).train_seconds(model_name(m, s)) for s in seeds]
-            rows.append(row | {"episodes": per[0]["episodes"], "n_seeds": len(seeds),
-                               "train_seconds": round(float(np.mean(train_seconds)), 1)})
-    data = world.VLNScale.at(budget)
-    return rows, list(seeds), {"claims": claims(rows), "random_walk_hops": random_walk_hops(budget),
-                               "data": asdict(data) | {"folder": f"data/vln/{budget}"},
-                               "train": asdict(VLNTrainScale.at(budget))}
-
-
-def format(result: dict) -> str:  # noqa: A001 (the experiments' report hook)
-    """Table 6.1 as printed: every method's metrics per split, intervals over the seeds, then the claims."""
-    lines = [f"{'method':<28} {'split':<11} " + " ".join(f"{k:>18}" for k in METRICS)]
-    for r in result["rows"]:
-        cells = [interval_text(r[k], r.get(f"{k}_ci")) if f"{k}_ci" in r else f"{r[k]:.2f}" for k in METRICS]
-        lines.append(f"{r['method']:<28} {r['split']:<11} " + " ".join(f"{c:>18}" for c in cells))
-    lines.append("(the dissertation reports no numbers for section 6.1)")
-    lines += [f"- {c['claim']}: {c['verdict']}" for c in result["claims"]]
-    return "\n".join(lines)
+TABLE_6_1 = VLNTable(NAME="table6.1", DISSERTATION=(),  # section 6.1 gives no table: its claims are tested
+                     DESCRIPTION=("Section 6.1: instruction following in seen and unseen houses: SR, SPL, "
+                                  "navigation error and oracle SR of the follower and the hierarchical model, "
+                                  "over training seeds"))
 
 
 # ---------------------------------------------------------------- playback: a recorded episode, step by step
@@ -349,7 +364,7 @@ def attended_words(tokens: Sequence[int], beta: Sequence[float], vocab, top: int
     return [(vocab.tokens[int(tokens[j])], float(beta[j])) for j in order]
 
 
-def playback_records(batch: world.VLNBatch, trace: list[dict], b: int = 0, top_words: int | None = 3
+def playback_records(batch: VLNBatch, trace: list[dict], b: int = 0, top_words: int | None = 3
                      ) -> list[StepRecord]:
     """Episode b of a rolled-out batch (`agents.vln.rollout(..., record=True)`: `trace` is its "trace") as playback
     records (`playback.route_records`): the viewpoints visited, start first, and its last viewpoint once more where
@@ -378,7 +393,7 @@ def playback_records(batch: world.VLNBatch, trace: list[dict], b: int = 0, top_w
     return route_records(batch.graphs[b], batch.routes[b], traj, subgoals=subgoals)
 
 
-def contrast_route(agents: dict[str, VLNAgent], routes: Sequence[world.Route], vocab) -> tuple[int, dict[str, list[bool]]]:
+def contrast_route(agents: dict[str, VLNAgent], routes: Sequence[Route], vocab) -> tuple[int, dict[str, list[bool]]]:
     """Which route to watch two agents on (instruction 0 of each, greedy, as `evaluate_routes` tests): the first of
     `routes` where the first agent succeeds and the second does not; else the first where the second succeeds and
     the first does not; else the first both succeed on; else route 0. Returns (that index, {agent name: success per
@@ -387,7 +402,7 @@ def contrast_route(agents: dict[str, VLNAgent], routes: Sequence[world.Route], v
         raise ValueError(f"agents: give two named agents, e.g. {{'hierarchical': a, 'follower': b}}; got {len(agents)}")
     if not routes:
         raise ValueError("routes: no route to choose from")
-    success = {name: [bool(m["success"]) for m in evaluate_routes(agent, world.VLNBatch(list(routes), vocab))]
+    success = {name: [bool(m["success"]) for m in evaluate_routes(agent, VLNBatch(list(routes), vocab))]
                for name, agent in agents.items()}
     a, b = success.values()
     for rule in (lambda i: a[i] and not b[i], lambda i: b[i] and not a[i], lambda i: a[i] and b[i]):

@@ -30,7 +30,6 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from ..budget import pick
 from ..world.camera import TARGET_INSTANCE, CameraConfig, Scene, category_areas, render, target_image
 from ..world.catalog import label_of
 from ..world.generate import generate_house
@@ -61,8 +60,9 @@ def house_from_key(key: int | str) -> House:
     return generate_house(int(seed), preset=preset)
 
 
-def _houses(kind: str, seeds) -> tuple[str, ...]:
-    return tuple(f"{kind}-{s}" for s in seeds)
+def house_keys(preset: str, seeds) -> tuple[str, ...]:
+    """The keys of the generated houses of a preset and seeds: ("multi_room-0", "multi_room-1", ...)."""
+    return tuple(f"{preset}-{s}" for s in seeds)
 
 
 @dataclass
@@ -70,9 +70,9 @@ class DatasetConfig:
     """What to render: houses, views, target-image instances."""
 
     # keys of the training houses (an int seed means "multi_room-<seed>")
-    train_houses: tuple[str, ...] = _houses("multi_room", range(4)) + _houses("single_room", range(4))
+    train_houses: tuple[str, ...] = house_keys("multi_room", range(4)) + house_keys("single_room", range(4))
     # keys of the held-out houses, never seen in training
-    test_houses: tuple[str, ...] = _houses("multi_room", (100,)) + _houses("single_room", (100,))
+    test_houses: tuple[str, ...] = house_keys("multi_room", (100,)) + house_keys("single_room", (100,))
     views_per_house: int = 200  # random views rendered per house and split
     train_instances: tuple[int, ...] = TRAIN_INSTANCES  # target-image instances of training
     unseen_instances: tuple[int, ...] = UNSEEN_INSTANCES  # target-image instances never trained on
@@ -101,20 +101,6 @@ class DatasetConfig:
             raise ValueError(f"views_per_house must be positive; got {self.views_per_house}")
         if self.min_area < 1:
             raise ValueError(f"min_area must be a positive pixel count; got {self.min_area}")
-
-    @classmethod
-    def at_budget(cls, budget: str | None = None, **overrides) -> "DatasetConfig":
-        """Sizes for a budget: smoke (seconds), lesson (a minute), paper."""
-        m, s = "multi_room", "single_room"
-        sizes = pick(
-            dict(train_houses=_houses(m, (0,)) + _houses(s, (0,)), test_houses=_houses(m, (100,)) + _houses(s, (100,)),
-                 views_per_house=120),
-            dict(train_houses=_houses(m, range(6)) + _houses(s, range(6)),
-                 test_houses=_houses(m, (100, 101)) + _houses(s, (100, 101)), views_per_house=500),
-            dict(train_houses=_houses(m, range(12)) + _houses(s, range(12)),
-                 test_houses=_houses(m, range(100, 104)) + _houses(s, range(100, 104)), views_per_house=700),
-            budget)
-        return cls(**(sizes | overrides))
 
 
 @dataclass
@@ -240,9 +226,8 @@ def build_dataset(houses, views_per_house: int, instances, rng: np.random.Genera
     )
 
 
-def make_splits(cfg: DatasetConfig | None = None, camera: CameraConfig | None = None) -> dict[str, DetectionDataset]:
+def make_splits(cfg: DatasetConfig, camera: CameraConfig | None = None) -> dict[str, DetectionDataset]:
     """The three splits: "train", "held_out_houses", "unseen_instances" (see the module docstring)."""
-    cfg = cfg or DatasetConfig.at_budget()
     rng = np.random.default_rng(cfg.seed)
     kw = dict(min_area=cfg.min_area, camera=camera)
     return {
@@ -275,5 +260,6 @@ def object_crops(ds: DetectionDataset, min_area: int = 30, margin: float = 0.15)
     return np.stack(crops), np.asarray(labels, dtype=np.int64)
 
 
-__all__ = ["DatasetConfig", "DetectionDataset", "house_from_key", "house_key", "TRAIN_INSTANCES", "UNSEEN_INSTANCES",
-           "box_from_pixels", "box_to_pixels", "build_dataset", "make_splits", "object_crops", "render_views"]
+__all__ = ["DatasetConfig", "DetectionDataset", "house_from_key", "house_key", "house_keys", "TRAIN_INSTANCES",
+           "UNSEEN_INSTANCES", "box_from_pixels", "box_to_pixels", "build_dataset", "make_splits", "object_crops",
+           "render_views"]

@@ -27,7 +27,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from ..budget import pick, progress
+from ..budget import progress
 from ..rewards import DetectorAreaTable
 from ..utils import TorchThreads, seed_everything
 from ..utils.checkpoint_files import load_checkpoint, read_checkpoint_config, save_checkpoint
@@ -53,10 +53,6 @@ class TrunkConfig:
         for name in ("epochs", "batch_size"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be positive; got {getattr(self, name)}")
-
-    @classmethod
-    def at_budget(cls, budget: str | None = None, **overrides) -> "TrunkConfig":
-        return cls(**(dict(epochs=pick(3, 6, 10, budget)) | overrides))
 
 
 @dataclass
@@ -86,10 +82,6 @@ class DetectorConfig:
             raise ValueError(f"lr must be positive; got {self.lr}")
         if not 0 < self.threshold < 1:
             raise ValueError(f"threshold must lie in (0, 1); got {self.threshold}")
-
-    @classmethod
-    def at_budget(cls, budget: str | None = None, **overrides) -> "DetectorConfig":
-        return cls(**(dict(epochs=pick(10, 30, 40, budget)) | overrides))
 
 
 # ---------------------------------------------------------------- networks
@@ -233,15 +225,15 @@ def box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 # ---------------------------------------------------------------- training
 def pretrain_trunk(crops: np.ndarray, labels: np.ndarray, cfg: TrunkConfig | None = None,
-                   budget: str | None = None) -> tuple[Trunk, dict[str, float]]:
+                   quiet: bool | None = None) -> tuple[Trunk, dict[str, float]]:
     """Pre-train the trunk on category classification of object crops, then freeze it.
 
     A global-average-pool + linear classifier over CATEGORY_NAMES sits on the trunk during
     pre-training and is thrown away after, as ImageNet's classifier is; Adam, with random
     left-right flips. Returns the frozen trunk and {"crop_accuracy": training accuracy of the
-    last epoch, "seconds": wall time}.
+    last epoch, "seconds": wall time}. `quiet`: no progress bar (None: `budget.is_quiet()`).
     """
-    cfg = cfg or TrunkConfig.at_budget(budget)
+    cfg = cfg or TrunkConfig()
     if len(crops) == 0:
         raise ValueError("crops: no object crops to pre-train on (render more views)")
     if len(crops) != len(labels):
@@ -255,7 +247,7 @@ def pretrain_trunk(crops: np.ndarray, labels: np.ndarray, cfg: TrunkConfig | Non
     y_all = torch.as_tensor(labels, dtype=torch.long)
     correct = 0
     with TorchThreads(1):
-        for _ in progress(range(cfg.epochs), budget, desc="pre-train trunk"):
+        for _ in progress(range(cfg.epochs), quiet=quiet, desc="pre-train trunk"):
             order, correct = rng.permutation(len(crops)), 0
             for i in range(0, len(order), cfg.batch_size):
                 idx = order[i:i + cfg.batch_size]
@@ -274,12 +266,13 @@ def pretrain_trunk(crops: np.ndarray, labels: np.ndarray, cfg: TrunkConfig | Non
 
 
 def train_detector(ds: DetectionDataset, trunk: Trunk, cfg: DetectorConfig | None = None,
-                   budget: str | None = None) -> tuple[SiameseDetector, dict[str, list[float]]]:
+                   quiet: bool | None = None) -> tuple[SiameseDetector, dict[str, list[float]]]:
     """Train the siamese heads on Eq. 2.1 with SGD; the trunk stays frozen.
 
-    Returns the detector and {"loss": mean loss per epoch}.
+    Returns the detector and {"loss": mean loss per epoch}. `quiet`: no progress bar (None:
+    `budget.is_quiet()`).
     """
-    cfg = cfg or DetectorConfig.at_budget(budget)
+    cfg = cfg or DetectorConfig()
     if len(ds) == 0:
         raise ValueError("ds: the training set has no pairs")
     seed_everything(cfg.seed)
@@ -300,7 +293,7 @@ def train_detector(ds: DetectionDataset, trunk: Trunk, cfg: DetectorConfig | Non
         params = [p for p in net.parameters() if p.requires_grad]
         opt = torch.optim.SGD(params, lr=cfg.lr, momentum=cfg.momentum, weight_decay=cfg.weight_decay)
         net.train()
-        for _ in progress(range(cfg.epochs), budget, desc="train detector"):
+        for _ in progress(range(cfg.epochs), quiet=quiet, desc="train detector"):
             order, total = torch.as_tensor(rng.permutation(n)), 0.0
             for i in range(0, len(order), cfg.batch_size):
                 idx = order[i:i + cfg.batch_size]
@@ -367,24 +360,21 @@ def _corr(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.corrcoef(a, b)[0, 1])
 
 
-def fit_detector(budget: str | None = None, seed: int = 0, data: DatasetConfig | None = None,
-                 trunk_cfg: TrunkConfig | None = None, cfg: DetectorConfig | None = None
+def fit_detector(data: DatasetConfig, trunk_cfg: TrunkConfig, cfg: DetectorConfig, quiet: bool | None = None
                  ) -> tuple[SiameseDetector, dict[str, Any]]:
-    """The whole pipeline at a budget: render the splits, pre-train the trunk, train, evaluate.
+    """The whole pipeline: render the splits of `data`, pre-train the trunk, train, evaluate.
 
     Returns the detector and a report: {"splits": {split: evaluate_detector(...)},
-    "crop_accuracy", "sizes": pairs per split, "seconds": {stage: wall time}}.
+    "crop_accuracy", "sizes": pairs per split, "seconds": {stage: wall time}}. `quiet`: no
+    progress bars (None: `budget.is_quiet()`).
     """
     t0 = time.perf_counter()
-    data = data or DatasetConfig.at_budget(budget, seed=seed)
-    trunk_cfg = trunk_cfg or TrunkConfig.at_budget(budget, seed=seed)
-    cfg = cfg or DetectorConfig.at_budget(budget, seed=seed)
     splits = make_splits(data)
     t1 = time.perf_counter()
     crops, labels = object_crops(splits["train"], data.min_area)
-    trunk, pre = pretrain_trunk(crops, labels, trunk_cfg, budget)
+    trunk, pre = pretrain_trunk(crops, labels, trunk_cfg, quiet)
     t2 = time.perf_counter()
-    net, _ = train_detector(splits["train"], trunk, cfg, budget)
+    net, _ = train_detector(splits["train"], trunk, cfg, quiet)
     t3 = time.perf_counter()
     report = {
         "splits": {name: evaluate_detector(net, ds) for name, ds in splits.items()},

@@ -46,7 +46,7 @@ def location_maps(prob: np.ndarray, boxes: np.ndarray, threshold: float, n: int 
 class SearchScene:
     """The policy's inputs and the detector's outputs at every lattice pose of one scene.
 
-    Built from a trained detector by `vgpl_edu.experiments.reward_from_vision.build_scene`;
+    Built from a trained detector by `build_search_scene`;
     here they are plain arrays, so the agent never imports the vision module.
     """
 

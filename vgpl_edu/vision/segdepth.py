@@ -220,11 +220,11 @@ def build_segdepth_data(contexts: Sequence, max_background: float = 0.8, per_hou
 
 # ---------------------------------------------------------------- training and metrics
 @TorchThreads(2)
-def train_segdepth(data: SegDepthData, cfg: SegDepthConfig | None = None, budget: str | None = None,
+def train_segdepth(data: SegDepthData, cfg: SegDepthConfig | None = None, quiet: bool | None = None,
                    desc: str = "seg+depth") -> tuple[SegDepthNet, dict]:
     """Minimise Eq. 4.1 with SGD over `cfg.epochs` passes of the views (shuffled, seeded).
     Returns the network (eval mode) and a record: per-epoch mean loss, cross entropy and depth
-    MSE, and train_seconds."""
+    MSE, and train_seconds. `quiet`: no progress bar (None: `budget.is_quiet()`)."""
     cfg = cfg or SegDepthConfig()
     seed_everything(cfg.seed)
     net = SegDepthNet(cfg)
@@ -235,7 +235,7 @@ def train_segdepth(data: SegDepthData, cfg: SegDepthConfig | None = None, budget
     record: dict = {"loss": [], "cross_entropy": [], "depth_mse": []}
     start, step = time.perf_counter(), 0
     net.train()
-    for _ in progress(range(cfg.epochs), budget, desc=desc):
+    for _ in progress(range(cfg.epochs), quiet=quiet, desc=desc):
         order = rng.permutation(n)
         sums = np.zeros(3)
         batches = 0

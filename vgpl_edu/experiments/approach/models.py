@@ -1,0 +1,165 @@
+"""The two vision models chapter 4's policies read: its segmentation + depth network (its config
+per budget, its training, its trainer family and probe, its cache entry; chapter 3's `-predicted`
+rows use it from here) and chapter 2's frozen pixel trunk (method b's features); and a trained
+model's identity, which keys what is computed from it."""
+from __future__ import annotations
+
+import dataclasses
+import functools
+import hashlib
+
+import numpy as np
+import torch
+
+from ...budget import is_quiet
+from ...envs.context import WorldContext
+from ...utils import TorchThreads
+from ...utils.checkpoint import CacheEntry
+from ...utils.validity import Family
+from ...vision import detector as detector_module
+from ...vision import segdepth
+from ...vision.segdepth import SegDepthConfig, SegDepthNet
+from ...world import camera
+from ...world.camera import target_image
+from ...world.catalog import CATEGORY_NAMES
+from .tasks import CHAPTER, SEG_HELD_OUT, SEG_TRAIN_HOUSES, ApproachScale, house_context, probe_context
+
+# ---------------------------------------------------------------- the segmentation + depth network
+SMOKE_NET = {"channels": (8, 16, 16), "aspp_channels": 16, "skip_channels": 8}
+"""`smoke`'s network: the same architecture, narrow (it proves the code path; segmenting every pose of a
+house with the full-width network is most of the smoke tests' time)"""
+
+
+def segdepth_config(budget: str) -> dict:
+    s = ApproachScale.at(budget)
+    net = SegDepthConfig(epochs=s.seg_epochs, **(SMOKE_NET if budget == "smoke" else {}))
+    return {"net": dataclasses.asdict(net), "train_houses": list(SEG_TRAIN_HOUSES[:s.seg_train_houses]),
+            "held_out": list(SEG_HELD_OUT[:s.seg_held_out]), "views_per_house": s.seg_views, "max_background": 0.8}
+
+
+def train_segdepth_model(cfg: dict, train_houses, held_out, budget: str | None = None) -> tuple[dict, dict]:
+    """The network of `cfg` (`segdepth_config`'s form) trained on the views of the `train_houses`
+    (WorldContexts) and scored on those of `held_out`: ({"net": net}, its training record with
+    "train_views" and the "held_out" scores). The budget's model and the family's probe train here."""
+    net_cfg = SegDepthConfig(**cfg["net"])
+    data = segdepth.build_segdepth_data(train_houses, cfg["max_background"], cfg["views_per_house"], seed=net_cfg.seed)
+    net, record = segdepth.train_segdepth(data, net_cfg, is_quiet(budget))
+    held = segdepth.build_segdepth_data(held_out, cfg["max_background"], cfg["views_per_house"], seed=net_cfg.seed + 1)
+    record |= {"train_views": len(data), "held_out": segdepth.evaluate_segdepth(net, held)}
+    return {"net": net}, record
+
+
+def segdepth_entry(budget: str) -> CacheEntry:
+    """The budget's segmentation + depth network (trained on first use): its cache entry, whose
+    record holds the training curve and the held-out scores."""
+    cfg = segdepth_config(budget)
+
+    def train():
+        return train_segdepth_model(cfg, [house_context(h) for h in cfg["train_houses"]],
+                                    [house_context(h) for h in cfg["held_out"]], budget)
+
+    return CHAPTER.model_cache(budget).get_or_train("segdepth", cfg, segdepth_family(), train, seed=0)
+
+
+_SEGDEPTH_NETS: dict[tuple, SegDepthNet] = {}
+
+
+def segdepth_net(budget: str) -> SegDepthNet:
+    """The budget's trained network, loaded once per process and model file. Every call looks its
+    model up, so that a run which uses it (chapter 3's `-predicted` rows) ships it with `--ship`,
+    even where an earlier run in the same process loaded it first."""
+    entry = segdepth_entry(budget)
+    key = (budget, str(entry.path), entry.meta.get("sha256") or entry.meta.get("date"))
+    if key not in _SEGDEPTH_NETS:
+        _SEGDEPTH_NETS[key] = entry.load_into(SegDepthNet(SegDepthConfig(**segdepth_config(budget)["net"])), "net")
+    return _SEGDEPTH_NETS[key]
+
+
+def segdepth_key(budget: str) -> dict:
+    """What a model trained on the network's predictions names it by in its config (its config and family)."""
+    return CHAPTER.model_cache(budget).key(segdepth_config(budget), segdepth_family())
+
+
+def segdepth_scores(budget: str) -> dict:
+    """The network's training size and held-out scores (mIoU, RMSE; per category) for the JSON."""
+    entry = segdepth_entry(budget)
+    record = entry.extra
+    return {"train_views": record["train_views"], "held_out": record["held_out"], "loss": record["loss"],
+            "train_seconds": round(float(entry.meta.get("train_seconds") or 0.0), 1)}
+
+
+# ---------------------------------------------------------------- its trainer family (validity by behaviour)
+PROBE_SEGDEPTH = {"net": dataclasses.asdict(SegDepthConfig(channels=(4, 8, 8), aspp_channels=8, skip_channels=4,
+                                                           lr=0.3, epochs=5, batch_size=8)),
+                  "views_per_house": 24, "max_background": 0.8}
+"""the segmentation network's training at its smallest: 24 views, 3 batches of 8, 5 epochs (the poly
+schedule runs down); its held-out scores on other views of the same house"""
+
+
+def timeless(record: dict) -> dict:
+    """A training record without its wall times (a probe's fingerprint is of what was computed)."""
+    return {k: v for k, v in record.items() if k not in ("train_seconds", "seconds")}
+
+
+def train_probe_segdepth(ctx: WorldContext) -> tuple[SegDepthNet, dict]:
+    """The segmentation network's probe training on a house's views (`train_segdepth_model` with
+    `PROBE_SEGDEPTH`; the house is its own held-out set): the network and its record. A probe of
+    a model that sees the network's predictions trains it first (docs/ARCHITECTURE.md, Validity)."""
+    nets, record = train_segdepth_model(PROBE_SEGDEPTH, [ctx], [ctx])
+    return nets["net"], timeless(record)
+
+
+def _probe_segdepth() -> tuple[dict, dict]:
+    net, record = train_probe_segdepth(probe_context())
+    return {"net": net}, record
+
+
+def segdepth_family() -> Family:
+    """The network's trainer family, "approach/segdepth" (its probe: `train_probe_segdepth`)."""
+    return Family("approach/segdepth", _probe_segdepth)
+
+
+# ---------------------------------------------------------------- a trained model's identity
+def model_id(entry: CacheEntry) -> dict:
+    """A trained model's identity, for the caches of what it computes (its predicted views, its
+    tests): its name, its version (a shipped model's sha256, else its training date) and the
+    fingerprint of the code that trained it, so a retrained model computes them anew."""
+    meta = entry.meta
+    return {"name": meta.get("name"), "version": meta.get("sha256") or meta.get("date"),
+            "fingerprint": (meta.get("probe") or {}).get("values")}
+
+
+def weights_id(net: torch.nn.Module) -> str:
+    """A digest of a network's weights (the frozen pixel trunk's: the identity of the model its features come from)."""
+    h = hashlib.sha256()
+    for name, t in sorted(net.state_dict().items()):
+        h.update(name.encode() + b"\0" + t.detach().contiguous().cpu().numpy().tobytes())
+    return h.hexdigest()[:16]
+
+
+# ---------------------------------------------------------------- the pixel trunk (method b)
+@functools.lru_cache(maxsize=2)
+def pixel_trunk(budget: str):
+    """Chapter 2's frozen trunk (the ResNet-50 stand-in; the detector of `reward_from_vision`) and its key."""
+    from ..reward_from_vision import detector
+
+    net, _, key = detector("paper" if budget == "full" else budget)
+    return net.trunk.eval(), key
+
+
+@torch.no_grad()
+def embed(trunk, images: np.ndarray, batch: int = 512) -> np.ndarray:
+    with TorchThreads(1):
+        return torch.cat([trunk.embed(detector_module.to_tensor(images[i:i + batch]))
+                          for i in range(0, len(images), batch)]).numpy().astype(np.float32)
+
+
+def catalog_features(trunk) -> np.ndarray:
+    """A trunk's features of each catalog category's target image (an instance no house holds)."""
+    return embed(trunk, np.stack([target_image(c, camera.TARGET_INSTANCE) for c in CATEGORY_NAMES]))
+
+
+@functools.lru_cache(maxsize=2)
+def target_features(budget: str) -> np.ndarray:
+    """The budget's trunk's features of each catalog category's target image."""
+    return catalog_features(pixel_trunk(budget)[0])
