@@ -13,7 +13,8 @@ from collections.abc import Callable
 import numpy as np
 import torch
 
-from ..agents.hiem import alpha_schedule, extrinsic_target, termination_loss
+from ..agents.common import extrinsic_target, termination_loss
+from ..agents.hiem import alpha_schedule
 from .world_tour import _call, _float_matches, _require_callable
 
 

@@ -248,7 +248,7 @@ def check_n_step_returns(student_fn: Callable) -> bool:
     (n, N): R_t = r_t + gamma (1 - done_t) R_{t+1}, with R_n = bootstrap, so an episode's end
     cuts the sum there.
     """
-    from ..agents.a2c import n_step_returns
+    from ..agents.common import n_step_returns
 
     _require_callable(student_fn, "check_n_step_returns")
     cases = _return_cases()
