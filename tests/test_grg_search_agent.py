@@ -58,7 +58,7 @@ def test_every_method_trains_and_tests_on_two_rooms(rooms, low, method):
                             learning_starts=16, batch_size=8, eps_episodes=12, seed=0)
     agent, train = S.train_grg_search(cfg, rooms, low_cfg, low_net)
     assert len(train) == 24 and all(r is not None for r in train)
-    if cfg.flags.uses_grg:  # the ended options were counted: some sub-goal rows of the GRG hold counts
+    if cfg.uses_grg:  # the ended options were counted: some sub-goal rows of the GRG hold counts
         assert agent.grg.counts.sum() > 0
     else:
         assert agent.grg.counts.sum() == 0
@@ -66,7 +66,7 @@ def test_every_method_trains_and_tests_on_two_rooms(rooms, low, method):
         # net, not synced yet), one replayed option per option the GRG counted
         assert 0 < agent.learner.updates < cfg.target_update
         assert any(not torch.equal(p, q) for p, q in zip(agent.high.parameters(), agent.learner.q_target.parameters()))
-        if cfg.flags.uses_grg:
+        if cfg.uses_grg:
             assert len(agent.replay) == agent.grg.runs.sum()
     tests = rooms.test_tasks(3, seed=1)
     records = S.evaluate_grg_search(agent, tests, seed=0)

@@ -81,12 +81,6 @@ class GRGSearchConfig(MethodFlags):
         if not 0 < self.gamma <= 1:
             raise ValueError(f"gamma must lie in (0, 1]; got {self.gamma}")
 
-    @property
-    def flags(self) -> MethodFlags:
-        """What the method uses (`use_relation`, `use_termination`, `uses_grg`): the config's own flags
-        (`MethodFlags`, the grid world's of the same method name, Table 5.4)."""
-        return self
-
 
 class NodeTables:
     """Per table row (house, pose) of a `MultiSearchTask`, over the catalog's K categories: which are

@@ -62,7 +62,7 @@ def grg_plans(agent: grg_agent.GRGSearchAgent, target: str, subgoals: Sequence[s
     """The GRG's plan tau*(sg, g) from each step's sub-goal (a category, or "random") to the target g, as node names
     (node K is "random"): the path whose categories after sg end the option early when they appear. None where
     C(tau*) = 0 (no plan) and everywhere for a method that plans on no GRG (HRL)."""
-    if not agent.cfg.flags.uses_grg:
+    if not agent.cfg.uses_grg:
         return [None] * len(subgoals)
     names = [*agent.nodes.categories, "random"]
     goal, plans = agent.nodes.node(target), {}
