@@ -182,11 +182,11 @@ class OptionAgent:
     # ---------------------------------------------------------------- Q_h: the world's
     def q_values(self, net: torch.nn.Module, *args) -> torch.Tensor:
         """Q_h(s, g, sg) of the candidates in the last argument `mask` (B, K + 1), -inf elsewhere."""
-        raise NotImplementedError
+        raise NotImplementedError  # abstract: each world's adapter overrides it
 
     def replayed(self, batch: dict[str, torch.Tensor]) -> tuple[tuple, tuple]:
         """A replay batch's `q_values` inputs of s and of s'."""
-        raise NotImplementedError
+        raise NotImplementedError  # abstract: each world's adapter overrides it
 
     def target_values(self, idx: np.ndarray, batch: dict[str, torch.Tensor], next_inputs: tuple) -> torch.Tensor:
         """Q_target(s', g, .) of the replay entries `idx`, (B, K + 1): the target network's forward pass."""
@@ -303,11 +303,11 @@ class OptionEpisodes:
 
     def reset(self) -> np.ndarray:
         """Begin the first N episodes; returns their goal nodes (N,)."""
-        raise NotImplementedError
+        raise NotImplementedError  # abstract: each world's adapter overrides it
 
     def high_inputs(self, idx: np.ndarray) -> HighInputs:
         """What the high level sees now in envs `idx`."""
-        raise NotImplementedError
+        raise NotImplementedError  # abstract: each world's adapter overrides it
 
     def began(self, opt: OptionState, idx: np.ndarray) -> None:
         """Options began in envs `idx` (the low level's inputs, records)."""
@@ -315,19 +315,19 @@ class OptionEpisodes:
     def step(self, subgoal: np.ndarray, live: np.ndarray, rng: np.random.Generator
              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The low level acts in every env under its sub-goal and the envs step: (reward, terminated, ended)."""
-        raise NotImplementedError
+        raise NotImplementedError  # abstract: each world's adapter overrides it
 
     def in_view(self) -> np.ndarray:
         """(N, K) bool: the goals in view after the step."""
-        raise NotImplementedError
+        raise NotImplementedError  # abstract: each world's adapter overrides it
 
     def at(self, nodes: np.ndarray) -> np.ndarray:
         """(N,) bool: env i reached goal node `nodes[i]` (0..K-1) at the step."""
-        raise NotImplementedError
+        raise NotImplementedError  # abstract: each world's adapter overrides it
 
     def next_state(self, idx: np.ndarray) -> dict[str, np.ndarray]:
         """The replay's fields of s' in envs `idx` (after the step), "mask2" (the candidates) among them."""
-        raise NotImplementedError
+        raise NotImplementedError  # abstract: each world's adapter overrides it
 
     def checked(self, opt: OptionState, live: np.ndarray, over: np.ndarray, reached: np.ndarray,
                 terminated: np.ndarray, appeared: np.ndarray) -> None:
@@ -337,7 +337,7 @@ class OptionEpisodes:
                       ) -> tuple[np.ndarray, np.ndarray]:
         """Record the episodes that ended (`ended & live`), begin the next ones in the `ended` envs:
         (the envs that begin one, their goal nodes)."""
-        raise NotImplementedError
+        raise NotImplementedError  # abstract: each world's adapter overrides it
 
 
 def run_options(agent: OptionAgent, run: OptionEpisodes, rng: np.random.Generator, *, learning: bool,
