@@ -29,12 +29,91 @@ def test_every_family_has_a_committed_fingerprint_and_every_shipped_model_a_fami
     assert used == set(COMMITTED)  # every family trained a shipped model, and none is without its probe
 
 
-SAMPLE = ("rfv/ours-low", "hiem/HIEM-predicted", "approach/e", "goalgrid/hrl-grg", "grg/HRL-GRG", "vln/hierarchical",
-          "demo/salad")  # one family per chapter, each the one whose probe trains the most upstream models
+SAMPLE = ("rfv/ours-low", "hiem/HIEM-predicted", "approach/segdepth", "approach/e", "goalgrid/hrl-grg", "grg/HRL-GRG",
+          "vln/hierarchical", "demo/salad")
+"""one family per chapter, each the one whose probe trains the most upstream models (and chapter 4's network,
+which the `-predicted` families name upstream)"""
 
 
 PROBES = [f if f.id in SAMPLE else pytest.param(f, marks=pytest.mark.paper) for f in FAMILIES]
-"""a chapter's sample family runs in the default suite, the other 39 with `-m paper` (about a minute)"""
+"""a chapter's sample family runs in the default suite, the other 38 with `-m paper` (about a minute)"""
+
+
+def test_every_shipped_model_of_a_downstream_family_records_its_upstream_fingerprints():
+    """A family whose probe sees a stand-in for an upstream model's outputs (`Family.upstream`: the
+    `-predicted` families of chapters 3 and 4 name chapter 4's network) keys its models on the upstream
+    family's fingerprint too: every such shipped manifest holds it, as the committed record has it."""
+    downstream = {f.id: f for f in FAMILIES if f.upstream}
+    assert {u.id for f in downstream.values() for u in f.upstream} == {"approach/segdepth"}
+    assert len(downstream) == 8  # chapter 3's 4 -predicted families and chapter 4's 4 methods on predicted images
+    seen = 0
+    for _, meta, family in families.shipped_models():
+        if family.id in downstream:
+            seen += 1
+            upstream = meta["probe"]["upstream"]
+            for up in family.upstream:
+                assert validity.same_fingerprint(upstream[up.id], COMMITTED[up.id]["values"]), (meta["name"], up.id)
+    assert seen >= 40
+
+
+def test_the_committed_tolerance_measurement_keeps_every_family_within_rtol():
+    """`data/models/probe_tolerance.json` (`validity --tolerance`): under both stand-ins for another CPU
+    (ATen's generic kernels, float64 accumulation) every family's probe moves by less than `RTOL`, so
+    a shipped model stays valid on a user's laptop; none is chaotic."""
+    import json
+
+    report = json.loads(families.TOLERANCE_FILE.read_text(encoding="utf-8"))
+    assert sorted(report["families"]) == sorted(COMMITTED)
+    for fid, row in report["families"].items():
+        for setting in ("generic CPU kernels", "float64 accumulation"):
+            assert isinstance(row[setting], float) and row[setting] < validity.RTOL, (fid, setting, row[setting])
+
+
+def _toy_up() -> tuple[dict, dict]:
+    return {}, {"up": 1.0}
+
+
+def _toy_down() -> tuple[dict, dict]:
+    return {}, {"down": 2.0}
+
+
+def test_a_downstream_model_is_stale_when_the_upstream_family_it_stands_on_moves(monkeypatch):
+    """`family_stamp` keeps the upstream families' fingerprints beside the family's own; `check` keeps
+    the model while both agree and names the upstream family when it has moved or is missing."""
+    up = validity.Family("toy/up", _toy_up)
+    down = validity.Family("toy/down", _toy_down, (up,))
+    now = {"toy/up": [1.0, 2.0], "toy/down": [3.0]}
+    monkeypatch.setattr(validity, "current_record", lambda f: {"family": f.id, "values": list(now[f.id])})
+    stamp = validity.family_stamp(down)
+    assert stamp == {"family": "toy/down", "values": [3.0], "upstream": {"toy/up": [1.0, 2.0]}}
+    assert "upstream" not in validity.family_stamp(up)
+    assert validity.check(stamp, down) == (True, "")
+    now["toy/up"] = [1.0, 2.0 * (1 + validity.RTOL / 2)]  # within the tolerance (another CPU)
+    assert validity.check(stamp, down) == (True, "")
+    now["toy/up"] = [1.0, 2.1]
+    ok, why = validity.check(stamp, down)
+    assert not ok and why.startswith("the 'toy/up' model it stands on: family 'toy/up' computes something else now")
+    assert validity.check({"family": "toy/down", "values": [3.0]}, down) == (
+        False, "its manifest holds no fingerprint of the 'toy/up' model it stands on")
+    with pytest.raises(ValueError, match="upstream must be a tuple of Family"):
+        validity.Family("toy/bad", _toy_down, ("toy/up",))
+
+
+def test_the_stand_in_for_predicted_images_is_fixed_and_shaped_as_the_networks():
+    """The downstream probes' `probe_predictions`: `predict_views`' shapes and types, the same twice,
+    near the camera's images but not them (so the predicted-image code paths see other images)."""
+    import numpy as np
+
+    from vgpl_edu.experiments import approach
+
+    ctx = approach.probe_context()
+    labels, depth = approach.probe_predictions(ctx)
+    again = approach.probe_predictions(ctx)
+    truth, true_depth = ctx.image_table("semantic"), ctx.image_table("depth")
+    assert labels.dtype == np.uint8 and depth.dtype == np.float32 and labels.shape == depth.shape == truth.shape
+    assert np.array_equal(labels, again[0]) and np.array_equal(depth, again[1])
+    assert 0.8 < (labels == np.roll(truth, 1, axis=2)).mean() < 0.95  # a tenth dropped (some were background)
+    assert np.allclose(depth, np.clip(true_depth, 0, 10.0), rtol=0.3) and not np.array_equal(depth, true_depth)
 
 
 @pytest.mark.parametrize("family", PROBES, ids=[f.id for f in FAMILIES])

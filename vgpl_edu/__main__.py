@@ -59,6 +59,9 @@ def main(argv: list[str] | None = None) -> int:
     p_val.add_argument("--exact", action="store_true",
                        help="maintainers, after a refactor: re-run the probes whose source moved and require "
                             "fingerprints identical to data/models/probes.json (exit 1 otherwise)")
+    p_val.add_argument("--reprobed", action="append", default=None, metavar="FAMILY",
+                       help="maintainers, with --stamp: this family's probe changed, not its trainer: re-stamp its "
+                            "models whose manifests agree with data/models/probes.json (repeatable)")
     p_val.add_argument("--family", action="append", default=None, help="only this family (repeatable; --tolerance)")
     p_vln = sub.add_parser("vln-data", help="regenerate section 6.1's VLN routes, instructions and vocabulary "
                                             "(data/vln/<budget>/)")
@@ -88,6 +91,9 @@ def main(argv: list[str] | None = None) -> int:
         elif args.command == "validity":
             from .experiments import families
 
+            if args.reprobed and not args.stamp:
+                parser.error("--reprobed goes with --stamp")
+
             if args.list:
                 committed = families.validity.committed_records()
                 for f in families.all_families():
@@ -99,7 +105,8 @@ def main(argv: list[str] | None = None) -> int:
             elif args.exact:
                 return 1 if families.exact_check(args.family) else 0
             elif args.stamp:
-                print(f"{families.stamp_shipped()} manifests stamped; written: {families.validity.COMMITTED_PROBES}")
+                changed = families.stamp_shipped(reprobed=args.reprobed)
+                print(f"{changed} manifests stamped; written: {families.validity.COMMITTED_PROBES}")
             else:
                 stale = 0
                 for fid, row in families.check_shipped().items():

@@ -105,34 +105,52 @@ def in_history(commit: str | None) -> bool:
     return _git("merge-base", "--is-ancestor", commit, "HEAD") is not None
 
 
-def stamp_shipped(root: Path = SHIPPED_DIR, out=sys.stdout) -> int:
+def stamp_shipped(root: Path = SHIPPED_DIR, reprobed: list[str] | None = None, out=sys.stdout) -> int:
     """Stamp every shipped manifest with its family and the family's fingerprint at this commit
     (the migration to validity by behaviour, where the models are the ones this code trained; and
     after a refactor, where every fingerprint is unchanged: a ValueError names any that moved), and
     write `validity.COMMITTED_PROBES`. A manifest whose commit is not in main's history is
     re-stamped with this commit, the old one kept as ``trained_commit``. The .pt files are not
-    touched. Returns how many manifests changed."""
+    touched. Returns how many manifests changed.
+
+    `reprobed`: families whose *probe* changed, not their trainer (a maintainer's edit of the
+    probe's config, of its stand-in for an upstream model, of its upstream families): their models
+    are re-stamped with the new probe's fingerprint, each only if its manifest agrees with the
+    family's record in the committed `probes.json` (so it was valid at that record's commit)."""
     commit = _git("rev-parse", "HEAD")
     if commit is None or _git("status", "--porcelain", "--untracked-files=no", "vgpl_edu"):
         raise ValueError("stamp: run it in a git checkout whose vgpl_edu/ has no uncommitted changes "
                          "(the fingerprints name the commit they were verified at)")
-    records: dict[str, dict] = {}
+    reprobed = set(reprobed or ())
+    committed = validity.committed_records()
     models = list(shipped_models(root))
+    unknown = reprobed - {f.id for _, _, f in models}
+    if unknown:
+        raise ValueError(f"stamp: no shipped model of {', '.join(sorted(unknown))}")
+    records: dict[str, dict] = {}
     for _, meta, family in models:
-        if family.id not in records:
-            records[family.id] = validity.current_record(family)
-            print(f"{family.id}: probe {records[family.id]['seconds']} s", file=out, flush=True)
-    moved = sorted({f.id for _, meta, f in models if meta.get("probe")
-                    and not validity.same_fingerprint(meta["probe"]["values"], records[f.id]["values"])})
+        for f in (family, *family.upstream):
+            if f.id not in records:
+                records[f.id] = validity.current_record(f)
+                print(f"{f.id}: probe {records[f.id]['seconds']} s", file=out, flush=True)
+    moved = set()
+    for _, meta, family in models:
+        probe = meta.get("probe")
+        if family.id in reprobed:
+            old = committed.get(family.id)
+            if not probe or old is None or not validity.same_fingerprint(probe["values"], old["values"]):
+                moved.add(family.id)
+        elif probe and not validity.check(probe, family)[0]:
+            moved.add(family.id)
     if moved:
-        raise ValueError(f"stamp: the fingerprints of {', '.join(moved)} changed: their shipped models were trained by "
-                         "code that computed something else; retrain and ship them (reproduce ... --ship), "
+        raise ValueError(f"stamp: the fingerprints of {', '.join(sorted(moved))} changed: their shipped models were "
+                         "trained by code that computed something else; retrain and ship them (reproduce ... --ship), "
                          "do not stamp them")
     changed = 0
     for pt, meta, family in models:
-        probe = meta.get("probe")
-        if not probe or set(probe) != set(validity.stamp(records[family.id])):  # else it holds: keep it as it is
-            probe = validity.stamp(records[family.id])
+        probe, now = meta.get("probe"), validity.family_stamp(family)
+        if not probe or set(probe) != set(now) or family.id in reprobed:  # else it holds: keep it as it is
+            probe = now
         new = dict(meta, config=migrate_config(meta["config"]), family=family.id, probe=probe)
         if not in_history(meta.get("commit")):
             new["trained_commit"], new["commit"] = meta.get("commit"), commit

@@ -273,7 +273,7 @@ class ModelCache:
         the training record (tensors, lists, dicts, numbers, strings). Numpy arrays and scalars
         in extra are stored as lists and Python numbers; other types raise a ValueError before
         anything is written. ``family`` is the trainer's family: its fingerprint for this
-        checkout's code (`vgpl_edu.utils.validity.current_record`) goes into the meta. ``seed``
+        checkout's code (`vgpl_edu.utils.validity.family_stamp`) goes into the meta. ``seed``
         is recorded in the meta. Get the models this one starts from (a pre-trained low level)
         before the call, so ``train_seconds`` times this one only.
         """
@@ -282,7 +282,7 @@ class ModelCache:
             return entry
         report_stale()
         path, key = self.path(name), self.key(config, family)
-        probe = validity.stamp(validity.current_record(family))  # the code that trains, before training
+        probe = validity.family_stamp(family)  # the code that trains (and its upstream), before training
         commit, dirty = source_state()
         start = time.perf_counter()
         result = train()

@@ -294,10 +294,17 @@ class Family:
     """"chapter/variant", e.g. "goalgrid/hrl-grg"; one per flag or input variant that changes the computation"""
     run: Callable[[], tuple[Mapping, Mapping]] = field(compare=False, repr=False)
     """the probe"""
+    upstream: tuple[Family, ...] = field(default=(), compare=False, repr=False)
+    """the families of the trained models this family's models see the outputs of where its probe does not
+    train them inside: it sees a fixed stand-in for their outputs instead (a network's predicted masks,
+    whose argmax would carry a last-bit difference of another CPU into a discrete choice). A model is then
+    valid while its own fingerprint *and* each upstream family's still agree with its manifest's."""
 
     def __post_init__(self) -> None:
         if not isinstance(self.id, str) or "/" not in self.id:
             raise ValueError(f"a family id is 'chapter/variant'; got {self.id!r}")
+        if not all(isinstance(u, Family) for u in self.upstream):
+            raise ValueError(f"family {self.id!r}: upstream must be a tuple of Family; got {self.upstream!r}")
 
 
 @dataclass(frozen=True)
@@ -312,11 +319,14 @@ class ChapterFamilies:
     """the models that train, one family each"""
     probe: Callable[[str], tuple[Mapping, Mapping]] = field(compare=False, repr=False)
     """``probe(key) -> (nets, record)``: a module-level function, so that the families pickle"""
+    upstream: Callable[[str], tuple[Family, ...]] | None = field(default=None, compare=False, repr=False)
+    """``upstream(key)``: the family's `Family.upstream` (None: none has any)"""
 
     def __call__(self, key: str) -> Family:
         if key not in self.keys:
             raise ValueError(f"unknown {self.chapter} model {key!r}; known: {', '.join(self.keys)}")
-        return Family(f"{self.chapter}/{key}", functools.partial(self.probe, key))
+        return Family(f"{self.chapter}/{key}", functools.partial(self.probe, key),
+                      self.upstream(key) if self.upstream else ())
 
     def all(self) -> list[Family]:
         return [self(k) for k in self.keys]
@@ -432,14 +442,39 @@ def stamp(record: Mapping) -> dict:
     return {k: record[k] for k in ("family", "values", "source_hash", "commit") if k in record}
 
 
+def family_stamp(family: Family) -> dict:
+    """What a model of `family` trained now keeps in its manifest (its ``"probe"`` field): the
+    `stamp` of the family's current record and, where the family has upstream families, their
+    current fingerprints (``"upstream": {family id: values}``)."""
+    out = stamp(current_record(family))
+    if family.upstream:
+        out["upstream"] = {u.id: current_record(u)["values"] for u in family.upstream}
+    return out
+
+
 def check(meta_probe: Mapping | None, family: Family) -> tuple[bool, str]:
     """Whether a model whose manifest holds ``meta_probe`` is valid for `family`'s code now, and
     why not (a short reason) where it is not: its fingerprint against the family's current one
-    (`current_record`: no probe runs while the committed or a local record is current)."""
+    (`current_record`: no probe runs while the committed or a local record is current), and so
+    each upstream family's (`Family.upstream`)."""
     if not meta_probe:
         return False, "its manifest holds no fingerprint (trained before validity by behaviour)"
     if meta_probe.get("family") != family.id:
         return False, f"it was trained by family {meta_probe.get('family')!r}, not {family.id!r}"
+    ok, why = _check_own(meta_probe, family)
+    if not ok:
+        return ok, why
+    recorded = meta_probe.get("upstream")
+    for up in family.upstream:
+        if not isinstance(recorded, Mapping) or up.id not in recorded:
+            return False, f"its manifest holds no fingerprint of the {up.id!r} model it stands on"
+        ok, why = _check_own({"family": up.id, "values": recorded[up.id]}, up)
+        if not ok:
+            return False, f"the {up.id!r} model it stands on: {why}"
+    return True, ""
+
+
+def _check_own(meta_probe: Mapping, family: Family) -> tuple[bool, str]:
     if isinstance(meta_probe.get("modules"), Mapping) and is_current(meta_probe):
         return True, ""
     known = [r for r in [committed_records().get(family.id), *_local_records(family.id)]

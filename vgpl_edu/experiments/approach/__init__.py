@@ -38,7 +38,7 @@ tables), `playback` (a test episode to watch).
 """
 from .models import (PROBE_SEGDEPTH, SMOKE_NET, catalog_features, embed, model_id, pixel_trunk, segdepth_config,
                      segdepth_entry, segdepth_family, segdepth_key, segdepth_net, segdepth_scores, target_features,
-                     train_probe_segdepth, train_segdepth_model, weights_id)
+                     probe_predictions, train_probe_segdepth, train_segdepth_model, weights_id)
 from .playback import PREDICTED_VIEWS, episode_steps, shown_test
 from .policies import approach_config, cache_key, model_entry, train_missing, train_model, trained_net
 from .probes import PROBE_POLICY, PROBE_TARGETS, PROBE_TRUNK, families, family, manifest_family, train_probe_trunk
@@ -59,7 +59,7 @@ __all__ = [
     "SEG_HELD_OUT", "PROBE_HOUSE", "house_context", "fresh_context", "house_targets", "probe_context", "setting_tasks",
     "test_tasks", "textured", "domain_of",
     "SMOKE_NET", "segdepth_config", "train_segdepth_model", "segdepth_entry", "segdepth_net", "segdepth_key",
-    "segdepth_scores", "PROBE_SEGDEPTH", "train_probe_segdepth", "segdepth_family", "model_id", "weights_id",
+    "segdepth_scores", "PROBE_SEGDEPTH", "train_probe_segdepth", "probe_predictions", "segdepth_family", "model_id", "weights_id",
     "pixel_trunk", "embed", "catalog_features", "target_features",
     "cached_views", "predicted_views", "pixel_features", "house_views", "tables_for", "build_tables",
     "PROBE_TARGETS", "PROBE_TRUNK", "PROBE_POLICY", "train_probe_trunk", "family", "families", "manifest_family",

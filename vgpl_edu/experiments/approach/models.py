@@ -90,10 +90,15 @@ def segdepth_scores(budget: str) -> dict:
 
 # ---------------------------------------------------------------- its trainer family (validity by behaviour)
 PROBE_SEGDEPTH = {"net": dataclasses.asdict(SegDepthConfig(channels=(4, 8, 8), aspp_channels=8, skip_channels=4,
-                                                           lr=0.3, epochs=5, batch_size=8)),
+                                                           lr=0.1, epochs=2, batch_size=8)),
                   "views_per_house": 24, "max_background": 0.8}
-"""the segmentation network's training at its smallest: 24 views, 3 batches of 8, 5 epochs (the poly
-schedule runs down); its held-out scores on other views of the same house"""
+"""the segmentation network's training at its smallest: 24 views, 3 batches of 8, 2 epochs (the poly
+schedule runs down); its held-out scores on other views of the same house. Six SGD steps, no more: this
+network's training amplifies a last-bit difference fast (ten steps at lr 0.3 moved the fingerprint by 0.07
+under ATen's generic kernels, six at lr 0.1 move it by 7.5e-6; `data/models/probe_tolerance.json`)"""
+
+PROBE_PREDICTIONS = {"seed": 0, "dropped": 0.1, "depth_noise": 0.05}
+"""`probe_predictions`' stand-in: its seed, the share of pixels it drops to background, the depth's relative noise"""
 
 
 def timeless(record: dict) -> dict:
@@ -103,20 +108,43 @@ def timeless(record: dict) -> dict:
 
 def train_probe_segdepth(ctx: WorldContext) -> tuple[SegDepthNet, dict]:
     """The segmentation network's probe training on a house's views (`train_segdepth_model` with
-    `PROBE_SEGDEPTH`; the house is its own held-out set): the network and its record. A probe of
-    a model that sees the network's predictions trains it first (docs/ARCHITECTURE.md, Validity)."""
+    `PROBE_SEGDEPTH`; the house is its own held-out set): the network and its record."""
     nets, record = train_segdepth_model(PROBE_SEGDEPTH, [ctx], [ctx])
     return nets["net"], timeless(record)
 
 
 def _probe_segdepth() -> tuple[dict, dict]:
-    net, record = train_probe_segdepth(probe_context())
+    """The network's probe: its training (`train_probe_segdepth`) and its predictions at every pose of
+    the probe house (`segdepth.predict_views`, what a model that stands on the network sees): the
+    pixels per predicted label and the predicted depth's mean."""
+    ctx = probe_context()
+    net, record = train_probe_segdepth(ctx)
+    labels, depth = segdepth.predict_views(net, ctx)
+    record["predicted"] = {"labels": np.bincount(labels.ravel(), minlength=int(labels.max()) + 1),
+                           "depth": float(depth.astype(np.float64).mean())}
     return {"net": net}, record
 
 
 def segdepth_family() -> Family:
-    """The network's trainer family, "approach/segdepth" (its probe: `train_probe_segdepth`)."""
+    """The network's trainer family, "approach/segdepth" (its probe: `train_probe_segdepth`, then
+    `segdepth.predict_views`). The families of models that see its predictions name it upstream."""
     return Family("approach/segdepth", _probe_segdepth)
+
+
+def probe_predictions(ctx: WorldContext) -> tuple[np.ndarray, np.ndarray]:
+    """A fixed stand-in for the network's predictions at every pose of a house, in
+    `segdepth.predict_views`' form (labels (P, H, W) uint8, depth (P, H, W) float32 metres): the camera's
+    labels shifted one pixel right, a seeded tenth of them dropped to background, and its depth times
+    seeded noise (`PROBE_PREDICTIONS`). The probes of models that see predicted images see these, not a
+    network's: an argmax would carry another CPU's last-bit difference into every discrete choice after
+    it. Their families name `segdepth_family` upstream instead (docs/ARCHITECTURE.md, Validity)."""
+    p = PROBE_PREDICTIONS
+    rng = np.random.default_rng(p["seed"])
+    labels = np.roll(ctx.image_table("semantic"), 1, axis=2)
+    labels[rng.random(labels.shape) < p["dropped"]] = 0
+    true_depth = ctx.image_table("depth")
+    noise = (1.0 + p["depth_noise"] * rng.standard_normal(true_depth.shape)).astype(np.float32)
+    return labels, np.clip(true_depth * noise, 0.0, segdepth.MAX_DEPTH).astype(np.float32)
 
 
 # ---------------------------------------------------------------- a trained model's identity

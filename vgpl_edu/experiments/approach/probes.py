@@ -1,7 +1,8 @@
 """Chapter 4's trainer families (docs/ARCHITECTURE.md, Validity): the segmentation network's
 ("approach/segdepth", its probe beside the network in `models`) and one per learned method, each
 input variant of `METHOD_CONFIG` training its own policy on its own inputs; their probes, and the
-family of a shipped model from its manifest."""
+family of a shipped model from its manifest. A method that sees predicted images names the network's
+family upstream, and its probe sees `probe_predictions`, a fixed stand-in for the network's."""
 from __future__ import annotations
 
 import functools
@@ -12,16 +13,15 @@ import torch
 from ...agents import gaple
 from ...agents.gaple import ApproachConfig, HouseViews
 from ...utils.validity import Family
-from ...vision import segdepth
 from ...vision.dataset import TRAIN_INSTANCES, build_dataset, object_crops
 from ...vision.detector import TrunkConfig, pretrain_trunk
-from .models import catalog_features, embed, segdepth_family, timeless, train_probe_segdepth
+from .models import catalog_features, embed, probe_predictions, segdepth_family, timeless
 from .tasks import METHOD_CONFIG, SETTINGS, probe_context
 from .views import build_tables
 
 PROBE_TARGETS = ("bed", "dresser")
-"""the probe house's two (house, target) pairs for the schedule (`tasks.PROBE_HOUSE`): the probe network
-predicts pixels of both, so the reward on the predicted mask pays (held-out mIoU about 0.6)"""
+"""the probe house's two (house, target) pairs for the schedule (`tasks.PROBE_HOUSE`): both show in
+`probe_predictions`, so the reward on the predicted mask pays"""
 PROBE_TRUNK = TrunkConfig(channels=(4, 8, 8), epochs=1, batch_size=16, seed=0)
 """the pixel trunk's pre-training (chapter 2's, `vision.detector.pretrain_trunk`) at its smallest"""
 PROBE_TRUNK_VIEWS = 16  # rendered views whose object crops pre-train it
@@ -45,16 +45,14 @@ def train_probe_trunk() -> tuple[torch.nn.Module, dict]:
 def _probe(method: str) -> tuple[dict, dict]:
     """A few hundred steps of a method's A2C training (`gaple.train_approach`, `PROBE_POLICY`) on
     `PROBE_TARGETS` of the probe house, through the same tables as its models; a method that sees
-    predicted images trains the probe's segmentation network first and sees its predictions at
-    every pose, method b) a probe trunk whose features it sees."""
+    predicted images sees `probe_predictions` at every pose (its family names the network's
+    upstream), method b) a probe trunk, trained first, whose features it sees."""
     ctx = probe_context()
     cfg = ApproachConfig(**METHOD_CONFIG[method], **PROBE_POLICY)
     nets, record = {}, {}
     predicted = features = target_feats = None
     if cfg.needs_prediction:
-        seg, record["segdepth"] = train_probe_segdepth(ctx)
-        predicted = segdepth.predict_views(seg, ctx)
-        nets["segdepth"] = seg
+        predicted = probe_predictions(ctx)
     if cfg.pixel:
         trunk, record["trunk"] = train_probe_trunk()
         features, target_feats = embed(trunk, ctx.image_table("rgb")), catalog_features(trunk)
@@ -72,7 +70,8 @@ def family(key: str) -> Family:
         return segdepth_family()
     if key not in METHOD_CONFIG:
         raise ValueError(f"unknown approach model {key!r}; known: segdepth, {', '.join(METHOD_CONFIG)}")
-    return Family(f"approach/{key}", functools.partial(_probe, key))
+    upstream = (segdepth_family(),) if ApproachConfig(**METHOD_CONFIG[key]).needs_prediction else ()
+    return Family(f"approach/{key}", functools.partial(_probe, key), upstream)
 
 
 def families() -> list[Family]:

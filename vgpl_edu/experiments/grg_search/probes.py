@@ -27,6 +27,13 @@ PROBE_HIER = {"episodes": 12, "num_envs": 4, "max_low_steps": PROBE_LIMITS["max_
               "seed": 0}
 """HRL's and HRL-GRG's training (`hier_config`) at its smallest: the curriculum below its end (fraction < 1),
 epsilon annealed, several high-level updates and target copies"""
+PROBE_HRL_GRG = {**PROBE_HIER, "eps_start": 2.0, "eps_episodes": 8}
+"""HRL-GRG's: the same, but every choice explored (epsilon >= 1) in episodes 0..4, which include the first
+`num_envs`, whose relations C(tau*) are read from the empty GRG; then annealed to `eps_end` by episode 8. With
+every C = 0 each candidate's input to Q_h is zeros, so the candidates tie exactly in exact arithmetic, and in
+float32 whether they still tie depends on each one's row in the batch (a GEMM's tail rows sum in another
+order): another CPU's kernels broke such a tie and the run diverged. Its greedy choices stay 5e-3 (relative)
+or more from a tie."""
 PROBE_FLAT = TrainConfig(steps=1_600, num_envs=16, batch_size=16, buffer=2_000, learning_starts=64, target_update=20,
                          seed=0)
 """DQN's, A2C's and SCENE PRIORS' training (`flat_config`) at its smallest that reaches a goal (the sparse reward
@@ -59,7 +66,7 @@ def _probe(method: str) -> tuple[dict, dict]:
         return {"net": net}, record
     if method in HIERARCHICAL:
         tables, low, _ = _probe_low_level(task)
-        cfg = GRGSearchConfig(method=HIERARCHICAL[method], **PROBE_HIER)
+        cfg = GRGSearchConfig(method=HIERARCHICAL[method], **(PROBE_HRL_GRG if method == "HRL-GRG" else PROBE_HIER))
         agent, episodes = grg_agent.train_grg_search(cfg, task, PROBE_LOW, low, desc="probe", low_inputs=tables)
         nets = {} if agent.high is None else {"high": agent.high}
         return nets, {"grg": agent.grg.state_dict(), "success": [bool(r.success) for r in episodes],

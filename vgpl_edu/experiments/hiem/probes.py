@@ -1,10 +1,10 @@
 """Chapter 3's trainer families (docs/ARCHITECTURE.md, Validity): what one model's training computes
 (`train_method`, which the model cache's trainings and the probes both run), one family per method and
 input variant ("hiem/HIEM", "hiem/proxy-predicted", ...), and each family's probe: a few hundred steps
-on a small bedroom, the proxy and the segmentation network it stands on trained inside."""
+on a small bedroom, the proxy it stands on trained inside; a `-predicted` family's probe sees a fixed
+stand-in for chapter 4's network's predictions, and names the network's family upstream."""
 from __future__ import annotations
 
-import functools
 import re
 
 from ...agents import flat, hiem, option_critic
@@ -15,8 +15,6 @@ from ...agents.nets import LowLevelNet
 from ...agents.search import SearchTask
 from ...envs import context
 from ...utils.validity import ChapterFamilies, Family
-from ...vision import segdepth
-from ...vision.segdepth import SegDepthConfig
 from ...world.generate import generate_house
 from ...world.layout import House
 from .tasks import LEARNED, METHODS_PREDICTED, PREDICTED, VARIANT_OF, house_task, split, uses_proxy
@@ -54,13 +52,6 @@ PROBE_TRAIN = TrainConfig(steps=320, num_envs=4, batch_size=16, buffer=1_000, le
 steps, 73 updates with 3 target copies (OC: a copy every 5 steps; A2C: 8 updates of 10-step rollouts)"""
 PROBE_ALPHA = {"alpha_delay_episodes": 2, "alpha_decay_episodes": 6}
 """HIEM's alpha (`hiem_config`) in the probe: 1 for 2 episodes, then down to 0 within the probe's episodes"""
-PROBE_SEGDEPTH = SegDepthConfig(channels=(8, 16, 16), aspp_channels=16, skip_channels=8, epochs=1, batch_size=8, seed=1)
-"""the segmentation network behind the probes' predicted images: `approach.SMOKE_NET`'s widths, two SGD steps of
-Eq. 4.1 on `PROBE_SEG_VIEWS` views of the probe's house (seed 1: its predictions show the bed, one of the house's
-searchable categories, so the sub-goals and the low levels act on predicted images too)"""
-PROBE_SEG_VIEWS = 16  # views of the probe's house (at most 80% background, as chapter 4's data set) it trains on
-
-
 def _probe_house() -> House:
     """The probes' house, generated anew and without a cached world context, so that every run of a
     probe builds (and records) the generator, the lattice and the pose tables."""
@@ -70,26 +61,22 @@ def _probe_house() -> House:
     return h
 
 
-def _probe_task(images: str) -> tuple[SearchTask, dict, dict]:
+def _probe_task(images: str) -> SearchTask:
     """The probes' search task (`house_task`, as `search_task` builds it), on the camera's images or on
-    the predictions of a segmentation network trained inside the probe (`PROBE_SEGDEPTH`), used through
-    `segdepth.predict_views` as `search_task` uses chapter 4's: (task, its networks, their records)."""
+    predicted ones: chapter 4's fixed stand-in for its network's predictions (`approach.probe_predictions`,
+    through the same `segmenter` hook as the network's); the `-predicted` families name the network's
+    family upstream (`_upstream`)."""
+    from ..approach.models import probe_predictions
+
     h = _probe_house()
-    if images == "ground_truth":
-        return house_task(h, max_steps=PROBE_MAX_STEPS), {}, {}
-    data = segdepth.build_segdepth_data([SearchTask(h, tuple(h.categories)).context], 0.8, PROBE_SEG_VIEWS,
-                                        seed=PROBE_SEGDEPTH.seed)
-    net, record = segdepth.train_segdepth(data, PROBE_SEGDEPTH, desc="probe")
-    record = {k: v for k, v in record.items() if k != "train_seconds"}  # a time, not what it computed
-    task = house_task(h, functools.partial(segdepth.predict_views, net), PROBE_MAX_STEPS)
-    return task, {"segdepth": net}, {"segdepth": record}
+    return house_task(h, None if images == "ground_truth" else probe_predictions, PROBE_MAX_STEPS)
 
 
 def _probe(method: str) -> tuple[dict, dict]:
     """A few hundred steps of a model's training (`train_method`, `PROBE_TRAIN`) on the probe's house; a
     method that acts with the proxy trains the proxy's probe first, on the same images (what its model
-    stands on), and a `-predicted` one sees the predictions of a segmentation network trained first."""
-    task, nets, record = _probe_task(split(method)[1])
+    stands on), and a `-predicted` one sees the stand-in for the segmentation network's predictions."""
+    task, nets, record = _probe_task(split(method)[1]), {}, {}
     proxy = None
     if uses_proxy(method):
         proxy_nets, record["proxy"] = train_method("proxy", task, PROBE_TRAIN)
@@ -100,7 +87,14 @@ def _probe(method: str) -> tuple[dict, dict]:
     return nets | trained, record
 
 
-family = ChapterFamilies("hiem", FAMILY_KEYS, _probe)
+def _upstream(method: str) -> tuple[Family, ...]:
+    """A `-predicted` model's upstream family: chapter 4's segmentation network, whose predictions it sees."""
+    from ..approach.models import segdepth_family
+
+    return () if split(method)[1] == "ground_truth" else (segdepth_family(),)
+
+
+family = ChapterFamilies("hiem", FAMILY_KEYS, _probe, _upstream)
 """The trainer family of a method's models (every house and seed): ``family("HIEM-predicted")`` is
 "hiem/HIEM-predicted"; ``families()`` every one, in the order of `FAMILY_KEYS`."""
 families = family.all
