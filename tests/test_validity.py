@@ -99,6 +99,22 @@ def test_a_downstream_model_is_stale_when_the_upstream_family_it_stands_on_moves
         validity.Family("toy/bad", _toy_down, ("toy/up",))
 
 
+def test_an_edit_of_what_the_network_predicts_moves_its_family_the_upstream_of_the_predicted_ones(monkeypatch):
+    """The downstream probes see a stand-in, so an edit of `predict_views`' path (its depth, its label
+    map) must move the network's own fingerprint, which their models are keyed on (`upstream`)."""
+    import numpy as np
+
+    from vgpl_edu.vision import segdepth
+
+    family = families.by_id("approach/segdepth")
+    predict, to_label = segdepth.predict, segdepth.class_to_label
+    monkeypatch.setattr(segdepth, "predict", lambda net, rgb, batch=256: (lambda c, d: (c, d * 1.01))(*predict(net, rgb)))
+    assert validity.fingerprint_distance(validity.run_probe(family)["values"], COMMITTED[family.id]["values"]) > 5 * validity.RTOL
+    monkeypatch.setattr(segdepth, "predict", predict)
+    monkeypatch.setattr(segdepth, "class_to_label", lambda c: to_label(np.where(np.asarray(c) == 2, 3, c)))
+    assert validity.fingerprint_distance(validity.run_probe(family)["values"], COMMITTED[family.id]["values"]) > 10 * validity.RTOL
+
+
 def test_the_stand_in_for_predicted_images_is_fixed_and_shaped_as_the_networks():
     """The downstream probes' `probe_predictions`: `predict_views`' shapes and types, the same twice,
     near the camera's images but not them (so the predicted-image code paths see other images)."""

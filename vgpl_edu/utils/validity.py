@@ -53,10 +53,9 @@ PROBE_SEED = 0
 PROJECTIONS = 3  # random projections per network and record
 RTOL = 1e-3
 """relative tolerance of a fingerprint's values. Measured (`experiments.families.measure_tolerance`,
-data/models/probe_tolerance.json): ATen's generic CPU kernels and float64 accumulation move 39 of
-the 46 probes by at most 8.3e-4, an edit of an update moves them by 1e-2 to 2; seven probes that
-take discrete choices on a segmentation or a plan diverge under other kernels (docs/ARCHITECTURE.md,
-Validity, "Known limit")"""
+data/models/probe_tolerance.json): ATen's generic CPU kernels and float64 accumulation move every one
+of the 46 probes by at most 1.9e-4, an edit of an update moves them by 1e-2 to 2 (docs/ARCHITECTURE.md,
+Validity, "Tolerance")"""
 ATOL = 1e-6  # absolute tolerance (values that are 0 on both sides)
 
 

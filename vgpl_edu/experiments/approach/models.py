@@ -114,15 +114,19 @@ def train_probe_segdepth(ctx: WorldContext) -> tuple[SegDepthNet, dict]:
 
 
 def _probe_segdepth() -> tuple[dict, dict]:
-    """The network's probe: its training (`train_probe_segdepth`) and its predictions at every pose of
-    the probe house (`segdepth.predict_views`, what a model that stands on the network sees): the
-    pixels per predicted label and the predicted depth's mean."""
+    """The network's probe: its training (`train_probe_segdepth`) and what a model that stands on it
+    sees, its predictions at every pose of the probe house (`segdepth.predict_views`): the share of
+    pixels per predicted label, each pose's mean predicted depth and the label of every class (the
+    probe network predicts background only; `class_to_label` maps the others). Each is a network of its
+    own in the fingerprint, so that the record's large counts and one another's scale do not hide it."""
     ctx = probe_context()
     net, record = train_probe_segdepth(ctx)
     labels, depth = segdepth.predict_views(net, ctx)
-    record["predicted"] = {"labels": np.bincount(labels.ravel(), minlength=int(labels.max()) + 1),
-                           "depth": float(depth.astype(np.float64).mean())}
-    return {"net": net}, record
+    classes = np.arange(segdepth.NUM_SEG_CLASSES)
+    predicted = {"labels": np.bincount(labels.ravel(), minlength=int(labels.max()) + 1) / labels.size,
+                 "depth": depth.astype(np.float64).mean(axis=(1, 2)),
+                 "label_of_class": segdepth.class_to_label(classes).astype(np.float64)}
+    return {"net": net, **{f"predicted {k}": {k: torch.from_numpy(v)} for k, v in predicted.items()}}, record
 
 
 def segdepth_family() -> Family:
