@@ -169,8 +169,8 @@ def _copy_package(tmp_path: Path) -> Path:
     return tmp_path
 
 
-def _validity(where: Path) -> subprocess.CompletedProcess:
-    env = {**os.environ, "PYTHONPATH": str(where), "VGPL_QUIET": "1"}
+def _validity(where: Path, env: dict | None = None) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PYTHONPATH": str(where), "VGPL_QUIET": "1", **(env or {})}
     return subprocess.run([sys.executable, "-m", "vgpl_edu", "validity"], cwd=where, env=env,
                           capture_output=True, text=True, timeout=900)
 
@@ -187,6 +187,20 @@ def test_a_comment_added_to_every_module_keeps_every_shipped_model_valid(tmp_pat
     assert run.returncode == 0, run.stdout + run.stderr
     assert " 0 stale" in run.stdout and " stale  (" not in run.stdout
     assert not (where / "data" / "checkpoints" / "probes").exists()  # no probe ran
+
+
+@pytest.mark.paper
+def test_on_another_cpu_every_shipped_model_stays_valid(tmp_path):
+    """A stand-in for a learner's laptop: ATen's generic CPU kernels, and a statement added to a module
+    every trainer imports (so every family's probe runs, about a minute): `validity` still finds every
+    shipped model valid (no probe is chaotic: docs/ARCHITECTURE.md, Validity)."""
+    where = _copy_package(tmp_path)
+    with open(where / "vgpl_edu" / "utils" / "threads.py", "a") as f:
+        f.write("\n_A_STATEMENT_THAT_COMPUTES_NOTHING = 0\n")
+    run = _validity(where, {"ATEN_CPU_CAPABILITY": "default", "ONEDNN_MAX_CPU_ISA": "SSE41",
+                            "MKL_ENABLE_INSTRUCTIONS": "SSE4_2"})
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert len(list((where / "data" / "checkpoints" / "probes").glob("*.json"))) == len(FAMILIES)  # every probe ran
 
 
 @pytest.mark.paper
