@@ -94,8 +94,8 @@ PROBE_SEGDEPTH = {"net": dataclasses.asdict(SegDepthConfig(channels=(4, 8, 8), a
                   "views_per_house": 24, "max_background": 0.8}
 """the segmentation network's training at its smallest: 24 views, 3 batches of 8, 2 epochs (the poly
 schedule runs down); its held-out scores on other views of the same house. Six SGD steps, no more: this
-network's training amplifies a last-bit difference fast (ten steps at lr 0.3 moved the fingerprint by 0.07
-under ATen's generic kernels, six at lr 0.1 move it by 7.5e-6; `data/models/probe_tolerance.json`)"""
+network's training amplifies a last-bit difference fast (fifteen steps at lr 0.3 moved the fingerprint by 0.07
+under ATen's generic kernels, six at lr 0.1 move it by 3.0e-5; `data/models/probe_tolerance.json`)"""
 
 PROBE_PREDICTIONS = {"seed": 0, "dropped": 0.1, "depth_noise": 0.05}
 """`probe_predictions`' stand-in: its seed, the share of pixels it drops to background, the depth's relative noise"""

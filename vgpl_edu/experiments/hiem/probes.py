@@ -52,6 +52,8 @@ PROBE_TRAIN = TrainConfig(steps=320, num_envs=4, batch_size=16, buffer=1_000, le
 steps, 73 updates with 3 target copies (OC: a copy every 5 steps; A2C: 8 updates of 10-step rollouts)"""
 PROBE_ALPHA = {"alpha_delay_episodes": 2, "alpha_decay_episodes": 6}
 """HIEM's alpha (`hiem_config`) in the probe: 1 for 2 episodes, then down to 0 within the probe's episodes"""
+
+
 def _probe_house() -> House:
     """The probes' house, generated anew and without a cached world context, so that every run of a
     probe builds (and records) the generator, the lattice and the pose tables."""
@@ -76,7 +78,8 @@ def _probe(method: str) -> tuple[dict, dict]:
     """A few hundred steps of a model's training (`train_method`, `PROBE_TRAIN`) on the probe's house; a
     method that acts with the proxy trains the proxy's probe first, on the same images (what its model
     stands on), and a `-predicted` one sees the stand-in for the segmentation network's predictions."""
-    task, nets, record = _probe_task(split(method)[1]), {}, {}
+    task = _probe_task(split(method)[1])
+    nets, record = {}, {}
     proxy = None
     if uses_proxy(method):
         proxy_nets, record["proxy"] = train_method("proxy", task, PROBE_TRAIN)
