@@ -385,24 +385,33 @@ def test_mean_curve_over_seeds_after_the_warmup():
 
 
 def test_claims_are_read_off_a_result():
-    """The claims cell of notebook 01 is this method: verdicts follow the intervals given."""
+    """The claims cell of notebook 01 is this method: verdicts are `compare` on the rows' per-seed
+    values (SR's with the row's test episodes as `trials`), a claim against a trained method that is
+    not above the random walk is "baseline did not learn", and the shifted sensor's claims are paired."""
     from vgpl_edu.experiments import reward_from_vision as exp
     from vgpl_edu.experiments.base import find_claim
+    from vgpl_edu.utils.stats import BASELINE_DID_NOT_LEARN, compare
 
-    def row(method, scenario, al, sr, al_ci=None, sr_ci=None):
-        return {"method": method, "scenario": scenario, "AL": al, "SR": sr, "AL_ci": al_ci, "SR_ci": sr_ci}
+    def mean(values):
+        got = [v for v in values if v is not None]
+        return float(np.mean(got)) if got else None
+
+    def row(method, scenario, al, sr):  # per-seed AL (None: no success) and SR, 30 test episodes a seed
+        return {"method": method, "scenario": scenario, "AL": mean(al), "SR": mean(sr), "AL_seeds": list(al),
+                "SR_seeds": list(sr), "episodes": 30}
 
     s, sh = "1obj-1scene", exp.SHIFTED
     curve = lambda *sr: {"curve": {"SR_seeds": [list(x) for x in sr]}}  # noqa: E731
-    rows = [row("random walk", s, 1500.0, 0.3, [1200, 1800], [0.2, 0.4]),
-            row("ours-low", s, 30.0, 1.0, [25, 35], [1.0, 1.0]) | curve((0.2, 0.9), (0.3, 0.8)),
-            row("ours-high", s, 40.0, 0.35, [36, 50], [0.3, 0.4]),
-            row("RF1", s, 1600.0, 0.2, [1000, 2000], [0.0, 0.5]) | curve((0.0, 0.1), (0.0, 0.0)),
-            row("RF2", s, None, 0.0, None, [0.0, 0.0]),
-            row("random walk", sh, 1500.0, 0.3, [1200, 1800], [0.2, 0.4]),
-            row("ours-low", sh, 200.0, 1.0, [150, 250], [1.0, 1.0]),
-            row("ours-high", sh, 45.0, 0.35, [20, 60], [0.3, 0.4])]
-    result = {"rows": rows, "ablation": [row("RF1-detector", s, 20.0, 0.0, [20, 20], [0.0, 0.0])],
+    walk = row("random walk", s, (1400.0, 1500.0, 1600.0), (0.3, 0.3, 0.3))
+    rows = [walk,
+            row("ours-low", s, (28.0, 30.0, 32.0), (1.0, 1.0, 1.0)) | curve((0.2, 0.9), (0.3, 0.8), (0.25, 0.85)),
+            row("ours-high", s, (38.0, 40.0, 42.0), (0.3, 0.4, 0.35)),
+            row("RF1", s, (1000.0, 1600.0, 2200.0), (0.6, 0.7, 0.8)) | curve((0.0, 0.1), (0.0, 0.0), (0.0, 0.0)),
+            row("RF2", s, (None, None, None), (0.0, 0.0, 0.0)),
+            walk | {"scenario": sh},
+            row("ours-low", sh, (150.0, 200.0, 250.0), (1.0, 1.0, 1.0)),
+            row("ours-high", sh, (20.0, 45.0, 70.0), (0.3, 0.4, 0.35))]
+    result = {"rows": rows, "ablation": [row("RF1-detector", s, (20.0, None, None), (0.03, 0.0, 0.0))],
               "dissertation": []}
     found = exp.TABLE_2_1.claims(result)
     assert {c["scenario"] for c in found} == {s}  # no other scenario has rows
@@ -410,24 +419,34 @@ def test_claims_are_read_off_a_result():
     assert verdicts == {
         f"table2.1/al_below/ours-low/random-walk/{s}": "holds",
         f"table2.1/sr_above/ours-high/random-walk/{s}": "not separated at this budget",
-        f"table2.1/al_below/ours-low/RF1/{s}": "holds",
-        f"table2.1/sr_above/RF1/random-walk/{s}": "not separated at this budget",
+        f"table2.1/al_below/ours-low/RF1/{s}": "holds",  # RF1 learned: its SR is above the random walk's
+        f"table2.1/sr_above/RF1/random-walk/{s}": "holds",
         f"table2.1/sr_above/RF2/random-walk/{s}": "does not hold",
         f"table2.1/al_above/ours-high/ours-low/{s}": "holds",
-        f"table2.1/sr_above/RF1/RF1-detector/{s}": "not separated at this budget",
+        f"table2.1/sr_above/RF1/RF1-detector/{s}": BASELINE_DID_NOT_LEARN,  # far above a method that learned nothing
         f"table2.1/learns_faster/ours-low/RF1/{s}": "holds"}
+    gated = find_claim(found, f"table2.1/sr_above/RF1/RF1-detector/{s}")
+    assert gated["baseline_vs_random"] == "does not hold" and gated["effect"] > 0.5
+    assert find_claim(found, f"table2.1/al_below/ours-low/RF1/{s}")["baseline_vs_random"] == "holds"
+    expected = compare([0.6, 0.7, 0.8], [0.3, 0.3, 0.3], trials=30)
     assert find_claim(found, f"table2.1/sr_above/RF1/random-walk/{s}") == {
         "id": f"table2.1/sr_above/RF1/random-walk/{s}", "table": "table2.1", "scenario": s,
-        "claim": "RF1: higher SR than random walk", "verdict": "not separated at this budget",
-        "dissertation": "does not hold"}
-    # a method that never succeeds has the longer AL
-    assert exp.row_verdict(row("a", s, None, 0.0), row("b", s, 10.0, 1.0, [9, 11]), "AL", higher=False) == (
-        "does not hold")
+        "claim": "RF1: higher SR than random walk", "verdict": "holds", "dissertation": "does not hold",
+        "effect": round(expected.effect, 4), "effect_ci": [round(v, 4) for v in expected.effect_ci]}
+    # a method that never succeeds has the longer AL (no effect to give)
+    assert exp.row_verdict(row("a", s, (None, None), (0.0, 0.0)), row("b", s, (9.0, 11.0), (1.0, 1.0)), "AL",
+                           higher=False) == "does not hold"
+    assert find_claim(found, f"table2.1/sr_above/RF2/random-walk/{s}")["effect"] == -0.3
     sensor = exp.sensor_claims(result)
     assert {c["id"]: c["verdict"] for c in sensor} == {
-        "table2.1/shifted_al_above/random-walk": "not separated at this budget",
+        "table2.1/shifted_al_above/random-walk": "not separated at this budget",  # the same walks: no difference
         "table2.1/shifted_al_above/ours-low": "holds",
         "table2.1/shifted_al_above/ours-high": "not separated at this budget"}
-    assert find_claim(sensor, "table2.1/shifted_al_above/ours-low")["AL"] == [30.0, 200.0]
+    low = find_claim(sensor, "table2.1/shifted_al_above/ours-low")
+    assert low["AL"] == [30.0, 200.0] and low["effect"] == 170.0
+    # the same models measured twice: paired, which separates a steady shift that two methods' spread would hide
+    before, after = row("m", s, (30.0, 40.0, 50.0), (1.0,) * 3), row("m", sh, (37.0, 47.0, 57.0), (1.0,) * 3)
+    assert exp.row_compare(after, before, "AL", paired=True).verdict == "holds"
+    assert exp.row_compare(after, before, "AL").verdict == "not separated at this budget"
     text = exp.format_claims(found)
-    assert "1obj-1scene: RF2: higher SR than random walk: does not hold (dissertation: does not hold)" in text
+    assert "1obj-1scene: RF2: higher SR than random walk: does not hold (dissertation: does not hold); effect" in text

@@ -25,6 +25,28 @@ def test_training_seeds_render_their_own_demonstrations():
         exp.trained("soup", "smoke")
 
 
+def test_claims_compare_the_seeds_replay_as_a_reference_the_ablations_paired():
+    def row(method, setting, sr):
+        r = {"part": "policy", "task": "salad", "method": method, "scenario": setting, "episodes": 30}
+        return r | ({"SR": sr} if method == "replay" else {"SR": sum(sr) / len(sr), "SR_seeds": sr})
+    rows = []
+    for setting in exp.SETTINGS:
+        home = setting == exp.SETTINGS[0]
+        rows += [row("replay", setting, 1.0 if home else 0.0), row("graph policy", setting, [0.97, 1.0, 0.97]),
+                 row("graph policy, random ties", setting, [0.1, 0.07, 0.1]),
+                 row("graph policy (true positions)", setting, [0.97, 1.0, 0.97])]
+    found = exp.DEMO_GRAPH.claims({"rows": rows})
+    get = lambda a, b, s: find_claim(found, exp.claim_id(a, b, "salad", s))  # noqa: E731
+    away = get("graph policy", "replay", "new layout")
+    assert away["verdict"] == HOLDS and away["effect"] == pytest.approx(0.98, abs=1e-3) and away["effect_ci"][0] > 0
+    home = get("replay", "graph policy", exp.SETTINGS[0])  # 0.98 against 1.0 over 30 episodes: not separated
+    assert home["verdict"] == NOT_SEPARATED and home["effect"] == pytest.approx(0.02, abs=1e-3)
+    assert home["effect_ci"][0] <= 0 < home["effect_ci"][1]  # a rate's interval ends at 1.0
+    assert get("graph policy", "graph policy, random ties", "other hand")["verdict"] == HOLDS
+    same = get("graph policy (true positions)", "graph policy", "new layout")  # identical seeds, paired
+    assert same["verdict"] == NOT_SEPARATED and same["effect"] == 0
+
+
 def test_demo_graph_at_smoke_ships_and_retests_from_the_shipped_models(tmp_path, monkeypatch):
     monkeypatch.setattr(checkpoint, "CHECKPOINTS_DIR", tmp_path / "checkpoints")
     monkeypatch.setattr(checkpoint, "SHIPPED_DIR", tmp_path / "models")
@@ -73,5 +95,7 @@ def test_demo_graph_at_smoke_ships_and_retests_from_the_shipped_models(tmp_path,
             assert c["claim"] == "graph policy: higher SR than replay away from the demonstration"
     assert exp.claim_id("graph policy, random ties", "replay", "salad", "new layout, other hand") == \
         "demo-graph/sr_above/graph-policy-random-ties/replay/salad/new-layout-other-hand"
+    assert all({"effect", "effect_ci"} <= set(c) for c in found)
     text = exp.DEMO_GRAPH.format(result)
-    assert "Claims, on the 95% intervals" in text and "replay" in text
+    assert "Claims, from the per-seed values" in text and "replay" in text and "bootstrap" not in text
+    assert "(2 seeds" in text  # two seeds print their range, not an interval

@@ -268,8 +268,9 @@ def test_claims_from_results():
     results = {
         "table5.1": {"rows": _rows({"DQN": [0.3, 0.35], "DQN_ONEHOT": [0.0, 0.05], "DQN_FULL": [0.3, 0.4]})},
         "table5.3": {"rows": _rows({"HRL-GRG": [0.6, 0.7], "H-DQN": [0.1, 0.2], "DQN": [0.6, 0.65]})
-                     + [{"method": "HRL-GRG", "split": "seen", "SR_per_seed": [0.5], "grg_chain_fraction": 0.9}]},  # old key
-        "table5.4": {"rows": _rows({"HRL-GRG": [0.6, 0.7], "-relation": [0.1, 0.15], "-termination": [0.4, 0.5],
+                     + [{"method": "HRL-GRG", "split": "seen", "SR_per_seed": [0.5], "grg_chain_fraction": 0.925,
+                        "grg_chain_fraction_seeds": [0.9, 0.95]}]},  # old key
+        "table5.4": {"rows": _rows({"HRL-GRG": [0.65, 0.7], "-relation": [0.1, 0.15], "-termination": [0.45, 0.5],
                                     "-high-level": [0.55, 0.6]})},
     }
     found = ch5.claims(results)
@@ -288,7 +289,7 @@ def test_claims_from_results():
     assert verdict("table5.4/sr_above/HRL-GRG/-termination") == "holds"
     assert verdict("table5.4/sr_above/HRL-GRG/-high-level") == "not separated at this budget"
     chains = find_claim(found, "table5.3/grg_chains/HRL-GRG")
-    assert chains["verdict"] == "holds" and chains["chain_fraction"] == 0.9 and chains["table"] == "table5.3"
+    assert chains["verdict"] == "holds" and chains["chain_fraction"] == 0.925 and chains["table"] == "table5.3"
     assert found[0]["claim"] == "DQN above DQN_ONEHOT on unseen goals (SR)"  # the wording, as the notebook prints it
     assert [c["id"] for c in ch5.TABLE_5_4.claims(results["table5.4"])] == [c["id"] for c in found[5:]]
     results["table5.4"]["rows"] = _rows({"HRL-GRG": [0.6], "-relation": [0.5, 0.55], "-termination": [0.1, 0.15],

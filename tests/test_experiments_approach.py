@@ -5,6 +5,7 @@ import pytest
 
 from vgpl_edu.experiments import RunOptions, approach as A, reproduce
 from vgpl_edu.experiments.base import find_claim
+from vgpl_edu.utils import stats
 from vgpl_edu.world.catalog import CATEGORY_NAMES
 
 
@@ -24,6 +25,9 @@ def test_settings_are_disjoint_where_they_should_be():
     assert not seg_houses & {A.S1_HOUSE, *A.S2_TRAIN, *A.S2_NEW}  # the network never saw a policy house
     with pytest.raises(ValueError, match="setting"):
         A.setting_tasks("s3", "trained")
+    tasks = {st: {c: A.setting_tasks(st, c, "paper") for c in A.CONDITIONS} for st in A.SETTINGS}
+    assert A.test_episodes(tasks, 100) == {("s1", "trained"): 600, ("s1", "new"): 500, ("s2", "trained"): 2400,
+                                           ("s2", "new"): 2400}  # the test episodes behind each seed's success rate
 
 
 def test_test_list_is_fixed():
@@ -36,30 +40,66 @@ def test_test_list_is_fixed():
 
 def test_growth_and_claims_logic():
     assert A.growth([1.0, 2, 2, 2, 2, 2, 2, 2, 3.0]) == pytest.approx(2.0)
-    rows = [{"method": m, "setting": st, **{f"{f}_{k}x_ci": ci for f in ("drop", "trained") for k in A.KS}}
-            for m, st, ci in (("d", "s1", [0.0, 0.1]), ("b-gt", "s1", [0.3, 0.5]))]
-    found = A.drop_claims(rows)
+    episodes = {(st, c): 600 for st in A.SETTINGS for c in A.CONDITIONS}
+
+    def row(method, setting, drops, trained):
+        return {"method": method, "setting": setting, **{f"drop_{k}x_seeds": drops for k in A.KS},
+                **{f"trained_{k}x_seeds": trained for k in A.KS}}
+
+    rows = [row("d", "s1", [0.0, 0.05, 0.1], [0.50, 0.55, 0.60]),
+            row("b-gt", "s1", [0.3, 0.4, 0.5], [0.80, 0.85, 0.90])]
+    found = A.drop_claims(rows, episodes)
     assert len({c["id"] for c in found}) == len(found) == 2 * len(A.KS)  # d vs b-gt only: each k, two kinds
-    assert find_claim(found, "table4.1/drops_less/d/b-gt/s1/1x")["verdict"] == "holds"
+    drops = find_claim(found, "table4.1/drops_less/d/b-gt/s1/1x")
+    assert drops["verdict"] == "holds" and drops["effect"] == pytest.approx(-0.35) and drops["effect_ci"][1] < 0
     assert find_claim(found, "table4.1/trained_above/b-gt/d/s1/1x")["verdict"] == "holds"
     assert find_claim(found, "table4.1/trained_above/b-gt/d/s1/1x")["table"] == "table4.1"
     with pytest.raises(KeyError, match="no claim"):  # e) and b-pred have no rows: no claim on them
         find_claim(found, "table4.1/drops_less/e/b-pred/s1/1x")
-    blocked = [{"method": A.BLOCKED, "setting": "s2", "drop_5x_ci": [0.2, 0.3]}]
-    e_rows = [{"method": "e", "setting": "s2", "drop_5x_ci": [0.0, 0.25]}]
+    # the baseline gate: a) random as good on trained objects as b-gt (and above d): neither learned, nothing is beaten
+    gated = A.drop_claims(rows + [row("a", "s1", [0.0, 0.0, 0.01], [0.80, 0.86, 0.90])], episodes)
+    assert {c["verdict"] for c in gated} == {"baseline did not learn"}
+    assert [c["effect"] for c in gated] == [c["effect"] for c in found]  # the effect stays what it is
+    # a) random far below both: the gate lets the comparisons through as they are
+    assert A.drop_claims(rows + [row("a", "s1", [0.0, 0.0, 0.0], [0.01, 0.02, 0.01])], episodes) == found
+    one_seed = A.drop_claims([row("d", "s1", [0.0], [0.5]), row("b-gt", "s1", [0.4], [0.9])], episodes)
+    assert {c["verdict"] for c in one_seed} == {"not separated at this budget"}  # one seed: no interval, no verdict
+    assert all(c["effect_ci"] is None for c in one_seed)  # undefined, kept as null (a claim equals itself recomputed)
+
+    blocked = [{"method": A.BLOCKED, "setting": "s2", "drop_5x_seeds": [0.2, 0.25, 0.3]}]
+    e_rows = [{"method": "e", "setting": "s2", "drop_5x_seeds": [0.0, 0.1, 0.25]}]
     assert [(c["id"], c["verdict"]) for c in A.blocked_claims(blocked, e_rows)] == [
         ("table4.3/drops_more/b-pred-blocked/e/s2/5x", "not separated at this budget")]
     assert A.TABLE_4_3.claims({"rows": blocked, "e_rows": e_rows}) == A.blocked_claims(blocked, e_rows)
     assert A.TABLE_4_3.claims({"rows": blocked}, e_rows=e_rows) == A.blocked_claims(blocked, e_rows)
     with pytest.raises(ValueError, match="e_rows"):
         A.TABLE_4_3.claims({"rows": blocked})
-    shifted = [{"method": "e", "setting": "s1", "domain": d, "within_5x_new_ci": ci, "within_5x_trained_ci": [0.5, 0.6]}
-               for d, ci in (("rendered", [0.7, 0.8]), ("shifted", [0.2, 0.3]), ("shifted+0.3m", [0.55, 0.65]))]
-    found = A.TABLE_4_4.claims({"rows": shifted})
-    assert find_claim(found, "table4.4/shift_costs/e/s1/shifted/5x")["verdict"] == "holds"
+
+    # Table 4.4: the same models tested twice, so paired by seed: a shift that costs each seed 0.15 holds, though
+    # the seeds' spread (0.2) leaves the unpaired intervals overlapping
+    shifted = [{"method": "e", "setting": "s1", "domain": d, "within_5x_new_seeds": new, "within_5x_trained_seeds": tr}
+               for d, new, tr in (("rendered", [0.5, 0.7, 0.9], [0.80, 0.85, 0.90]),
+                                  ("shifted", [0.35, 0.55, 0.75], [0.55, 0.75, 0.95]),
+                                  ("shifted+0.3m", [0.7, 0.86, 0.95], [0.80, 0.85, 0.90]))]
+    result = {"rows": shifted, "scale": {"tests": 100},
+              "settings": {"s1": {"trained": [[0, ["t"] * 6]], "new": [[0, ["n"] * 5]]}}}
+    assert A.result_episodes(result) == {("s1", "trained"): 600, ("s1", "new"): 500}
+    found = A.TABLE_4_4.claims(result)
+    costs = find_claim(found, "table4.4/shift_costs/e/s1/shifted/5x")
+    assert costs["verdict"] == "holds" and costs["effect"] == pytest.approx(0.15)
+    assert stats.compare([0.5, 0.7, 0.9], [0.35, 0.55, 0.75], trials=500).verdict == "not separated at this budget"
     assert find_claim(found, "table4.4/new_below_trained/e/s1/shifted/5x")["verdict"] == "holds"
     assert find_claim(found, "table4.4/new_below_trained/e/s1/shifted+0.3m/5x")["verdict"] == "not separated at this budget"
+    assert find_claim(found, "table4.4/shift_costs/e/s1/shifted+0.3m/5x")["verdict"] == "not separated at this budget"
     assert len(found) == 4  # s2 has no rows: no claim
+    with pytest.raises(ValueError, match="test lists"):  # a success rate's test episodes come from the result
+        A.TABLE_4_4.claims({"rows": shifted})
+
+    curve = [1.0, 1, 1, 1, 1, 1, 1, 1]  # Figure 4.8: paired by house, growth (f(9) - f(1)) / f(1)
+    houses = {f"house{h}": {"depth": curve + [3.0 + h / 10], "pixel": curve + [1.5 + h / 10]} for h in range(3)}
+    fig = A.distance_claim({"houses": houses})
+    assert fig["verdict"] == "holds" and fig["effect"] == pytest.approx(1.5)
+    assert fig["depth_growth"] == pytest.approx(2.1)
 
 
 def test_the_views_cache_computes_once_per_key(tmp_path, monkeypatch):
@@ -91,6 +131,8 @@ def test_tables_at_smoke(tmp_path, one_process):
         assert row[f"drop_{k}x"] == pytest.approx(row[f"trained_{k}x"] - row[f"new_{k}x"], abs=1e-3)
         assert 0 <= row[f"trained_{k}x"] <= 1 and len(row[f"drop_{k}x_seeds"]) == 1
     assert r41["segdepth"]["held_out"]["mIoU"] > 0 and r41["claims"] == A.TABLE_4_1.claims(r41)
+    assert all({"effect", "effect_ci"} <= set(c) and c["verdict"] in stats.VERDICTS for c in r41["claims"])
+    assert row["trained_5x_ci"] is None and "(1 seed)" in A.format_result(r41)  # one seed: no interval
     assert len({c["id"] for c in r41["claims"]}) == len(r41["claims"]) == 6 * len(A.KS) * len(A.SETTINGS)
     assert (tmp_path / "table4.1.json").exists()
     r42 = reproduce("table4.2", "smoke", out_dir=tmp_path, options=one_process)  # the same tests, from their cache

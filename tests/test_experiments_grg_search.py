@@ -9,6 +9,7 @@ import torch
 from vgpl_edu.experiments import RunOptions, committed_path, load, reproduce
 from vgpl_edu.experiments import grg_search as G
 from vgpl_edu.experiments.base import find_claim
+from vgpl_edu.utils.stats import BASELINE_DID_NOT_LEARN, HOLDS, NOT_SEPARATED, VERDICTS, compare
 from conftest import model_sandbox
 
 
@@ -31,7 +32,9 @@ def test_table_5_5_at_smoke_ships_and_retests_from_the_shipped_models(sandbox, m
             assert r["SR_gain"] == pytest.approx(r["SR"] - random["SR"], abs=1e-3)
     shipped = {p.name for p in (sandbox / "models" / "grg_search" / "smoke").glob("*.pt")}
     assert shipped == {"rooms-low-seed1.pt", "rooms-SCENE_PRIORS-seed1.pt", "rooms-HRL-GRG-seed1.pt"}
-    assert {c["verdict"] for c in result["claims"]} <= {"holds", "not separated at this budget", "does not hold"}
+    assert {c["verdict"] for c in result["claims"]} <= set(VERDICTS)
+    # one seed: no interval, so SCENE PRIORS is not shown above Random and every claim against it is gated
+    assert all(c["verdict"] == BASELINE_DID_NOT_LEARN and c["effect_ci"] is None for c in result["claims"])
     assert len(result["claims"]) == 2 * (2 * 2 + 2) and G.TABLE_5_5.claims(result) == result["claims"]
     found = find_claim(result["claims"], "table5.5/sr_gain_above/HRL-GRG/SCENE_PRIORS/unseen_rooms/unseen_goals")
     assert found["claim"] == "unseen rooms, unseen goals: HRL-GRG improves SR over Random more than SCENE PRIORS"
@@ -74,6 +77,76 @@ def test_the_claims_computed_from_a_committed_results_rows_are_the_ones_it_store
     ids = [c["id"] for c in found]
     assert len(set(ids)) == len(ids) and all(i.startswith(f"{name}/") and c["table"] == name
                                              for i, c in zip(ids, found))
+
+
+def _rows(values: dict[tuple[str, str, str], list[float]], episodes: int = 100) -> list[dict]:
+    """Rows (method, scenario, split) with per-seed SR (and SPL a tenth of it), as a table's rows carry them."""
+    return [{"method": m, "scenario": sc, "split": sp, "episodes": episodes, "SR_seeds": v,
+             "SPL_seeds": [x / 10 for x in v]} for (m, sc, sp), v in values.items()]
+
+
+def _cells_5_6(dqn_seen: list[float], dqn_unseen: list[float]) -> list[dict]:
+    good, chance = [0.8, 0.82, 0.78], [0.15, 0.12, 0.18]
+    values = {}
+    for sc, splits in (("single house", ("seen goals", "unseen goals")),
+                       ("multiple houses", ("seen houses", "unseen houses"))):
+        for sp in splits:
+            values |= {("Random", sc, sp): chance, ("HRL-GRG", sc, sp): good, ("A2C", sc, sp): chance,
+                       ("HRL", sc, sp): [0.5, 0.55, 0.45], ("DQN", sc, sp): dqn_unseen}
+    values["DQN", "single house", "seen goals"] = dqn_seen
+    return _rows(values)
+
+
+def test_table_5_6_claims_against_a_baseline_that_did_not_learn():
+    """DQN's seen-goals SR below Random's in every seed (the committed paper rows' case): its "drop"
+    to the unseen goals, and HRL-GRG above it, say "baseline did not learn", never "holds"."""
+    found = G.TABLE_5_6.claims({"rows": _cells_5_6(dqn_seen=[0.08, 0.08, 0.08], dqn_unseen=[0.0, 0.0, 0.0])})
+    verdict = lambda i: find_claim(found, f"table5.6/{i}")["verdict"]  # noqa: E731
+    assert verdict("sr_drops_unseen/DQN/single_house") == BASELINE_DID_NOT_LEARN
+    assert verdict("sr_above/HRL-GRG/DQN/single_house/unseen_goals") == BASELINE_DID_NOT_LEARN
+    assert verdict("sr_above/HRL-GRG/A2C/single_house/unseen_goals") == BASELINE_DID_NOT_LEARN  # at Random's
+    assert verdict("sr_above/HRL-GRG/Random/single_house/unseen_goals") == HOLDS  # Random is not gated
+    assert verdict("sr_above/HRL-GRG/HRL/multiple_houses/unseen_houses") == HOLDS  # HRL learned
+    assert verdict("sr_drops_unseen/HRL/single_house") == NOT_SEPARATED  # learned, no drop
+    above = find_claim(found, "table5.6/sr_above/HRL-GRG/HRL/multiple_houses/unseen_houses")
+    assert above["effect"] == pytest.approx(0.8 - 0.5) and above["effect_ci"][0] > 0
+    # the same DQN, learned on the seen goals: its drop holds (paired: the same models tested twice)
+    found = G.TABLE_5_6.claims({"rows": _cells_5_6(dqn_seen=[0.6, 0.5, 0.55], dqn_unseen=[0.1, 0.05, 0.08])})
+    drop = find_claim(found, "table5.6/sr_drops_unseen/DQN/single_house")
+    paired = compare([0.6, 0.5, 0.55], [0.1, 0.05, 0.08], paired=True, trials=100)
+    assert drop["verdict"] == HOLDS and drop["effect"] == round(paired.effect, 4)
+    assert drop["effect_ci"] == [round(v, 4) for v in paired.effect_ci]
+
+
+def test_table_5_5_claims_gate_on_scene_priors_above_random():
+    """SCENE PRIORS at Random's SR (as in the committed rows): "HRL-GRG improves more than SCENE PRIORS"
+    is "baseline did not learn"; once SCENE PRIORS is above Random, the comparison decides."""
+    def rows(scene_priors):
+        values = {}
+        for sc in ("seen rooms", "unseen rooms"):
+            for sp in ("seen goals", "unseen goals"):
+                values |= {("Random", sc, sp): [0.1, 0.12, 0.11], ("HRL-GRG", sc, sp): [0.8, 0.75, 0.7],
+                           ("SCENE PRIORS", sc, sp): scene_priors[sp]}
+        return _rows(values, episodes=400)
+
+    found = G.TABLE_5_5.claims({"rows": rows({"seen goals": [0.11, 0.13, 0.1], "unseen goals": [0.1, 0.11, 0.12]})})
+    assert len(found) == 12 and {c["verdict"] for c in found} == {BASELINE_DID_NOT_LEARN}
+    gain = find_claim(found, "table5.5/sr_gain_above/HRL-GRG/SCENE_PRIORS/seen_rooms/seen_goals")
+    assert gain["effect"] == pytest.approx(0.75 - 0.34 / 3, abs=1e-4)  # the difference of the two improvements
+    found = G.TABLE_5_5.claims({"rows": rows({"seen goals": [0.5, 0.45, 0.4], "unseen goals": [0.2, 0.22, 0.18]})})
+    verdict = lambda i: find_claim(found, f"table5.5/{i}")["verdict"]  # noqa: E731
+    assert verdict("sr_gain_above/HRL-GRG/SCENE_PRIORS/unseen_rooms/unseen_goals") == HOLDS
+    assert verdict("sr_drops_unseen/SCENE_PRIORS/seen_rooms") == HOLDS
+    lead = find_claim(found, "table5.5/unseen_sr_lead_larger/HRL-GRG/SCENE_PRIORS/seen_rooms")
+    assert lead["verdict"] == HOLDS and lead["effect"] == pytest.approx(0.25, abs=1e-4)  # 0.55 - 0.30
+
+
+def test_figure_5_6_claims_compare_the_seeds_shares_with_chance():
+    row = {"true_share_seeds": [0.26, 0.25, 0.27], "room_share_seeds": [0.3, 0.9, 0.1]}
+    found = G.FIG_5_6.claims({"rows": [row]})
+    true, room = (find_claim(found, f"fig5.6/{k}_above_chance/HRL-GRG") for k in ("true_share", "room_share"))
+    assert true["verdict"] == HOLDS and room["verdict"] == NOT_SEPARATED
+    assert true["effect_ci"][0] > 0 > room["effect_ci"][0]
 
 
 def test_strong_edges_and_the_true_relations_by_hand():

@@ -9,6 +9,7 @@ import pytest
 from vgpl_edu.experiments import RunOptions, reproduce
 from vgpl_edu.experiments import hiem as exp
 from vgpl_edu.experiments.base import find_claim
+from vgpl_edu.utils.stats import BASELINE_DID_NOT_LEARN, DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, VERDICTS, compare
 
 from conftest import model_sandbox
 
@@ -47,14 +48,17 @@ def test_table_3_1_at_smoke_ships_and_retests_from_the_shipped_models(sandbox, m
     found = exp.TABLE_3_1.claims(result)
     assert len(found) == len({c["id"] for c in found}) == ((len(exp.LEARNED) - 1) + len(exp.INTRINSIC) * len(
         exp.NO_INTRINSIC) + 2 + len(exp.METHODS_PREDICTED) + 2)
-    assert {c["verdict"] for c in found} <= {"holds", "not separated at this budget", "does not hold"}
+    assert {c["verdict"] for c in found} <= set(VERDICTS)
+    assert all({"effect", "effect_ci"} <= set(c) for c in found)
     assert find_claim(found, "table3.1/predicted_spl_above/HIEM-predicted/DQN-predicted")["claim"] == (
         "on predicted images too, HIEM's SPL above DQN's")
     assert find_claim(found, "table3.1/termination_helps/HIEM/HIEM-term")["claim"] == (
         "termination helps: HIEM's SPL above HIEM-term's")
     assert find_claim(found, "table3.1/spl_above/HIEM/HIEM-term")["claim"] == "HIEM's SPL above HIEM-term's"
-    assert "Claims, on the intervals over the training seeds:\n[table3.1] HIEM's SPL above A2C's: " in (
-        exp.TABLE_3_1.format(result))
+    text = exp.TABLE_3_1.format(result)
+    assert "with 95% t intervals over the seeds" in text and "bootstrap" not in text
+    assert "over the training seeds (Welch's t; effect = a - b; a learned method not above Random: 'baseline did " \
+           "not learn'):\n[table3.1] HIEM's SPL above A2C's: " in text
     # Figure 3.3: four methods from one start, the hierarchical ones with one option label per step
     fig = exp.figure_3_3("smoke", 1)
     assert fig["task"]["target"] == "tv" and list(fig["runs"]) == ["DQN", "H-DQN", "HIEM-low", "HIEM"]
@@ -91,6 +95,43 @@ def test_table_3_2_averages_spl_over_four_other_houses(sandbox):
         assert r["SPL"] == pytest.approx(np.mean(list(r["SPL_houses"].values())), abs=1e-3)  # one seed at smoke
     found = exp.TABLE_3_2.claims(result)
     assert [c["id"] for c in found] == [f"table3.2/spl_above/HIEM/{m}" for m in exp.METHODS_3_2 if m != "HIEM"]
+
+
+def _rows(**seeds):
+    """Rows of Table 3.1 with every metric's per-seed values the given ones (SR and SPL alike)."""
+    return [{"method": m, **{f"{k}_seeds": v for k in exp.METRICS}} for m, v in seeds.items()]
+
+
+def test_claims_compare_the_seeds_and_gate_on_random():
+    """A claim's verdict is `compare` on the rows' per-seed values (unpaired; SR with the test list's
+    length as `trials`), with its effect; against a learned method whose score is not above Random's
+    it is "baseline did not learn", never "holds"."""
+    learned = [0.60, 0.62, 0.61, 0.63, 0.60]
+    rows = _rows(Random=[0.20, 0.22, 0.21, 0.19, 0.20], A2C=[0.21, 0.19, 0.20, 0.22, 0.18],
+                 DQN=learned, OC=learned, **{"H-DQN": [0.30, 0.31, 0.29, 0.30, 0.32]},
+                 **{m: [0.90, 0.91, 0.89, 0.92, 0.90] for m in ("HIEM-proxy", "HIEM-low", "HIEM-term", "HIEM")})
+    found = {c["id"]: c for c in exp.table_3_1_claims(rows, trials=100)}
+    a2c = found["table3.1/spl_above/HIEM/A2C"]  # far above A2C, but A2C is not above Random
+    assert a2c["verdict"] == BASELINE_DID_NOT_LEARN and a2c["baseline_vs_random"] == NOT_SEPARATED
+    expected = compare([0.90, 0.91, 0.89, 0.92, 0.90], [0.21, 0.19, 0.20, 0.22, 0.18])
+    assert a2c["effect"] == round(expected.effect, 4) and a2c["effect_ci"] == [round(v, 4) for v in expected.effect_ci]
+    assert found["table3.1/spl_above/HIEM/DQN"]["verdict"] == HOLDS  # DQN learned: the comparison as it is
+    assert found["table3.1/spl_above/HIEM/DQN"]["baseline_vs_random"] == HOLDS
+    assert found["table3.1/spl_above/HIEM/HIEM-low"]["verdict"] == NOT_SEPARATED  # the same values
+    assert found["table3.1/intrinsic_helps/H-DQN/DQN"]["verdict"] == DOES_NOT_HOLD
+    # SR is a success rate: the t interval is floored at the binomial spread of `trials` episodes
+    sr = exp.above(rows, "HIEM", "HIEM-low", "SR", trials=100)
+    assert sr == compare([0.90, 0.91, 0.89, 0.92, 0.90], [0.90, 0.91, 0.89, 0.92, 0.90], trials=100)
+    assert sr.effect_ci[1] - sr.effect_ci[0] > 0.05  # identical seeds still leave the test episodes' spread
+    spl = exp.above(rows, "HIEM", "HIEM-low", "SPL", trials=100)  # SPL is no success rate: no floor
+    assert spl == compare([0.90, 0.91, 0.89, 0.92, 0.90], [0.90, 0.91, 0.89, 0.92, 0.90])
+    assert spl.effect_ci[1] - spl.effect_ci[0] < sr.effect_ci[1] - sr.effect_ci[0]
+    # Table 3.2: Random itself is not gated
+    plain = [{"method": m, "SPL_seeds": r["SPL_seeds"]} for r, m in zip(rows, [r["method"] for r in rows])]
+    got = {c["id"]: c for c in exp.table_3_2_claims([r for r in plain if r["method"] in exp.METHODS_3_2])}
+    assert got["table3.2/spl_above/HIEM/Random"]["verdict"] == HOLDS and "baseline_vs_random" not in got[
+        "table3.2/spl_above/HIEM/Random"]
+    assert got["table3.2/spl_above/HIEM/A2C"]["verdict"] == BASELINE_DID_NOT_LEARN
 
 
 def test_the_test_list_is_fixed_and_shared():

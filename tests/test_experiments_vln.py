@@ -8,6 +8,7 @@ from vgpl_edu.envs import vln as world, vln_data
 from vgpl_edu.experiments import RunOptions, reproduce
 from vgpl_edu.experiments import vln as V
 from vgpl_edu.experiments.base import find_claim
+from vgpl_edu.utils.stats import BASELINE_DID_NOT_LEARN, DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, against_reference
 from conftest import model_sandbox
 
 
@@ -54,6 +55,11 @@ def test_table_6_1_at_smoke_ships_and_retests_from_the_shipped_models(sandbox):
     assert all(r["SR"] == 1.0 and r["NE"] == 0.0 for r in best)
     claims = V.TABLE_6_1.claims(result)  # judged on the rows; the JSON keeps those of its run
     assert claims == result["claims"] and len({c["id"] for c in claims}) == len(claims) == 2 + 2 * len(V.LEARNED)
+    assert all({"verdict", "effect", "effect_ci"} <= set(c) for c in claims)
+    for c in claims:  # one seed: no interval, so nothing is separated and no baseline is shown to learn
+        assert c["effect_ci"] is None and c["verdict"] in (NOT_SEPARATED, BASELINE_DID_NOT_LEARN), c
+    assert find_claim(claims, "table6.1/drops_less/hierarchical/follower")["verdict"] == BASELINE_DID_NOT_LEARN
+    assert all(r["SR_ci"] is None for r in result["rows"] if r["method"] in V.LEARNED)  # smoke: one seed
     drop = find_claim(claims, "table6.1/drops_less/hierarchical/follower")
     assert drop["claim"] == "the hierarchical model's SR drops less from seen to unseen houses than the follower's"
     floor = next(r["SR"] for r in result["rows"] if r["method"] == "random walk" and r["split"] == "val unseen")
@@ -64,6 +70,52 @@ def test_table_6_1_at_smoke_ships_and_retests_from_the_shipped_models(sandbox):
     assert again["rows"] == result["rows"]
     text = V.TABLE_6_1.format(result)
     assert "hierarchical" in text and f"- {drop['claim']}: {drop['verdict']}" in text
+
+
+def _rows(sr: dict, episodes: int = 360) -> list[dict]:
+    """Table 6.1's rows from per-seed SR {(method, split): values}, the baselines at one value."""
+    rows = []
+    for (m, split), values in sr.items():
+        if m in V.LEARNED:
+            rows.append({"method": m, "split": split, "SR": float(np.mean(values)), "SR_seeds": values,
+                         "episodes": episodes})
+        else:
+            rows.append({"method": m, "split": split, "SR": values, "episodes": episodes})
+    return rows
+
+
+def test_claims_compare_the_seeds_and_gate_on_the_random_walk():
+    sr = {("shortest path", s): 1.0 for s in V.SPLITS} | {("random walk", s): 0.02 for s in V.SPLITS}
+    sr |= {("follower", "val seen"): [0.02, 0.03, 0.01], ("follower", "val unseen"): [0.02, 0.02, 0.03],
+           ("hierarchical", "val seen"): [0.50, 0.52, 0.49], ("hierarchical", "val unseen"): [0.40, 0.41, 0.39],
+           ("hierarchical, no extra data", "val seen"): [0.30, 0.31, 0.29],
+           ("hierarchical, no extra data", "val unseen"): [0.20, 0.22, 0.21]}
+    claims = V.TABLE_6_1.claims({"rows": _rows(sr)})
+    get = lambda cid: find_claim(claims, f"table6.1/{cid}")  # noqa: E731
+    # the follower is at the random walk's success: beating its drop shows nothing
+    assert get("drops_less/hierarchical/follower")["verdict"] == BASELINE_DID_NOT_LEARN
+    assert get("above_random_walk/follower")["verdict"] == NOT_SEPARATED
+    extra = get("extra_data_raises_unseen_sr/hierarchical")
+    assert extra["verdict"] == HOLDS and extra["effect"] == pytest.approx(0.19, abs=1e-4)
+    assert extra["effect_ci"][0] > 0
+    drop = get("drops_to_unseen/hierarchical")  # paired: the same models on both splits
+    assert drop["verdict"] == HOLDS and drop["effect"] == pytest.approx(0.1033, abs=1e-4)
+    walk = get("above_random_walk/hierarchical")
+    assert walk["verdict"] == HOLDS and walk["random_walk_sr"] == 0.02 and walk["effect"] == pytest.approx(0.38)
+    # the hierarchical model drops more than a follower that learned: "does not hold", not "holds"
+    sr |= {("follower", "val seen"): [0.40, 0.41, 0.42], ("follower", "val unseen"): [0.40, 0.41, 0.42]}
+    assert find_claim(V.TABLE_6_1.claims({"rows": _rows(sr)}),
+                      "table6.1/drops_less/hierarchical/follower")["verdict"] == DOES_NOT_HOLD
+
+
+def test_against_reference_is_the_seeds_interval_against_one_value():
+    c = against_reference([0.5, 0.52, 0.49], 0.02, trials=360)
+    assert c.verdict == HOLDS and c.effect == pytest.approx(0.4833, abs=1e-4) and c.effect_ci[0] > 0
+    assert against_reference([0.01, 0.02], 0.5, trials=360).verdict == DOES_NOT_HOLD
+    assert against_reference([0.01, 0.02], 0.5, higher_is_better=False, trials=360).verdict == HOLDS
+    one = against_reference([0.9, None], 0.1)
+    assert one.verdict == NOT_SEPARATED and one.effect == pytest.approx(0.8)
+    assert one.as_dict() == {"verdict": NOT_SEPARATED, "effect": 0.8, "effect_ci": None}
 
 
 def test_the_methods_are_flags_of_one_config():

@@ -434,3 +434,48 @@ def test_bad_input_raises_a_clear_value_error(case, maps):
     call, message = BAD_INPUT[case]
     with pytest.raises(ValueError, match=message):
         call(maps)
+
+
+# ---------------------------------------------------------------- Tables 5.1, 5.3, 5.4: rows and claims
+def _grid_rows(sr: dict[str, list[float]], split: str = "unseen", episodes: int | None = 500) -> list[dict]:
+    return [{"method": m, "split": split, "SR_seeds": v} | ({"episodes": episodes} if episodes else {})
+            for m, v in sr.items()]
+
+
+def test_grid_rows_carry_their_test_tasks_and_an_sr_interval_floored_at_the_binomial_spread():
+    from vgpl_edu.experiments import goal_grid as ch5
+    from vgpl_edu.utils.stats import interval
+
+    summary = {"SR": 1.0, "SPL": 0.9, "AS": 10.0, "MS": 9.0, "episodes": 30}
+    rows = ch5.method_rows("Oracle", [1, 5], {s: {split: dict(summary) for split in ch5.SPLITS} for s in (1, 5)})
+    assert [r["episodes"] for r in rows] == [30] * 3
+    assert rows[0]["SR_ci"] == [round(v, 4) for v in interval([1.0, 1.0], trials=30)] and rows[0]["SR_ci"][0] < 1.0
+    assert rows[0]["SPL_ci"] is None or rows[0]["SPL_ci"][0] == rows[0]["SPL_ci"][1]  # SPL: no binomial floor
+
+
+def test_table_5_3_claims_gate_the_learned_baselines_on_random():
+    """HRL-GRG above DQN holds only where DQN's SR is above Random's; Random itself is not gated, and
+    Tables 5.1 and 5.4 (no Random row) are not either."""
+    from vgpl_edu.experiments import goal_grid as ch5
+    from vgpl_edu.experiments.base import find_claim
+    from vgpl_edu.utils.stats import BASELINE_DID_NOT_LEARN, HOLDS, compare
+
+    sr = {"Random": [0.15, 0.17, 0.16], "HRL-GRG": [0.7, 0.72, 0.68], "H-DQN": [0.4, 0.42, 0.38],
+          "DQN": [0.16, 0.15, 0.17]}
+    found = ch5.TABLE_5_3.claims({"rows": _grid_rows(sr)})
+    assert find_claim(found, "table5.3/sr_above/HRL-GRG/DQN")["verdict"] == BASELINE_DID_NOT_LEARN
+    above = find_claim(found, "table5.3/sr_above/HRL-GRG/H-DQN")
+    c = compare(sr["HRL-GRG"], sr["H-DQN"], trials=500)
+    assert above["verdict"] == HOLDS and above["effect"] == round(c.effect, 4)
+    assert above["effect_ci"] == [round(v, 4) for v in c.effect_ci]
+    # a result written before the rows carried `episodes`: its budget's tasks per split
+    old = {"rows": _grid_rows(sr, episodes=None), "provenance": {"budget": "lesson"}}
+    c = compare(sr["HRL-GRG"], sr["H-DQN"], trials=ch5.GridScale.at("lesson").tasks)
+    assert find_claim(ch5.TABLE_5_3.claims(old), "table5.3/sr_above/HRL-GRG/H-DQN")["effect_ci"] == [
+        round(v, 4) for v in c.effect_ci]
+    ablations = ch5.TABLE_5_4.claims({"rows": _grid_rows({"HRL-GRG": [0.7, 0.72, 0.68], "-relation": [0.3, 0.32, 0.28],
+                                                          "-termination": [0.6, 0.62, 0.58],
+                                                          "-high-level": [0.5, 0.52, 0.48]})})
+    harmful = find_claim(ablations, "table5.4/most_harmful/-relation")
+    assert harmful["verdict"] == HOLDS and harmful["closest"] == "-high-level"
+    assert harmful["effect"] == pytest.approx(0.2) and set(harmful["comparisons"]) == {"-termination", "-high-level"}

@@ -60,8 +60,8 @@ def test_every_source_cell_exists_in_the_committed_results():
             assert s.table == "table6.1", f"{s.table} has no committed result"  # being built elsewhere
             continue
         result = json.loads(path.read_text())
-        rows, notes = T.agent_rows(s, result)
-        assert rows and not notes, (s.table, s.setting, notes)  # a committed table6.1 must match its source too
+        rows, notes, gate = T.agent_rows(s, result, gate=False)  # every candidate, the gate aside
+        assert rows and not notes and not gate, (s.table, s.setting, notes)  # a committed table6.1 must match too
         assert s.methods is None or [r["method"] for r in rows] == list(s.methods)
         for r in rows:
             t = [x for x in result["rows"] if T._match(x, s.keys | s.trained) and x["method"] == r["method"]]
@@ -72,10 +72,44 @@ def test_every_source_cell_exists_in_the_committed_results():
             assert len(r["optimality_seeds"]) == len(result["provenance"]["seeds"])
 
 
+def test_the_gate_keeps_only_agents_above_random_in_the_committed_results():
+    """Chapter 5.4.2's SCENE PRIORS, DQN and A2C train at Random's success (issue 30): the gate drops them,
+    with the verdict of `compare` on their trained condition's SR and the reason; whatever it keeps holds."""
+    records = []
+    for s in T.SOURCES:
+        path = committed_path(s.table, "paper")
+        if path.exists():
+            rows, _, gate = T.agent_rows(s, json.loads(path.read_text()))
+            assert [r["agent"] for r in rows] == [g["agent"] for g in gate if g["kept"]]
+            records += gate
+    assert records and all((g["verdict"] == HOLDS) == g["kept"] for g in records)
+    assert all(g["reason"] and g["effect_ci"] is not None and g["trials"] > 0 for g in records)
+    by = {(g["table"], g["agent"]): g for g in records}
+    for table, agent in (("table5.5", "SCENE PRIORS [rooms]"), ("table5.6", "DQN [house]"), ("table5.6", "A2C [house]"),
+                         ("table5.6", "DQN [houses]"), ("table5.6", "A2C [houses]")):
+        g = by[table, agent]
+        assert not g["kept"] and g["verdict"] != HOLDS and "not shown to learn" in g["reason"], g
+    assert by["table4.3", "b-pred-blocked [s1]"]["random"] == "a (table4.1)"  # Random from the same tests elsewhere
+    assert by["table5.1", "DQN_FULL [grid]"]["random"] == "Random (table5.3)"
+    assert by["table4.1", "e [s1]"]["trials"] == 600  # 100 starts x 6 trained targets
+
+
+def test_an_agent_without_a_random_row_to_beat_is_not_kept(tmp_path, monkeypatch):
+    result = json.loads(committed_path("table5.1", "paper").read_text())
+    monkeypatch.setattr(experiments, "RESULTS_DIR", tmp_path)  # table5.3 (the grid's Random) is not there
+    source = next(s for s in T.SOURCES if s.table == "table5.1")
+    rows, notes, gate = T.agent_rows(source, result)
+    assert not rows and not notes and len(gate) == 2
+    assert all(not g["kept"] and g["verdict"] is None and "no Random row in table5.3" in g["reason"] for g in gate)
+
+
 def test_reproduce_tradeoff_at_smoke_reads_the_paper_results(smoke_result, tmp_path):
     rows = smoke_result["rows"]
     assert len(rows) >= 20 and {r["chapter"] for r in rows} >= {"4", "5.4.1", "5.4.2"}
     assert not any(r["method"] in T.NOT_TRAINED for r in rows)
+    gate = smoke_result["gate"]
+    assert [g["agent"] for g in gate if g["kept"]] == [r["agent"] for r in rows]
+    assert len(gate) > len(rows) and all("reason" in g and "verdict" in g for g in gate)
     for r in rows:
         for k in ("optimality", "generalizability", "gap"):
             lo, hi = r[f"{k}_ci"]
@@ -87,6 +121,7 @@ def test_reproduce_tradeoff_at_smoke_reads_the_paper_results(smoke_result, tmp_p
     assert all(s["budget"] == "paper" for s in smoke_result["sources"])
     text = T.TRADEOFF.format(smoke_result)
     assert "Spearman's rho" in text and "left out:" in text and "table2.1" in text
+    assert "dropped by the gate" in text and "SCENE PRIORS [rooms] (table5.5): " in text
 
 
 def test_a_missing_source_is_skipped_with_a_note(tmp_path, monkeypatch):
@@ -101,17 +136,26 @@ def test_a_missing_source_is_skipped_with_a_note(tmp_path, monkeypatch):
 
 def test_table61_is_picked_up_once_it_exists(tmp_path, monkeypatch):
     cell = lambda m, split, sr, spl: {"method": m, "split": split, "SR": np.mean(sr), "SR_seeds": sr,  # noqa: E731
-                                      "SPL": np.mean(spl), "SPL_seeds": spl}
+                                      "SPL": np.mean(spl), "SPL_seeds": spl, "episodes": 200}
+    def walk(split):
+        return {"method": "random walk", "split": split, "SR": 0.1, "SPL": 0.05, "episodes": 200}
     fake = {"rows": [cell("EnvDrop", "val seen", [0.6, 0.62], [0.55, 0.57]),
                      cell("EnvDrop", "val unseen", [0.5, 0.52], [0.45, 0.47]),
-                     cell("Random", "val seen", [0.1, 0.1], [0.05, 0.05]),
-                     cell("Random", "val unseen", [0.1, 0.1], [0.05, 0.05])],
+                     cell("Flat", "val seen", [0.1, 0.12], [0.05, 0.06]),  # trained, at the random walk's success
+                     cell("Flat", "val unseen", [0.1, 0.1], [0.05, 0.05]),
+                     walk("val seen"), walk("val unseen")],  # one run, no seeds: a reference value
             "provenance": {"budget": "paper", "seeds": [1, 5], "models": "shipped", "commit": "x"}}
     (tmp_path / "table6.1.json").write_text(json.dumps(fake))
     monkeypatch.setattr(experiments, "RESULTS_DIR", tmp_path)
     rows, _, extra = T.TRADEOFF.run("paper")
-    assert [(r["chapter"], r["method"]) for r in rows] == [("6.1", "EnvDrop")]  # Random learns nothing
+    assert [(r["chapter"], r["method"]) for r in rows] == [("6.1", "EnvDrop")]  # the random walk learns nothing
     assert rows[0]["optimality_seeds"] == [0.55, 0.57] and rows[0]["generalizability_seeds"] == [0.5, 0.52]
+    assert rows[0]["trials"] == {"trained": 200, "unseen": 200}
+    gate = {g["method"]: g for g in extra["gate"]}
+    assert gate["EnvDrop"]["kept"] and gate["EnvDrop"]["verdict"] == HOLDS
+    assert gate["EnvDrop"]["random"] == "random walk (table6.1)" and gate["EnvDrop"]["random_value"] == 0.1
+    assert not gate["Flat"]["kept"] and gate["Flat"]["verdict"] == NOT_SEPARATED
+    assert "not shown to learn" in gate["Flat"]["reason"]
 
 
 def test_plot_draws_one_point_per_agent(smoke_result):

@@ -26,13 +26,16 @@ over training seeds.
    off than its radius).
 
 Rows of trained things give the mean over the training seeds under the metric's key (`SR`,
-`quads`, `recall`, ...), its 95% bootstrap interval over the seeds (`SR_ci`) and the per-seed
+`quads`, `recall`, ...), its 95% t interval over the seeds (`SR_ci`; for the policies' SR and goal
+shares floored at the binomial spread of the setting's episodes, `stats.interval`) and the per-seed
 values (`SR_seeds`), with `n_seeds`. The trainings and the tests run on the `reproduce`
 executor (`--executor local|ray`), one job per (task, seed).
 
 The dissertation reports no numbers for section 6.2 (only Figure 6.4), so there is no
 dissertation column: what the run must show is the claim of the section, that replay works only
-where the demonstration was made and the graph policy works anywhere (`DemoGraphTable.claims`).
+where the demonstration was made and the graph policy works anywhere (`DemoGraphTable.claims`: from
+the per-seed values by `stats.compare`, each with its effect and the effect's 95% interval). The table
+has no Random row: replay, the baseline that learns nothing, is the reference.
 """
 from __future__ import annotations
 
@@ -57,7 +60,8 @@ from ..graphs.precedence import build_precedence_graph, edge_precision_recall, g
 from ..utils import TorchThreads
 from ..utils.checkpoint import CacheEntry, ModelCache
 from ..utils.seeding import DISSERTATION_SEEDS
-from ..utils.stats import HOLDS, interval_text, seed_fields, verdict
+from ..utils.stats import (HOLDS, NOT_SEPARATED, Comparison, against_reference, compare, defined, interval_text,
+                           seed_fields)
 from ..utils.validity import Family
 from .base import Chapter, Table, claim
 
@@ -70,6 +74,7 @@ SETTINGS = ("demo table, same hand", "new layout", "other hand", "new layout, ot
 AWAY = SETTINGS[1:]  # the settings the demonstration was not made in
 METHODS = ("replay", "graph policy", "graph policy, random ties", "graph policy (true positions)")
 LEARNED = METHODS[1:]  # the methods that use the trained modules and graph
+RATES = ("SR", "goal")  # the policies' metrics that are shares of a setting's episodes (`trials`)
 PERCEPTION_METRICS = ("action_frames", "segments_precision", "segments_recall", "object", "state_before",
                       "state_after", "quads", "videos_exact")
 
@@ -313,8 +318,9 @@ def task_rows(task: str, seeds: tuple[int, ...], models: dict, results: dict, re
     per = [results[s] for s in seeds]
     n = {"n_seeds": len(seeds)}
     perception = {"part": "perception", "method": "perception", "task": task, "videos": scale.held_out}
-    for m in PERCEPTION_METRICS:
-        perception |= seed_fields(m, [r["perception"][m] for r in per], digits=3)
+    for m in PERCEPTION_METRICS:  # shares of frames, segments, crops, quads: only videos_exact counts the videos
+        perception |= seed_fields(m, [r["perception"][m] for r in per], digits=3,
+                                  trials=scale.held_out if m == "videos_exact" else None)
     rows = [perception | n]
     for against in ("ground-truth quads", "true order"):
         g = [r["graph"][against] for r in per]
@@ -330,10 +336,11 @@ def task_rows(task: str, seeds: tuple[int, ...], models: dict, results: dict, re
                      **{k: round(v, 3) for k, v in _rates(outs).items()}, "episodes": len(outs)})
         for method in LEARNED:
             rates = [_rates(r["policy"][method, setting]) for r in per]
+            episodes = len(per[0]["policy"][method, setting])
             row = {"part": "policy", "method": method, "task": task, "scenario": setting}
-            for m in ("SR", "goal", "violations"):
-                row |= seed_fields(m, [x[m] for x in rates], digits=3)
-            row |= {"episodes": len(per[0]["policy"][method, setting]), **n, "train_seconds": train_seconds}
+            for m in ("SR", "goal", "violations"):  # SR and goal are shares of the episodes, violations a count
+                row |= seed_fields(m, [x[m] for x in rates], digits=3, trials=episodes if m in RATES else None)
+            row |= {"episodes": episodes, **n, "train_seconds": train_seconds}
             if (method, setting) in per[0]["aims"]:
                 row["localisation_error"] = localisation_error([a for r in per for a in r["aims"][method, setting]])
             rows.append(row)
@@ -342,13 +349,13 @@ def task_rows(task: str, seeds: tuple[int, ...], models: dict, results: dict, re
 
 # ---------------------------------------------------------------- tables, claims, the report
 def _text(row: dict, key: str, fmt: str = "{:.2f}") -> str:
-    return interval_text(row.get(key), row.get(f"{key}_ci"), fmt)
+    return interval_text(row.get(key), row.get(f"{key}_ci"), fmt, seeds=row.get(f"{key}_seeds"))
 
 
 def tables(result: dict) -> dict[str, SummaryTable]:
     """The tables of a result: perception accuracy, graph edges, the policies (means over the
-    training seeds with their 95% intervals), and (in results made since the controllers localise
-    the objects) the localisation error of their aims, in cm, over every seed's aims."""
+    training seeds with their 95% t intervals; two seeds: their range), and (in results made since
+    the controllers localise the objects) the localisation error of their aims, in cm, over every seed's aims."""
     rows = result["rows"]
     perception = [{"task": r["task"], "videos": r.get("videos"),
                    **{m: _text(r, m) for m in PERCEPTION_METRICS if m in r}, "seeds": r.get("n_seeds")}
@@ -374,21 +381,36 @@ def tables(result: dict) -> dict[str, SummaryTable]:
     return out
 
 
-def _ci(row: dict, key: str) -> list[float]:
-    """A row's interval of `key`; the value twice for a row without one (the replay baseline, one seed)."""
-    return row.get(f"{key}_ci") or [row[key], row[key]]
+def compare_rows(ra: dict, rb: dict, key: str, higher_is_better: bool = True, paired: bool = False) -> Comparison:
+    """"a beats b" on `key` from two policy rows' per-seed values (`compare`, `trials` the episodes of a
+    share), or, where one of them is the replay baseline (one run, no seeds), the other's seeds against
+    its value (`stats.against_reference`); the effect is a - b either way."""
+    trials = ra["episodes"] if key in RATES else None
+    a, b = ra.get(f"{key}_seeds"), rb.get(f"{key}_seeds")
+    if a is None and b is None:
+        return Comparison(NOT_SEPARATED, ra[key] - rb[key], (float("nan"), float("nan")))
+    if b is None:
+        return against_reference(a, rb[key], higher_is_better, trials)
+    if a is None:  # a's value is the reference: "b is worse than a", the effect turned to a - b
+        c = against_reference(b, ra[key], not higher_is_better, trials)
+        return Comparison(c.verdict, 0.0 - c.effect, (0.0 - c.effect_ci[1], 0.0 - c.effect_ci[0]))
+    if paired:  # the same models twice: the seeds where both are defined
+        both = [(x, y) for x, y in zip(a, b) if x is not None and x == x and y is not None and y == y]
+        a, b = [x for x, _ in both], [y for _, y in both]
+    return compare(defined(a), defined(b), higher_is_better, paired=paired, trials=trials)
 
 
-# the claims: (name, method a, method b, settings, metric, a above b?, the dissertation's word)
+# the claims: (name, method a, method b, settings, metric, a above b?, paired?, the dissertation's word); paired
+# where a and b are the same trained models (perception and graph) run in the same worlds with another policy setting
 CLAIMS = (
     ("graph policy: higher SR than replay away from the demonstration", "graph policy", "replay", AWAY, "SR",
-     True, HOLDS),
+     True, False, HOLDS),
     ("replay: higher SR than the graph policy on the demonstrated table", "replay", "graph policy", SETTINGS[:1],
-     "SR", True, None),
+     "SR", True, False, None),
     ("graph policy: higher SR than with random ties (the demonstrations' order keeps the cross-object waits)",
-     "graph policy", "graph policy, random ties", SETTINGS, "SR", True, None),
+     "graph policy", "graph policy, random ties", SETTINGS, "SR", True, True, None),
     ("graph policy (true positions): higher SR than aiming at the perceived positions",
-     "graph policy (true positions)", "graph policy", SETTINGS, "SR", True, None),
+     "graph policy (true positions)", "graph policy", SETTINGS, "SR", True, True, None),
 )
 
 
@@ -400,9 +422,9 @@ def claim_id(a: str, b: str, task: str, setting: str, metric: str = "SR") -> str
 
 
 def format_claims(items: list[dict]) -> str:
-    """One line per (task, claim): our verdict in each setting (once, where all settings agree) and
-    the dissertation's word (its own format, not `base.format_claims`: it groups a claim's settings
-    and prints the dissertation's word beside ours)."""
+    """One line per (task, claim): our verdict in each setting (once, where all settings agree), the
+    dissertation's word and each setting's effect with its 95% interval (its own format, not
+    `base.format_claims`: it groups a claim's settings and prints the dissertation's word beside ours)."""
     groups: dict[tuple[str, str], list[dict]] = {}
     for c in items:
         groups.setdefault((c["task"], c["claim"]), []).append(c)
@@ -412,8 +434,11 @@ def format_claims(items: list[dict]) -> str:
         where = "every setting" if len(cs) == len(SETTINGS) else "; ".join(c["scenario"] for c in cs)
         said = (f"{words.pop()} ({where})" if len(words) == 1 else
                 "; ".join(f"{c['scenario']}: {c['verdict']}" for c in cs))
+        effects = [f"{c['scenario']} {interval_text(c['effect'], c.get('effect_ci'), '{:+.2f}')}" for c in cs
+                   if c.get("effect") is not None]
         theirs = cs[0]["dissertation"]
-        lines.append(f"{task}: {text}: {said}" + ("" if theirs is None else f" (dissertation: {theirs})"))
+        lines.append(f"{task}: {text}: {said}" + ("" if theirs is None else f" (dissertation: {theirs})")
+                     + (f"; effect: {'; '.join(effects)}" if effects else ""))
     return "\n".join(lines)
 
 
@@ -457,18 +482,20 @@ class DemoGraphTable(Table):
 
     def claims(self, result: Mapping) -> list[dict]:
         """The section's claim (replay works only where the demonstration was made, the graph policy
-        anywhere) and our ablations', per task and setting on the 95% intervals over the seeds (replay
-        at its value): `claim_id`, with "task", "scenario" and "dissertation" (its word, or None)."""
+        anywhere) and our ablations', per task and setting, from the per-seed SR (`compare_rows`: the
+        graph policy against replay's one run; its ablations paired with it, the same models): `claim_id`,
+        with the effect (a - b) and its 95% interval, "task", "scenario" and "dissertation" (its word, or
+        None). No claim is gated on Random (`stats.against_learned`): the table has no Random row."""
         rows = {(r["task"], r["method"], r["scenario"]): r for r in result["rows"] if r["part"] == "policy"}
         out = []
         for task in TASKS:
-            for text, a, b, settings, key, higher, theirs in CLAIMS:
+            for text, a, b, settings, key, higher, paired, theirs in CLAIMS:
                 for setting in settings:
                     ra, rb = rows.get((task, a, setting)), rows.get((task, b, setting))
                     if ra is None or rb is None:
                         continue
                     out.append(claim(claim_id(a, b, task, setting, key), self.NAME, text,
-                                     verdict(_ci(ra, key), _ci(rb, key), higher_is_better=higher),
+                                     **compare_rows(ra, rb, key, higher, paired).as_dict(),
                                      task=task, scenario=setting, dissertation=theirs))
         return out
 
@@ -476,8 +503,8 @@ class DemoGraphTable(Table):
         """The printed report of `reproduce demo-graph`: the tables and the claims (no dissertation table)."""
         t = tables(result)
         seeds = result.get("provenance", {}).get("seeds")
-        out = [f"Means over the training seeds {seeds} with 95% bootstrap intervals over them (replay learns nothing: "
-               "one run per world)",
+        out = [f"Means over the training seeds {seeds} with 95% t intervals over them (two seeds: their range; replay "
+               "learns nothing: one run per world)",
                "Perception on held-out demonstrations (shares right)", str(t["perception"]),
                "Precedence graph from perceived quads: edge precision / recall", str(t["graph"]),
                "Policies (SR: goal reached in the true order; goal: reached at all; violations per episode)",
@@ -487,7 +514,8 @@ class DemoGraphTable(Table):
                     "every seed's aims)", str(t["localisation"])]
         found = self.claims(result)
         if found:
-            out += ["Claims, on the 95% intervals over the training seeds:\n" + format_claims(found)]
+            out += ["Claims, from the per-seed values (compare; effect a - b with its 95% interval):\n"
+                    + format_claims(found)]
         return "\n\n".join(out)
 
 

@@ -32,9 +32,9 @@ from ..playback import StepRecord, route_records
 from ..utils import TorchThreads
 from ..utils.checkpoint import CacheEntry, ModelCache, sha256_file
 from ..utils.seeding import DISSERTATION_SEEDS
-from ..utils.stats import NOT_SEPARATED, bootstrap_ci, interval_text, seed_fields, verdict
+from ..utils.stats import NOT_SEPARATED, against_learned, against_reference, compare, defined, interval_text, seed_fields
 from ..utils.validity import ChapterFamilies, Family
-from .base import Chapter, Table, claim, format_claims
+from .base import Chapter, Table, claim
 
 CHAPTER = Chapter("vln")  # data/checkpoints/vln/<budget>/, shipped: data/models/vln/<budget>/
 METHODS = ("shortest path", "random walk", "follower", "hierarchical", "hierarchical, no extra data")
@@ -45,6 +45,7 @@ LEARNED = {  # method -> its VLNConfig fields: the ablation is a flag
 }
 SPLITS = {"val seen": "val_seen", "val unseen": "val_unseen"}  # row name -> data split
 METRICS = ("SR", "SPL", "NE", "OSR")
+RATES = ("SR", "OSR")  # the metrics that are success rates over a split's episodes (`seed_fields`' trials)
 TEST_SEED = 6100  # the random walk's draws
 
 
@@ -257,10 +258,6 @@ def test_method(method: str, budget: str, seed: int | None) -> dict[str, dict]:
     return out
 
 
-def _paired_positive(diffs: list[float]) -> str:
-    return verdict(bootstrap_ci(diffs), (0.0, 0.0)) if diffs else NOT_SEPARATED
-
-
 @dataclass(frozen=True)
 class VLNTable(Table):
     """Table 6.1: one model per (learned method, training seed); a test job per model and one per
@@ -299,8 +296,8 @@ class VLNTable(Table):
                     continue
                 per = [results[m, budget, s][split] for s in seeds]
                 row = {"method": m, "split": split}
-                for k in METRICS:
-                    row |= seed_fields(k, [p[k] for p in per])
+                for k in METRICS:  # a success rate's interval floored at its episodes' binomial spread
+                    row |= seed_fields(k, [p[k] for p in per], trials=per[0]["episodes"] if k in RATES else None)
                 train_seconds = [CHAPTER.model_cache(budget).train_seconds(model_name(m, s)) for s in seeds]
                 rows.append(row | {"episodes": per[0]["episodes"], "n_seeds": len(seeds),
                                    "train_seconds": round(float(np.mean(train_seconds)), 1)})
@@ -310,36 +307,63 @@ class VLNTable(Table):
                       "train": asdict(VLNTrainScale.at(budget))}
 
     def claims(self, result: Mapping) -> list[dict]:
-        """The section's expectation and the checks around it, from the rows' per-seed values."""
+        """The section's expectation and the checks around it, from the rows' per-seed SR (`compare`, with
+        the split's episodes as `trials`), each with its effect and the effect's 95% interval:
+
+        - a method's drop from seen to unseen houses: the same models measured twice, paired by seed;
+        - the hierarchical model against the follower (their drops) and against its ablation: different
+          trainings, unpaired (Welch; the drops are differences of rates, so no `trials`), each per-seed
+          drop itself a paired difference of one model's two splits; the baseline (the
+          follower, the ablation) must beat the random walk first (`against_learned`), in the split the
+          claim rests on (the follower: val seen, where its drop starts; the ablation: val unseen);
+        - a method above the random walk: the random walk is one run without seeds, so the method's
+          interval against its value (`stats.against_reference`)."""
         at = {(r["method"], r["split"]): r for r in result["rows"]}
-        seeds = lambda m, s: at[m, s]["SR_seeds"]  # noqa: E731
-        drop = {m: [a - b for a, b in zip(seeds(m, "val seen"), seeds(m, "val unseen"))] for m in LEARNED}
+        sr = lambda m, s: at[m, s]["SR_seeds"]  # noqa: E731
+        trials = {s: at["random walk", s]["episodes"] for s in SPLITS}
+        both = min(trials.values())  # a drop's two rates: the fewer episodes (the wider binomial spread)
+        drop = {m: [None if a is None or b is None else a - b for a, b in zip(sr(m, "val seen"), sr(m, "val unseen"))]
+                for m in LEARNED}
+        floor = {s: at["random walk", s]["SR"] for s in SPLITS}
+        learned = {(m, s): against_reference(sr(m, s), floor[s], trials=trials[s]) for m in LEARNED for s in SPLITS}
         t = self.NAME
+        less = against_learned(compare(defined(drop["hierarchical"]), defined(drop["follower"]),
+                                       higher_is_better=False),
+                               learned["follower", "val seen"])
+        extra = against_learned(compare(defined(sr("hierarchical", "val unseen")),
+                                        defined(sr("hierarchical, no extra data", "val unseen")),
+                                        trials=trials["val unseen"]),
+                                learned["hierarchical, no extra data", "val unseen"])
         out = [claim(f"{t}/drops_less/hierarchical/follower", t,
                      "the hierarchical model's SR drops less from seen to unseen houses than the follower's",
-                     _paired_positive([f - h for f, h in zip(drop["follower"], drop["hierarchical"])])),
+                     **less.as_dict()),
                claim(f"{t}/extra_data_raises_unseen_sr/hierarchical", t,
                      "the extra low-level data raises the hierarchical model's SR in unseen houses",
-                     _paired_positive([a - b for a, b in zip(seeds("hierarchical", "val unseen"),
-                                                             seeds("hierarchical, no extra data", "val unseen"))]))]
-        floor = at["random walk", "val unseen"]["SR"]
+                     **extra.as_dict())]
         for m in LEARNED:
             out.append(claim(f"{t}/above_random_walk/{method_id(m)}", t,
-                             f"{m}: SR in unseen houses above the random walk's ({floor:.2f})",
-                             verdict(at[m, "val unseen"]["SR_ci"], (floor, floor)), random_walk_sr=floor))
+                             f"{m}: SR in unseen houses above the random walk's ({floor['val unseen']:.2f})",
+                             **learned[m, "val unseen"].as_dict(), random_walk_sr=floor["val unseen"]))
+            pairs = [(a, b) for a, b in zip(sr(m, "val seen"), sr(m, "val unseen")) if a is not None and b is not None]
+            drops = (compare([a for a, _ in pairs], [b for _, b in pairs], paired=True, trials=both).as_dict()
+                     if pairs else {"verdict": NOT_SEPARATED, "effect": None, "effect_ci": None})
             out.append(claim(f"{t}/drops_to_unseen/{method_id(m)}", t, f"{m}: SR drops from seen to unseen houses",
-                             _paired_positive(drop[m])))
+                             **drops))
         return out
 
     def format(self, result: dict) -> str:
-        """Table 6.1 as printed: every method's metrics per split, intervals over the seeds, then the
-        claims judged on its rows."""
+        """Table 6.1 as printed: every method's metrics per split with their 95% t intervals over the seeds
+        (two seeds: their range), then the claims judged on its rows."""
         lines = [f"{'method':<28} {'split':<11} " + " ".join(f"{k:>18}" for k in METRICS)]
         for r in result["rows"]:
-            cells = [interval_text(r[k], r.get(f"{k}_ci")) if f"{k}_ci" in r else f"{r[k]:.2f}" for k in METRICS]
+            cells = [interval_text(r[k], r.get(f"{k}_ci"), seeds=r.get(f"{k}_seeds")) if f"{k}_ci" in r
+                     else f"{r[k]:.2f}" for k in METRICS]
             lines.append(f"{r['method']:<28} {r['split']:<11} " + " ".join(f"{c:>18}" for c in cells))
         lines.append("(the dissertation reports no numbers for section 6.1)")
-        lines += [f"- {line}" for line in format_claims(self.claims(result), table=False).splitlines()]
+        for c in self.claims(result):  # each verdict with its effect (the difference of SR) and the effect's interval
+            effect = ("" if c.get("effect") is None else
+                      f" (effect {interval_text(c['effect'], c['effect_ci'], '{:+.3f}')})")
+            lines.append(f"- {c['claim']}: {c['verdict']}{effect}")
         return "\n".join(lines)
 
 

@@ -17,7 +17,9 @@ Methods (section 4.4.3): a) random; b) Ye et al. 2018 (pixel features + binary a
 with the true ("b-gt") and the predicted ("b-pred") mask; c) true segmentation and depth; d) true
 segmentation and predicted depth; e) predicted segmentation and depth. Table 4.3 blocks b-pred's
 target channel ("b-pred-blocked"). Each learned method trains once per training seed per setting;
-rows are means over the seeds with 95% bootstrap intervals and the per-seed values.
+rows are means over the seeds with 95% t intervals over the seeds and the per-seed values; claims
+compare the per-seed values (`utils.stats.compare`), and one against a learned method is gated on
+that method's success being above a) random's.
 
 Table 4.4's stand-in (the Active Vision Dataset is real images): method e)'s models tested, without
 retraining, in the same houses seen through a different camera (`SensorShift`'s palette and noise,
@@ -45,7 +47,7 @@ from .probes import PROBE_POLICY, PROBE_TARGETS, PROBE_TRUNK, families, family, 
 from .tables import (DISSERTATION_4_1, DISSERTATION_4_2, DISSERTATION_4_3, DISSERTATION_4_4, FIG_4_6, FIG_4_8,
                      TABLE_4_1, TABLE_4_2, TABLE_4_3, TABLE_4_4, TABLES, ApproachTable, BlockedTable, DistanceFigure,
                      DropTable, ShiftTable, approach_rows, blocked_claims, distance_claim, drop_claims, format_result,
-                     shift_claims, shift_rows)
+                     result_episodes, shift_claims, shift_rows, test_episodes)
 from .tasks import (BLOCKED, CHAPTER, CONDITIONS, DOMAINS, KS, LEARNED, METHOD_CONFIG, METHOD_NAMES, METHODS, MOTION,
                     PROBE_HOUSE, S1_HOUSE, S2_NEW, S2_TRAIN, SEG_HELD_OUT, SEG_TRAIN_HOUSES, SETTINGS, SHIFT,
                     TEST_SEED, ApproachScale, domain_of, fresh_context, house_context, house_targets, probe_context,
@@ -65,7 +67,8 @@ __all__ = [
     "PROBE_TARGETS", "PROBE_TRUNK", "PROBE_POLICY", "train_probe_trunk", "family", "families", "manifest_family",
     "approach_config", "cache_key", "model_entry", "trained_net", "train_model", "train_missing",
     "metrics", "test_method", "run_tests", "feature_distances", "growth",
-    "approach_rows", "shift_rows", "drop_claims", "blocked_claims", "shift_claims", "distance_claim", "format_result",
+    "approach_rows", "shift_rows", "test_episodes", "result_episodes", "drop_claims", "blocked_claims", "shift_claims",
+    "distance_claim", "format_result",
     "DISSERTATION_4_1", "DISSERTATION_4_2", "DISSERTATION_4_3", "DISSERTATION_4_4", "ApproachTable", "DropTable",
     "BlockedTable", "ShiftTable", "DistanceFigure", "TABLE_4_1", "TABLE_4_2", "TABLE_4_3", "TABLE_4_4", "FIG_4_6",
     "FIG_4_8", "TABLES",

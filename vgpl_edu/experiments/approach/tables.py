@@ -1,6 +1,17 @@
-"""Chapter 4's tables: the rows (per method and setting, means over the training seeds with 95%
-bootstrap intervals and the per-seed values), the dissertation's rows, the claims judged on the
-intervals, the printed report, and Tables 4.1-4.4 and Figures 4.6 and 4.8 on `experiments.base.Table`."""
+"""Chapter 4's tables: the rows (per method and setting, means over the training seeds with 95% t
+intervals over the seeds and the per-seed values), the dissertation's rows, the claims judged by
+`utils.stats.compare` on the per-seed values, the printed report, and Tables 4.1-4.4 and Figures
+4.6 and 4.8 on `experiments.base.Table`.
+
+A success rate (success within 1x, 3x, 5x the minimal steps, within the cap) is a mean over a
+condition's fixed test episodes (`test_episodes`: the tests per (house, target) times its (house,
+target) pairs), which its interval and comparisons are told (`trials=`); a drop (trained minus
+new) is a difference of two rates and a step count no rate, so theirs are the seeds' spread alone.
+Table 4.1's and Figure 4.6's rows include a) random: a claim that a method is above a learned one
+(Table 4.1's "trained_above") or drops less than it ("drops_less") says "baseline did not learn"
+where the learned one's success on its trained objects / houses is not above a) random's
+(`stats.against_learned`). Tables 4.3 and 4.4 have no random row: their claims are not gated.
+"""
 from __future__ import annotations
 
 import dataclasses
@@ -9,13 +20,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...utils.stats import bootstrap_ci, interval_text, seed_fields, verdict
+from ...utils.stats import Comparison, against_learned, compare, defined, interval_text, seed_fields
 from ..base import Table, claim, format_claims
 from .models import pixel_trunk, segdepth_entry, segdepth_scores
 from .policies import approach_config, model_entry, train_missing
 from .tasks import (BLOCKED, CHAPTER, CONDITIONS, DOMAINS, KS, LEARNED, METHOD_NAMES, METHODS, S1_HOUSE, S2_NEW,
                     S2_TRAIN, SETTINGS, ApproachScale, setting_tasks)
 from .testing import feature_distances, growth, test_method
+
+RANDOM = "a"
+"""a) random: the reference a learned method must be above before a claim may beat it"""
 
 
 # ---------------------------------------------------------------- the rows
@@ -30,38 +44,63 @@ def by_seed(results: Mapping[tuple, dict]) -> dict[tuple, dict]:
     return {(m, st, c, s, d): out for (m, st, c, _, s, d), out in results.items()}
 
 
-def approach_rows(results: dict, methods, seeds) -> list[dict]:
+def test_episodes(settings: Mapping, tests: int) -> dict[tuple[str, str], int]:
+    """The test episodes behind each seed's success rate, per (setting, condition): `tests` fixed
+    starts per (house, target) of the condition's tasks (`settings`: `run_settings`' "settings",
+    {setting: {condition: [(house, targets)]}}; every camera domain tests the same number)."""
+    return {(st, c): tests * sum(len(targets) for _, targets in tasks)
+            for st, conditions in settings.items() for c, tasks in conditions.items()}
+
+
+def budget_episodes(budget: str) -> dict[tuple[str, str], int]:
+    """`test_episodes` of a budget's settings."""
+    return test_episodes(run_settings(budget)["settings"], ApproachScale.at(budget).tests)
+
+
+def result_episodes(result: Mapping) -> dict[tuple[str, str], int]:
+    """`test_episodes` of a result (its "settings" and "scale", as every chapter 4 JSON keeps them)."""
+    if "settings" not in result or "scale" not in result:
+        raise ValueError("chapter 4's claims need the result's test lists (its \"settings\" and \"scale\"): the "
+                         "success rates' test episodes")
+    return test_episodes(result["settings"], result["scale"]["tests"])
+
+
+def approach_rows(results: dict, methods, seeds, episodes: Mapping[tuple[str, str], int]) -> list[dict]:
     """Table 4.1's (and Figure 4.6's) rows: per method and setting, success within 1x, 3x and 5x on
-    trained and new objects / houses and the drop between them (per seed, then mean and interval);
-    Table 4.2's average steps of the successes and the minimal steps."""
+    trained and new objects / houses and the drop between them (per seed, then mean and interval;
+    a success rate's interval knows its `episodes`, `test_episodes`); Table 4.2's average steps of
+    the successes and the minimal steps."""
     rows = []
     for m in methods:
         for st in SETTINGS:
             row = {"method": m, "setting": st, "name": METHOD_NAMES[m]}
+            n = {c: episodes[(st, c)] for c in CONDITIONS}
             for k in KS:
                 tr = seed_values(results, m, st, "trained", seeds, f"within_{k}x")
                 nw = seed_values(results, m, st, "new", seeds, f"within_{k}x")
-                row |= seed_fields(f"trained_{k}x", tr) | seed_fields(f"new_{k}x", nw)
+                row |= seed_fields(f"trained_{k}x", tr, trials=n["trained"])
+                row |= seed_fields(f"new_{k}x", nw, trials=n["new"])
                 row |= seed_fields(f"drop_{k}x", [a - b for a, b in zip(tr, nw)])
             for c in CONDITIONS:
                 row |= seed_fields(f"steps_{c}", seed_values(results, m, st, c, seeds, "AS"))
                 row[f"minimal_{c}"] = round(float(np.mean(seed_values(results, m, st, c, seeds, "MS"))), 2)
-                row |= seed_fields(f"SR_{c}", seed_values(results, m, st, c, seeds, "SR"))
+                row |= seed_fields(f"SR_{c}", seed_values(results, m, st, c, seeds, "SR"), trials=n[c])
             row["n_seeds"] = len(seeds)
             rows.append(row)
     return rows
 
 
-def shift_rows(results: dict, seeds) -> list[dict]:
+def shift_rows(results: dict, seeds, episodes: Mapping[tuple[str, str], int]) -> list[dict]:
     """Table 4.4's rows: method e) per domain and setting, its success (within the cap and within
-    5x) and average steps on trained and new objects / houses."""
+    5x; intervals knowing their `episodes`) and average steps on trained and new objects / houses."""
     rows = []
     for d in DOMAINS:
         for st in SETTINGS:
             row = {"method": "e", "setting": st, "domain": d}
             for c in CONDITIONS:
-                row |= seed_fields(f"SR_{c}", seed_values(results, "e", st, c, seeds, "SR", d))
-                row |= seed_fields(f"within_5x_{c}", seed_values(results, "e", st, c, seeds, "within_5x", d))
+                n = episodes[(st, c)]
+                row |= seed_fields(f"SR_{c}", seed_values(results, "e", st, c, seeds, "SR", d), trials=n)
+                row |= seed_fields(f"within_5x_{c}", seed_values(results, "e", st, c, seeds, "within_5x", d), trials=n)
                 row |= seed_fields(f"steps_{c}", seed_values(results, "e", st, c, seeds, "AS", d))
             row["n_seeds"] = len(seeds)
             rows.append(row)
@@ -96,92 +135,130 @@ DISSERTATION_4_4 = [{"method": "e", "setting": "s1", "SR_trained": 0.68, "SR_new
 
 
 # ---------------------------------------------------------------- the claims
-def _ci(rows, method, setting, field, domain="rendered"):
+def _row(rows, method, setting, domain="rendered") -> dict | None:
     for r in rows:
         if r["method"] == method and r["setting"] == setting and r.get("domain", "rendered") == domain:
-            return r[f"{field}_ci"]
-    raise ValueError(f"no row for {method!r} in {setting!r} ({domain})")
+            return r
+    return None
 
 
-def drop_claims(rows: list[dict]) -> list[dict]:
-    """Chapter 4's claims on Table 4.1's rows, each with its verdict from the intervals over seeds
-    (ids "table4.1/drops_less/<ours>/<theirs>/<setting>/<k>x", "table4.1/trained_above/<a>/<b>/<setting>/<k>x")."""
+def _seeds(rows, method, setting, field, domain="rendered") -> list[float]:
+    """A row's defined per-seed values of `field` (`stats.defined`)."""
+    r = _row(rows, method, setting, domain)
+    if r is None:
+        raise ValueError(f"no row for {method!r} in {setting!r} ({domain})")
+    return defined(r[f"{field}_seeds"])
+
+
+def _judged(claim_id: str, table: str, text: str, comparison: Comparison, **fields) -> dict:
+    """A claim with its comparison's verdict, effect and effect's interval (None where undefined:
+    fewer than two seeds on a side, so that a claim equals itself recomputed)."""
+    return claim(claim_id, table, text, comparison.verdict, **comparison.fields(), **fields)
+
+
+def _gated(rows, comparison: Comparison, baseline: str, setting: str, k: int, episodes) -> Comparison:
+    """`comparison` against the learned `baseline`, gated on its success within `k`x on its trained
+    objects / houses being above a) random's (`stats.against_learned`); as it is where the rows have
+    no a) random row in the setting."""
+    if _row(rows, RANDOM, setting) is None:
+        return comparison
+    n = episodes[(setting, "trained")]
+    learned = compare(_seeds(rows, baseline, setting, f"trained_{k}x"), _seeds(rows, RANDOM, setting, f"trained_{k}x"),
+                      trials=n)
+    return against_learned(comparison, learned)
+
+
+def drop_claims(rows: list[dict], episodes: Mapping[tuple[str, str], int]) -> list[dict]:
+    """Chapter 4's claims on Table 4.1's rows, each judged by `compare` on the per-seed values
+    (unpaired: two methods' trainings; success rates over their `episodes`, `test_episodes`), and,
+    against a learned method, gated on its being above a) random (`_gated`). Ids
+    "table4.1/drops_less/<ours>/<theirs>/<setting>/<k>x", "table4.1/trained_above/<a>/<b>/<setting>/<k>x"."""
     out = []
     for st in SETTINGS:
         have = {r["method"] for r in rows if r["setting"] == st}
         for k in KS:
             for ours, theirs in (("d", "b-gt"), ("e", "b-pred")):
                 if {ours, theirs} <= have:
-                    out.append(claim(f"table4.1/drops_less/{ours}/{theirs}/{st}/{k}x", "table4.1",
-                                     f"{st}: {ours}) drops less than {theirs} from trained to new (within {k}x)",
-                                     verdict(_ci(rows, ours, st, f"drop_{k}x"), _ci(rows, theirs, st, f"drop_{k}x"),
-                                             higher_is_better=False)))
+                    found = compare(_seeds(rows, ours, st, f"drop_{k}x"), _seeds(rows, theirs, st, f"drop_{k}x"),
+                                    higher_is_better=False)
+                    out.append(_judged(f"table4.1/drops_less/{ours}/{theirs}/{st}/{k}x", "table4.1",
+                                       f"{st}: {ours}) drops less than {theirs} from trained to new (within {k}x)",
+                                       _gated(rows, found, theirs, st, k, episodes)))
+        n = episodes[(st, "trained")]
         for k in KS:
-            for a, b in (("b-gt", "d"), ("b-pred", "e")):
+            for a, b, text in (("b-gt", "d", "{st}: on trained objects {a} above {b} (within {k}x; it may overfit)"),
+                               ("b-pred", "e", "{st}: on trained objects {a} above {b} (within {k}x; it may overfit)"),
+                               ("c", "d", "{st}: on trained objects {a}) above {b}) (within {k}x)"),
+                               ("d", "e", "{st}: on trained objects {a}) above {b}) (within {k}x)")):
                 if {a, b} <= have:
-                    out.append(claim(f"table4.1/trained_above/{a}/{b}/{st}/{k}x", "table4.1",
-                                     f"{st}: on trained objects {a} above {b} (within {k}x; it may overfit)",
-                                     verdict(_ci(rows, a, st, f"trained_{k}x"), _ci(rows, b, st, f"trained_{k}x"))))
-            for a, b in (("c", "d"), ("d", "e")):
-                if {a, b} <= have:
-                    out.append(claim(f"table4.1/trained_above/{a}/{b}/{st}/{k}x", "table4.1",
-                                     f"{st}: on trained objects {a}) above {b}) (within {k}x)",
-                                     verdict(_ci(rows, a, st, f"trained_{k}x"), _ci(rows, b, st, f"trained_{k}x"))))
+                    found = compare(_seeds(rows, a, st, f"trained_{k}x"), _seeds(rows, b, st, f"trained_{k}x"),
+                                    trials=n)
+                    out.append(_judged(f"table4.1/trained_above/{a}/{b}/{st}/{k}x", "table4.1",
+                                       text.format(st=st, a=a, b=b, k=k), _gated(rows, found, b, st, k, episodes)))
     return out
 
 
 def blocked_claims(rows: list[dict], e_rows: list[dict]) -> list[dict]:
     """Table 4.3's claim (4.4.4): b) with its target channel blocked still generalizes worse than e),
     so its overfitting is not the target image's doing: its drop from trained to new (within 5x)
-    above e)'s, in each setting (e's rows from the same tests as Table 4.1's; ids
-    "table4.3/drops_more/b-pred-blocked/e/<setting>/5x")."""
+    above e)'s, in each setting (e's rows from the same tests as Table 4.1's; `compare` of the
+    per-seed drops, unpaired; not gated: Table 4.3 has no a) random row). Ids
+    "table4.3/drops_more/b-pred-blocked/e/<setting>/5x"."""
     out = []
     for st in SETTINGS:
-        if any(r["setting"] == st for r in rows) and any(r["setting"] == st for r in e_rows):
-            out.append(claim(f"table4.3/drops_more/{BLOCKED}/e/{st}/5x", "table4.3",
-                             f"{st}: b) with its target channel blocked still drops more than e) from trained to new "
-                             "(within 5x)",
-                             verdict(_ci(rows, BLOCKED, st, "drop_5x"), _ci(e_rows, "e", st, "drop_5x"))))
+        if _row(rows, BLOCKED, st) is not None and _row(e_rows, "e", st) is not None:
+            out.append(_judged(f"table4.3/drops_more/{BLOCKED}/e/{st}/5x", "table4.3",
+                               f"{st}: b) with its target channel blocked still drops more than e) from trained to new "
+                               "(within 5x)",
+                               compare(_seeds(rows, BLOCKED, st, "drop_5x"), _seeds(e_rows, "e", st, "drop_5x"))))
     return out
 
 
-def shift_claims(rows: list[dict]) -> list[dict]:
+def shift_claims(rows: list[dict], episodes: Mapping[tuple[str, str], int]) -> list[dict]:
     """Table 4.4's claims, per setting and shifted domain (another camera; with 0.3 m moves): what
     the shift costs e) on new objects / houses (within 5x), and whether e) still succeeds less
-    often on new than on trained ones there (the dissertation: it generalizes on real images; ids
-    "table4.4/shift_costs/e/<setting>/<domain>/5x", "table4.4/new_below_trained/e/<setting>/<domain>/5x")."""
+    often on new than on trained ones there (the dissertation: it generalizes on real images). The
+    same models are tested twice (rendered and shifted; trained and new), so each comparison is
+    paired by seed; success rates over their `episodes` (the fewer of the two sides'). Ids
+    "table4.4/shift_costs/e/<setting>/<domain>/5x", "table4.4/new_below_trained/e/<setting>/<domain>/5x"."""
     out = []
     for st in [st for st in SETTINGS if any(r["setting"] == st for r in rows)]:
+        n_new = episodes[(st, "new")]
+        n_both = min(episodes[(st, "trained")], n_new)
         for d in [d for d in DOMAINS if d != "rendered"]:
-            out.append(claim(f"table4.4/shift_costs/e/{st}/{d}/5x", "table4.4",
-                             f"{st}: the {d} camera costs e) success on new objects / houses (within 5x)",
-                             verdict(_ci(rows, "e", st, "within_5x_new"), _ci(rows, "e", st, "within_5x_new", d))))
-            out.append(claim(f"table4.4/new_below_trained/e/{st}/{d}/5x", "table4.4",
-                             f"{st} [{d}]: e) succeeds less often on new than on trained (within 5x)",
-                             verdict(_ci(rows, "e", st, "within_5x_trained", d),
-                                     _ci(rows, "e", st, "within_5x_new", d))))
+            out.append(_judged(f"table4.4/shift_costs/e/{st}/{d}/5x", "table4.4",
+                               f"{st}: the {d} camera costs e) success on new objects / houses (within 5x)",
+                               compare(_seeds(rows, "e", st, "within_5x_new"),
+                                       _seeds(rows, "e", st, "within_5x_new", d), paired=True, trials=n_new)))
+            out.append(_judged(f"table4.4/new_below_trained/e/{st}/{d}/5x", "table4.4",
+                               f"{st} [{d}]: e) succeeds less often on new than on trained (within 5x)",
+                               compare(_seeds(rows, "e", st, "within_5x_trained", d),
+                                       _seeds(rows, "e", st, "within_5x_new", d), paired=True, trials=n_both)))
     return out
 
 
 def distance_claim(result: dict) -> dict:
     """Figure 4.8's claim ("fig4.8/grows_more/depth/pixel"): depth distance grows with physical
     distance over 1-9 steps while the pixel features' stays nearly flat: depth's relative growth
-    above the pixel features', over houses."""
+    above the pixel features', over houses (`compare`, paired by house: both features of the same
+    poses; no policy, so no seeds and no random reference)."""
     houses = result["houses"]
     depth = [growth(h["depth"]) for h in houses.values()]
     pixel = [growth(h["pixel"]) for h in houses.values()]
-    return claim("fig4.8/grows_more/depth/pixel", "fig4.8",
-                 "depth-feature distance grows more from 1 to 9 steps than pixel-feature distance",
-                 verdict(bootstrap_ci(depth), bootstrap_ci(pixel)),
-                 depth_growth=seed_fields("g", depth)["g"], pixel_growth=seed_fields("g", pixel)["g"])
+    return _judged("fig4.8/grows_more/depth/pixel", "fig4.8",
+                   "depth-feature distance grows more from 1 to 9 steps than pixel-feature distance",
+                   compare(depth, pixel, paired=True),
+                   depth_growth=seed_fields("g", depth)["g"], pixel_growth=seed_fields("g", pixel)["g"])
 
 
 # ---------------------------------------------------------------- the printed report
 def _cell(row: dict, field: str, pct: bool = True) -> str:
-    v, ci = row.get(field), row.get(f"{field}_ci")
+    """A row's mean with its interval (fewer than three seeds: their range, `interval_text`)."""
+    v, ci, seeds = row.get(field), row.get(f"{field}_ci"), row.get(f"{field}_seeds")
     if pct and v is not None:
-        return interval_text(100 * v, None if ci is None else [100 * ci[0], 100 * ci[1]], "{:.1f}")
-    return interval_text(v, ci, "{:.1f}")
+        return interval_text(100 * v, None if ci is None else [100 * ci[0], 100 * ci[1]], "{:.1f}",
+                             seeds=None if seeds is None else [None if x is None else 100 * x for x in seeds])
+    return interval_text(v, ci, "{:.1f}", seeds=seeds)
 
 
 def _theirs(result: dict, row: dict, field: str, pct: bool = True) -> str:
@@ -208,14 +285,17 @@ def format_result(result: dict) -> str:
             pct = not f.startswith("steps")
             cells.append(f"{f} {_cell(r, f, pct)} (diss. {_theirs(result, r, f, pct)})")
         lines.append(f"{label}: " + "; ".join(cells))
-    out = "Means over the training seeds %s, 95%% bootstrap intervals (success in %%):\n" % result["provenance"]["seeds"]
+    out = ("Means over the training seeds %s, 95%% t intervals over the seeds (success in %%):\n"
+           % result["provenance"]["seeds"])
     out += "\n".join(lines)
+    how = ("from the per-seed values (`stats.compare`: Welch's t, paired where the same models are tested twice; "
+           "against a learned method, gated on its being above a) random)")
     if name == "table4.3" and "e_rows" not in result:  # written before the result kept e)'s rows: its own claims
-        found = result.get("claims", [])
+        found, how = result.get("claims", []), "as this JSON stored them (written before it kept e)'s rows)"
     else:
         found = TABLES[name].claims(result)
     if found:
-        out += "\n\nClaims, on the intervals over the training seeds:\n" + format_claims(found, table=False)
+        out += f"\n\nClaims, {how}:\n" + format_claims(found, table=False)
     return out
 
 
@@ -264,7 +344,7 @@ class ApproachTable(Table):
 
     def rows(self, budget: str, seeds: Sequence[int], results: dict[tuple, dict]) -> tuple[list[dict], dict]:
         """`approach_rows` of the table's methods, and the run's sizes, tasks and network scores."""
-        return (approach_rows(by_seed(results), self.methods, seeds),
+        return (approach_rows(by_seed(results), self.methods, seeds, budget_episodes(budget)),
                 run_settings(budget) | {"segdepth": segdepth_scores(budget)})
 
     def paper_trainings(self) -> Iterable[tuple[str, float]]:
@@ -281,10 +361,10 @@ class DropTable(ApproachTable):
 
     def rows(self, budget: str, seeds: Sequence[int], results: dict[tuple, dict]) -> tuple[list[dict], dict]:
         rows, extra = super().rows(budget, seeds, results)
-        return rows, extra | {"claims": drop_claims(rows)}
+        return rows, extra | {"claims": drop_claims(rows, budget_episodes(budget))}
 
     def claims(self, result: Mapping) -> list[dict]:
-        return drop_claims(result["rows"])
+        return drop_claims(result["rows"], result_episodes(result))
 
 
 @dataclass(frozen=True)
@@ -297,7 +377,7 @@ class BlockedTable(ApproachTable):
 
     def rows(self, budget: str, seeds: Sequence[int], results: dict[tuple, dict]) -> tuple[list[dict], dict]:
         rows, extra = super().rows(budget, seeds, results)
-        e_rows = approach_rows(by_seed(results), ("e",), seeds)
+        e_rows = approach_rows(by_seed(results), ("e",), seeds, budget_episodes(budget))
         return rows, extra | {"e_rows": e_rows, "claims": blocked_claims(rows, e_rows)}
 
     def claims(self, result: Mapping, e_rows: list[dict] | None = None) -> list[dict]:
@@ -313,10 +393,11 @@ class ShiftTable(ApproachTable):
     """Table 4.4: method e)'s models tested in every camera domain, without retraining (`shift_claims`)."""
 
     def rows(self, budget: str, seeds: Sequence[int], results: dict[tuple, dict]) -> tuple[list[dict], dict]:
-        return shift_rows(by_seed(results), seeds), run_settings(budget) | {"segdepth": segdepth_scores(budget)}
+        return (shift_rows(by_seed(results), seeds, budget_episodes(budget)),
+                run_settings(budget) | {"segdepth": segdepth_scores(budget)})
 
     def claims(self, result: Mapping) -> list[dict]:
-        return shift_claims(result["rows"])
+        return shift_claims(result["rows"], result_episodes(result))
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,7 @@ Every learned method trains once per training seed (the dissertation's 1, 5, 13,
 `paper`) on the 100 training maps with the 12 training goals, and is tested on the 20 unseen
 maps: fixed tasks (map, goal, start) per split (seen goals, unseen goals, all goals), the same
 for every method and seed. A row's SR, SPL, AS and MS are means over the training seeds, with a
-95% bootstrap interval over the seeds (`SR_ci`, ...) and the per-seed values (`SR_seeds`, ...);
+95% t interval over the seeds (`SR_ci`, ...) and the per-seed values (`SR_seeds`, ...);
 Oracle and Random, which do not train, are run with the same seeds for their random streams.
 Trained models live in the chapter's model cache (`CHAPTER`, `experiments.base.Chapter`) under
 `data/checkpoints/goalgrid/<budget>/`, keyed by their config (with the low level's, for the

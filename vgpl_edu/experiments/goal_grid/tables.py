@@ -1,6 +1,9 @@
 """Tables 5.1, 5.3 and 5.4: every method tested on the fixed tasks (`test_tasks`), its rows over the
-training seeds, and the dissertation's claims judged on them (`base.claim`, stable ids such as
-"table5.3/sr_above/HRL-GRG/H-DQN")."""
+training seeds (means with 95% t intervals over the seeds, `utils.stats`), and the dissertation's
+claims judged on the rows' per-seed values (`utils.stats.compare`; `base.claim`, stable ids such as
+"table5.3/sr_above/HRL-GRG/H-DQN"). Table 5.3's comparisons with a learned baseline (DQN, H-DQN) hold
+only where that baseline's SR is above Random's (`utils.stats.against_learned`); Tables 5.1 and 5.4
+have no Random row, so their comparisons are not gated."""
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Mapping, Sequence
@@ -16,7 +19,8 @@ from ...agents.hrl_grg import evaluate_hierarchical
 from ...evaluation import EpisodeRecord, EvaluationResult, evaluate
 from ...graphs.grg import GoalsRelationalGraph
 from ...utils import TorchThreads
-from ...utils.stats import DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, bootstrap_ci, seed_fields, verdict
+from ...utils.stats import (DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, Comparison, against_learned, compare, defined,
+                            seed_fields)
 from ...world.gridworld import NUM_GOALS
 from ..base import Table, claim
 from .models import cache_key, flat_dqn, hierarchical, model_entry, model_keys, train_missing, training_seconds
@@ -85,17 +89,22 @@ def seed_results(method: str, budget: str, seed: int) -> dict[str, dict]:
 
 def method_rows(method: str, seeds: Sequence[int], per_seed: Mapping[int, dict[str, dict]]) -> list[dict]:
     """A method's rows (one per split) from its `seed_results` per training seed: each metric's mean
-    over the seeds, its 95% bootstrap interval over them (`SR_ci`, ...) and the per-seed values
-    (`SR_seeds`, ...), and `n_seeds`. AS and MS are undefined for a seed without a success; their
-    mean and interval use the seeds that have one (`AS_seeds` keeps None for the others). Also the
-    means over the seeds of `MS_failed` and, for the hierarchical methods, of `option_outcomes`."""
+    over the seeds, its 95% t interval over them (`SR_ci`, ...; SR's spread floored at the binomial
+    one of its `episodes` test tasks, `utils.stats.interval`) and the per-seed values (`SR_seeds`,
+    ...), `n_seeds` and `episodes` (test tasks per seed and split). AS and MS are undefined for a
+    seed without a success; their mean and interval use the seeds that have one (`AS_seeds` keeps
+    None for the others). Also the means over the seeds of `MS_failed` and, for the hierarchical
+    methods, of `option_outcomes`."""
     rows = []
     for split in SPLITS:
         per = [per_seed[seed][split] for seed in seeds]
         row = {"method": method, "split": split}
+        episodes = min(int(p["episodes"]) for p in per) if all("episodes" in p for p in per) else None
         for k in METRICS:
-            row |= seed_fields(k, [float(p[k]) for p in per])
+            row |= seed_fields(k, [float(p[k]) for p in per], trials=episodes if k == "SR" else None)
         row["n_seeds"] = len(seeds)
+        if episodes is not None:
+            row["episodes"] = episodes
         for k in ("MS_failed", *OPTION_KEYS):  # what the failures were, where the options fell short (means)
             values = [p.get(k) for p in per]
             if any(v is not None for v in values):
@@ -126,53 +135,91 @@ CHANCE_CHAIN_FRACTION = (12 * 2 / 16 + 4 * 1 / 16) / 16  # strongest edges drawn
 
 
 # ---------------------------------------------------------------- claims
-def above(a, b) -> str:
-    """Does "a above b" hold for two lists of per-seed values? `utils.stats.verdict` on their 95%
-    bootstrap intervals: "holds", "not separated at this budget" or "does not hold"."""
-    return verdict(bootstrap_ci(a), bootstrap_ci(b))
+def above(a, b, trials: int | None = None) -> str:
+    """Does "a above b" hold for two lists of per-seed values (two methods: unpaired)? The verdict of
+    `utils.stats.compare` (Welch's t interval of the difference of the means; `trials`: the values are
+    success rates over that many test tasks): "holds", "not separated at this budget" or "does not hold"."""
+    return compare(a, b, trials=trials).verdict
+
+
+def _row(rows: list[dict], method: str, split: str) -> dict | None:
+    return next((r for r in rows if r["method"] == method and r["split"] == split), None)
 
 
 def _sr(rows: list[dict], method: str, split: str) -> list[float]:
-    """A row's per-seed SR (`SR_seeds`; files written before the training seeds: `SR_per_seed`)."""
-    for r in rows:
-        if r["method"] == method and r["split"] == split:
-            return r["SR_seeds"] if "SR_seeds" in r else r["SR_per_seed"]
-    raise ValueError(f"no row for {method!r} on split {split!r}")
+    """A row's per-seed SR, the defined ones (`SR_seeds`; files written before the training seeds: `SR_per_seed`)."""
+    r = _row(rows, method, split)
+    if r is None:
+        raise ValueError(f"no row for {method!r} on split {split!r}")
+    return defined(r["SR_seeds"] if "SR_seeds" in r else r["SR_per_seed"])
 
 
-def _sr_above(table: str, rows: list[dict], method: str, other: str) -> dict:
-    """The claim "`method` above `other` on unseen goals (SR)" of a table."""
+def _trials(rows: list[dict], split: str, episodes: int | None, *methods: str) -> int | None:
+    """The test tasks behind each seed's SR of `methods` on `split`: the rows' `episodes` (the fewest),
+    else `episodes` (the result's budget's tasks per split; rows written before they carried it)."""
+    found = [r["episodes"] for m in methods if (r := _row(rows, m, split)) is not None and r.get("episodes")]
+    return min(found) if found else episodes
+
+
+def sr_comparison(rows: list[dict], method: str, other: str, split: str = "unseen",
+                  episodes: int | None = None) -> Comparison:
+    """`method`'s SR against `other`'s on `split` (`compare`, unpaired: two methods' trainings). Where
+    `other` is a learned baseline and the rows hold a Random row, gated by `against_learned`: where
+    `other`'s SR is not above Random's, the verdict is "baseline did not learn"."""
+    trials = _trials(rows, split, episodes, method, other, "Random")
+    comparison = compare(_sr(rows, method, split), _sr(rows, other, split), trials=trials)
+    if other not in ("Random", "Oracle") and _row(rows, "Random", split) is not None:
+        learned = compare(_sr(rows, other, split), _sr(rows, "Random", split), trials=trials)
+        comparison = against_learned(comparison, learned)
+    return comparison
+
+
+def _sr_above(table: str, rows: list[dict], method: str, other: str, episodes: int | None) -> dict:
+    """The claim "`method` above `other` on unseen goals (SR)" of a table (`sr_comparison`)."""
+    c = sr_comparison(rows, method, other, "unseen", episodes)
     return claim(f"{table}/sr_above/{method}/{other}", table, f"{method} above {other} on unseen goals (SR)",
-                 above(_sr(rows, method, "unseen"), _sr(rows, other, "unseen")))
+                 c.verdict, **c.fields())
 
 
-def table_5_1_claims(rows: list[dict]) -> list[dict]:
-    """Table 5.1: the goal-agnostic DQN generalizes to unseen goals better than DQN_ONEHOT and DQN_FULL."""
-    return [_sr_above("table5.1", rows, "DQN", other) for other in ("DQN_ONEHOT", "DQN_FULL")]
+def table_5_1_claims(rows: list[dict], episodes: int | None = None) -> list[dict]:
+    """Table 5.1: the goal-agnostic DQN generalizes to unseen goals better than DQN_ONEHOT and DQN_FULL
+    (the table has no Random row: the comparisons are not gated). `episodes`: test tasks per seed and
+    split where the rows do not say."""
+    return [_sr_above("table5.1", rows, "DQN", other, episodes) for other in ("DQN_ONEHOT", "DQN_FULL")]
 
 
-def table_5_3_claims(rows: list[dict]) -> list[dict]:
-    """Table 5.3: HRL-GRG above H-DQN and DQN on unseen goals; its GRG finds the goal chains (the rows'
-    `grg_chain_fraction` against chance, CHANCE_CHAIN_FRACTION, and one half)."""
-    out = [_sr_above("table5.3", rows, "HRL-GRG", other) for other in ("H-DQN", "DQN")]
-    frac = next((r.get("grg_chain_fraction") for r in rows if r["method"] == "HRL-GRG" and
-                 r.get("grg_chain_fraction") is not None), None)
-    if frac is not None:
-        word = HOLDS if frac > 0.5 else DOES_NOT_HOLD if frac <= CHANCE_CHAIN_FRACTION else NOT_SEPARATED
+def table_5_3_claims(rows: list[dict], episodes: int | None = None) -> list[dict]:
+    """Table 5.3: HRL-GRG above H-DQN and DQN on unseen goals (each gated on that baseline's SR above
+    Random's, `sr_comparison`); its GRG finds the goal chains: the per-seed chain fractions
+    (`grg_chain_fraction_seeds`) above one half (`compare`, paired with the constant: Student's t of
+    the seeds' fractions minus one half; they are read from the trained GRGs, no test tasks behind them)."""
+    out = [_sr_above("table5.3", rows, "HRL-GRG", other, episodes) for other in ("H-DQN", "DQN")]
+    row = next((r for r in rows if r["method"] == "HRL-GRG" and r.get("grg_chain_fraction") is not None), None)
+    if row is not None:
+        frac = row["grg_chain_fraction"]
+        fracs = defined(row.get("grg_chain_fraction_seeds") or [frac])
+        c = compare(fracs, [0.5] * len(fracs), paired=True)
         text = f"the GRG finds the goal chains (chain fraction {frac:.2f}; chance {CHANCE_CHAIN_FRACTION:.2f})"
-        out.append(claim("table5.3/grg_chains/HRL-GRG", "table5.3", text, word, chain_fraction=frac))
+        out.append(claim("table5.3/grg_chains/HRL-GRG", "table5.3", text, c.verdict, chain_fraction=frac,
+                         **c.fields()))
     return out
 
 
-def table_5_4_claims(rows: list[dict]) -> list[dict]:
-    """Table 5.4: -relation is the most harmful ablation, and each role of the GRG and of the high
-    level helps (HRL-GRG above each ablation) on unseen goals."""
-    verdicts = [above(_sr(rows, other, "unseen"), _sr(rows, "-relation", "unseen"))
-                for other in ("-termination", "-high-level")]
+def table_5_4_claims(rows: list[dict], episodes: int | None = None) -> list[dict]:
+    """Table 5.4: -relation is the most harmful ablation (-termination's and -high-level's SR each above
+    -relation's), and each role of the GRG and of the high level helps (HRL-GRG above each ablation) on
+    unseen goals. The table has no Random row: the comparisons are not gated."""
+    trials = _trials(rows, "unseen", episodes, "-relation", "-termination", "-high-level")
+    found = {other: compare(_sr(rows, other, "unseen"), _sr(rows, "-relation", "unseen"), trials=trials)
+             for other in ("-termination", "-high-level")}
+    verdicts = [c.verdict for c in found.values()]
     word = HOLDS if all(v == HOLDS for v in verdicts) else DOES_NOT_HOLD if DOES_NOT_HOLD in verdicts else NOT_SEPARATED
+    closest = min(found, key=lambda k: found[k].effect)  # the runner-up: the effect the claim rests on
     return [claim("table5.4/most_harmful/-relation", "table5.4",
-                  "-relation is the most harmful ablation on unseen goals (SR)", word),
-            *(_sr_above("table5.4", rows, "HRL-GRG", other) for other in ("-relation", "-termination", "-high-level"))]
+                  "-relation is the most harmful ablation on unseen goals (SR)", word, **found[closest].fields(),
+                  closest=closest, comparisons={k: c.as_dict() for k, c in found.items()}),
+            *(_sr_above("table5.4", rows, "HRL-GRG", other, episodes) for other in ("-relation", "-termination",
+                                                                                     "-high-level"))]
 
 
 # ---------------------------------------------------------------- the tables
@@ -184,8 +231,8 @@ class GridTable(Table):
     CHAPTER = CHAPTER
 
     methods: tuple[str, ...]
-    judge: Callable[[list[dict]], list[dict]]
-    """the table's claims from its rows (`table_5_1_claims`, ...)"""
+    judge: Callable[[list[dict], int | None], list[dict]]
+    """the table's claims from its rows and the test tasks per seed and split (`table_5_1_claims`, ...)"""
 
     def default_seeds(self, budget: str) -> Sequence[int]:
         return GridScale.at(budget).train_seeds
@@ -216,7 +263,11 @@ class GridTable(Table):
         return rows, {}
 
     def claims(self, result: Mapping) -> list[dict]:
-        return self.judge(result["rows"])
+        """The table's claims (`judge`) on a result's rows; each seed's SR is over the rows' `episodes`
+        test tasks (a result written before the rows carried it: its budget's tasks per split)."""
+        budget = (result.get("provenance") or {}).get("budget")
+        episodes = GridScale.at(budget).tasks if budget in GridScale.BUDGETS else None
+        return self.judge(result["rows"], episodes)
 
     def paper_trainings(self) -> Iterable[tuple[str, float]]:
         """Every model of the table at each `full` training seed, the seeds' low levels included

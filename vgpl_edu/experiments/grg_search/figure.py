@@ -8,13 +8,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...graphs.grg import GoalsRelationalGraph
-from ...utils.stats import interval_text, seed_fields
+from ...utils.stats import compare, defined, interval_text, seed_fields
 from ...world import generate
 from ...world.catalog import CATALOG, CATEGORY_NAMES, label_of
 from ...world.lattice import goal_poses
 from ..base import Table, claim, format_claims
 from .models import CHAPTER, learned, model_entry, train_missing
-from .tables import positive
 from .tasks import SETTINGS, RoomScale, fixed_tests
 
 STRONG = 0.5  # Figure 5.6 draws the edges with weight >= 0.5
@@ -104,19 +103,24 @@ class Figure56(Table):
                        "claims": self.claims({"rows": [row]})}
 
     def claims(self, result: Mapping) -> list[dict]:
-        """The strong edges' shares above chance, from the row's per-seed shares."""
+        """The strong edges' shares above chance, from the row's per-seed shares: Student's t of the
+        seeds' shares minus chance (`compare`, paired with the constant). The shares are read from
+        the trained GRGs, not from test episodes, so no binomial floor (`trials`) applies: the
+        training seeds are the only sample."""
         row = result["rows"][0]
         chance, room_chance = chances()
 
-        def above(share: str, chance_share: float) -> str:
-            return positive([v - chance_share for v in row[f"{share}_seeds"] if v is not None])
+        def above(share: str, chance_share: float) -> dict:
+            values = defined(row[f"{share}_seeds"])
+            c = compare(values, [chance_share] * len(values), paired=True)
+            return c.as_dict()
 
         return [claim(f"{self.NAME}/true_share_above_chance/HRL-GRG", self.NAME,
                       f"the GRG's strong edges (w >= {STRONG}) are true relations more often than chance ({chance:.3f})",
-                      above("true_share", chance)),
+                      **above("true_share", chance)),
                 claim(f"{self.NAME}/room_share_above_chance/HRL-GRG", self.NAME,
                       f"the GRG's strong edges join categories that share a room type more often than chance "
-                      f"({room_chance:.3f})", above("room_share", room_chance))]
+                      f"({room_chance:.3f})", **above("room_share", room_chance))]
 
     def paper_trainings(self) -> Iterable[tuple[str, float]]:
         raise ValueError(f"{self.NAME} trains no model of its own: its HRL-GRG models are Table 5.6's "
@@ -124,9 +128,10 @@ class Figure56(Table):
 
     def format(self, result: dict) -> str:
         row = result["rows"][0]
-        lines = [f"true share of the strong edges {interval_text(row['true_share'], row['true_share_ci'])} "
+        text = lambda k: interval_text(row[k], row[f"{k}_ci"], seeds=row.get(f"{k}_seeds"))  # noqa: E731
+        lines = [f"true share of the strong edges {text('true_share')} "
                  f"(chance {row['chance']:.3f}), strong edges per seed {row['strong_edges']}"]
-        lines.append(f"same-room share {interval_text(row['room_share'], row['room_share_ci'])} "
+        lines.append(f"same-room share {text('room_share')} "
                      f"(chance {row['room_chance']:.3f})")
         lines.append(format_claims(self.claims(result), table=False))
         for seed, edges in result["edges"].items():
@@ -192,6 +197,7 @@ def random_walk_table(budget: str, goal_ks=RANDOM_WALK_GOAL_K, table: dict | Non
             runs = [random_walk_success(spec, budget, k, seed, walks) for k in goal_ks]
             row = [*cell, f"{runs[0]['poses']:,.0f}"] + [f"{r['SR']:.2f} ({r['goal_poses']:.0f})" for r in runs]
             if table is not None:
-                row += [interval_text(ours[cell]["SR"], ours[cell]["SR_ci"]), f"{theirs[cell]['SR']:.2f}"]
+                row += [interval_text(ours[cell]["SR"], ours[cell]["SR_ci"], seeds=ours[cell].get("SR_seeds")),
+                        f"{theirs[cell]['SR']:.2f}"]
             lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines)

@@ -1,6 +1,10 @@
 """Tables 5.5 and 5.6: every (method, training seed) tested on the same fixed tasks of each cell, our
-rows (means over the seeds with 95% intervals; Table 5.5 as the improvement over the same seed's
-Random), the dissertation's, and its claims judged on the per-seed differences."""
+rows (means over the seeds with 95% t intervals over the seeds, `utils.stats`; Table 5.5 also as the
+improvement over the same seed's Random), the dissertation's, and its claims judged on the rows'
+per-seed values (`utils.stats.compare`: unpaired between two methods, paired where the same models
+are tested twice, on seen and on unseen goals). A claim against a learned baseline (SCENE PRIORS,
+DQN, A2C, HRL) holds only where that baseline's score in the cell is above Random's
+(`utils.stats.against_learned`: else "baseline did not learn")."""
 from __future__ import annotations
 
 import dataclasses
@@ -10,7 +14,7 @@ from dataclasses import dataclass
 from ...agents import grg_search as grg_agent
 from ...evaluation import evaluate, spl, success_rate
 from ...utils import TorchThreads
-from ...utils.stats import NOT_SEPARATED, bootstrap_ci, interval_text, seed_fields, verdict
+from ...utils.stats import Comparison, against_learned, compare, defined, interval_text, seed_fields
 from .. import side_by_side
 from ..base import Table, claim, format_claims
 from .methods import HIERARCHICAL, METHODS_5_5, METHODS_5_6
@@ -71,12 +75,13 @@ class GRGSearchTable(Table):
                 per_seed = {m: [results[(m, st, cell, budget, s)] for s in seeds] for m in self.methods}
                 for m in self.methods:
                     row = {"method": m, "scenario": cell[0], "split": cell[1], "setting": st}
-                    for k in ("SR", "SPL"):
-                        row |= seed_fields(k, [r[k] for r in per_seed[m]])
+                    episodes = min(r["episodes"] for r in per_seed[m])
+                    for k in ("SR", "SPL"):  # SR: a success rate over the cell's `episodes` tests per seed
+                        row |= seed_fields(k, [r[k] for r in per_seed[m]], trials=episodes if k == "SR" else None)
                         if self.gains and m != "Random":  # the improvement over Random, per seed
                             row |= seed_fields(f"{k}_gain", [r[k] - rnd[k] for r, rnd in zip(per_seed[m],
                                                                                                per_seed["Random"])])
-                    row["n_seeds"], row["episodes"] = len(seeds), per_seed[m][0]["episodes"]
+                    row["n_seeds"], row["episodes"] = len(seeds), episodes
                     rows.append(row)
         return rows, {"scale": dataclasses.asdict(RoomScale.at(budget)), "claims": self.claims({"rows": rows})}
 
@@ -111,11 +116,13 @@ class GRGSearchTable(Table):
     def format(self, result: dict) -> str:
         metrics = ("SR_gain", "SPL_gain") if self.gains else ("SR", "SPL")
         lines = [f"{r['method']:<13} {r['scenario']:<16} {r['split']:<13} "
-                 + "  ".join(f"{k} {interval_text(r.get(k), r.get(k + '_ci'))}" for k in metrics)
+                 + "  ".join(f"{k} {interval_text(r.get(k), r.get(k + '_ci'), seeds=r.get(k + '_seeds'))}"
+                             for k in metrics)
                  for r in result["rows"]
                  if r.get(metrics[0]) is not None]
         return "\n\n".join([str(side_by_side(result, metrics)),
-                            f"Means over the training seeds {result['provenance']['seeds']} with 95% intervals:\n"
+                            f"Means over the training seeds {result['provenance']['seeds']} with 95% t intervals "
+                            f"over the seeds (fewer than 3 seeds: their range):\n"
                             + "\n".join(lines), "Claims:\n" + format_claims(self.claims(result), table=False)])
 
 
@@ -127,20 +134,50 @@ def _row(rows: list[dict], method: str, scenario: str, split: str) -> dict:
     raise ValueError(f"no row for {method!r} in {scenario} / {split}")
 
 
-def _paired(a: dict, b: dict, key: str, c: dict | None = None, d: dict | None = None) -> list[float]:
-    """Per-seed a - b (or (a - b) - (c - d)) of a metric, over the seeds defined in all of them."""
-    rows = [x for x in (a, b, c, d) if x is not None]
-    values = zip(*(r[f"{key}_seeds"] for r in rows))
-    out = []
-    for v in values:
-        if None not in v:
-            out.append(v[0] - v[1] if len(v) == 2 else (v[0] - v[1]) - (v[2] - v[3]))
-    return out
+def _seeds(row: dict, key: str) -> list[float]:
+    """A row's defined per-seed values of a metric (`utils.stats.defined`)."""
+    return defined(row[f"{key}_seeds"])
 
 
-def positive(diffs: list[float]) -> str:
-    """"the difference is above 0", from its 95% bootstrap interval over the seeds."""
-    return verdict(bootstrap_ci(diffs), (0.0, 0.0)) if diffs else NOT_SEPARATED
+def _trials(key: str, *rows: dict) -> int | None:
+    """The test episodes behind each seed's value where `key` is a success rate (SR): the rows' fewest
+    `episodes`; None for SPL (not a rate over episodes)."""
+    if key != "SR":
+        return None
+    found = [r["episodes"] for r in rows if r.get("episodes")]
+    return min(found) if found else None
+
+
+def _unseen_minus_seen(seen: dict, unseen: dict, key: str) -> list[float]:
+    """Per seed, a method's unseen minus seen value of a metric (the same models tested twice), over
+    the seeds defined in both."""
+    return [u - s for s, u in zip(seen[f"{key}_seeds"], unseen[f"{key}_seeds"]) if s is not None and u is not None]
+
+
+def above_random(method_row: dict, random_row: dict, key: str) -> Comparison:
+    """Did a learned method's row score above the same cell's Random (`compare`, unpaired)? Its verdict
+    gates every claim against that method (`utils.stats.against_learned`)."""
+    return compare(_seeds(method_row, key), _seeds(random_row, key), trials=_trials(key, method_row, random_row))
+
+
+def above(a: dict, b: dict, key: str, random_row: dict | None = None) -> Comparison:
+    """Row `a`'s metric above row `b`'s (two methods: `compare`, unpaired); with `random_row` (b is a
+    learned baseline) gated on b above Random (`above_random`, `against_learned`)."""
+    comparison = compare(_seeds(a, key), _seeds(b, key), trials=_trials(key, a, b))
+    return comparison if random_row is None else against_learned(comparison, above_random(b, random_row, key))
+
+
+def drops(seen: dict, unseen: dict, random_seen: dict, key: str = "SR") -> Comparison:
+    """A learned method's metric drops from seen to unseen goals: the same models tested twice
+    (`compare`, paired), gated on its seen-goals score above Random's there (a method that did not
+    learn the seen goals has nothing to lose on the unseen ones)."""
+    pairs = [(s, u) for s, u in zip(seen[f"{key}_seeds"], unseen[f"{key}_seeds"]) if s is not None and u is not None]
+    comparison = compare([s for s, _ in pairs], [u for _, u in pairs], paired=True, trials=_trials(key, seen, unseen))
+    return against_learned(comparison, above_random(seen, random_seen, key))
+
+
+def _claim(claim_id: str, table: str, text: str, comparison: Comparison) -> dict:
+    return claim(claim_id, table, text, comparison.verdict, **comparison.fields())
 
 
 def id_part(*names: str) -> str:
@@ -149,42 +186,53 @@ def id_part(*names: str) -> str:
 
 
 def _claims_5_5(table: str, rows: list[dict]) -> list[dict]:
-    """Table 5.5: HRL-GRG's improvement over Random against SCENE PRIORS', per cell and on unseen goals."""
+    """Table 5.5: HRL-GRG's improvement over Random against SCENE PRIORS', per cell and on unseen goals.
+    Both improve over the same seed's Random, so "improves more" is HRL-GRG's value above SCENE PRIORS'
+    (`above`: the effect is the difference of the improvements), gated on SCENE PRIORS above Random."""
     out = []
     for scenario in ("seen rooms", "unseen rooms"):
-        for split in ("seen goals", "unseen goals"):
-            ours, theirs = _row(rows, "HRL-GRG", scenario, split), _row(rows, "SCENE PRIORS", scenario, split)
-            for k in ("SR", "SPL"):
-                out.append(claim(f"{table}/{k.lower()}_gain_above/HRL-GRG/SCENE_PRIORS/{id_part(scenario, split)}",
-                                 table, f"{scenario}, {split}: HRL-GRG improves {k} over Random more than SCENE PRIORS",
-                                 positive(_paired(ours, theirs, k))))
-        cell = {(m, sp): _row(rows, m, scenario, sp) for m in ("HRL-GRG", "SCENE PRIORS")
+        cell = {(m, sp): _row(rows, m, scenario, sp) for m in ("Random", "HRL-GRG", "SCENE PRIORS")
                 for sp in ("seen goals", "unseen goals")}
-        gap = _paired(cell["HRL-GRG", "unseen goals"], cell["SCENE PRIORS", "unseen goals"], "SR",
-                      cell["HRL-GRG", "seen goals"], cell["SCENE PRIORS", "seen goals"])
-        out.append(claim(f"{table}/unseen_sr_lead_larger/HRL-GRG/SCENE_PRIORS/{id_part(scenario)}", table,
-                         f"{scenario}: HRL-GRG's SR lead over SCENE PRIORS is larger on unseen goals than on seen",
-                         positive(gap)))
-        drop = _paired(cell["SCENE PRIORS", "seen goals"], cell["SCENE PRIORS", "unseen goals"], "SR")
-        out.append(claim(f"{table}/sr_drops_unseen/SCENE_PRIORS/{id_part(scenario)}", table,
-                         f"{scenario}: SCENE PRIORS' SR drops from seen to unseen goals", positive(drop)))
+        for split in ("seen goals", "unseen goals"):
+            ours, theirs, random = (cell[m, split] for m in ("HRL-GRG", "SCENE PRIORS", "Random"))
+            for k in ("SR", "SPL"):
+                text = f"{scenario}, {split}: HRL-GRG improves {k} over Random more than SCENE PRIORS"
+                out.append(_claim(f"{table}/{k.lower()}_gain_above/HRL-GRG/SCENE_PRIORS/{id_part(scenario, split)}",
+                                  table, text, above(ours, theirs, k, random)))
+        # the lead on unseen goals minus the lead on seen = HRL-GRG's unseen-minus-seen SR minus SCENE
+        # PRIORS' (per seed within a method: the same models), the two methods compared unpaired; gated
+        # on SCENE PRIORS above Random on the seen goals it trained on
+        ours = _unseen_minus_seen(cell["HRL-GRG", "seen goals"], cell["HRL-GRG", "unseen goals"], "SR")
+        theirs = _unseen_minus_seen(cell["SCENE PRIORS", "seen goals"], cell["SCENE PRIORS", "unseen goals"], "SR")
+        gap = against_learned(compare(ours, theirs),
+                              above_random(cell["SCENE PRIORS", "seen goals"], cell["Random", "seen goals"], "SR"))
+        out.append(_claim(f"{table}/unseen_sr_lead_larger/HRL-GRG/SCENE_PRIORS/{id_part(scenario)}", table,
+                          f"{scenario}: HRL-GRG's SR lead over SCENE PRIORS is larger on unseen goals than on seen",
+                          gap))
+        out.append(_claim(f"{table}/sr_drops_unseen/SCENE_PRIORS/{id_part(scenario)}", table,
+                          f"{scenario}: SCENE PRIORS' SR drops from seen to unseen goals",
+                          drops(cell["SCENE PRIORS", "seen goals"], cell["SCENE PRIORS", "unseen goals"],
+                                cell["Random", "seen goals"])))
     return out
 
 
 def _claims_5_6(table: str, rows: list[dict]) -> list[dict]:
-    """Table 5.6: HRL-GRG's SR above every other method's where the goals or houses are unseen, and the
-    learned baselines' drop from seen to unseen goals in the single house."""
+    """Table 5.6: HRL-GRG's SR above every other method's where the goals or houses are unseen (against a
+    learned method: gated on its SR above Random's there), and the learned baselines' drop from seen to
+    unseen goals in the single house (paired; gated on their seen-goals SR above Random's)."""
     out = []
     for scenario, split in (("single house", "unseen goals"), ("multiple houses", "unseen houses")):
-        ours = _row(rows, "HRL-GRG", scenario, split)
+        ours, random = _row(rows, "HRL-GRG", scenario, split), _row(rows, "Random", scenario, split)
         for other in [m for m in METHODS_5_6 if m != "HRL-GRG"]:
-            out.append(claim(f"{table}/sr_above/HRL-GRG/{id_part(other, scenario, split)}", table,
-                             f"{scenario}, {split}: HRL-GRG's SR above {other}'s",
-                             positive(_paired(ours, _row(rows, other, scenario, split), "SR"))))
+            theirs = _row(rows, other, scenario, split)
+            out.append(_claim(f"{table}/sr_above/HRL-GRG/{id_part(other, scenario, split)}", table,
+                              f"{scenario}, {split}: HRL-GRG's SR above {other}'s",
+                              above(ours, theirs, "SR", None if other == "Random" else random)))
     for m in ("DQN", "A2C", "HRL"):
-        drop = _paired(_row(rows, m, "single house", "seen goals"), _row(rows, m, "single house", "unseen goals"), "SR")
-        out.append(claim(f"{table}/sr_drops_unseen/{id_part(m)}/single_house", table,
-                         f"single house: {m}'s SR drops from seen to unseen goals", positive(drop)))
+        seen, unseen = (_row(rows, m, "single house", sp) for sp in ("seen goals", "unseen goals"))
+        out.append(_claim(f"{table}/sr_drops_unseen/{id_part(m)}/single_house", table,
+                          f"single house: {m}'s SR drops from seen to unseen goals",
+                          drops(seen, unseen, _row(rows, "Random", "single house", "seen goals"))))
     return out
 
 

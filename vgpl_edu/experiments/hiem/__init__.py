@@ -6,8 +6,9 @@ searchable targets, random starts, a 500-step cap and at most 25 low-level steps
 (section 3.4.2). Every learned method trains once per training seed; all are tested on the same
 fixed list of (target, start) pairs (`SearchTask.test_tasks`), epsilon 0.05 for the value-based
 choices, A2C and OC sampling their policies. A row's SR, AS, MS, SPL and AR (gamma 0.99, Eq. 3.7)
-are means over the training seeds with 95% bootstrap intervals (`SR_ci`, ...) and the per-seed
-values (`SR_seeds`, ...). Oracle and Random do not train; they run with the seeds as their random
+are means over the training seeds with 95% t intervals over the seeds (`SR_ci`, ...;
+`utils.stats.interval`) and the per-seed values (`SR_seeds`, ...); the claims compare the per-seed
+values (`utils.stats.compare`). Oracle and Random do not train; they run with the seeds as their random
 streams.
 
 Three more rows of Table 3.1, `DQN-predicted`, `H-DQN-predicted` and `HIEM-predicted`, train and test

@@ -1,6 +1,7 @@
 """Tables 3.1 and 3.2 (`SearchTable` on the experiment base): every (method, house, training seed) on
-the house's fixed test list, the rows (means over the training seeds with 95% bootstrap intervals),
-the dissertation's claims on them (section 3.4.3) and the printed report."""
+the house's fixed test list, the rows (means over the training seeds with 95% t intervals over the
+seeds), the dissertation's claims on them (section 3.4.3, `compare` on the per-seed values) and the
+printed report."""
 from __future__ import annotations
 
 import dataclasses
@@ -11,7 +12,7 @@ import numpy as np
 
 from ...evaluation import EvaluationResult, evaluate
 from ...utils import TorchThreads
-from ...utils.stats import bootstrap_ci, interval_text, seed_fields, verdict
+from ...utils.stats import Comparison, against_learned, compare, defined, interval_text, seed_fields
 from ..base import Table, claim, format_claims
 from .models import CHAPTER, mean_train_seconds, model_entry, model_key, test_policy, train_config, train_missing
 from .tasks import (HOUSE_3_1, HOUSES_3_2, LEARNED, METHODS_3_1, METHODS_3_2, METHODS_PREDICTED, METRICS, TEST_SEED,
@@ -73,12 +74,14 @@ class SearchTable(Table):
 
     def rows(self, budget: str, seeds: Sequence[int], results: dict[tuple, dict]) -> tuple[list[dict], dict]:
         got = lambda m, h, s: results[(m, h, budget, s)]  # noqa: E731
+        scale = SearchScale.at(budget)
         rows = []
         for m in self.methods:
             row = {"method": m}
-            if len(self.houses) == 1:
+            if len(self.houses) == 1:  # SR's interval floored at the binomial spread of `tests` episodes
                 for k in METRICS:
-                    row |= seed_fields(k, [got(m, self.houses[0], s)[k] for s in seeds])
+                    row |= seed_fields(k, [got(m, self.houses[0], s)[k] for s in seeds],
+                                       trials=scale.tests if k in RATES else None)
             else:  # Table 3.2: per seed, the SPL averaged over the houses
                 row |= seed_fields("SPL", [np.mean([got(m, h, s)["SPL"] for h in self.houses]) for s in seeds])
                 row["SPL_houses"] = {str(h): round(float(np.mean([got(m, h, s)["SPL"] for s in seeds])), 4)
@@ -87,11 +90,11 @@ class SearchTable(Table):
             row["n_seeds"] = len(seeds)
             row["train_seconds"] = mean_train_seconds(m, self.houses, budget, seeds)
             rows.append(row)
-        scale = SearchScale.at(budget)
         return rows, {"houses": list(self.houses), "tests_per_house": scale.tests, "scale": dataclasses.asdict(scale)}
 
     def claims(self, result: Mapping) -> list[dict]:
-        return (table_3_1_claims if self.NAME == "table3.1" else table_3_2_claims)(result["rows"])
+        return (table_3_1_claims if self.NAME == "table3.1" else table_3_2_claims)(result["rows"],
+                                                                                   result.get("tests_per_house"))
 
     def paper_trainings(self) -> Iterable[tuple[str, float]]:
         """Every shipped `paper` model of the table, the ratio of its atomic steps at `full` to those at
@@ -124,12 +127,18 @@ class SearchTable(Table):
         from .. import side_by_side
 
         metrics = METRICS if result["table"] == "table3.1" else ("SPL",)
-        intervals = [f"{r['method']}: " + ", ".join(f"{k} {interval_text(r.get(k), r.get(k + '_ci'))}" for k in metrics)
-                     for r in result["rows"]]
+        intervals = [f"{r['method']}: " + ", ".join(
+            f"{k} {interval_text(r.get(k), r.get(k + '_ci'), seeds=r.get(k + '_seeds'))}" for k in metrics)
+            for r in result["rows"]]
+        found = self.claims(result)
+        effects = [f"{line}; effect {interval_text(c['effect'], c.get('effect_ci'), '{:+.3f}')}"
+                   for line, c in zip(format_claims(found).splitlines(), found)]
         return "\n\n".join([str(side_by_side(result, metrics)),
-                            f"Means over the training seeds {result['provenance']['seeds']} with 95% bootstrap "
-                            "intervals:\n" + "\n".join(intervals),
-                            "Claims, on the intervals over the training seeds:\n" + format_claims(self.claims(result))])
+                            f"Means over the training seeds {result['provenance']['seeds']} with 95% t intervals "
+                            "over the seeds (fewer than three seeds: their range):\n" + "\n".join(intervals),
+                            "Claims, on the 95% t intervals of the differences over the training seeds (Welch's t; "
+                            "effect = a - b; a learned method not above Random: 'baseline did not learn'):\n"
+                            + "\n".join(effects)])
 
 
 def _diss31(method, sr, as_, ms, spl, ar):
@@ -163,26 +172,61 @@ INTRINSIC = ("H-DQN", "HIEM-low", "HIEM-term", "HIEM")
 NO_INTRINSIC = ("DQN", "OC", "A2C", "HIEM-proxy")
 
 
-def _seeds(rows: list[dict], method: str, metric: str) -> list[float]:
+RATES = ("SR",)
+"""the metrics that are success rates over a test list (`trials`: its length); SPL, AS, MS and AR are not"""
+
+
+def _row(rows: list[dict], method: str) -> dict:
     for r in rows:
         if r["method"] == method:
-            return [v for v in r[f"{metric}_seeds"] if v is not None]
+            return r
     raise ValueError(f"no row for {method!r}")
 
 
-def above(rows: list[dict], a: str, b: str, metric: str) -> str:
-    """"a above b" on a metric, from the 95% bootstrap intervals over the training seeds."""
-    return verdict(bootstrap_ci(_seeds(rows, a, metric)), bootstrap_ci(_seeds(rows, b, metric)))
+def _seeds(rows: list[dict], method: str, metric: str) -> list[float]:
+    return defined(_row(rows, method)[f"{metric}_seeds"])
 
 
-def table_3_1_claims(rows: list[dict]) -> list[dict]:
+def _gate(rows: list[dict], b: str, metric: str, trials: int | None) -> Comparison | None:
+    """Where b is a learned method and the rows have a Random row: `compare` of b's metric with
+    Random's (the gate of `against_learned`); else None."""
+    if not is_learned(b) or not any(r["method"] == "Random" for r in rows):
+        return None
+    return compare(_seeds(rows, b, metric), _seeds(rows, "Random", metric), trials=trials)
+
+
+def above(rows: list[dict], a: str, b: str, metric: str, trials: int | None = None) -> Comparison:
+    """"a above b" on a metric (`compare`, unpaired: two methods' trainings share nothing; `trials`:
+    the test episodes behind a seed's value, used for the success rates, `RATES`), gated where b is
+    a learned method and the rows have a Random row: b's metric not above Random's gives "baseline
+    did not learn", never "holds" (`against_learned`)."""
+    trials = trials if metric in RATES else None
+    found = compare(_seeds(rows, a, metric), _seeds(rows, b, metric), trials=trials)
+    gate = _gate(rows, b, metric, trials)
+    return found if gate is None else against_learned(found, gate)
+
+
+def _judged(claim_id: str, table: str, text: str, rows: list[dict], a: str, b: str, metric: str,
+            trials: int | None) -> dict:
+    """A claim on "a above b" (`above`) with its "effect" (mean a - mean b), the effect's 95% interval
+    ("effect_ci"; None with fewer than two seeds a side) and, where gated, "baseline_vs_random" (the
+    verdict on "b above Random")."""
+    found = above(rows, a, b, metric, trials)
+    gate = _gate(rows, b, metric, trials if metric in RATES else None)
+    ci = None if any(v != v for v in found.effect_ci) else [round(v, 4) for v in found.effect_ci]
+    fields = {} if gate is None else {"baseline_vs_random": gate.verdict}
+    return claim(claim_id, table, text, found.verdict, effect=round(found.effect, 4), effect_ci=ci, **fields)
+
+
+def table_3_1_claims(rows: list[dict], trials: int | None = None) -> list[dict]:
     """Section 3.4.3's claims on Table 3.1's rows, ids "table3.1/<what>/<a>/<b>" ("a above b"): HIEM's
     SPL above every other learner's (spl_above), intrinsic rewards raise the SR (intrinsic_helps),
     termination raises the SPL (termination_helps) and, where the rows on chapter 4's predicted images
     are there, what the predictions cost (predicted_costs) and HIEM's SPL above the others' on them
-    too (predicted_spl_above)."""
+    too (predicted_spl_above). Each by `above` (unpaired; gated against a learned b that is not above
+    Random), with "effect" and "effect_ci"; `trials`: the test episodes per seed (`tests_per_house`)."""
     def judged(what: str, a: str, b: str, metric: str, text: str) -> dict:
-        return claim(f"table3.1/{what}/{a}/{b}", "table3.1", text, above(rows, a, b, metric))
+        return _judged(f"table3.1/{what}/{a}/{b}", "table3.1", text, rows, a, b, metric, trials)
 
     out = [judged("spl_above", "HIEM", other, "SPL", f"HIEM's SPL above {other}'s")
            for other in LEARNED if other != "HIEM"]
@@ -199,7 +243,8 @@ def table_3_1_claims(rows: list[dict]) -> list[dict]:
     return out
 
 
-def table_3_2_claims(rows: list[dict]) -> list[dict]:
-    """Table 3.2's claims, ids "table3.2/spl_above/HIEM/<other>": HIEM's average SPL above every other method's."""
-    return [claim(f"table3.2/spl_above/HIEM/{other}", "table3.2", f"HIEM's average SPL above {other}'s",
-                  above(rows, "HIEM", other, "SPL")) for other in METHODS_3_2 if other != "HIEM"]
+def table_3_2_claims(rows: list[dict], trials: int | None = None) -> list[dict]:
+    """Table 3.2's claims, ids "table3.2/spl_above/HIEM/<other>": HIEM's average SPL above every other
+    method's (`above`: gated against a learned method not above Random; SPL, so `trials` unused)."""
+    return [_judged(f"table3.2/spl_above/HIEM/{other}", "table3.2", f"HIEM's average SPL above {other}'s", rows,
+                    "HIEM", other, "SPL", trials) for other in METHODS_3_2 if other != "HIEM"]

@@ -22,12 +22,13 @@ training; target images of instances never rendered in training) are in the JSON
 target's visible area at least the 5th largest over the house).
 
 Training seeds (Table21Scale.train_seeds, `reproduce --seeds`): one policy per (method,
-scenario, seed); a row has each metric's mean over the seeds, its 95% bootstrap interval over
-them (`SR_ci`, `AL_ci`) and the per-seed values (`SR_seeds`, `AL_seeds`), and the training
-curve (`curve`: the training episodes' success rate and AL against environment steps, the mean
-over seeds and `SR_seeds`). The models are cached under data/checkpoints/reward_from_vision/
-and shipped under data/models/reward_from_vision/ (`reproduce table2.1 --ship`), each valid
-while its trainer family's probe computes what it did (`family`; docs/ARCHITECTURE.md, Validity).
+scenario, seed); a row has each metric's mean over the seeds, its 95% t interval over the
+seeds (`SR_ci`, `AL_ci`; `utils.stats.interval`) and the per-seed values (`SR_seeds`,
+`AL_seeds`), and the training curve (`curve`: the training episodes' success rate and AL
+against environment steps, the mean over seeds and `SR_seeds`). The models are cached under
+data/checkpoints/reward_from_vision/ and shipped under data/models/reward_from_vision/
+(`reproduce table2.1 --ship`), each valid while its trainer family's probe computes what it did
+(`family`; docs/ARCHITECTURE.md, Validity).
 
 Ablation ("ablation" in the JSON): "RF1-detector", RF1 paid where the detector's box is at
 least the goal size (the 5th largest true box, Sec. 2.3.2) instead of at the task's goal
@@ -51,7 +52,8 @@ from .models import (CHAPTER, DetectorScale, a2c_config, checkpoint_name, detect
 from .playback import episode_records, shown_episode
 from .probes import PROBE_SCENES, families, family, manifest_family, probe_house, train_detector, training_record
 from .tables import (CLAIMS, TABLE_2_1, RowInputs, SearchRewardTable, detector_auc, detector_scores, format_claims,
-                     interval, mean_curve, rf1_goals, row_verdict, seed_row, sensor_claims, summary_table, test_row)
+                     interval, mean_curve, rf1_goals, row_compare, row_verdict, seed_row, sensor_claims, summary_table,
+                     test_row)
 from .tasks import (ABLATION, CURVE_POINTS, EVAL_SEED, HOUSES, METHODS, MULTIROOM, SCENARIOS, SCENES, SEEDS, SENSOR,
                     SHIFTED, SHIFTED_METHODS, TRAINED, Table21Scale, evaluate_method, scene_context, scene_tables,
                     summarize, test_tasks)
@@ -62,7 +64,8 @@ __all__ = [
     "RowInputs", "SearchRewardTable", "Table21Scale", "a2c_config", "checkpoint_name", "detector", "detector_auc",
     "detector_configs", "detector_scores", "episode_records", "evaluate_method", "families", "family",
     "format_claims", "interval", "manifest_family", "mean_curve", "policy", "policy_cache", "policy_config",
-    "probe_house", "rf1_goals", "row_verdict", "scene_context", "scene_tables", "seed_row", "sensor_claims",
+    "probe_house", "rf1_goals", "row_compare", "row_verdict", "scene_context", "scene_tables", "seed_row",
+    "sensor_claims",
     "shown_episode", "summarize", "summary_table", "test_row", "test_tasks", "train_detector", "train_missing",
     "train_policy", "training_record",
 ]

@@ -10,7 +10,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...evaluation import SummaryTable
-from ...utils.stats import DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, bootstrap_ci, interval_text, seed_fields, verdict
+from ...utils.stats import (DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, Comparison, against_learned, compare, defined,
+                             interval_text, seed_fields)
 from ...vision.detector import roc_auc
 from ...vision.search_scene import SearchScene
 from ...world.catalog import label_of
@@ -42,9 +43,12 @@ def test_row(method: str, scenario: str, budget: str, seeds: tuple[int, ...], in
 
 def seed_row(per_seed: list[dict]) -> dict:
     """A row's numbers from one `summarize` per training seed: AL and SR as the mean over the
-    seeds, their 95% bootstrap intervals over them (`AL_ci`, `SR_ci`) and the per-seed values
-    (`AL_seeds`, `SR_seeds`); AL over the seeds with a success (None for the others)."""
-    row = seed_fields("AL", [r["AL"] for r in per_seed], digits=1) | seed_fields("SR", [r["SR"] for r in per_seed])
+    seeds, their 95% t intervals over them (`AL_ci`, `SR_ci`; SR's floored at the binomial spread of
+    a seed's test episodes) and the per-seed values (`AL_seeds`, `SR_seeds`); AL over the seeds with
+    a success (None for the others)."""
+    episodes = per_seed[0]["episodes"]
+    row = (seed_fields("AL", [r["AL"] for r in per_seed], digits=1)
+           | seed_fields("SR", [r["SR"] for r in per_seed], trials=episodes))
     row["episodes"] = per_seed[0]["episodes"]  # per seed: the fixed test list
     row["n_seeds"] = len(per_seed)
     return row
@@ -192,14 +196,23 @@ class SearchRewardTable(Table):
     def claims(self, result: Mapping) -> list[dict]:
         """The chapter's claims (Sec. 2.4.2: ours beats the baselines with fewer steps and a higher
         SR; RF1 and RF2 no better than random walk; high exploration the longer AL) judged per
-        scenario on the intervals over the training seeds of a table2.1 result: each {"id" (e.g.
+        scenario on the per-seed values of a table2.1 result (`compare`: Welch's t over the training
+        seeds; SR's spread floored at the binomial one of a seed's test episodes): each {"id" (e.g.
         "table2.1/sr_above/RF1/random-walk/4obj-1scene"; "learns_faster" for the curves), "table",
-        "claim", "verdict" ("holds", "not separated at this budget", "does not hold"), "scenario",
-        "dissertation" (its word on the claim; None where it says nothing)}. A scenario missing a
-        row gives no claim on it."""
+        "claim", "verdict", "scenario", "dissertation" (its word on the claim; None where it says
+        nothing), "effect" (mean of a minus mean of b, in the metric's units; None where AL is
+        undefined) and "effect_ci" (its 95% t interval; None with fewer than two seeds a side)}.
+
+        A claim that a method beats a trained one (RF1, RF1-detector) is gated (`against_learned`):
+        where the trained method's test SR is not above the random walk's in that scenario, the
+        verdict is "baseline did not learn", never "holds" ("baseline_vs_random" gives that
+        comparison's verdict). SR decides whether a method learned, not AL: AL is a mean over the
+        successful episodes alone, short wherever only the near starts succeed. A scenario missing
+        a row gives no claim on it."""
         rows = {(r["method"], r["scenario"]): r for r in result["rows"] + result.get("ablation", [])}
         out = []
         for scenario in SCENARIOS:
+            walk = rows.get(("random walk", scenario))
             for name, a, b, key, higher, theirs in CLAIMS:
                 ra, rb = rows.get((a, scenario)), rows.get((b, scenario))
                 if ra is None or rb is None:
@@ -207,12 +220,16 @@ class SearchRewardTable(Table):
                 if key == "curve":
                     if "curve" not in ra or "curve" not in rb:
                         continue
-                    what = "learns_faster"
-                    word = verdict(bootstrap_ci(_curve_means(ra)), bootstrap_ci(_curve_means(rb)))
+                    what, found = "learns_faster", compare(_curve_means(ra), _curve_means(rb))
                 else:
-                    what, word = f"{key.lower()}_{'above' if higher else 'below'}", row_verdict(ra, rb, key, higher)
-                out.append(claim(claim_id(what, a, b, scenario), "table2.1", name, word, scenario=scenario,
-                                 dissertation=theirs))
+                    what, found = f"{key.lower()}_{'above' if higher else 'below'}", row_compare(ra, rb, key, higher)
+                fields = {}
+                if b in GATED and walk is not None:
+                    learned = row_compare(rb, walk, "SR", True)
+                    found = against_learned(found, learned)
+                    fields["baseline_vs_random"] = learned.verdict
+                out.append(claim(claim_id(what, a, b, scenario), "table2.1", name, found.verdict, scenario=scenario,
+                                 dissertation=theirs, **found.fields(), **fields))
         return out
 
     def full_estimate(self, result: dict | None = None, seeds: int = 5) -> dict:
@@ -259,7 +276,8 @@ class SearchRewardTable(Table):
                 f"{name} {v['auc']:.2f} / {v['accuracy']:.2f} ({v['n']} pairs)" for name, v in det.items())
         found = self.claims(result)
         if found:
-            out += "\n\nClaims, on the 95% intervals over the training seeds:\n" + format_claims(found)
+            out += ("\n\nClaims, on the 95% intervals of the differences over the training seeds (Welch's t; "
+                    "paired for the shifted sensor; effect = a - b):\n" + format_claims(found))
         sensor = sensor_claims(result)
         if sensor:
             out += "\n" + format_claims(sensor)
@@ -289,16 +307,18 @@ TABLE_2_1 = SearchRewardTable(
 
 
 def interval(row: dict | None, key: str) -> str:
-    """A row's `key` ("AL" or "SR") as text with its 95% interval over the seeds, e.g. "0.93 [0.88,
-    0.97]"; "-" where it is undefined (AL with no success), the value alone where the interval is
-    a point, "not run" for no row."""
+    """A row's `key` ("AL" or "SR") as text with its 95% t interval over the seeds, e.g. "0.93 [0.88,
+    0.97]" (fewer than three seeds: their range, "0.93 (2 seeds: 0.90-0.96)"); "-" where it is
+    undefined (AL with no success), the value alone where the interval is a point, "not run" for no
+    row."""
     if row is None:
         return "not run"
-    return interval_text(row.get(key), row.get(f"{key}_ci"), "{:.0f}" if key == "AL" else "{:.2f}")
+    return interval_text(row.get(key), row.get(f"{key}_ci"), "{:.0f}" if key == "AL" else "{:.2f}",
+                         seeds=row.get(f"{key}_seeds"))
 
 
 def summary_table(result: dict, key: str = "rows") -> SummaryTable:
-    """A result's rows (`key` "rows", or "ablation") as a table: AL and SR with their 95% intervals
+    """A result's rows (`key` "rows", or "ablation") as a table: AL and SR with their 95% t intervals
     over the training seeds beside the dissertation's, the seeds and the training seconds."""
     theirs = {(r["method"], r["scenario"]): r for r in result["dissertation"]}
     rows = []
@@ -311,30 +331,39 @@ def summary_table(result: dict, key: str = "rows") -> SummaryTable:
 
 
 # ---------------------------------------------------------------- the claims of Sec. 2.4.2, read off a result
-def _ci_of(row: dict | None, key: str) -> list[float] | None:
-    """A row's 95% interval of `key` (the value twice for a row without one), None if undefined."""
-    if row is None or row.get(key) is None:
-        return None
-    return row.get(f"{key}_ci") or [row[key], row[key]]
-
-
 def _curve_means(row: dict) -> list[float]:
     """Per training seed: the mean success rate of its training episodes over the curve's windows."""
     return [float(np.mean([v for v in sr if v is not None] or [0.0])) for sr in row["curve"]["SR_seeds"]]
 
 
+_UNDEFINED = float("nan")
+
+
+def row_compare(a: dict, b: dict, key: str, higher: bool = True, paired: bool = False) -> Comparison:
+    """`compare` of "a's `key` above b's" (below, with higher=False) on the rows' per-seed values
+    (`key_seeds`; SR's with `trials` the test episodes of a seed, the row's `episodes`). A seed's AL
+    is undefined where it never succeeded and is left out (`paired`: the seeds undefined on either
+    side); where no seed of a row succeeded, that method is the longer (a verdict without an
+    interval, its effect NaN)."""
+    va, vb = a[f"{key}_seeds"], b[f"{key}_seeds"]
+    if key == "AL" and not (defined(va) and defined(vb)):
+        a_none, b_none = not defined(va), not defined(vb)
+        word = NOT_SEPARATED if a_none and b_none else HOLDS if a_none == higher else DOES_NOT_HOLD
+        return Comparison(word, _UNDEFINED, (_UNDEFINED, _UNDEFINED))
+    if paired:
+        pairs = [(x, y) for x, y in zip(va, vb) if len(defined([x, y])) == 2]
+        if not pairs:
+            return Comparison(NOT_SEPARATED, _UNDEFINED, (_UNDEFINED, _UNDEFINED))
+        va, vb = [x for x, _ in pairs], [y for _, y in pairs]
+    trials = a.get("episodes") if key == "SR" else None
+    return compare(defined(va), defined(vb), higher_is_better=higher, paired=paired, trials=trials)
+
+
 def row_verdict(a: dict | None, b: dict | None, key: str, higher: bool = True) -> str | None:
-    """`verdict` of "a's `key` above b's" (below, with higher=False) on the rows' intervals. AL is
-    undefined where nothing succeeded: a method that never succeeds is the longer."""
+    """`row_compare`'s verdict on "a's `key` above b's" (unpaired); None where a row is missing."""
     if a is None or b is None:
         return None
-    ca, cb = _ci_of(a, key), _ci_of(b, key)
-    if key == "AL" and (ca is None or cb is None):
-        if ca is None and cb is None:
-            return NOT_SEPARATED
-        a_longer = ca is None
-        return HOLDS if a_longer == higher else DOES_NOT_HOLD
-    return verdict(ca, cb, higher_is_better=higher)
+    return row_compare(a, b, key, higher).verdict
 
 
 # the claims: (name, method a, method b, metric, a above b?, the dissertation's word); AL "below" is shorter
@@ -349,6 +378,10 @@ CLAIMS = (
     ("ours-low: learns faster than RF1 (mean success of the training episodes)", "ours-low", "RF1", "curve", True,
      None),
 )
+GATED = ("RF1", "RF1-detector")
+"""the trained methods a claim says another beats: such a claim needs them above the random walk
+(`against_learned`). "ours-high: longer AL than ours-low" says ours-high is the worse, not that it
+beats ours-low: not gated."""
 
 
 def claim_id(what: str, *operands: str) -> str:
@@ -359,25 +392,32 @@ def claim_id(what: str, *operands: str) -> str:
 
 def sensor_claims(result: Mapping) -> list[dict]:
     """Table 2.2's stand-in, judged on a table2.1 result: is each method's AL longer through the
-    shifted sensor than through the training camera, on the intervals over the seeds? Ids
-    "table2.1/shifted_al_above/<method>"; "AL" and "SR": [training camera, shifted sensor]."""
+    shifted sensor than through the training camera? The same models measured twice: paired
+    (`compare` of the per-seed differences). Ids "table2.1/shifted_al_above/<method>"; "AL" and
+    "SR": [training camera, shifted sensor]; "effect" (shifted minus training AL) and "effect_ci"."""
     rows = {(r["method"], r["scenario"]): r for r in result["rows"]}
     out = []
     for method in SHIFTED_METHODS:
         before, after = rows.get((method, "1obj-1scene")), rows.get((method, SHIFTED))
         if before and after:
+            found = row_compare(after, before, "AL", True, paired=True)
             out.append(claim(claim_id("shifted_al_above", method), "table2.1",
-                             f"{method}: longer AL through the shifted sensor", row_verdict(after, before, "AL", True),
-                             method=method, AL=[before["AL"], after["AL"]], SR=[before["SR"], after["SR"]]))
+                             f"{method}: longer AL through the shifted sensor", found.verdict,
+                             method=method, AL=[before["AL"], after["AL"]], SR=[before["SR"], after["SR"]],
+                             **found.fields()))
     return out
 
 
 def format_claims(items: Iterable[Mapping]) -> str:
     """One line per claim: scenario, claim, our verdict, the dissertation's word (the base's
-    `format_claims` without these two)."""
+    `format_claims` without these two), then the effect (a - b) with its 95% interval."""
     lines = []
     for c in items:
         where = f"{c['scenario']}: " if "scenario" in c else ""
         theirs = "" if c.get("dissertation") is None else f" (dissertation: {c['dissertation']})"
-        lines.append(f"{where}{c['claim']}: {c['verdict']}{theirs}")
+        effect = c.get("effect")
+        if effect is not None:
+            fmt = "{:+.0f}" if abs(effect) >= 10 else "{:+.3f}"
+            effect = f"; effect {interval_text(effect, c.get('effect_ci'), fmt)}"
+        lines.append(f"{where}{c['claim']}: {c['verdict']}{theirs}{effect or ''}")
     return "\n".join(lines)
