@@ -195,38 +195,38 @@ def _gate(rows: list[dict], b: str, metric: str, trials: int | None) -> Comparis
     return compare(_seeds(rows, b, metric), _seeds(rows, "Random", metric), trials=trials)
 
 
-def above(rows: list[dict], a: str, b: str, metric: str, trials: int | None = None) -> Comparison:
+def above(rows: list[dict], a: str, b: str, metric: str, trials: int | None = None, gated: bool = True) -> Comparison:
     """"a above b" on a metric (`compare`, unpaired: two methods' trainings share nothing; `trials`:
     the test episodes behind a seed's value, used for the success rates, `RATES`), gated where b is
     a learned method and the rows have a Random row: b's metric not above Random's gives "baseline
-    did not learn", never "holds" (`against_learned`)."""
+    did not learn", never "holds" (`against_learned`). `gated=False`: where b is no baseline to beat
+    (the same agent on other images: what the images cost)."""
     trials = trials if metric in RATES else None
     found = compare(_seeds(rows, a, metric), _seeds(rows, b, metric), trials=trials)
-    gate = _gate(rows, b, metric, trials)
+    gate = _gate(rows, b, metric, trials) if gated else None
     return found if gate is None else against_learned(found, gate)
 
 
 def _judged(claim_id: str, table: str, text: str, rows: list[dict], a: str, b: str, metric: str,
-            trials: int | None) -> dict:
+            trials: int | None, gated: bool = True) -> dict:
     """A claim on "a above b" (`above`) with its "effect" (mean a - mean b), the effect's 95% interval
     ("effect_ci"; None with fewer than two seeds a side) and, where gated, "baseline_vs_random" (the
     verdict on "b above Random")."""
-    found = above(rows, a, b, metric, trials)
-    gate = _gate(rows, b, metric, trials if metric in RATES else None)
-    ci = None if any(v != v for v in found.effect_ci) else [round(v, 4) for v in found.effect_ci]
+    found = above(rows, a, b, metric, trials, gated)
+    gate = _gate(rows, b, metric, trials if metric in RATES else None) if gated else None
     fields = {} if gate is None else {"baseline_vs_random": gate.verdict}
-    return claim(claim_id, table, text, found.verdict, effect=round(found.effect, 4), effect_ci=ci, **fields)
+    return claim(claim_id, table, text, found.verdict, **found.fields(), **fields)
 
 
 def table_3_1_claims(rows: list[dict], trials: int | None = None) -> list[dict]:
     """Section 3.4.3's claims on Table 3.1's rows, ids "table3.1/<what>/<a>/<b>" ("a above b"): HIEM's
     SPL above every other learner's (spl_above), intrinsic rewards raise the SR (intrinsic_helps),
     termination raises the SPL (termination_helps) and, where the rows on chapter 4's predicted images
-    are there, what the predictions cost (predicted_costs) and HIEM's SPL above the others' on them
-    too (predicted_spl_above). Each by `above` (unpaired; gated against a learned b that is not above
-    Random), with "effect" and "effect_ci"; `trials`: the test episodes per seed (`tests_per_house`)."""
-    def judged(what: str, a: str, b: str, metric: str, text: str) -> dict:
-        return _judged(f"table3.1/{what}/{a}/{b}", "table3.1", text, rows, a, b, metric, trials)
+    are there, what the predictions cost (predicted_costs, not gated: the same agent on other images)
+    and HIEM's SPL above the others' on them too (predicted_spl_above). Each by `above` (unpaired; gated
+    against a learned b that is not above Random), with "effect" and "effect_ci"; `trials`: the test episodes per seed (`tests_per_house`)."""
+    def judged(what: str, a: str, b: str, metric: str, text: str, gated: bool = True) -> dict:
+        return _judged(f"table3.1/{what}/{a}/{b}", "table3.1", text, rows, a, b, metric, trials, gated)
 
     out = [judged("spl_above", "HIEM", other, "SPL", f"HIEM's SPL above {other}'s")
            for other in LEARNED if other != "HIEM"]
@@ -236,7 +236,7 @@ def table_3_1_claims(rows: list[dict], trials: int | None = None) -> list[dict]:
             for a, b in (("HIEM", "HIEM-term"), ("HIEM-low", "H-DQN"))]
     if any(r["method"] in METHODS_PREDICTED for r in rows):  # the rows on chapter 4's predicted images
         out += [judged("predicted_costs", split(m)[0], m, "SPL", f"predicted images cost {split(m)[0]} SPL: on "
-                       f"ground truth above {m}") for m in METHODS_PREDICTED]
+                       f"ground truth above {m}", gated=False) for m in METHODS_PREDICTED]
         out += [judged("predicted_spl_above", "HIEM-predicted", other, "SPL",
                        f"on predicted images too, HIEM's SPL above {split(other)[0]}'s")
                 for other in ("DQN-predicted", "H-DQN-predicted")]

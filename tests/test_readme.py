@@ -1,0 +1,40 @@
+"""The README's results are printed, not typed (issue 30, "words from verdicts"): every generated block
+(`.ci/readme/update.py`) equals what its printer prints from the committed JSONs now, and no verdict word
+stands outside the generated blocks (but in the section that defines the words)."""
+from __future__ import annotations
+
+import importlib.util
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+spec = importlib.util.spec_from_file_location("readme_update", ROOT / ".ci" / "readme" / "update.py")
+update = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(update)
+
+TEXT = (ROOT / "README.md").read_text(encoding="utf-8")
+BLOCKS = update.blocks(TEXT)
+VERDICT_WORDS = re.compile(r"\b(holds|does not hold|not separated|baseline did not learn)\b")
+DEFINITIONS = "## Intervals and verdicts"  # the section that says what the words mean
+
+
+def test_the_readme_has_a_generated_block_per_results_section():
+    commands = [m["cmd"].split()[0] for m in BLOCKS]
+    assert len(commands) >= 8 and len(set(commands)) == len(commands), commands
+
+
+@pytest.mark.parametrize("block", BLOCKS, ids=[m["cmd"].split()[0].rsplit("/", 1)[-1] for m in BLOCKS])
+def test_each_generated_block_is_what_its_printer_prints_now(block):
+    assert block["body"] == update.printed(block["cmd"]), (
+        f"README.md's block of {block['cmd']} is stale: run `python .ci/readme/update.py`")
+
+
+def test_no_verdict_word_outside_the_generated_blocks():
+    outside = BLOCK_FREE = update.BLOCK.sub("", TEXT)
+    start = BLOCK_FREE.index(DEFINITIONS)
+    end = BLOCK_FREE.index("\n## ", start + 1)
+    outside = BLOCK_FREE[:start] + BLOCK_FREE[end:]
+    typed = [line for line in outside.splitlines() if VERDICT_WORDS.search(line)]
+    assert not typed, "verdict words typed by hand in README.md:\n" + "\n".join(typed)
