@@ -16,7 +16,8 @@ spec.loader.exec_module(update)
 
 TEXT = (ROOT / "README.md").read_text(encoding="utf-8")
 BLOCKS = update.blocks(TEXT)
-VERDICT_WORDS = re.compile(r"\b(holds|does not hold|not separated|baseline did not learn)\b")
+VERDICT_WORDS = re.compile(r"\b(does not hold|not separated|baseline did not learn)\b|\*\*holds\*\*|[:|]\s*holds\b")
+"""a verdict: its words, or "holds" in bold or after a colon or a table's bar (not the verb of "it holds the tables")"""
 DEFINITIONS = "## Intervals and verdicts"  # the section that says what the words mean
 
 
@@ -32,9 +33,9 @@ def test_each_generated_block_is_what_its_printer_prints_now(block):
 
 
 def test_no_verdict_word_outside_the_generated_blocks():
-    outside = BLOCK_FREE = update.BLOCK.sub("", TEXT)
-    start = BLOCK_FREE.index(DEFINITIONS)
-    end = BLOCK_FREE.index("\n## ", start + 1)
-    outside = BLOCK_FREE[:start] + BLOCK_FREE[end:]
+    free = update.BLOCK.sub("", TEXT)
+    start = free.index(DEFINITIONS)
+    end = free.index("\n## ", start + 1)
+    outside = free[:start] + free[end:]
     typed = [line for line in outside.splitlines() if VERDICT_WORDS.search(line)]
     assert not typed, "verdict words typed by hand in README.md:\n" + "\n".join(typed)

@@ -100,7 +100,6 @@ episodes = result_episodes(t41)
 
 out = []
 w = out.append
-w("## Chapter 4 at the `paper` budget\n")
 w(f"`python -m vgpl_edu reproduce table4.1 --budget paper --ship` (policies trained at commit {', '.join(trained)}, "
   f"{'a dirty tree' if dirty else 'clean tree'}) trains the segmentation + depth network on "
   f"{t41['segdepth']['train_views']:,} views of {t41['scale']['seg_train_houses']} generated houses "

@@ -71,7 +71,6 @@ train_s = sum(m["train_seconds"] for m in models)
 kinds = "; ".join(", ".join(sorted(v)) + f" at commit {k}" for k, v in sorted(by_commit.items()))
 out = []
 w = out.append
-w("## Chapter 5 at the `paper` budget\n")
 w(f"`python -m vgpl_edu reproduce table5.3 --budget paper` (and `table5.4`, `table5.1`) trains every method once per "
   f"training seed {', '.join(map(str, seeds))} (a pre-trained low level per seed, {scale.low_episodes:,} episodes, "
   f"then each method for {scale.hier_episodes:,} episodes on the {len(gridworld.TRAIN_MAPS)} training maps with the "
