@@ -33,6 +33,7 @@ from ..utils import TorchThreads
 from ..utils.checkpoint import CacheEntry, ModelCache, sha256_file
 from ..utils.seeding import DISSERTATION_SEEDS
 from ..utils.stats import NOT_SEPARATED, against_learned, against_reference, compare, defined, interval_text, seed_fields
+from ..utils.training import training_fields
 from ..utils.validity import ChapterFamilies, Family
 from .base import Chapter, Table, claim
 
@@ -300,7 +301,8 @@ class VLNTable(Table):
                     row |= seed_fields(k, [p[k] for p in per], trials=per[0]["episodes"] if k in RATES else None)
                 train_seconds = [CHAPTER.model_cache(budget).train_seconds(model_name(m, s)) for s in seeds]
                 rows.append(row | {"episodes": per[0]["episodes"], "n_seeds": len(seeds),
-                                   "train_seconds": round(float(np.mean(train_seconds)), 1)})
+                                   "train_seconds": round(float(np.mean(train_seconds)), 1)}
+                            | training_fields([model_entry(m, budget, s).extra for s in seeds]))  # did it learn
         data = VLNScale.at(budget)
         return rows, {"claims": self.claims({"rows": rows}), "random_walk_hops": random_walk_hops(budget),
                       "data": asdict(data) | {"folder": f"data/vln/{budget}"},

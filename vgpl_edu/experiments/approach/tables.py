@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...utils.stats import Comparison, against_learned, compare, defined, interval_text, seed_fields
+from ...utils.training import training_fields
 from ..base import Table, claim, format_claims
 from .models import pixel_trunk, segdepth_entry, segdepth_scores
 from .policies import approach_config, model_entry, train_missing
@@ -87,6 +88,15 @@ def approach_rows(results: dict, methods, seeds, episodes: Mapping[tuple[str, st
                 row |= seed_fields(f"SR_{c}", seed_values(results, m, st, c, seeds, "SR"), trials=n[c])
             row["n_seeds"] = len(seeds)
             rows.append(row)
+    return rows
+
+
+def with_training(rows: list[dict], budget: str, seeds: Sequence[int]) -> list[dict]:
+    """The rows with each learned method's training success over the first and last tenth of its
+    training (`training_fields`, per seed from its model of the row's setting): did it learn?"""
+    for row in rows:
+        if row["method"] in LEARNED:
+            row |= training_fields([model_entry(row["method"], row["setting"], budget, s).extra for s in seeds])
     return rows
 
 
@@ -344,8 +354,8 @@ class ApproachTable(Table):
 
     def rows(self, budget: str, seeds: Sequence[int], results: dict[tuple, dict]) -> tuple[list[dict], dict]:
         """`approach_rows` of the table's methods, and the run's sizes, tasks and network scores."""
-        return (approach_rows(by_seed(results), self.methods, seeds, budget_episodes(budget)),
-                run_settings(budget) | {"segdepth": segdepth_scores(budget)})
+        rows = approach_rows(by_seed(results), self.methods, seeds, budget_episodes(budget))
+        return (with_training(rows, budget, seeds), run_settings(budget) | {"segdepth": segdepth_scores(budget)})
 
     def paper_trainings(self) -> Iterable[tuple[str, float]]:
         # chapter 4 has no full-budget estimate yet (`reproduce --estimate` refuses it, as before the base)
@@ -377,7 +387,7 @@ class BlockedTable(ApproachTable):
 
     def rows(self, budget: str, seeds: Sequence[int], results: dict[tuple, dict]) -> tuple[list[dict], dict]:
         rows, extra = super().rows(budget, seeds, results)
-        e_rows = approach_rows(by_seed(results), ("e",), seeds, budget_episodes(budget))
+        e_rows = with_training(approach_rows(by_seed(results), ("e",), seeds, budget_episodes(budget)), budget, seeds)
         return rows, extra | {"e_rows": e_rows, "claims": blocked_claims(rows, e_rows)}
 
     def claims(self, result: Mapping, e_rows: list[dict] | None = None) -> list[dict]:
@@ -393,7 +403,7 @@ class ShiftTable(ApproachTable):
     """Table 4.4: method e)'s models tested in every camera domain, without retraining (`shift_claims`)."""
 
     def rows(self, budget: str, seeds: Sequence[int], results: dict[tuple, dict]) -> tuple[list[dict], dict]:
-        return (shift_rows(by_seed(results), seeds, budget_episodes(budget)),
+        return (with_training(shift_rows(by_seed(results), seeds, budget_episodes(budget)), budget, seeds),
                 run_settings(budget) | {"segdepth": segdepth_scores(budget)})
 
     def claims(self, result: Mapping) -> list[dict]:

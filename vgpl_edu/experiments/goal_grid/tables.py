@@ -21,6 +21,7 @@ from ...graphs.grg import GoalsRelationalGraph
 from ...utils import TorchThreads
 from ...utils.stats import (DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, Comparison, against_learned, compare, defined,
                             seed_fields)
+from ...utils.training import training_fields
 from ...world.gridworld import NUM_GOALS
 from ..base import Table, claim
 from .models import cache_key, flat_dqn, hierarchical, model_entry, model_keys, train_missing, training_seconds
@@ -255,6 +256,8 @@ class GridTable(Table):
         for r in rows:  # training happened in this run or an earlier one; the cache says how long
             times = [training_seconds(r["method"], budget, seed) for seed in seeds]
             r["train_seconds"] = None if None in times else round(float(np.mean(times)), 1)  # per model
+            if r["method"] in METHOD_KEYS:  # did it learn: its training success over the first and last tenth
+                r |= training_fields([model_entry(METHOD_KEYS[r["method"]], budget, seed).extra for seed in seeds])
         if "HRL-GRG" in self.methods:  # the GRG of each seed's HRL-GRG, the share that finds the chains
             fracs = [round(chain_fraction(hierarchical("hrl-grg", budget, seed).grg), 4) for seed in seeds]
             for r in rows:

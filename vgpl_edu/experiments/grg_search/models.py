@@ -21,6 +21,7 @@ from ...budget import is_quiet
 from ...graphs.grg import GoalsRelationalGraph
 from ...utils import TorchThreads
 from ...utils.checkpoint import CacheEntry
+from ...utils.training import training_success
 from ..base import Chapter
 from .methods import EMBEDDINGS, HIERARCHICAL, corpus, flat_net
 from .probes import family
@@ -81,10 +82,7 @@ def final_training_success(method: str, setting: str, seed: int, budget: str = "
     if not path.exists():
         raise FileNotFoundError(f"no shipped {budget} model {path.name} "
                                 f"(ship it: reproduce <table> --budget {budget} --ship)")
-    extra = torch.load(path, weights_only=True)["extra"]
-    values = [float(v) for v in extra["success"]] if "success" in extra else [float(v) for _, v in extra["curve"]]
-    last = values[-max(1, round(len(values) * share)):]
-    return sum(last) / len(last)
+    return training_success(torch.load(path, weights_only=True)["extra"], share)[1]
 
 
 def model_entry(method: str, setting: str, budget: str, seed: int) -> CacheEntry:

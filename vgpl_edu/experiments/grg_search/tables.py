@@ -15,6 +15,7 @@ from ...agents import grg_search as grg_agent
 from ...evaluation import evaluate, spl, success_rate
 from ...utils import TorchThreads
 from ...utils.stats import Comparison, against_learned, compare, defined, interval_text, seed_fields
+from ...utils.training import training_fields
 from .. import side_by_side
 from ..base import Table, claim, format_claims
 from .methods import HIERARCHICAL, METHODS_5_5, METHODS_5_6
@@ -82,6 +83,8 @@ class GRGSearchTable(Table):
                             row |= seed_fields(f"{k}_gain", [r[k] - rnd[k] for r, rnd in zip(per_seed[m],
                                                                                                per_seed["Random"])])
                     row["n_seeds"], row["episodes"] = len(seeds), episodes
+                    if m in learned(self.methods):  # did it learn: its training success, first and last tenth
+                        row |= training_fields([model_entry(m, st, budget, s).extra for s in seeds])
                     rows.append(row)
         return rows, {"scale": dataclasses.asdict(RoomScale.at(budget)), "claims": self.claims({"rows": rows})}
 

@@ -13,6 +13,7 @@ import numpy as np
 from ...evaluation import EvaluationResult, evaluate
 from ...utils import TorchThreads
 from ...utils.stats import Comparison, against_learned, compare, defined, interval_text, seed_fields
+from ...utils.training import training_fields
 from ..base import Table, claim, format_claims
 from .models import CHAPTER, mean_train_seconds, model_entry, model_key, test_policy, train_config, train_missing
 from .tasks import (HOUSE_3_1, HOUSES_3_2, LEARNED, METHODS_3_1, METHODS_3_2, METHODS_PREDICTED, METRICS, TEST_SEED,
@@ -89,6 +90,8 @@ class SearchTable(Table):
                 row["SR"] = round(float(np.mean([got(m, h, s)["SR"] for h in self.houses for s in seeds])), 4)
             row["n_seeds"] = len(seeds)
             row["train_seconds"] = mean_train_seconds(m, self.houses, budget, seeds)
+            if is_learned(m):  # did it learn: its training success over the first and last tenth (per seed, over houses)
+                row |= training_fields([[model_entry(m, h, budget, s).extra for h in self.houses] for s in seeds])
             rows.append(row)
         return rows, {"houses": list(self.houses), "tests_per_house": scale.tests, "scale": dataclasses.asdict(scale)}
 

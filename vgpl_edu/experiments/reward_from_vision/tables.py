@@ -12,6 +12,7 @@ import numpy as np
 from ...evaluation import SummaryTable
 from ...utils.stats import (DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, Comparison, against_learned, compare, defined,
                              interval_text, seed_fields)
+from ...utils.training import training_fields
 from ...vision.detector import roc_auc
 from ...vision.search_scene import SearchScene
 from ...world.catalog import label_of
@@ -184,6 +185,7 @@ class SearchRewardTable(Table):
             if inputs.records:
                 row |= {"train_steps": inputs.records[0]["train_steps"],
                         "train_seconds": round(float(np.mean([r["train_seconds"] for r in inputs.records])), 1)}
+                row |= training_fields(inputs.records)  # did it learn: success over training's first, last tenth
                 if scenario != SHIFTED:
                     cfg = a2c_config(method, budget, scenario, seeds[0])
                     row["curve"] = mean_curve([r["curve"] for r in inputs.records], cfg.num_envs * cfg.max_steps)
