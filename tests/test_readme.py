@@ -4,10 +4,11 @@ stands outside the generated blocks (but in the section that defines the words).
 from __future__ import annotations
 
 import importlib.util
-import re
 from pathlib import Path
 
 import pytest
+
+from vgpl_edu.experiments.reports import VERDICT_WORDS
 
 ROOT = Path(__file__).resolve().parents[1]
 spec = importlib.util.spec_from_file_location("readme_update", ROOT / ".ci" / "readme" / "update.py")
@@ -16,8 +17,6 @@ spec.loader.exec_module(update)
 
 TEXT = (ROOT / "README.md").read_text(encoding="utf-8")
 BLOCKS = update.blocks(TEXT)
-VERDICT_WORDS = re.compile(r"\b(does not hold|not separated|baseline did not learn)\b|\*\*holds\*\*|[:|]\s*holds\b")
-"""a verdict: its words, or "holds" in bold or after a colon or a table's bar (not the verb of "it holds the tables")"""
 DEFINITIONS = "## Intervals and verdicts"  # the section that says what the words mean
 
 
