@@ -16,10 +16,11 @@ def test_returns_count_a_positive_return_as_a_success():
     assert training_success(record) == (0.5, 1.0)
 
 
-def test_curve_rows_average_their_points():
+def test_curve_rows_average_their_last_points_and_leave_the_first_unread():
     record = {"curve": [(100 * i, i / 19, 1.0) for i in range(20)]}  # (step, rate, alpha)
     first, last = training_success(record)
-    assert first == pytest.approx((0 + 1 / 19) / 2) and last == pytest.approx((18 / 19 + 1) / 2)
+    assert first is None and last == pytest.approx((18 / 19 + 1) / 2)
+    assert training_fields([record])["train_SR_first"] is None
 
 
 def test_windowed_curve_is_episode_weighted():

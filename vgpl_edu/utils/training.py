@@ -10,9 +10,12 @@ The trainers keep one of four records; `training_success` reads each:
   last tenth of the episodes.
 - ``curve`` as rows ``(step, rate[, alpha])``: the success rate of the last 100 training episodes,
   a point every 100 vector steps (chapter 3's agents, chapter 5.4's DQN, A2C and SCENE PRIORS;
-  `agents.hiem.curve_point`): the mean of the points in the first and the last tenth of the curve
-  (its points are equally spaced in steps). The first points already average up to 100 episodes,
-  so "first tenth" reads the start of training a little late.
+  `agents.hiem.curve_point`): the mean of the points in the last tenth of the curve (its points are
+  equally spaced in steps). Its first tenth is not read (None): a point averages the episodes ended so
+  far, up to 100, and early in training the episodes that have ended are the short ones, which
+  succeeded (a failure runs to the training cap), so the first points read up to 1.0 whatever the
+  policy does (measured on the shipped chapter 3 models: 1.0 in every one); the record does not keep
+  how many episodes a point averages, which a fair first tenth would need.
 - ``curve`` as windows ``{"steps", "SR", "episodes", ...}`` (chapter 2's A2C, `agents.a2c.
   learning_curve`): the training's steps cut into equal windows; the episode-weighted success rate
   of the windows in the first and the last tenth.
@@ -68,8 +71,8 @@ def training_success(record: Mapping, share: float = SHARE) -> tuple[float | Non
             return float(sum(v * w for v, w in got) / total) if total else None
 
         return weighted(range(k)), weighted(range(len(sr) - k, len(sr)))
-    if curve is not None:
-        return _ends([float(point[1]) for point in curve], share)
+    if curve is not None:  # its first points count only the early-ended episodes (module docstring)
+        return None, _ends([float(point[1]) for point in curve], share)[1]
     raise ValueError(f"no training success in a record with keys {sorted(record)}: "
                      "expected 'success', 'returns' or 'curve'")
 
