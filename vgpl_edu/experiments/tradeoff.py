@@ -37,13 +37,14 @@ from __future__ import annotations
 
 import functools
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..utils.stats import (DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, against_reference, compare, defined, interval_text,
                            seed_fields)
+from .base import claim
 
 NOT_TRAINED = ("Oracle", "Random", "random walk", "shortest path", "a", "replay")  # reference rows: they learn nothing
 RATES = ("SR", "SR_trained", "SR_new", "trained_1x", "new_1x")  # success rates (shares of the test episodes)
@@ -308,6 +309,22 @@ class TradeOff:
                  "gate": gate,
                  "left_out": [f"{t}: {why}" for t, why in LEFT_OUT]}
         return rows, sorted(seeds), extra
+
+    def claims(self, result: Mapping) -> list[dict]:
+        """The result's verdicts as claims (`reports.what_matches` prints them): a trade-off over all kept
+        agents (Spearman's rho of optimality and generalizability below 0), within each chapter that has
+        enough agents for a rho, and the more optimal agents losing more (rho of optimality and the gap
+        above 0); each names its agents and rho with its 95% interval."""
+        def as_claim(c: Mapping, cid: str, what: str) -> dict:
+            return claim(f"tradeoff/{cid}", "tradeoff", f"{what} ({c['agents']} agents, rho "
+                         f"{interval_text(c['rho'], c['rho_ci'])})", c["verdict"])
+        out = [as_claim(result["correlation"], "all", "a trade-off across all agents (rho of optimality and "
+                                                     "generalizability below 0)")]
+        out += [as_claim(c, f"chapter/{ch}", f"a trade-off within chapter {ch}")
+                for ch, c in result["by_chapter"].items() if c["verdict"]]
+        out.append(as_claim(result["gap_correlation"], "gap", "the more optimal agents lose more from trained to "
+                                                              "unseen SR (rho of optimality and the gap above 0)"))
+        return out
 
     def format(self, result: dict) -> str:
         from ..evaluation import SummaryTable

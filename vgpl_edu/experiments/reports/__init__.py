@@ -63,9 +63,11 @@ def effect_text(claim: Mapping, fmt: str = "{:+.3f}") -> str:
 
 
 def claim_line(claim: Mapping, fmt: str = "{:+.3f}") -> str:
-    """One claim as a bullet: "- <claim>: **<verdict>** (effect <effect>)"; where its baseline did not
-    learn, what the gate measured (the baseline's score against Random's) is added."""
-    text = f"- {claim['claim']}: **{claim['verdict']}**"
+    """One claim as a bullet: "- [<task>, <scenario>: ]<claim>: **<verdict>** (effect <effect>)", led by
+    the task and scenario where the claim is made in one of several; where its baseline did not learn,
+    what the gate measured (the baseline's score against Random's) is added."""
+    where = ", ".join(str(claim[k]) for k in ("task", "scenario") if claim.get(k))
+    text = f"- {where + ': ' if where else ''}{claim['claim']}: **{claim['verdict']}**"
     extra = []
     e = effect_text(claim, fmt)
     if e:
