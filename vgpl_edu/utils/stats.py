@@ -47,6 +47,12 @@ VERDICTS = (HOLDS, NOT_SEPARATED, DOES_NOT_HOLD, BASELINE_DID_NOT_LEARN)
 
 
 # ---------------------------------------------------------------- Student's t
+def _t_pdf(t: float, df: float) -> float:
+    """The density of Student's t with `df` degrees of freedom at `t`."""
+    log_c = math.lgamma((df + 1) / 2) - math.lgamma(df / 2) - 0.5 * math.log(df * math.pi)
+    return math.exp(log_c - (df + 1) / 2 * math.log1p(t * t / df))
+
+
 def _t_cdf(t: float, df: float) -> float:
     """P(T <= t) for Student's t with `df` degrees of freedom (Simpson's rule on the density)."""
     if t < 0:
@@ -72,11 +78,22 @@ def t_quantile(q: float, df: float) -> float:
         return -t_quantile(1 - q, df)
     low, high = 0.0, 1.0
     while _t_cdf(high, df) < q:
-        high *= 2
-    for _ in range(60):
-        mid = (low + high) / 2
-        low, high = (mid, high) if _t_cdf(mid, df) < q else (low, mid)
-    return (low + high) / 2
+        low, high = high, high * 2
+    # Newton's steps on the root of _t_cdf(x) - q, kept inside the bracket [low, high] (a bisection
+    # step where one would leave it): the bisection's root to within the CDF's rounding noise
+    # (relative 1e-13), in a tenth of its CDF evaluations (Welch's df differ per comparison)
+    x = (low + high) / 2
+    for _ in range(200):
+        f = _t_cdf(x, df) - q
+        if f == 0:
+            return x
+        low, high = (x, high) if f < 0 else (low, x)
+        step = x - f / _t_pdf(x, df)
+        nxt = step if low < step < high else (low + high) / 2
+        if abs(nxt - x) <= 4e-16 * max(1.0, abs(x)) or high - low <= 4e-16 * max(1.0, high):
+            return nxt
+        x = nxt
+    return x
 
 
 # ---------------------------------------------------------------- one method's interval

@@ -9,6 +9,7 @@ import numpy as np
 
 from ...graphs.grg import GoalsRelationalGraph
 from ...utils.stats import compare, defined, interval_text, seed_fields
+from ...utils.validity import source_hash
 from ...world import generate
 from ...world.catalog import CATALOG, CATEGORY_NAMES, label_of
 from ...world.lattice import goal_poses
@@ -144,15 +145,31 @@ FIG_5_6 = Figure56("fig5.6", "The GRG's learned object relations (edges w >= 0.5
 
 
 # ---------------------------------------------------------------- Random's success and the goal region
+RANDOM_WALK_CODE = ("vgpl_edu.world.generate", "vgpl_edu.world.layout", "vgpl_edu.world.catalog", "vgpl_edu.world.lattice",
+                    "vgpl_edu.world.camera", "vgpl_edu.envs.context", "vgpl_edu.experiments.grg_search.tasks", __name__)
+"""the source a random walk's result depends on (its houses, their lattices and rendered areas, the fixed
+tests, the walk): part of the key it is kept under"""
+
+
 def random_walk_success(spec: tuple, budget: str, goal_k: int = 5, seed: int = 0, walks: int = 20) -> dict:
     """How often a uniformly random walk solves a setting's fixed test tasks within its cap, when the
     goal poses are the views with at least the `goal_k`-th largest target area
     (`world.lattice.goal_poses`; the tables use 5). The walk runs on each house's transition table
     with the env's success test (standing on a goal pose), so goal_k=5 is the tables' Random, up to
     the draw of the actions; each test is walked `walks` times, so SR is close to its expectation.
-    Returns {"SR", "goal_poses" (mean per test), "poses" (mean per house)}."""
+    Returns {"SR", "goal_poses" (mean per test), "poses" (mean per house)}, kept on disk
+    (`CHAPTER.cached_json`, keyed by its arguments and `RANDOM_WALK_CODE`'s source): the houses' pose
+    tables take most of a minute to render at `paper`."""
     if goal_k < 1 or walks < 1:
         raise ValueError(f"goal_k and walks must be at least 1; got {goal_k}, {walks}")
+    key = {"spec": repr(spec), "budget": budget, "goal_k": goal_k, "seed": seed, "walks": walks,
+           "code": source_hash(RANDOM_WALK_CODE)}
+    return CHAPTER.cached_json(f"{budget}/random_walk", f"goal_k{goal_k}", key,
+                               lambda: _random_walk_success(spec, budget, goal_k, seed, walks))
+
+
+def _random_walk_success(spec: tuple, budget: str, goal_k: int, seed: int, walks: int) -> dict:
+    """`random_walk_success`, computed."""
     task, tests = fixed_tests(spec, budget)
     cap = task.max_steps
     rng = np.random.default_rng(seed)
