@@ -152,11 +152,15 @@ def test_a_changed_constant_in_one_update_moves_that_family_only(monkeypatch):
     chapter 4, 5.4.2 and 6.1) keep theirs exactly."""
     from vgpl_edu.agents import hiem
 
+    others = ("hiem/proxy", "hiem/DQN", "goalgrid/hrl-grg", "grg/low", "approach/e", "vln/follower")
+    # the others' fingerprints on this machine before the edit: a record made on another CPU differs in its
+    # last digits (within the tolerance; `probe_tolerance.json`), so "exactly" is judged here, on one machine
+    before = {other: validity.run_probe(families.by_id(other))["values"] for other in others}
     monkeypatch.setattr(hiem, "extrinsic_target", functools.partial(_wider_gamma, hiem.extrinsic_target))
     moved = validity.run_probe(families.by_id("hiem/HIEM"))["values"]
     assert validity.fingerprint_distance(moved, COMMITTED["hiem/HIEM"]["values"]) > 100 * validity.RTOL
-    for other in ("hiem/proxy", "hiem/DQN", "goalgrid/hrl-grg", "grg/low", "approach/e", "vln/follower"):
-        assert validity.run_probe(families.by_id(other))["values"] == COMMITTED[other]["values"], other
+    for other in others:
+        assert validity.run_probe(families.by_id(other))["values"] == before[other], other
 
 
 def _copy_package(tmp_path: Path) -> Path:
