@@ -3,7 +3,9 @@
 stands outside the generated blocks (but in the section that defines the words)."""
 from __future__ import annotations
 
+import importlib
 import importlib.util
+import shlex
 from pathlib import Path
 
 import pytest
@@ -25,10 +27,23 @@ def test_the_readme_has_a_generated_block_per_results_section():
     assert len(commands) >= 8 and len(set(commands)) == len(commands), commands
 
 
+def printed_here(command: str) -> str:
+    """What a block's printer prints, computed in this process: `.ci/readme/<chapter>.py ARGS` prints
+    `reports.<chapter>.readme_section(repo, *ARGS)` (one interpreter instead of eight)."""
+    script, *args = shlex.split(command)
+    module = importlib.import_module(f"vgpl_edu.experiments.reports.{Path(script).stem}")
+    return module.readme_section(ROOT, *args) + "\n"
+
+
 @pytest.mark.parametrize("block", BLOCKS, ids=[m["cmd"].split()[0].rsplit("/", 1)[-1] for m in BLOCKS])
 def test_each_generated_block_is_what_its_printer_prints_now(block):
-    assert block["body"] == update.printed(block["cmd"]), (
+    assert block["body"] == printed_here(block["cmd"]), (
         f"README.md's block of {block['cmd']} is stale: run `python .ci/readme/update.py`")
+
+
+def test_a_printer_script_prints_its_module():
+    block = next(m for m in BLOCKS if "chapter7.py" in m["cmd"])
+    assert update.printed(block["cmd"]) == printed_here(block["cmd"])
 
 
 def test_no_verdict_word_outside_the_generated_blocks():
