@@ -200,14 +200,16 @@ def test_fingerprints_compare_within_the_tolerance():
 
 
 @pytest.mark.parametrize("damage", ["truncate", "garbage"])
-def test_corrupt_pt_names_the_path(tmp_path, damage):
-    cache = ModelCache(tmp_path)
-    entry = cache.get_or_train("m", Cfg(), CODE, Trainer())
+def test_corrupt_pt_is_retrained_and_load_names_the_path(tmp_path, damage, capsys):
+    cache, train = ModelCache(tmp_path), Trainer()
+    entry = cache.get_or_train("m", Cfg(), CODE, train)
     data = entry.path.read_bytes()
     entry.path.write_bytes(data[: len(data) // 2] if damage == "truncate" else b"not a torch file")
-    with pytest.raises(ValueError) as err:
-        cache.lookup("m", Cfg(), CODE)
-    assert str(entry.path) in str(err.value) and "delete it" in str(err.value)
+    assert cache.lookup("m", Cfg(), CODE) is None  # its sha256 no longer matches: a miss, said in one line
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(entry.path) in err[0] and "sha256" in err[0]
+    assert cache.get_or_train("m", Cfg(), CODE, train).trained and train.calls == 2
+    entry.path.write_bytes(b"not a torch file")
     with pytest.raises(ValueError, match="delete it"):
         load_checkpoint(entry.path)
 
@@ -279,7 +281,7 @@ def test_meta_records_seed_time_and_commit(tmp_path, monkeypatch):
     entry = cache.get_or_train("m", Cfg(seed=3), CODE, Trainer(sleep=0.05), seed=3)
     meta = entry.meta
     assert set(meta) == {"name", "config", "family", "probe", "seed", "train_seconds", "commit",
-                         "dirty", "version", "torch", "cpu", "date"}
+                         "dirty", "version", "torch", "cpu", "date", "sha256", "bytes"}
     assert meta["name"] == "m" and meta["seed"] == 3 and meta["config"]["seed"] == 3
     assert meta["commit"] == "abc123" and meta["dirty"] is True
     assert meta["family"] == "test/fixed" and meta["torch"] == torch.__version__

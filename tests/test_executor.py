@@ -67,8 +67,9 @@ def test_ray_tasks_give_the_same_training_as_this_process():
 def test_reproduce_cli_takes_the_executor(tmp_path, capsys):
     from vgpl_edu.__main__ import main
 
-    assert main(["reproduce", "table3.1-baselines", "--budget", "smoke", "--out", str(tmp_path), "--workers", "0"]) == 2
-    assert "workers must be a positive integer" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:  # argparse's one line
+        main(["reproduce", "table3.1-baselines", "--budget", "smoke", "--out", str(tmp_path), "--workers", "0"])
+    assert exc.value.code == 2 and "argument --workers: takes a positive integer" in capsys.readouterr().err
     assert not list(tmp_path.iterdir())  # nothing half-written
     assert main(["reproduce", "table3.1-baselines", "--budget", "smoke", "--out", str(tmp_path),
                  "--executor", "local", "--workers", "1"]) == 0

@@ -23,14 +23,15 @@ PACKAGE_DIR = Path(__file__).resolve().parents[1] / PACKAGE
 # Lowest first: a module may import its own layer and lower ones (siblings of a layer may import
 # each other, but no module may sit on an import cycle).
 LAYERS: dict[str, int] = {
-    "": 0, "registration": 0, "budget": 0, "utils": 0,  # "": vgpl_edu/__init__.py
+    "": 0, "registration": 0, "budget": 0, "paths": 0, "utils": 0,  # "": vgpl_edu/__init__.py
     "world": 1,
     "rewards": 2, "graphs": 2, "language": 2,
     "envs": 3,
     "vision": 4, "demos": 4, "playback": 4,
     "agents": 5,
     "evaluation": 6,
-    "experiments": 7, "exercises": 7, "plotting": 7, "tour": 7, "bench": 7, "interactive": 7, "__main__": 7,
+    "experiments": 7, "exercises": 7, "plotting": 7, "tour": 7, "bench": 7, "interactive": 7, "models_wheel": 7,
+    "__main__": 7,
 }
 
 # Imports that break the rule today, module -> modules it imports from a higher layer, while

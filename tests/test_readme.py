@@ -29,10 +29,10 @@ def test_the_readme_has_a_generated_block_per_results_section():
 
 def printed_here(command: str) -> str:
     """What a block's printer prints, computed in this process: `.ci/readme/<chapter>.py ARGS` prints
-    `reports.<chapter>.readme_section(repo, *ARGS)` (one interpreter instead of eight)."""
+    `reports.<chapter>.readme_section(repo / "data", *ARGS)` (one interpreter instead of eight)."""
     script, *args = shlex.split(command)
     module = importlib.import_module(f"vgpl_edu.experiments.reports.{Path(script).stem}")
-    return module.readme_section(ROOT, *args) + "\n"
+    return module.readme_section(ROOT / "data", *args) + "\n"
 
 
 @pytest.mark.parametrize("block", BLOCKS, ids=[m["cmd"].split()[0].rsplit("/", 1)[-1] for m in BLOCKS])

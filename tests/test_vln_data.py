@@ -201,7 +201,7 @@ def test_dataset_is_deterministic_and_the_committed_data_is_current(smoke, tmp_p
 
     assert main(["vln-data", "--budget", "smoke", "--out", str(tmp_path)]) == 0
     for name in (*SPLITS, "objects", "vocab"):  # regenerating gives the committed bytes
-        assert (tmp_path / f"{name}.json").read_text() == (vln_data.DATA_DIR / "smoke" / f"{name}.json").read_text()
+        assert (tmp_path / f"{name}.json").read_text() == (vln_data.dataset_folder("smoke") / f"{name}.json").read_text()
     assert load_dataset("smoke", tmp_path) == smoke
 
 

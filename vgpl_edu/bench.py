@@ -17,7 +17,9 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-BEFORE = Path(__file__).resolve().parents[1] / "data" / "bench" / "before_engine.json"
+from .paths import DATA_DIR
+
+BEFORE = DATA_DIR / "bench" / "before_engine.json"
 VECTOR_SIZES = (1, 64, 1024)
 
 

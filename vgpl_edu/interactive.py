@@ -26,6 +26,17 @@ import cv2
 import numpy as np
 
 from .playback import VIEW_TITLES, StepRecord, env_record, map_image
+from .utils.seeding import check_seed
+
+
+def _widgets():
+    """ipywidgets, or an ImportError that names the extra that brings it."""
+    try:
+        import ipywidgets
+    except ImportError:
+        raise ImportError("the panel needs ipywidgets, in the `notebooks` extra: pip install \"vgpl_edu[notebooks]\" "
+                          "(in a checkout: pip install -r environment.txt)") from None
+    return ipywidgets
 
 # the key for each action name; the grid world's up / down / left / right share w s a d
 KEYS = {"move_forward": "w", "move_backward": "s", "move_left": "a", "move_right": "d", "rotate_left": "q",
@@ -49,12 +60,17 @@ class Panel:
     """An ipywidgets panel that steps a `vgpl/` env (see the module docstring)."""
 
     def __init__(self, env, seed: int = 0, options: dict | None = None, view_scale: int = 4) -> None:
-        import ipywidgets as w
-
+        w = _widgets()
+        seed = check_seed("seed", seed)
+        if options is not None and not isinstance(options, dict):
+            raise ValueError(f"options must be a dict of reset options (e.g. {{'target': 'tv'}}) or None; "
+                             f"got {type(options).__name__}")
+        if isinstance(view_scale, bool) or not isinstance(view_scale, int) or not 1 <= view_scale <= 16:
+            raise ValueError(f"view_scale must be an int from 1 to 16 (pixels per camera pixel); got {view_scale!r}")
         self.env = env
         self.actions = self._action_names(env)
         self.options = dict(options or {})
-        self.view_scale = int(view_scale)
+        self.view_scale = view_scale
         self.records: list[StepRecord] = []
         self.done = False
         self._obs: Any = None
@@ -100,9 +116,8 @@ class Panel:
     # ------------------------------------------------------------------ callbacks
     def reset(self, seed: int | None = None) -> StepRecord:
         """A new episode with `seed` (default: the seed box's value)."""
-        if seed is None:
-            seed = int(self.seed.value)
-        self.seed.value = int(seed)
+        seed = int(self.seed.value) if seed is None else check_seed("seed", seed)
+        self.seed.value = seed
         self._obs, self._info = self.env.reset(seed=int(seed), options=self.options or None)
         self.records = [env_record(self.env, 0, self._obs, self._info)]
         self.done = False
@@ -140,7 +155,7 @@ class Panel:
 
     # ------------------------------------------------------------------ display
     def _show(self, note: str = "") -> None:
-        import ipywidgets as w
+        w = _widgets()
 
         r = self.records[-1]
         self.map.value = png(map_image(self.records, len(self.records) - 1))

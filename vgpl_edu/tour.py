@@ -12,6 +12,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from . import paths
 from .budget import get_budget
 from .experiments import reproduce, side_by_side, world_tour
 from .utils.io import atomic_write_text
@@ -32,18 +33,23 @@ def tour(out: str | Path, house_seed: int = 0, target: str = "tv", budget: str |
     from .world.draw import colorize_depth, colorize_semantic, top_down
     from .world.lattice import Lattice, build_pose_table
 
+    from .utils.seeding import check_seed
+    from .world.catalog import CATEGORY_NAMES
+
     budget = get_budget(budget)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    check_seed("house", house_seed)
+    if not isinstance(target, str) or target not in CATEGORY_NAMES:
+        raise ValueError(f"target must be a category of the catalog (e.g. 'tv', 'sofa', 'bed'); got {target!r}")
+    out = paths.check_writable(out, "the tour's folder", "give --out a folder you can write to")
     house = generate_house(house_seed)
+    if target not in house.categories:
+        raise ValueError(f"house {house_seed} has no {target!r}; its categories: {', '.join(house.categories)}")
     files = {}
     house.save(out / "house.json")
     files["layout"] = out / "house.json"
 
     lattice = Lattice(house, "search8")
     table = build_pose_table(lattice, keep_images=False)
-    if target not in house.categories:
-        target = house.categories[0]
     goals = table.goal_poses(target)
     path, _ = lattice.shortest_path(lattice.start, goals)
     start = lattice.poses[lattice.start]

@@ -14,4 +14,4 @@ from pathlib import Path
 sys.path.insert(0, str(Path(sys.argv[1]).resolve()))
 from vgpl_edu.experiments.reports.chapter3 import readme_section  # noqa: E402
 
-print(readme_section(Path(sys.argv[1]), *sys.argv[2:]))
+print(readme_section(Path(sys.argv[1]) / "data", *sys.argv[2:]))

@@ -14,10 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ..paths import DATA_DIR
 from .demonstrator import Demonstration, Video, demonstrate, record
 from .tasks import TASKS
 
-DEMOS_DIR = Path(__file__).resolve().parents[2] / "data" / "demos"
+DEMOS_DIR = DATA_DIR / "demos"
 SHIPPED = {"salad": (0, 1, 2), "stacking": (0, 1, 2)}  # task -> demonstration seeds shipped
 
 

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ..language import Vocabulary
+from .. import paths
 from ..utils.io import atomic_write_json
 from .vln import nav_graph
 from .vln_routes import Route, object_routes, sample_routes
@@ -23,9 +24,14 @@ from .vln_routes import Route, object_routes, sample_routes
 SPLITS = ("train", "val_seen", "val_unseen")
 VLN_SEED_BASE = 9000  # training houses 9000, 9001, ...; no other experiment draws these
 UNSEEN_OFFSET = 500  # unseen houses 9500, 9501, ...: disjoint from the training ones at every size
-DATA_DIR = Path(__file__).resolve().parents[2] / "data" / "vln"
 FORMAT = "vgpl_edu.vln/1"
 COMMAND = "python -m vgpl_edu vln-data --budget {budget}"
+
+
+def dataset_folder(name: str) -> Path:
+    """Where the dataset `name` (a budget) lies: data/vln/<name>/ (`vgpl_edu.paths.data_file`:
+    installed, the package's, else one regenerated into the user cache)."""
+    return paths.data_file(Path("vln") / name)
 
 
 @dataclass(frozen=True)
@@ -104,9 +110,9 @@ def _routes_json(routes: Sequence[Route], name: str, split: str) -> dict:
 
 def save_dataset(sizes: VLNSizes, name: str, folder: str | Path | None = None) -> dict[str, Path]:
     """Build the dataset at `sizes` and write it (atomically) as JSON under `folder` (by default
-    data/vln/<name>/, `name` the budget whose sizes these are): one file per split, objects.json
-    (the extra routes) and vocab.json (train only). Returns the files written."""
-    folder = Path(folder) if folder is not None else DATA_DIR / name
+    data/vln/<name>/, `name` the budget whose sizes these are; installed: the user cache's, `vgpl_edu.paths`):
+    one file per split, objects.json (the extra routes) and vocab.json (train only). Returns the files written."""
+    folder = Path(folder) if folder is not None else paths.OUTPUT_DIR / "vln" / name
     data, objects = build_dataset(sizes), build_object_routes(sizes)
     files = {s: atomic_write_json(folder / f"{s}.json", _routes_json(data[s], name, s), indent=1) for s in SPLITS}
     files["objects"] = atomic_write_json(folder / "objects.json", _routes_json(objects, name, "objects"), indent=1)
@@ -126,7 +132,7 @@ def _read(path: Path, name: str) -> dict:
 
 
 def _folder(name: str, folder) -> Path:
-    return Path(folder) if folder is not None else DATA_DIR / name
+    return Path(folder) if folder is not None else dataset_folder(name)
 
 
 def load_dataset(name: str, folder: str | Path | None = None) -> dict[str, list[Route]]:

@@ -18,6 +18,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from .. import paths
 from ..budget import get_budget
 from ..evaluation import SummaryTable
 from ..utils import checkpoint
@@ -47,7 +48,7 @@ EXPERIMENTS: dict[str, str] = {  # table name -> "module" or "module:object" wit
 }
 KEYS = ("method", "split", "scenario")  # what identifies a row; the other fields are metrics
 
-RESULTS_DIR = Path(__file__).resolve().parents[2] / "data" / "results"
+RESULTS_DIR = paths.SHIPPED_RESULTS_DIR  # the committed results (data/results; `vgpl_edu.paths`)
 
 
 @dataclass(frozen=True)
@@ -62,10 +63,10 @@ class RunOptions:
     seeds: tuple[int, ...] | None = None
     """training seeds, one model per (method, seed); None: the budget's (the dissertation's 1, 5, 13,
     45, 99 at `paper`). Only for tables whose module sets TRAINING_SEEDS = True."""
-    models: str = "auto"
+    models: str | None = None
     """where trained models come from: "auto" (shipped if they match, else the local cache, trained
     if missing), "shipped" (the committed models only, nothing trains) or "train" (the local cache,
-    trained if missing); `vgpl_edu.utils.checkpoint`"""
+    trained if missing); None: ``$VGPL_MODELS``, else "auto" (`vgpl_edu.utils.checkpoint`)"""
 
     def __post_init__(self) -> None:
         check_executor(self.executor, self.workers)
@@ -90,8 +91,9 @@ def load(name: str):
 
 def reproduce(name: str, budget: str | None = None, out_dir: str | Path | None = None,
               options: RunOptions | None = None, ship: bool = False) -> dict:
-    """Run one table at a budget, write its JSON (atomically; into `out_dir`, by default where the
-    committed result of that budget lies, `committed_path`) and return it.
+    """Run one table at a budget, write its JSON (atomically; into `out_dir`, by default
+    `result_path`: in a checkout where the committed result of that budget lies) and return it.
+    The folders it will write are checked first (`check_locations`).
 
     `options.models` says where the trained models come from (`RunOptions`). With `ship`, the
     models the run used are then shipped (`checkpoint.ship`: float16, under `data/models/`) and
@@ -106,6 +108,8 @@ def reproduce(name: str, budget: str | None = None, out_dir: str | Path | None =
                          f"leave out --seeds")
     if ship and options.models == "shipped":
         raise ValueError("ship: the models must come from training (--models auto or train), not from the shipped ones")
+    path = Path(out_dir) / f"{name}.json" if out_dir else result_path(name, budget)
+    check_locations(path.parent, ship)  # an unwritable folder is found now, not after the training
     state = source_state()  # the code the run starts from, whatever changes while it runs
     start = time.perf_counter()
     checkpoint.forget_used()
@@ -127,10 +131,29 @@ def reproduce(name: str, budget: str | None = None, out_dir: str | Path | None =
     result = {"table": name, "description": module.DESCRIPTION, "rows": rows, **(extra[0] if extra else {}),
               "dissertation": module.DISSERTATION,
               "provenance": provenance(budget, seeds, round(wall, 2), state) | {"models": models}}
-    path = Path(out_dir) / f"{name}.json" if out_dir else committed_path(name, budget)
     atomic_write_json(path, result)
     result["path"] = str(path)
     return result
+
+
+def check_locations(out: Path, ship: bool = False) -> None:
+    """Before a run spends any time: the result's folder, the model cache and (``ship``) the
+    shipped models' folder are writable folders; a ValueError names the one that is not and the fix."""
+    paths.check_writable(out, "the output folder", "give --out a folder you can write to")
+    paths.check_writable(checkpoint.CHECKPOINTS_DIR, "the model cache",
+                         f"set {paths.CACHE_ENV_VAR} to a folder you can write to")
+    if ship:
+        if not paths.WRITABLE_DATA:
+            raise ValueError("--ship writes the shipped models into a checkout's data/models (or VGPL_DATA's "
+                             "models/); this is an installed copy")
+        paths.check_writable(checkpoint.SHIPPED_DIR, "the shipped models' folder", "ship from a checkout you can write to")
+
+
+def result_path(name: str, budget: str | None = None) -> Path:
+    """Where `reproduce` writes a table by default: in a checkout where its committed result lies
+    (`committed_path`), installed under the user cache (`vgpl_edu.paths.RESULTS_DIR`)."""
+    budget = get_budget(budget)
+    return paths.RESULTS_DIR / f"{name}.json" if budget == "paper" else paths.RESULTS_DIR / budget / f"{name}.json"
 
 
 def committed_path(name: str, budget: str | None = None) -> Path:

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import sys
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,7 +31,8 @@ import numpy as np
 from ..utils import checkpoint
 from ..utils.checkpoint import ModelCache
 from ..utils.executor import run_jobs
-from ..utils.io import atomic_write_json, atomic_write_npz
+from ..utils.checkpoint_files import sha256_file
+from ..utils.io import atomic_write_json, atomic_write_npz, atomic_write_text
 
 
 def digest(key: Any, length: int = 16) -> str:
@@ -103,22 +105,44 @@ class Chapter:
         (everything the result depends on: models, tasks, the source that computes it), so that
         tables and worker processes share one computation."""
         path = self._kept(folder, kind, key, ".json")
-        if path.exists():
+        if path.exists() and _intact(path):
             return json.loads(path.read_text(encoding="utf-8"))
         out = compute()
         atomic_write_json(path, out)
+        _record_digest(path)
         return out
 
     def cached_arrays(self, folder: str, kind: str, key: Any,
                       compute: Callable[[], tuple[np.ndarray, ...]]) -> tuple[np.ndarray, ...]:
         """`compute()`'s arrays, kept as one ``.npz`` like `cached_json`."""
         path = self._kept(folder, kind, key, ".npz")
-        if path.exists():
+        if path.exists() and _intact(path):
             with np.load(path) as f:
                 return tuple(f[f"a{i}"] for i in range(len(f.files)))
         arrays = tuple(compute())
         atomic_write_npz(path, **{f"a{i}": a for i, a in enumerate(arrays)})
+        _record_digest(path)
         return arrays
+
+
+def _digest_path(path: Path) -> Path:
+    return path.with_name(path.name + ".sha256")
+
+
+def _record_digest(path: Path) -> None:
+    """A kept file's sha256 beside it (``name.sha256``), checked when it is read (`_intact`)."""
+    atomic_write_text(_digest_path(path), sha256_file(path) + "\n")
+
+
+def _intact(path: Path) -> bool:
+    """Whether a kept file is the one written (its recorded sha256); if not, one line on stderr
+    and it is computed again."""
+    digest = _digest_path(path)
+    if digest.exists() and digest.read_text(encoding="utf-8").strip() == sha256_file(path):
+        return True
+    why = "has no recorded sha256" if not digest.exists() else "does not match its recorded sha256 (corrupt or changed)"
+    print(f"warning: cached result {path} {why}: computing it again", file=sys.stderr, flush=True)
+    return False
 
 
 # ---------------------------------------------------------------- claims

@@ -280,6 +280,11 @@ class TradeOff:
 
         read = "paper" if budget == "smoke" else budget  # smoke trains nothing: the committed paper results
         rows, sources, skipped, seeds, gate = [], [], [], set(), []
+        missing = [s.table for s in SOURCES if not committed_path(s.table, read).exists()]
+        if len(missing) == len(SOURCES):
+            raise ValueError(f"tradeoff reads the committed tables of budget {read!r}, and there are none under "
+                             f"{committed_path(SOURCES[0].table, read).parent} ({', '.join(sorted(set(missing)))}); "
+                             "run them first (`reproduce <table> --budget ...`) or use --budget paper")
         for s in SOURCES:
             path = committed_path(s.table, read)
             if not path.exists():

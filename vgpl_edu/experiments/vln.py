@@ -108,7 +108,7 @@ def agent_config(method: str, budget: str, seed: int) -> VLNConfig:
 
 def data_fingerprint(budget: str) -> dict:
     """The training data a model learns from: the sha256 of the budget's committed files."""
-    folder = vln_data.DATA_DIR / budget
+    folder = vln_data.dataset_folder(budget)
     return {name: sha256_file(folder / name)[:16] for name in ("train.json", "objects.json", "vocab.json")}
 
 

@@ -44,6 +44,7 @@ from typing import Any
 import torch
 from torch import nn
 
+from .. import paths
 from . import validity
 from .io import atomic_write_json, package_version, source_state
 from .checkpoint_files import (EXTRA, _atomic_torch_save, _state_dicts, _torch_bytes, json_form, load_checkpoint,
@@ -52,8 +53,8 @@ from .validity import Family
 
 MODEL_SOURCES = ("auto", "shipped", "train")
 MODELS_ENV_VAR = "VGPL_MODELS"
-CHECKPOINTS_DIR = Path(__file__).resolve().parents[2] / "data" / "checkpoints"  # the local caches (git-ignored)
-SHIPPED_DIR = Path(__file__).resolve().parents[2] / "data" / "models"  # the committed models
+CHECKPOINTS_DIR = paths.CACHE_DIR  # the local caches (data/checkpoints, git-ignored; `vgpl_edu.paths`)
+SHIPPED_DIR = paths.MODELS_DIR  # the committed models (data/models)
 MAX_SHIPPED_BYTES = 5 * 2**20  # no shipped file over 5 MB
 
 
@@ -202,9 +203,18 @@ class ModelCache:
         meta_path = ((folder or self.root) / self.path(name).name).with_suffix(".json")
         if not meta_path.exists():
             return None
-        meta = read_checkpoint_config(meta_path)
+        shipped = folder is not None and folder == self.shipped
+        if shipped:  # a committed file: restored, not deleted
+            try:
+                meta = json.loads(meta_path.read_text(encoding="utf-8"))
+            except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+                raise ValueError(f"shipped manifest {meta_path} cannot be read ({err}); "
+                                 f"{paths.restore_hint(meta_path)}") from None
+        else:
+            meta = read_checkpoint_config(meta_path)
         if not isinstance(meta, dict):
-            raise ValueError(f"checkpoint config {meta_path} is not a JSON object; delete it and its .pt to retrain")
+            fix = paths.restore_hint(meta_path) if shipped else "delete it and its .pt to retrain"
+            raise ValueError(f"checkpoint config {meta_path} is not a JSON object; {fix}")
         return meta
 
     def _valid(self, path: Path, meta: dict, family: Family) -> tuple[bool, str]:
@@ -251,12 +261,17 @@ class ModelCache:
                 _USED[str(path)] = entry
                 return entry
         if source == "shipped":
+            missing = paths.shipped_models_missing()
+            if missing and self.shipped is not None and self.shipped.resolve().is_relative_to(SHIPPED_DIR.resolve()):
+                raise ValueError(f"models 'shipped': {missing}")
             raise ValueError(f"models 'shipped': no shipped model {name!r} with this config under "
                              f"{self.shipped or '(no shipped folder)'}; train it with --models auto (the default)")
         if not path.exists():
             return None
         meta = self._meta(name)
         if meta is None or meta.get("config") != key["config"] or not self._valid(path, meta, family)[0]:
+            return None
+        if not intact(path, meta):
             return None
         _STALE.pop(str(self.shipped / f"{name}.pt") if self.shipped is not None else "", None)
         obj = load_checkpoint(path)
@@ -297,6 +312,7 @@ class ModelCache:
                 "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")}
         path.with_suffix(".json").unlink(missing_ok=True)  # no old meta stands next to the new .pt
         _atomic_torch_save(obj, path)
+        meta |= {"sha256": sha256_file(path), "bytes": path.stat().st_size}  # checked on every load (`intact`)
         atomic_write_json(path.with_suffix(".json"), meta)
         # read back: a trained entry is exactly what a later lookup returns
         saved = load_checkpoint(path)
@@ -314,6 +330,19 @@ class ModelCache:
         return None
 
 
+def intact(path: Path, meta: dict) -> bool:
+    """Whether a cached model's file is the one its meta recorded (size and sha256); if not (a
+    corrupt or changed file, or a meta from before the cache recorded them), one line on stderr
+    says so and the model trains again."""
+    if meta.get("sha256") is not None and path.stat().st_size == meta.get("bytes") \
+            and sha256_file(path) == meta["sha256"]:
+        return True
+    why = "has no recorded sha256 (an older cache)" if meta.get("sha256") is None else \
+        "does not match the sha256 recorded when it was trained (corrupt or changed)"
+    print(f"warning: cached model {path} {why}: training it again", file=sys.stderr, flush=True)
+    return False
+
+
 # ---------------------------------------------------------------- shipping
 NOT_MANIFESTS = ("probes.json", "probe_tolerance.json")  # data/models/'s JSON files that describe no model
 MANIFEST_FIELDS = ("name", "config", "family", "probe", "seed", "train_seconds", "commit", "dirty", "sha256", "bytes")
@@ -329,11 +358,11 @@ def check_shipped(path: str | Path, meta: dict | None = None) -> dict:
     if missing:
         raise ValueError(f"shipped model {path}: its manifest {path.with_suffix('.json').name} lacks {missing}")
     if not path.exists():
-        raise ValueError(f"shipped model {path} is missing (its manifest stands alone)")
+        raise ValueError(f"shipped model {path} is missing (its manifest stands alone); {paths.restore_hint(path)}")
     size = path.stat().st_size
     if size != meta["bytes"] or sha256_file(path) != meta["sha256"]:
         raise ValueError(f"shipped model {path} does not match its manifest (bytes {size} vs {meta['bytes']}, "
-                         "or sha256): the file changed since it was shipped; restore it with git or ship it again")
+                         f"or sha256): the file changed since it was shipped; {paths.restore_hint(path)}")
     return meta
 
 

@@ -27,20 +27,31 @@ from typing import Any
 from ..budget import QUIET_ENV_VAR, progress
 
 EXECUTORS = ("local", "ray")
+WORKERS_ENV_VAR = "VGPL_WORKERS"
 
 
 def default_workers() -> int:
-    """`VGPL_WORKERS` if set, else one worker per core, at most 2 (each training uses one thread)."""
-    if os.environ.get("VGPL_WORKERS"):
-        return int(os.environ["VGPL_WORKERS"])
+    """`VGPL_WORKERS` if set, else one worker per core, at most 2 (each training uses one thread);
+    a ValueError naming the variable for a value that is not a positive integer."""
+    value = os.environ.get(WORKERS_ENV_VAR, "").strip()
+    if value:
+        try:
+            workers = int(value)
+        except ValueError:
+            workers = 0
+        if workers < 1:
+            raise ValueError(f"{WORKERS_ENV_VAR} must be a positive integer (worker processes); got {value!r}")
+        return workers
     return max(1, min(2, os.cpu_count() or 1))
 
 
 def check_executor(executor: str, workers: int | None) -> None:
     if executor not in EXECUTORS:
         raise ValueError(f"executor must be one of {', '.join(map(repr, EXECUTORS))}; got {executor!r}")
-    if workers is not None and (not isinstance(workers, int) or workers < 1):
+    if workers is not None and (not isinstance(workers, int) or isinstance(workers, bool) or workers < 1):
         raise ValueError(f"workers must be a positive integer; got {workers!r}")
+    if workers is None and executor == "local":
+        default_workers()  # a bad VGPL_WORKERS is named now, before any work
 
 
 def run_jobs(fn: Callable[..., Any], jobs: Sequence[tuple], executor: str = "local",
@@ -97,12 +108,18 @@ def _run_ray(fn: Callable[..., Any], jobs: list[tuple], workers: int | None, des
     try:
         import ray
     except ImportError:
-        raise ImportError('executor "ray" needs Ray, an optional extra: pip install -e ".[ray]"') from None
+        raise ImportError('executor "ray" needs Ray, an optional extra: pip install "vgpl_edu[ray]" '
+                          '(in a checkout: pip install -e ".[ray]")') from None
     address = os.environ.get("RAY_ADDRESS") or None
     started = False
     if not ray.is_initialized():
         if address:  # an existing cluster: its machines bring their own CPUs
-            ray.init(address=address, log_to_driver=False)
+            try:
+                ray.init(address=address, log_to_driver=False)
+            except (ConnectionError, RuntimeError, ValueError) as err:
+                first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+                raise ValueError(f"RAY_ADDRESS={address!r}: no Ray cluster answers there ({first}); start one with "
+                                 "`ray start --head`, or unset RAY_ADDRESS to run on a local Ray instance") from None
         else:
             ray.init(num_cpus=workers or default_workers(), include_dashboard=False, log_to_driver=False)
         started = True

@@ -12,7 +12,9 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-_REPO_DIR = Path(__file__).resolve().parents[2]  # the checkout holding vgpl_edu/
+from ..paths import REPO_DIR
+
+_REPO_DIR = REPO_DIR  # the checkout holding vgpl_edu/ (`vgpl_edu.paths`)
 
 
 def _atomic_write(path: str | os.PathLike[str], write, binary: bool) -> Path:

@@ -42,13 +42,13 @@ from typing import Any
 
 import numpy as np
 
+from .. import paths
 from .io import atomic_write_json, source_state
 
-PACKAGE_DIR = Path(__file__).resolve().parents[1]  # vgpl_edu/
+PACKAGE_DIR = paths.PACKAGE_DIR  # vgpl_edu/
 TRACKED = [PACKAGE_DIR]  # the packages whose modules a probe records (a test adds a package of its own)
-DATA_DIR = PACKAGE_DIR.parent / "data"
-COMMITTED_PROBES = DATA_DIR / "models" / "probes.json"  # the fingerprints verified at a commit of main
-LOCAL_PROBES = DATA_DIR / "checkpoints" / "probes"  # probe runs of this checkout's other source states
+COMMITTED_PROBES = paths.MODELS_DIR / "probes.json"  # the fingerprints verified at a commit of main
+LOCAL_PROBES = paths.CACHE_DIR / "probes"  # probe runs of this checkout's other source states
 PROBE_SEED = 0
 PROJECTIONS = 3  # random projections per network and record
 RTOL = 1e-3

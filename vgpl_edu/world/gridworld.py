@@ -35,6 +35,7 @@ from typing import Any, Sequence
 import cv2
 import numpy as np
 
+from ..paths import DATA_DIR
 from ..utils.io import atomic_write_text
 
 GRID_SIZE = 16
@@ -48,7 +49,7 @@ TRAIN_GOALS = (0, 1, 3, 4, 6, 7, 8, 9, 11, 12, 14, 15)
 UNSEEN_GOALS = (2, 5, 10, 13)
 CHAIN_STARTS = (0, 8)  # goals placed anywhere; every other goal follows its predecessor
 
-DEFAULT_PATH = Path(__file__).resolve().parents[2] / "data" / "goalgrid" / "maps.json"
+DEFAULT_PATH = DATA_DIR / "goalgrid" / "maps.json"
 FILE_FORMAT = "vgpl_edu.goalgrid/1"
 REGENERATE = "python -m vgpl_edu.world.gridworld"
 

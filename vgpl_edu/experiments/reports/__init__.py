@@ -7,7 +7,7 @@ Two kinds of text, for two runs:
   `what_matches` here, from the claims of that result, naming its budget and seeds;
 - **the committed `paper` run** (the README's results sections and each notebook's labelled `paper`
   section): one module per chapter (`chapter2`, `chapter3`, `chapter4`, `chapter5_grid`,
-  `chapter5_search`, `chapter6_demo`, `chapter6_vln`, `chapter7`), whose `readme_section(repo)` prints
+  `chapter5_search`, `chapter6_demo`, `chapter6_vln`, `chapter7`), whose `readme_section(data)` prints
   the chapter's text from the committed `paper` JSONs and the shipped models' manifests. Every
   sentence there that states a result is chosen by a verdict or printed from a named JSON field; a
   reason nothing in the repository measured is printed as a hypothesis, with the run that would test it.
@@ -21,13 +21,16 @@ import re
 from pathlib import Path
 from typing import Iterable, Mapping
 
+from ... import paths
 from ...utils.stats import BASELINE_DID_NOT_LEARN, DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, interval_text
 
 __all__ = ["effect_text", "claim_line", "what_matches", "budget_note", "tally", "paper_section", "CHAPTERS", "VERDICT_WORDS",
            "DEFINES_VERDICTS"]
 
-REPO = Path(__file__).resolve().parents[3]
-"""the repository the committed JSONs (data/results) and shipped manifests (data/models) are read from"""
+DATA = paths.DATA_DIR
+"""the data folder the committed JSONs (results/) and shipped manifests (models/) are read from (`vgpl_edu.paths`)"""
+REPO = DATA.parent
+"""the folder holding it (a checkout: the repository), which paths are shown relative to"""
 CHAPTERS = ("chapter2", "chapter3", "chapter4", "chapter5_grid", "chapter5_search", "chapter6_demo",
             "chapter6_vln", "chapter7")
 """the modules that print a chapter's `paper` text (each one README block)"""
@@ -39,13 +42,13 @@ DEFINES_VERDICTS = "<!-- defines the verdict words -->"
 """the first line of a notebook's markdown cell that says what the verdict words mean (no result stated)"""
 
 
-def paper_section(chapter: str, start: str | None = None, repo: Path | str | None = None) -> str:
+def paper_section(chapter: str, start: str | None = None, data: Path | str | None = None) -> str:
     """The text of a chapter's committed `paper` run (its module's `readme_section`, the README's block,
     printed now from the JSONs): from its first line that starts with `start` where given (e.g. "What
     the verdicts say"), to the end. A notebook's `paper` section prints it (`IPython.display.Markdown`)."""
     if chapter not in CHAPTERS:
         raise ValueError(f"unknown chapter {chapter!r}; one of {', '.join(CHAPTERS)}")
-    text = importlib.import_module(f"{__name__}.{chapter}").readme_section(Path(repo) if repo else REPO)
+    text = importlib.import_module(f"{__name__}.{chapter}").readme_section(Path(data) if data else DATA)
     if start is None:
         return text
     lines = text.splitlines()

@@ -22,19 +22,20 @@ from ...utils.stats import (DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, VERDICTS, again
                             interval_text)
 
 
-def readme_section(repo: Path | str, *args: str) -> str:
-    """The README's generated block of `.ci/readme/chapter2.py`, printed from the committed JSONs under `repo`
-    (args: what the block's command passes after the repository)."""
-    repo = Path(repo)
-    argv = ["", str(repo), *args]  # the printer's command line
+def readme_section(data: Path | str, *args: str) -> str:
+    """The README's generated block of `.ci/readme/chapter2.py`, printed from the committed JSONs under `data`
+    (a data folder: the repository's data/, `vgpl_edu.paths.DATA_DIR`; args: what the block's command passes
+    after the repository)."""
+    data = Path(data)
+    argv = ["", str(data.parent), *args]  # the printer's command line
     test_s = float(argv[2]) if len(argv) > 2 else None
 
-    d = json.loads((repo / "data/results/table2.1.json").read_text())
+    d = json.loads((data / "results/table2.1.json").read_text())
     prov, det = d["provenance"], d["detector"]
     rows = {(r["method"], r["scenario"]): r for r in d["rows"] + d.get("ablation", [])}
     theirs = {(r["method"], r["scenario"]): r for r in d["dissertation"]}
     models = [json.loads(Path(p).read_text()) for p in
-              sorted(glob.glob(str(repo / "data/models/reward_from_vision/paper/**/*.json"), recursive=True))]
+              sorted(glob.glob(str(data / "models/reward_from_vision/paper/**/*.json"), recursive=True))]
     policies = [m for m in models if m["name"] != "detector"]
     commits = sorted({m.get("trained_commit", m["commit"])[:7] for m in models})
     dirty = any(m["dirty"] for m in models)

@@ -22,32 +22,33 @@ from ...utils.stats import (BASELINE_DID_NOT_LEARN, DOES_NOT_HOLD, HOLDS, NOT_SE
                             VERDICTS, against_reference, interval_text)
 
 
-def readme_section(repo: Path | str, *args: str) -> str:
-    """The README's generated block of `.ci/readme/chapter3.py`, printed from the committed JSONs under `repo`
-    (args: what the block's command passes after the repository)."""
-    repo = Path(repo)
-    argv = ["", str(repo), *args]  # the printer's command line
+def readme_section(data: Path | str, *args: str) -> str:
+    """The README's generated block of `.ci/readme/chapter3.py`, printed from the committed JSONs under `data`
+    (a data folder: the repository's data/, `vgpl_edu.paths.DATA_DIR`; args: what the block's command passes
+    after the repository)."""
+    data = Path(data)
+    argv = ["", str(data.parent), *args]  # the printer's command line
     command_s = float(argv[2]) if len(argv) > 2 else None
     command_32_s = float(argv[3]) if len(argv) > 3 else None
 
     CAP = inspect.signature(ObjectSearchEnv).parameters["max_steps"].default  # chapter 3's episode cap
     PAPER, FULL = SearchScale.at("paper"), SearchScale.at("full")
 
-    d = json.loads((repo / "data/results/table3.1.json").read_text())
-    d2 = json.loads((repo / "data/results/table3.2.json").read_text())
-    t41 = json.loads((repo / "data/results/table4.1.json").read_text())
+    d = json.loads((data / "results/table3.1.json").read_text())
+    d2 = json.loads((data / "results/table3.2.json").read_text())
+    t41 = json.loads((data / "results/table4.1.json").read_text())
     rows = {r["method"]: r for r in d["rows"]}
     theirs = {r["method"]: r for r in d["dissertation"]}
     prov = d["provenance"]
     seeds = ", ".join(str(s) for s in prov["seeds"])
     n = len(prov["seeds"])
     models = [json.loads(Path(p).read_text())
-              for p in sorted(glob.glob(str(repo / "data/models/hiem/paper/house2-*.json")))]
+              for p in sorted(glob.glob(str(data / "models/hiem/paper/house2-*.json")))]
     proxies = [m for m in models if "-proxy-" in m["name"] and "HIEM-proxy" not in m["name"]]
     commits = sorted({m["commit"][:7] for m in models})
     dirty = any(m["dirty"] for m in models)
     train_s = sum(m["train_seconds"] for m in models)
-    cfg = json.loads((repo / "data/models/hiem/paper/house2-HIEM-seed1.json").read_text())["config"]
+    cfg = json.loads((data / "models/hiem/paper/house2-HIEM-seed1.json").read_text())["config"]
     predicted = [m for m in METHODS_PREDICTED if m in rows]
     found = TABLE_3_1.claims(d)
     by_id = {c["id"]: c for c in found}
@@ -188,7 +189,7 @@ def readme_section(repo: Path | str, *args: str) -> str:
     p2 = d2["provenance"]
     houses = d2["houses"]
     m2 = [json.loads(Path(p).read_text()) for h in houses
-          for p in sorted(glob.glob(str(repo / f"data/models/hiem/paper/house{h}-*.json")))]
+          for p in sorted(glob.glob(str(data / f"models/hiem/paper/house{h}-*.json")))]
     rows2 = {r["method"]: r for r in d2["rows"]}
     theirs2 = {r["method"]: r for r in d2["dissertation"]}
     learned2 = [m for m in rows2 if m != "Random"]

@@ -19,14 +19,15 @@ from ..base import find_claim
 from ...utils import stats
 
 
-def readme_section(repo: Path | str, *args: str) -> str:
-    """The README's generated block of `.ci/readme/chapter4.py`, printed from the committed JSONs under `repo`
-    (args: what the block's command passes after the repository)."""
-    repo = Path(repo)
-    argv = ["", str(repo), *args]  # the printer's command line
+def readme_section(data: Path | str, *args: str) -> str:
+    """The README's generated block of `.ci/readme/chapter4.py`, printed from the committed JSONs under `data`
+    (a data folder: the repository's data/, `vgpl_edu.paths.DATA_DIR`; args: what the block's command passes
+    after the repository)."""
+    data = Path(data)
+    argv = ["", str(data.parent), *args]  # the printer's command line
 
-    R = repo / "data" / "results"
-    M = repo / "data" / "models" / "approach" / "paper"
+    R = data / "results"
+    M = data / "models" / "approach" / "paper"
     LEARNED = ("b-gt", "c", "d", "b-pred", "e")
     METHODS = ("a", *LEARNED)
     DISSERTATION_MIOU = 0.436  # the dissertation's held-out mean IoU (its chapter 4 text; no Table object holds it)
@@ -253,6 +254,7 @@ def readme_section(repo: Path | str, *args: str) -> str:
 
     if len(argv) > 2:
         walls, start = {}, {}
+        repo = data.parent
         log = Path(argv[2]) if Path(argv[2]).is_absolute() else repo / argv[2]
         shown = log.resolve().relative_to(repo.resolve()) if log.resolve().is_relative_to(repo.resolve()) else log.name
         for line in log.read_text().splitlines():

@@ -20,18 +20,19 @@ from ...utils.stats import interval_text
 from ...world import gridworld
 
 
-def readme_section(repo: Path | str, *args: str) -> str:
-    """The README's generated block of `.ci/readme/chapter5_grid.py`, printed from the committed JSONs under `repo`
-    (args: what the block's command passes after the repository)."""
-    repo = Path(repo)
-    argv = ["", str(repo), *args]  # the printer's command line
+def readme_section(data: Path | str, *args: str) -> str:
+    """The README's generated block of `.ci/readme/chapter5_grid.py`, printed from the committed JSONs under `data`
+    (a data folder: the repository's data/, `vgpl_edu.paths.DATA_DIR`; args: what the block's command passes
+    after the repository)."""
+    data = Path(data)
+    argv = ["", str(data.parent), *args]  # the printer's command line
 
-    BENCH_1000 = "data/bench/table5.3-paper-1000-episodes.json"
+    BENCH_1000 = "data/bench/table5.3-paper-1000-episodes.json"  # as the README names it
     LEARNED = ("DQN", "DQN_ONEHOT", "DQN_FULL", "H-DQN", "HRL-GRG", "-relation", "-termination", "-high-level")
     WORD = {stats.HOLDS: "above", stats.DOES_NOT_HOLD: "below", stats.NOT_SEPARATED: "not separated from"}
 
-    d = {t: json.loads((repo / f"data/results/{t}.json").read_text()) for t in G.TABLES}
-    models = [json.loads(Path(p).read_text()) for p in sorted(glob.glob(str(repo / "data/models/goalgrid/paper/*.json")))]
+    d = {t: json.loads((data / f"results/{t}.json").read_text()) for t in G.TABLES}
+    models = [json.loads(Path(p).read_text()) for p in sorted(glob.glob(str(data / "models/goalgrid/paper/*.json")))]
     scale = G.GridScale.at("paper")
     seeds = d["table5.3"]["provenance"]["seeds"]
     hrl_cfg = next(m["config"] for m in models if m["name"].startswith("hrl-grg-seed"))
@@ -145,7 +146,7 @@ def readme_section(repo: Path | str, *args: str) -> str:
       + ", ".join(f"{WORD[v]} it in {n[v]}" for v in (stats.HOLDS, stats.DOES_NOT_HOLD, stats.NOT_SEPARATED) if n[v])
       + ": " + "; ".join(f"{m} {r['SR']:.2f} against {ref:.2f} ({WORD[v]})" for m, r, ref, v in ours_vs) + ".\n")
 
-    bench = repo / BENCH_1000
+    bench = data / Path(BENCH_1000).relative_to("data")
     if bench.exists():
         b = json.loads(bench.read_text())
         r1000 = next(r for r in b["rows"] if r["method"] == "HRL-GRG" and r["split"] == "unseen")

@@ -18,11 +18,12 @@ from ...utils.stats import (BASELINE_DID_NOT_LEARN, DOES_NOT_HOLD, HOLDS, NOT_SE
                             against_reference, defined, interval_text)
 
 
-def readme_section(repo: Path | str, *args: str) -> str:
-    """The README's generated block of `.ci/readme/chapter5_search.py`, printed from the committed JSONs under `repo`
-    (args: what the block's command passes after the repository)."""
-    repo = Path(repo)
-    argv = ["", str(repo), *args]  # the printer's command line
+def readme_section(data: Path | str, *args: str) -> str:
+    """The README's generated block of `.ci/readme/chapter5_search.py`, printed from the committed JSONs under `data`
+    (a data folder: the repository's data/, `vgpl_edu.paths.DATA_DIR`; args: what the block's command passes
+    after the repository)."""
+    data = Path(data)
+    argv = ["", str(data.parent), *args]  # the printer's command line
     command_s = dict((a.split("=")[0], float(a.split("=")[1])) for a in argv[2:])
 
     # the random walk runs once per (cell, goal_k): `random_walk_table` and the sentences below read the same runs
@@ -32,7 +33,7 @@ def readme_section(repo: Path | str, *args: str) -> str:
 
 
     def manifests(table: str) -> list[dict]:
-        paths = sorted(glob.glob(str(repo / "data/models/grg_search/paper/*.json")))
+        paths = sorted(glob.glob(str(data / "models/grg_search/paper/*.json")))
         found = [json.loads(Path(p).read_text()) for p in paths]
         return [m for m in found if m["name"].startswith(PREFIXES[table])]
 
@@ -136,7 +137,7 @@ def readme_section(repo: Path | str, *args: str) -> str:
     w = out.append
 
     # ---------------------------------------------------------------- Table 5.5
-    path55 = repo / "data/results/table5.5.json"
+    path55 = data / "results/table5.5.json"
     if path55.exists():
         d = json.loads(path55.read_text())
         models = manifests("table5.5")
@@ -225,7 +226,7 @@ def readme_section(repo: Path | str, *args: str) -> str:
               f"(see Budgets).")
 
     # ---------------------------------------------------------------- Table 5.6
-    path56 = repo / "data/results/table5.6.json"
+    path56 = data / "results/table5.6.json"
     if path56.exists():
         d = json.loads(path56.read_text())
         models = manifests("table5.6")
@@ -331,7 +332,7 @@ def readme_section(repo: Path | str, *args: str) -> str:
           "its settings. Notebook 04b runs the same walk.")
 
     # ---------------------------------------------------------------- Figure 5.6
-    path_fig = repo / "data/results/fig5.6.json"
+    path_fig = data / "results/fig5.6.json"
     if path_fig.exists():
         d = json.loads(path_fig.read_text())
         r = d["rows"][0]

@@ -17,14 +17,15 @@ from ...utils.checkpoint import models_source
 from ...utils.stats import HOLDS, VERDICTS, interval_text
 
 
-def readme_section(repo: Path | str, *args: str) -> str:
-    """The README's generated block of `.ci/readme/chapter6_demo.py`, printed from the committed JSONs under `repo`
-    (args: what the block's command passes after the repository)."""
-    repo = Path(repo)
-    argv = ["", str(repo), *args]  # the printer's command line
+def readme_section(data: Path | str, *args: str) -> str:
+    """The README's generated block of `.ci/readme/chapter6_demo.py`, printed from the committed JSONs under `data`
+    (a data folder: the repository's data/, `vgpl_edu.paths.DATA_DIR`; args: what the block's command passes
+    after the repository)."""
+    data = Path(data)
+    argv = ["", str(data.parent), *args]  # the printer's command line
 
-    d = json.loads((repo / "data/results/demo-graph.json").read_text())
-    models = [json.loads(Path(p).read_text()) for p in sorted(glob.glob(str(repo / "data/models/demo_graph/paper/*.json")))]
+    d = json.loads((data / "results/demo-graph.json").read_text())
+    models = [json.loads(Path(p).read_text()) for p in sorted(glob.glob(str(data / "models/demo_graph/paper/*.json")))]
     prov, test = d["provenance"], d["test"]
     seeds = prov["seeds"]
     tasks = list(TASKS)

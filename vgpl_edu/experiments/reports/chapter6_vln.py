@@ -16,15 +16,16 @@ from .. import vln as V
 from ...utils.stats import HOLDS, compare, interval_text
 
 
-def readme_section(repo: Path | str, *args: str) -> str:
-    """The README's generated block of `.ci/readme/chapter6_vln.py`, printed from the committed JSONs under `repo`
-    (args: what the block's command passes after the repository)."""
-    repo = Path(repo)
-    argv = ["", str(repo), *args]  # the printer's command line
+def readme_section(data: Path | str, *args: str) -> str:
+    """The README's generated block of `.ci/readme/chapter6_vln.py`, printed from the committed JSONs under `data`
+    (a data folder: the repository's data/, `vgpl_edu.paths.DATA_DIR`; args: what the block's command passes
+    after the repository)."""
+    data = Path(data)
+    argv = ["", str(data.parent), *args]  # the printer's command line
     seconds = float(argv[2]) if len(argv) > 2 else None
 
-    d = json.loads((repo / "data/results/table6.1.json").read_text())
-    models = [json.loads(Path(p).read_text()) for p in sorted(glob.glob(str(repo / "data/models/vln/paper/*.json")))]
+    d = json.loads((data / "results/table6.1.json").read_text())
+    models = [json.loads(Path(p).read_text()) for p in sorted(glob.glob(str(data / "models/vln/paper/*.json")))]
     prov, train, data = d["provenance"], d["train"], d["data"]
     seeds = prov["seeds"]
     at = {(r["method"], r["split"]): r for r in d["rows"]}

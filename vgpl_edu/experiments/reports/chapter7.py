@@ -14,13 +14,14 @@ from .. import committed_path, tradeoff as T
 from ...utils.stats import DOES_NOT_HOLD, HOLDS, interval_text
 
 
-def readme_section(repo: Path | str, *args: str) -> str:
-    """The README's generated block of `.ci/readme/chapter7.py`, printed from the committed JSONs under `repo`
-    (args: what the block's command passes after the repository)."""
-    repo = Path(repo)
-    argv = ["", str(repo), *args]  # the printer's command line
+def readme_section(data: Path | str, *args: str) -> str:
+    """The README's generated block of `.ci/readme/chapter7.py`, printed from the committed JSONs under `data`
+    (a data folder: the repository's data/, `vgpl_edu.paths.DATA_DIR`; args: what the block's command passes
+    after the repository)."""
+    data = Path(data)
+    argv = ["", str(data.parent), *args]  # the printer's command line
 
-    d = json.loads((repo / "data/results/tradeoff.json").read_text())
+    d = json.loads((data / "results/tradeoff.json").read_text())
     c, gap, prov, gate = d["correlation"], d["gap_correlation"], d["provenance"], d["gate"]
     chapters = sorted({r["chapter"] for r in d["rows"]})
     candidates = sorted({s.chapter for s in T.SOURCES if any(g["table"] == s.table for g in gate)})
