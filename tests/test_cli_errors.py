@@ -49,7 +49,7 @@ CASES = {  # id -> (argv, a fragment the one line must contain)
     "tour --target unicorn": (["tour", "--out", "{tmp}", "--target", "unicorn", "--budget", "smoke"], "'unicorn'"),
     "tour --target not in the house": (["tour", "--out", "{tmp}", "--target", "bathtub", "--house", "0",
                                         "--budget", "smoke"], "house 0 has no 'bathtub'"),
-    "tour --house -1": (["tour", "--out", "{tmp}", "--house", "-1"], "house must be a non-negative integer"),
+    "tour --house -1": (["tour", "--out", "{tmp}", "--house", "-1"], "house must be a non-negative int"),
     "tour --house x": (["tour", "--out", "{tmp}", "--house", "x"], "argument --house"),
     "tour --budget huge": (["tour", "--out", "{tmp}", "--budget", "huge"], "budget must be one of"),
     "reproduce unknown table": (["reproduce", "table9.9"], "unknown table 'table9.9'"),

@@ -10,6 +10,9 @@ actions and l_i the shortest path length from its start pose:
 - AR, average discounted extrinsic reward (Eq. 3.7): 1/N sum S_i gamma^p_i.
 - success within k x minimal steps (chapter 4): the fraction with S_i = 1 and p_i <= k l_i.
 
+Each metric takes a non-empty list of `EpisodeRecord`s (a bool success, ints steps and min_steps
+>= 0) and names the record and field that is not one (gamma in (0, 1], k > 0).
+
 `evaluate` is the one test loop of the package: it runs a policy on a single env or on a
 vector env (`gymnasium.make_vec`, N episodes at once, the policy called on the batch), with
 episode i reset with seed `seed + i` either way, so both give the same test episodes.
@@ -24,8 +27,11 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Protocol
 
+import numpy as np
+
 from vgpl_edu import budget as _budget
 
+from .utils.checks import check_int, check_range
 from .envs.records import EpisodeRecord  # one episode's record (in envs, so that agents' own test loops fill it too)
 
 if TYPE_CHECKING:
@@ -44,13 +50,23 @@ class Policy(Protocol):
 
 
 def _check(records: Sequence[EpisodeRecord]) -> None:
+    """records: a non-empty sequence of EpisodeRecords, each with a bool success (S_i) and ints
+    steps (p_i) and min_steps (l_i) >= 0."""
+    if isinstance(records, (str, bytes)) or not isinstance(records, Sequence):
+        raise TypeError(f"records must be a list of EpisodeRecords, got {type(records).__name__}")
     if len(records) == 0:
         raise ValueError("records must hold at least one EpisodeRecord; got none")
+    for i, r in enumerate(records):
+        if not isinstance(r, EpisodeRecord):
+            raise TypeError(f"records[{i}] must be an EpisodeRecord, got {type(r).__name__}")
+        if not isinstance(r.success, (bool, np.bool_)):
+            raise TypeError(f"records[{i}].success must be a bool (S_i), got {type(r.success).__name__} {r.success!r}")
+        check_int(f"records[{i}].steps", r.steps, 0, what=" (p_i, the actions taken)")
+        check_int(f"records[{i}].min_steps", r.min_steps, 0, what=" (l_i, the shortest path length)")
 
 
 def _check_gamma(gamma: float) -> None:
-    if not 0.0 < gamma <= 1.0:
-        raise ValueError(f"gamma must be in (0, 1]; got {gamma!r}")
+    check_range("gamma", gamma, 0.0, 1.0, low_open=True, what=" (the discount of AR)")
 
 
 def _mean(values: list[float]) -> float:
@@ -95,8 +111,7 @@ def average_discounted_reward(records: Sequence[EpisodeRecord], gamma: float = 0
 def success_within(records: Sequence[EpisodeRecord], k: float) -> float:
     """Fraction of episodes that succeed in at most k times their minimal steps (chapter 4)."""
     _check(records)
-    if not k > 0:
-        raise ValueError(f"k must be positive; got {k!r}")
+    check_range("k", k, 0.0, low_open=True, what=" (the multiple of the minimal steps)")
     return _mean([float(r.success and r.steps <= k * r.min_steps) for r in records])
 
 

@@ -26,7 +26,7 @@ import cv2
 import numpy as np
 
 from .playback import VIEW_TITLES, StepRecord, env_record, map_image
-from .utils.seeding import check_seed
+from .utils.checks import check_int
 
 
 def _widgets():
@@ -61,7 +61,7 @@ class Panel:
 
     def __init__(self, env, seed: int = 0, options: dict | None = None, view_scale: int = 4) -> None:
         w = _widgets()
-        seed = check_seed("seed", seed)
+        seed = check_int("seed", seed, 0, what=" (the first episode's seed)")
         if options is not None and not isinstance(options, dict):
             raise ValueError(f"options must be a dict of reset options (e.g. {{'target': 'tv'}}) or None; "
                              f"got {type(options).__name__}")
@@ -116,7 +116,7 @@ class Panel:
     # ------------------------------------------------------------------ callbacks
     def reset(self, seed: int | None = None) -> StepRecord:
         """A new episode with `seed` (default: the seed box's value)."""
-        seed = int(self.seed.value) if seed is None else check_seed("seed", seed)
+        seed = int(self.seed.value) if seed is None else check_int("seed", seed, 0, what=" (the episode's seed)")
         self.seed.value = seed
         self._obs, self._info = self.env.reset(seed=int(seed), options=self.options or None)
         self.records = [env_record(self.env, 0, self._obs, self._info)]

@@ -33,11 +33,11 @@ def tour(out: str | Path, house_seed: int = 0, target: str = "tv", budget: str |
     from .world.draw import colorize_depth, colorize_semantic, top_down
     from .world.lattice import Lattice, build_pose_table
 
-    from .utils.seeding import check_seed
+    from .utils.checks import check_int
     from .world.catalog import CATEGORY_NAMES
 
     budget = get_budget(budget)
-    check_seed("house", house_seed)
+    check_int("house", house_seed, 0, what=" (a house seed)")
     if not isinstance(target, str) or target not in CATEGORY_NAMES:
         raise ValueError(f"target must be a category of the catalog (e.g. 'tv', 'sofa', 'bed'); got {target!r}")
     out = paths.check_writable(out, "the tour's folder", "give --out a folder you can write to")

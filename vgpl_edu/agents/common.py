@@ -17,6 +17,8 @@ import numpy as np
 import torch
 from torch import nn
 
+from ..utils.checks import check_labels, check_range, check_shape, check_values_in
+
 
 class ReplayBuffer:
     """A ring buffer of transitions, one preallocated numpy array per field.
@@ -164,7 +166,13 @@ def epsilon_greedy_choices(q: torch.Tensor | np.ndarray | Callable[[np.ndarray],
     lazy = callable(q)
     if lazy and shape is None:
         raise ValueError("shape=(B, K) is needed where q is a function of the rows")
-    rows, k = shape if lazy else q.shape
+    dims = {"B": (shape[0], "shape"), "K": (shape[1], "shape")} if lazy else check_shape("q", q, ("B", "K"))
+    rows, k = dims["B"][0], dims["K"][0]
+    _check_epsilon(epsilon, dims)
+    if allowed is not None:
+        check_shape("allowed", allowed, ("B", "K"), dims, kind="bool")
+    if may_exploit is not None:
+        check_shape("may_exploit", may_exploit, ("B",), dims)
     if draws == "coins_first":
         if may_exploit is not None:
             raise ValueError("may_exploit goes with draws='choices_first'")
@@ -192,6 +200,14 @@ def epsilon_greedy_choices(q: torch.Tensor | np.ndarray | Callable[[np.ndarray],
     return choice
 
 
+def _check_epsilon(epsilon, dims) -> None:
+    """epsilon: a probability, one for every row (a number) or one per row ((B,) array or tensor)."""
+    if isinstance(epsilon, (np.ndarray, torch.Tensor)):
+        check_shape("epsilon", epsilon, ("B",), dims)
+    else:
+        check_range("epsilon", epsilon, 0.0, 1.0, what=" (the probability of a uniform choice)")
+
+
 def _values(q: Callable[[np.ndarray], torch.Tensor], rows: np.ndarray) -> torch.Tensor:
     with torch.inference_mode():
         return q(rows)
@@ -201,10 +217,16 @@ def double_dqn_targets(reward: torch.Tensor, discount: torch.Tensor, done: torch
                        next_online: torch.Tensor, next_target: torch.Tensor) -> torch.Tensor:
     """Double DQN (van Hasselt et al. 2016): y = r + discount (1 - done) Q'(s', argmax_a Q(s', a)).
 
-    next_online, next_target: (B, A) Q values of s' from the online and target networks, with
-    invalid choices already set to -inf in next_online. `discount` is gamma^k for a k-step
-    transition (an option that ran k low-level steps).
+    reward, discount, done: (B,) tensors; next_online, next_target: (B, A) Q values of s' from the online
+    and target networks, with invalid choices already set to -inf in next_online. `discount` is gamma^k
+    (in [0, 1]) for a k-step transition (an option that ran k low-level steps). Returns (B,).
     """
+    dims = check_shape("reward", reward, ("B",), numpy=False)
+    check_shape("discount", discount, ("B",), dims, numpy=False)
+    check_shape("done", done, ("B",), dims, numpy=False)
+    check_shape("next_online", next_online, ("B", "A"), dims, numpy=False)
+    check_shape("next_target", next_target, ("B", "A"), dims, numpy=False)
+    check_values_in("discount", discount, 0.0, 1.0, " (gamma^k of a k-step transition)")
     best = next_online.argmax(dim=1, keepdim=True)
     bootstrap = next_target.gather(1, best).squeeze(1)
     bootstrap = torch.where(torch.isfinite(bootstrap), bootstrap, torch.zeros_like(bootstrap))
@@ -227,7 +249,10 @@ class Learner:
         self.clip, self.target_update, self.updates = clip, target_update, 0
 
     def step(self, q_taken: torch.Tensor, target: torch.Tensor) -> float:
-        """One gradient step on the squared TD error (Eq. 5.2's form), then maybe sync the target."""
+        """One gradient step on the squared TD error (Eq. 5.2's form), then maybe sync the target.
+        q_taken (with gradient), target: (B,) tensors."""
+        dims = check_shape("q_taken", q_taken, ("B",), numpy=False)
+        check_shape("target", target, ("B",), dims, numpy=False)
         loss = nn.functional.mse_loss(q_taken, target.detach())
         self.opt.zero_grad()
         loss.backward()
@@ -263,7 +288,17 @@ def extrinsic_target(reward: torch.Tensor, done: torch.Tensor, gamma: float, bet
     """R_1^e of Eq. 3.2 with the greedy high level: r^e + gamma (1 - done) U(g, sg, s'), where
     U = (1 - term(s')) Q_h^e(s', g, sg) + term(s') V_h^e(s', g), the option continuing with
     probability 1 - beta_next. Eq. 3.3 regresses Q_h^e(s, g, sg) and Eq. 3.4 Q_l^e(s, g, sg, a) to it;
-    Option-Critic's critic target U is the same equation."""
+    Option-Critic's critic target U is the same equation.
+
+    reward, done, beta_next (each in [0, 1]), q_next_option, q_next_best: (B,) tensors (or numpy arrays);
+    gamma in [0, 1]. Returns (B,)."""
+    dims = check_shape("reward", reward, ("B",))
+    check_shape("done", done, ("B",), dims)
+    check_shape("beta_next", beta_next, ("B",), dims)
+    check_shape("q_next_option", q_next_option, ("B",), dims)
+    check_shape("q_next_best", q_next_best, ("B",), dims)
+    check_range("gamma", gamma, 0.0, 1.0, what=" (the discount)")
+    check_values_in("beta_next", beta_next, 0.0, 1.0, " (the probability that the option ends at s')")
     return reward + gamma * (1.0 - done) * ((1.0 - beta_next) * q_next_option + beta_next * q_next_best)
 
 
@@ -272,7 +307,15 @@ def termination_loss(term_next: torch.Tensor, q_next_option: torch.Tensor, v_nex
     """Eq. 3.5 (Bacon et al.'s termination gradient), as the public code writes it: the mean of
     term(s', g, sg) * (stopgrad(Q_h^e(s', g, sg) - V_h^e(s', g)) + margin). Its gradient raises
     term where the option is worse than the best one by more than the margin, and lowers it
-    elsewhere; only term's parameters get a gradient."""
+    elsewhere; only term's parameters get a gradient.
+
+    term_next (probabilities in [0, 1], with gradient), q_next_option, v_next: (B,) tensors; margin >= 0.
+    Returns a scalar tensor."""
+    dims = check_shape("term_next", term_next, ("B",), numpy=False)
+    check_shape("q_next_option", q_next_option, ("B",), dims, numpy=False)
+    check_shape("v_next", v_next, ("B",), dims, numpy=False)
+    check_range("margin", margin, 0.0, what=" (xi: how much worse than the best option an option may be)")
+    check_values_in("term_next", term_next, 0.0, 1.0, " (the probability that the option ends at s')")
     advantage = (q_next_option - v_next).detach() + margin
     return (term_next * advantage).mean()
 
@@ -281,7 +324,11 @@ def termination_loss(term_next: torch.Tensor, q_next_option: torch.Tensor, v_nex
 def n_step_returns(rewards: torch.Tensor, dones: torch.Tensor, bootstrap: torch.Tensor, gamma: float) -> torch.Tensor:
     """R_t = r_t + gamma (1 - done_t) R_{t+1}, with R_n = V(s_n) (Sec. 2.3.2, unnumbered: R_t = sum_i
     gamma^i r_{t+i} + V(s_{T+1}, g)); a done_t (the episode ended at step t) cuts the sum there.
-    rewards, dones: (n, N); bootstrap: (N,). Returns (n, N)."""
+    rewards, dones: (n, N); bootstrap: (N,) (tensors or numpy arrays); gamma in [0, 1]. Returns (n, N)."""
+    dims = check_shape("rewards", rewards, ("n", "N"))
+    check_shape("dones", dones, ("n", "N"), dims)
+    check_shape("bootstrap", bootstrap, ("N",), dims)
+    check_range("gamma", gamma, 0.0, 1.0, what=" (the discount)")
     returns = torch.zeros_like(rewards)
     running = bootstrap
     for t in range(len(rewards) - 1, -1, -1):
@@ -294,7 +341,17 @@ def a2c_loss(logits: torch.Tensor, values: torch.Tensor, actions: torch.Tensor, 
              entropy_weight: float, value_weight: float = 0.5) -> tuple[torch.Tensor, dict[str, float]]:
     """L = L_p + lambda L_v - beta H (Sec. 2.3.2, unnumbered, with A3C's entropy bonus):
     L_p = -mean (R_t - V(s_t)) log pi(a_t | s_t) (the advantage held fixed), L_v = mean (R_t - V(s_t))^2.
-    (`agents.vln.a2c_loss` is another function: the VLN agent's loss on its rollout.)"""
+    (`agents.vln.a2c_loss` is another function: the VLN agent's loss on its rollout.)
+
+    logits: (B, A); values, returns: (B,); actions: (B,) integer ids in 0..A-1; entropy_weight (beta) and
+    value_weight (lambda) >= 0."""
+    dims = check_shape("logits", logits, ("B", "A"), numpy=False)
+    check_shape("values", values, ("B",), dims, numpy=False)
+    check_shape("actions", actions, ("B",), dims, numpy=False)
+    check_shape("returns", returns, ("B",), dims, numpy=False)
+    check_labels("actions", actions, dims["A"][0])
+    check_range("entropy_weight", entropy_weight, 0.0, what=" (beta of the entropy bonus)")
+    check_range("value_weight", value_weight, 0.0, what=" (lambda of the value loss)")
     log_pi = torch.log_softmax(logits, dim=1)  # (B, A)
     advantage = returns - values
     policy_loss = -(advantage.detach() * log_pi.gather(1, actions[:, None]).squeeze(1)).mean()

@@ -39,6 +39,7 @@ from ..envs.observations import resize_area
 from ..rewards import IncrementalAreaReward, _per_target
 from ..utils import TorchThreads, seed_everything
 from ..world.catalog import CATEGORY_NAMES, label_of
+from ..utils.checks import check_kind
 from .common import NUM_ACTIONS, a2c_loss, n_step_returns
 from .nets import SearchPolicyNet  # method b)'s network is chapter 2's policy network
 from .search import FrameHistory
@@ -108,8 +109,15 @@ class ApproachConfig:
 
 # ---------------------------------------------------------------- the inputs, tabulated per pose
 def attention_mask(semantic: np.ndarray, target: str) -> np.ndarray:
-    """The attention mask (section 4.3.3): 1 where the segmentation shows the target's label."""
-    return (np.asarray(semantic) == label_of(target)).astype(np.float32)
+    """The attention mask (section 4.3.3): 1 where the segmentation shows the target's label.
+    semantic: integer labels (..., H, W) (a numpy array or anything `np.asarray` takes); the mask has
+    its shape, float32."""
+    semantic = np.asarray(semantic)
+    if semantic.ndim < 2:
+        raise ValueError(f"semantic must be a label image (H, W) or a stack of them (..., H, W), got shape "
+                         f"{semantic.shape}")
+    check_kind("semantic", semantic, "integer")
+    return (semantic == label_of(target)).astype(np.float32)
 
 
 @dataclass

@@ -17,6 +17,7 @@ the arm on the other side and it acts on empty table.
 """
 from __future__ import annotations
 
+from collections.abc import Collection, Mapping
 from dataclasses import dataclass, field
 
 import networkx as nx
@@ -103,7 +104,15 @@ class GraphPolicy:
             self.beyond[v] = {graph.nodes[w]["quad"][3] for w in later}
 
     def ready(self, states: dict[str, str], done: set[str], held: str | None) -> list[str]:
-        """Nodes whose precondition holds in the perceived states and whose predecessors are done."""
+        """Nodes whose precondition holds in the perceived states and whose predecessors are done.
+        states: {object: perceived state}; done: the set (or another collection) of nodes done; held: the
+        object in hand, or None."""
+        if not isinstance(states, Mapping):
+            raise TypeError(f"states must be a dict {{object: perceived state}}, got {type(states).__name__}")
+        if isinstance(done, (str, bytes)) or not isinstance(done, Collection):
+            raise TypeError(f"done must be a set of node names, got {type(done).__name__} {done!r}")
+        if held is not None and not isinstance(held, str):
+            raise TypeError(f"held must be an object's name or None, got {type(held).__name__} {held!r}")
         out = []
         for v in self.graph:
             obj, before, _, _ = self.graph.nodes[v]["quad"]

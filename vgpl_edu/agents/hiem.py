@@ -35,6 +35,7 @@ from torch import nn
 
 from ..utils.seeding import seed_everything
 from ..world.catalog import label_of
+from ..utils.checks import check_int, check_range, check_shape, check_values_in
 from .common import (NUM_ACTIONS, Learner, ReplayBuffer, TrainConfig, double_dqn_targets, epsilon_greedy_choices,
                      extrinsic_target, termination_loss)
 from .nets import HighLevelNet, LowLevelNet
@@ -95,9 +96,13 @@ class HIEMConfig:
 
 def alpha_schedule(episode: int, decay_episodes: int, delay_episodes: int) -> float:
     """alpha = max((decay - max(episode - delay, 0)) / decay, 0): 1 for the first `delay_episodes`
-    episodes, then falling linearly to 0 over `decay_episodes` (the public code's schedule)."""
+    episodes, then falling linearly to 0 over `decay_episodes` (the public code's schedule). Three ints:
+    episode >= 0, decay_episodes >= 1, delay_episodes >= 0."""
+    check_int("episode", episode, 0, what=" (the training episode's index)")
+    check_int("decay_episodes", decay_episodes, None, what=" (the episodes over which alpha falls to 0)")
     if decay_episodes < 1:
         raise ValueError(f"decay_episodes must be positive; got {decay_episodes}")
+    check_int("delay_episodes", delay_episodes, 0, what=" (the episodes before alpha falls)")
     return max((decay_episodes - max(episode - delay_episodes, 0)) / decay_episodes, 0.0)
 
 
@@ -160,7 +165,10 @@ class SubgoalSpace:
 def best_option_value(next_online: torch.Tensor, next_target: torch.Tensor) -> torch.Tensor:
     """V_h^e(s', g) with the greedy high level, evaluated the Double-DQN way: Q'(s', argmax_sg Q(s', sg))
     (the online network picks, the target network values; sub-goals not available at s' set to -inf
-    in `next_online`; 0 where none is). Chapter 5's `double_dqn_targets` with r = 0 and discount 1."""
+    in `next_online`; 0 where none is). Chapter 5's `double_dqn_targets` with r = 0 and discount 1.
+    next_online, next_target: (B, K) tensors. Returns (B,)."""
+    dims = check_shape("next_online", next_online, ("B", "K"), numpy=False)
+    check_shape("next_target", next_target, ("B", "K"), dims, numpy=False)
     zeros = torch.zeros(next_online.shape[0], dtype=next_target.dtype)
     value = double_dqn_targets(zeros, torch.ones_like(zeros), zeros, next_online, next_target)
     return torch.where(torch.isfinite(next_online).any(dim=1), value, zeros)
@@ -168,9 +176,13 @@ def best_option_value(next_online: torch.Tensor, next_target: torch.Tensor) -> t
 
 def option_value(q_low: torch.Tensor, policy: torch.Tensor | None = None) -> torch.Tensor:
     """Eq. 3.1: Q_h^e(s, g, sg) = sum_a pi_l(a | s, g, sg) Q_l^e(s, g, sg, a); `q_low` (B, A), `policy`
-    (B, A) the low level's action probabilities, or None for the greedy pi_l (then the max)."""
+    (B, A) the low level's action probabilities (in [0, 1]), or None for the greedy pi_l (then the max).
+    Tensors; returns (B,)."""
+    dims = check_shape("q_low", q_low, ("B", "A"), numpy=False)
     if policy is None:
         return q_low.max(dim=1).values
+    check_shape("policy", policy, ("B", "A"), dims, numpy=False)
+    check_values_in("policy", policy, 0.0, 1.0, " (the low level's action probabilities)")
     return (policy * q_low).sum(dim=1)
 
 
@@ -178,9 +190,15 @@ def intrinsic_target(reward: torch.Tensor, done: torch.Tensor, gamma: float, q_n
                      q_next_online: torch.Tensor | None = None) -> torch.Tensor:
     """R_1^i of Eq. 3.6: r^i(s', sg) + gamma (1 - done) max_a Q_l^i(s', sg, a); `done` where the
     sub-goal was reached (or the episode ended). `q_next`: (B, A) from the target network; with
-    `q_next_online` the max is taken the Double-DQN way (the online net picks a, the target values it)."""
+    `q_next_online` the max is taken the Double-DQN way (the online net picks a, the target values it).
+    reward, done: (B,) tensors; q_next, q_next_online: (B, A); gamma in [0, 1]. Returns (B,)."""
+    dims = check_shape("reward", reward, ("B",), numpy=False)
+    check_shape("done", done, ("B",), dims, numpy=False)
+    check_shape("q_next", q_next, ("B", "A"), dims, numpy=False)
+    check_range("gamma", gamma, 0.0, 1.0, what=" (the discount)")
     if q_next_online is None:
         return reward + gamma * (1.0 - done) * q_next.max(dim=1).values
+    check_shape("q_next_online", q_next_online, ("B", "A"), dims, numpy=False)
     return double_dqn_targets(reward, torch.full_like(reward, gamma), done, q_next_online, q_next)
 
 

@@ -24,6 +24,7 @@ import torch
 from torch import nn
 
 from .. import budget as _budget
+from ..utils.checks import check_labels, check_shape
 from .common import NUM_ACTIONS, TrainConfig, _copy_net, epsilon_greedy_choices, extrinsic_target, termination_loss
 from .nets import SearchTrunk
 from .search import HIDDEN, SIZE, AnySearchTask, SearchInputs
@@ -65,7 +66,16 @@ def option_critic_losses(q: torch.Tensor, logits: torch.Tensor, term_next: torch
 
     q, logits: Q_Omega(s, .) and the policies' logits at s (with gradient); term_next, q_next:
     beta(s', .) and Q_Omega(s', .) of the online net at s' (term_next with gradient); q_next_target:
-    Q'(s', .) of the target net. Returns {"critic", "policy", "termination"}."""
+    Q'(s', .) of the target net. Returns {"critic", "policy", "termination"}. Shapes: q, term_next, q_next,
+    q_next_target (B, W); logits (B, W, A); option (B,) ids in 0..W-1, action (B,) ids in 0..A-1; reward, done (B,)."""
+    dims = check_shape("q", q, ("B", "W"), numpy=False)
+    check_shape("logits", logits, ("B", "W", "A"), dims, numpy=False)
+    for name, x in (("term_next", term_next), ("q_next", q_next), ("q_next_target", q_next_target)):
+        check_shape(name, x, ("B", "W"), dims, numpy=False)
+    for name, x in (("option", option), ("action", action), ("reward", reward), ("done", done)):
+        check_shape(name, x, ("B",), dims, numpy=False)
+    check_labels("option", option, dims["W"][0])
+    check_labels("action", action, dims["A"][0])
     rows = torch.arange(len(option))
     with torch.no_grad():  # U: no gradient through the target (a pitfall of public ports)
         beta = term_next.detach()[rows, option]

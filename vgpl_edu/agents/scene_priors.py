@@ -36,6 +36,7 @@ from ..utils import seed_everything
 from ..world.catalog import CATEGORY_NAMES, ROOM_TYPES
 from ..world.generate import generate_house
 from ..world.layout import House
+from ..utils.checks import check_shape, check_values_in
 from .common import NUM_ACTIONS
 from .nets import SearchTrunk
 from .search import HIDDEN, HISTORY, SIZE, FlatPolicy, train_actor_critic
@@ -170,10 +171,12 @@ def category_embeddings(graph: CorpusGraph, dim: int = 16, kind: str = "svd", se
 
 
 def normalized_adjacency(adjacency) -> torch.Tensor:
-    """Kipf and Welling's renormalised adjacency A_hat = D^-1/2 (A + I) D^-1/2, D the degrees of A + I."""
+    """Kipf and Welling's renormalised adjacency A_hat = D^-1/2 (A + I) D^-1/2, D the degrees of A + I.
+    adjacency: a square (K, K) matrix of edge weights >= 0 (0/1 for a plain graph); returns (K, K) float32."""
     a = torch.as_tensor(np.asarray(adjacency, dtype=np.float32))
     if a.ndim != 2 or a.shape[0] != a.shape[1]:
         raise ValueError(f"adjacency must be a square matrix; got shape {tuple(a.shape)}")
+    check_values_in("adjacency", a, 0.0, float("inf"), " (edge weights: D^-1/2 needs positive degrees)")
     a = a + torch.eye(a.shape[0])
     d = a.sum(dim=1).rsqrt()
     return d[:, None] * a * d[None, :]
@@ -188,6 +191,8 @@ class GCNLayer(nn.Module):
         self.linear = nn.Linear(n_in, n_out)
 
     def forward(self, h: torch.Tensor) -> torch.Tensor:
+        """h (B, K, F_in) -> (B, K, F_out)."""
+        check_shape("h", h, (None, self.a_hat.shape[0], self.linear.in_features), numpy=False)
         return torch.einsum("ij,bjf->bif", self.a_hat, self.linear(h))
 
 

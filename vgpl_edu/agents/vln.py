@@ -32,6 +32,7 @@ from torch import nn
 
 from ..budget import progress
 from ..utils.seeding import seed_everything
+from ..utils.checks import Dims, check_labels, check_range, check_shape
 
 MODELS = ("follower", "hierarchical")
 
@@ -86,7 +87,14 @@ class VLNConfig:
 def attend(query: torch.Tensor, keys: torch.Tensor, W: nn.Linear, mask: torch.Tensor | None = None):
     """Soft attention softmax_i(key_i^T W query) over keys (B, N, d_k) for a query (B, d_q), W mapping
     d_q to d_k (no bias). Masked keys (mask False) get weight 0. Returns (weights (B, N), the
-    weighted sum of the keys (B, d_k))."""
+    weighted sum of the keys (B, d_k)). mask: (B, N) bool, or None."""
+    dims = check_shape("query", query, ("B", "d_q"), numpy=False)
+    check_shape("keys", keys, ("B", "N", "d_k"), dims, numpy=False)
+    if mask is not None:
+        check_shape("mask", mask, ("B", "N"), dims, kind="bool", numpy=False)
+    if (W.in_features, W.out_features) != (dims["d_q"][0], dims["d_k"][0]):
+        raise ValueError(f"W must map the query's d_q = {dims['d_q'][0]} numbers to the keys' d_k = {dims['d_k'][0]}, "
+                         f"got a Linear({W.in_features}, {W.out_features})")
     scores = torch.bmm(keys, W(query).unsqueeze(2)).squeeze(2)  # (B, N)
     if mask is not None:
         scores = scores.masked_fill(~mask, float("-inf"))
@@ -119,11 +127,20 @@ class VLNAgent(nn.Module):
     # ---------------------------------------------------------------- Eq. 6.2
     def encode_instruction(self, tokens: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """u_1..u_L = Bi-LSTM(embedding(w_1..w_L)) (Eq. 6.2). tokens (B, L) with 0 = padding.
-        Returns (u (B, L, H), mask (B, L), True on words)."""
+        Returns (u (B, L, H), mask (B, L), True on words). tokens: integer word ids in 0..vocab_size - 1."""
+        check_shape("tokens", tokens, ("B", "L"), numpy=False)
+        check_labels("tokens", tokens, self.embed.num_embeddings)
         mask = tokens != 0
         mask[:, 0] = True  # an empty instruction still has one (padding) word to attend to
         u, _ = self.encoder(self.drop(self.embed(tokens)))
         return u, mask
+
+    def _check_words_and_views(self, u, u_mask, views) -> Dims:
+        """u (B, L, H) encoded words, u_mask (B, L) bool, views (B, V, D): the shapes every step reads."""
+        dims = check_shape("u", u, ("B", "L", self.cfg.hidden), numpy=False)
+        check_shape("u_mask", u_mask, ("B", "L"), dims, kind="bool", numpy=False)
+        check_shape("views", views, ("B", "V", self.W_A.out_features), dims, numpy=False)
+        return dims
 
     def initial_state(self, batch: int) -> dict[str, torch.Tensor]:
         H, D = self.cfg.hidden, self.W_A.out_features
@@ -135,7 +152,9 @@ class VLNAgent(nn.Module):
         """Eq. 6.3: alpha = softmax_i(f_{t,i}^T W_F h~_{t-1}), f~_t = sum alpha f;
         h_t = LSTM([f~_t; a~_{t-1}], h~_{t-1}); beta = softmax_j(u_j^T W_U h_t), u~_t = sum beta u;
         h~_t = tanh(W [u~_t; h_t]). Returns (the state that scores the candidates, h~_t, new state,
-        alpha, beta)."""
+        alpha, beta). u (B, L, H), u_mask (B, L) bool, views (B, V, D); state's h_tilde and c (B, H), a_prev (B, D)."""
+        dims = self._check_words_and_views(u, u_mask, views)
+        check_shape("state['h_tilde']", state["h_tilde"], ("B", self.cfg.hidden), dims, numpy=False)
         alpha, f_tilde = attend(state["h_tilde"], views, self.W_F)
         h, c = self.lstm(torch.cat([f_tilde, state["a_prev"]], 1), (state["h_tilde"], state["c"]))
         beta, u_tilde = attend(h, u, self.W_U, u_mask)
@@ -144,7 +163,10 @@ class VLNAgent(nn.Module):
 
     def score_candidates(self, candidates, candidate_mask, h) -> torch.Tensor:
         """Eq. 6.4 / the last line of Eq. 6.6: logits a_{t,k}^T W_A h, padded candidates at -inf
-        (their softmax over k is p_{t,k})."""
+        (their softmax over k is p_{t,k}). candidates (B, K, D), candidate_mask (B, K) bool, h (B, H)."""
+        dims = check_shape("candidates", candidates, ("B", "K", self.W_A.out_features), numpy=False)
+        check_shape("candidate_mask", candidate_mask, ("B", "K"), dims, kind="bool", numpy=False)
+        check_shape("h", h, ("B", self.cfg.hidden), dims, numpy=False)
         logits = torch.bmm(candidates, self.W_A(h).unsqueeze(2)).squeeze(2)
         return logits.masked_fill(~candidate_mask, float("-inf"))
 
@@ -155,7 +177,9 @@ class VLNAgent(nn.Module):
         view; we use the mean of the panorama's views f_t (what the agent sees all around), with
         `subgoal_memory` joined with the low level's previous state h_{t-1} (without it the high
         level cannot tell a sofa it should walk past from the one it should stop at).
-        Returns (beta (B, L), u~_t (B, H))."""
+        u (B, L, H), u_mask (B, L) bool, views (B, V, D), h_prev (B, H). Returns (beta (B, L), u~_t (B, H))."""
+        dims = self._check_words_and_views(u, u_mask, views)
+        check_shape("h_prev", h_prev, ("B", self.cfg.hidden), dims, numpy=False)
         query = views.mean(1)
         if self.cfg.subgoal_memory:
             query = torch.cat([query, h_prev], 1)
@@ -163,7 +187,10 @@ class VLNAgent(nn.Module):
 
     def low_level_step(self, u_tilde, views, state):
         """Eq. 6.6, the low level: alpha = softmax_i(f_{t,i}^T W_F u~_t), f~_t = sum alpha f;
-        h_t = LSTM([f~_t; a~_{t-1}], h_{t-1}). Returns (h_t, new state, alpha)."""
+        h_t = LSTM([f~_t; a~_{t-1}], h_{t-1}). Returns (h_t, new state, alpha). u_tilde (B, H),
+        views (B, V, D); state's h and c (B, H), a_prev (B, D)."""
+        dims = check_shape("u_tilde", u_tilde, ("B", self.cfg.hidden), numpy=False)
+        check_shape("views", views, ("B", "V", self.W_A.out_features), dims, numpy=False)
         alpha, f_tilde = attend(u_tilde, views, self.W_F)
         h, c = self.lstm(torch.cat([f_tilde, state["a_prev"]], 1), (state["h"], state["c"]))
         return h, {**state, "h": h, "c": c}, alpha
@@ -254,7 +281,20 @@ def a2c_loss(out: dict, metrics: list[dict], gamma: float) -> torch.Tensor:
     """A2C on one rolled-out batch: the reward of a step is the metres it brought the agent closer
     to the goal, plus +2 / -2 for a success / failure when the episode ends; n-step returns to the
     episode's end; advantage = return - V(s). Policy loss, half the squared advantage, minus 0.01 of
-    the entropy, averaged over the live steps."""
+    the entropy, averaged over the live steps.
+
+    out: `rollout`'s, its "alive" (B, T) bool and T entries of (B,) in each of "rewards", "values",
+    "log_probs" and "entropies"; metrics: B dicts (each with "success"); gamma in [0, 1]."""
+    dims = check_shape("out['alive']", out["alive"], ("B", "T"), kind="bool")
+    for key in ("rewards", "values", "log_probs", "entropies"):
+        if len(out[key]) != dims["T"][0]:
+            raise ValueError(f"out[{key!r}] must hold T = {dims['T'][0]} steps (from out['alive']), "
+                             f"got {len(out[key])}")
+        for t, x in enumerate(out[key]):
+            check_shape(f"out[{key!r}][{t}]", x, ("B",), dims)
+    if len(metrics) != dims["B"][0]:
+        raise ValueError(f"metrics must hold B = {dims['B'][0]} episodes' dicts (from out['alive']), got {len(metrics)}")
+    check_range("gamma", gamma, 0.0, 1.0, what=" (the discount)")
     alive = torch.from_numpy(out["alive"]).float()  # (B, T)
     B, T = alive.shape
     rewards = torch.zeros(B, T)

@@ -5,6 +5,7 @@
     grid = gym.make("vgpl/GoalGrid-v0", maps="test")  # the grid world of chapter 5
 """
 from .goal_grid import GoalGridEnv
+from .observations import EpisodeNotRunning
 from .object_search import ObjectApproachEnv, ObjectSearchEnv, SparseGoalReward
 from .wrappers import HistoryStack, Resize10
 
@@ -15,5 +16,5 @@ ENV_IDS = tuple(i for i, (entry, _) in ENVS.items() if entry.startswith("vgpl_ed
 GRID_ENV_IDS = tuple(i for i, (entry, _) in ENVS.items() if entry.startswith("vgpl_edu.envs.goal_grid:"))  # chapter 5
 
 
-__all__ = ["ENV_IDS", "GRID_ENV_IDS", "GoalGridEnv", "HistoryStack", "ObjectApproachEnv", "ObjectSearchEnv",
+__all__ = ["ENV_IDS", "EpisodeNotRunning", "GRID_ENV_IDS", "GoalGridEnv", "HistoryStack", "ObjectApproachEnv", "ObjectSearchEnv",
            "Resize10", "SparseGoalReward"]

@@ -7,8 +7,10 @@ cached, so making many envs on one house (vector envs, evaluation) pays it once.
 """
 from __future__ import annotations
 
+import os
 from collections import OrderedDict
 from functools import cached_property
+from pathlib import Path
 
 import numpy as np
 
@@ -18,20 +20,26 @@ from ..world.generate import generate_house
 from ..world.lattice import Lattice, PoseTable, build_pose_table, goal_poses
 from ..world.layout import House
 from ..world.physics import MotionConfig
-from .observations import resize_area, resize_labels
+from .observations import check_int, is_int, resize_area, resize_labels
 
 _CACHE: "OrderedDict[tuple, WorldContext]" = OrderedDict()
 _CACHE_SIZE = 6
 
 
 def resolve_house(house) -> House:
-    """A House from a House, a seed (int: a generated multi-room house) or a JSON path."""
+    """A House from a House, a seed (an int >= 0: a generated multi-room house) or the path of a
+    layout .json (a str or a pathlib.Path)."""
     if isinstance(house, House):
         return house.validate()
-    if isinstance(house, (int, np.integer)) and not isinstance(house, bool):
+    if is_int(house):
+        if house < 0:
+            raise ValueError(f"house seed must be >= 0; got {house}")
         return generate_house(int(house))
-    if isinstance(house, str) and house.endswith(".json"):
-        return House.load(house)
+    if isinstance(house, (str, os.PathLike)) and os.fspath(house).endswith(".json"):
+        path = Path(house)
+        if not path.is_file():
+            raise ValueError(f"house: the layout file {str(path)!r} is missing")
+        return House.load(path)
     raise ValueError(f"house must be a House, an int seed or a path to a layout .json; got {house!r}")
 
 
@@ -54,6 +62,8 @@ class WorldContext:
 
     @classmethod
     def get(cls, house: House, action_set: str, motion: MotionConfig, camera: CameraConfig, goal_k: int = 5) -> "WorldContext":
+        """The cached context of these settings (built on first use); `goal_k` a positive int."""
+        goal_k = check_int("goal_k", goal_k, 1, what=" (the 5 of the goal rule)")
         key = (house.fingerprint(), action_set, motion, camera, goal_k)
         ctx = _CACHE.get(key)
         if ctx is None:

@@ -10,6 +10,8 @@ from gymnasium import spaces
 
 from ..world.gridworld import (GRID_SIZE, NUM_GOALS, NUM_MAPS, TEST_MAPS, TRAIN_GOALS, TRAIN_MAPS, WINDOW,
                                GridMap, draw_grid_map, load_maps)
+from .observations import (EPISODE_ENDED, NOT_STARTED, EpisodeNotRunning, check_action, check_int, check_options,
+                           check_seed, is_int)
 
 ACTIONS = ("up", "down", "left", "right")
 NUM_ACTIONS = len(ACTIONS)
@@ -112,7 +114,7 @@ def _ids(name: str, value: Any, allowed: Sequence[int], what: str) -> tuple[int,
     if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)) or len(value) == 0:
         ok = False
     else:
-        ok = all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) and int(v) in allowed for v in value)
+        ok = all(is_int(v) and int(v) in allowed for v in value)
     if not ok:
         raise ValueError(f"{name} must be {what}; got {value!r}")
     return tuple(dict.fromkeys(int(v) for v in value))
@@ -120,10 +122,6 @@ def _ids(name: str, value: Any, allowed: Sequence[int], what: str) -> tuple[int,
 
 def _format_ids(ids: Sequence[int]) -> str:
     return ", ".join(map(str, ids))
-
-
-def _is_int(value: Any) -> bool:
-    return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
 
 
 def check_settings(maps: str | Sequence[int], goals: Sequence[int] | None, max_steps: int,
@@ -142,11 +140,7 @@ def check_settings(maps: str | Sequence[int], goals: Sequence[int] | None, max_s
         goal_ids = TRAIN_GOALS if set(map_ids) <= set(TRAIN_MAPS) else tuple(range(NUM_GOALS))
     else:
         goal_ids = _ids("goals", goals, range(NUM_GOALS), f"a sequence of goal ids in [0, {NUM_GOALS}) or None")
-    if not _is_int(max_steps) or max_steps < 1:
-        raise ValueError(f"max_steps must be a positive int; got {max_steps!r}")
-    if not _is_int(curriculum_episodes) or curriculum_episodes < 1:
-        raise ValueError(f"curriculum_episodes must be a positive int; got {curriculum_episodes!r}")
-    return map_ids, goal_ids, int(max_steps), int(curriculum_episodes)
+    return map_ids, goal_ids, check_int("max_steps", max_steps), check_int("curriculum_episodes", curriculum_episodes)
 
 
 def check_render_mode(render_mode: str | None) -> str | None:
@@ -163,14 +157,13 @@ def observation_space() -> spaces.Dict:
     })
 
 
-def action_error(action: Any) -> ValueError:
-    return ValueError(f"action must be an int in [0, {NUM_ACTIONS}) ({', '.join(ACTIONS)}); got {action!r}")
+ACTION_TEXT = f"({', '.join(ACTIONS)})"  # the action space, for errors
 
 
 def _pick(rng: np.random.Generator, options: dict, key: str, allowed: tuple[int, ...]) -> int:
     if key in options:
         v = options[key]
-        if not _is_int(v) or int(v) not in allowed:
+        if not is_int(v) or int(v) not in allowed:
             raise ValueError(f"options[{key!r}] must be one of {_format_ids(allowed)}; got {v!r}")
         return int(v)
     return allowed[int(rng.integers(len(allowed)))]
@@ -198,7 +191,8 @@ def _start(rng: np.random.Generator, options: dict, t: _MapTables, map_id: int, 
         start = options["start"]
         try:
             r, c = (int(v) for v in start)
-            ok = (r, c) == tuple(start) and 0 <= r < GRID_SIZE and 0 <= c < GRID_SIZE
+            ok = ((r, c) == tuple(start) and not any(isinstance(v, (bool, np.bool_)) for v in start)
+                  and 0 <= r < GRID_SIZE and 0 <= c < GRID_SIZE)
         except (TypeError, ValueError):
             ok = False
         if not ok:
@@ -212,7 +206,7 @@ def _start(rng: np.random.Generator, options: dict, t: _MapTables, map_id: int, 
         return cell
     if "near_goal" in options:
         radius = options["near_goal"]
-        if not _is_int(radius) or radius < 1:
+        if not is_int(radius) or radius < 1:
             raise ValueError(f"options['near_goal'] must be a radius, an int >= 1; got {radius!r}")
         near = t.near_goal(goal, int(radius))
         return int(near[int(rng.integers(len(near)))])
@@ -220,7 +214,7 @@ def _start(rng: np.random.Generator, options: dict, t: _MapTables, map_id: int, 
     n = len(order)
     if "curriculum" in options:
         i = options["curriculum"]
-        if not _is_int(i) or i < 0:
+        if not is_int(i) or i < 0:
             raise ValueError(f"options['curriculum'] must be an episode index, an int >= 0; got {i!r}")
         n = max(int(n * min((int(i) + 10) / curriculum_episodes, 1.0)), 1)  # section 5.4.1
     return int(order[int(rng.integers(n))])
@@ -234,11 +228,7 @@ def draw_task(rng: np.random.Generator, maps: tuple[int, ...], goals: tuple[int,
     start. The single env and the vector env both call this, so with the same generator they
     begin the same episode.
     """
-    options = dict(options or {})
-    unknown = sorted(set(options) - set(OPTIONS))
-    if unknown:
-        raise ValueError(f"options: unknown key {unknown[0]!r}; allowed: {', '.join(OPTIONS)}")
-    options = _goal_option(options, goals)
+    options = _goal_option(check_options(options, OPTIONS), goals)
     map_id = _pick(rng, options, "map", maps)
     goal = _pick(rng, options, "goal", goals)
     cell = _start(rng, options, _tables(map_id), map_id, goal, curriculum_episodes)
@@ -280,14 +270,17 @@ class GoalGridEnv(gym.Env):
 
     ## Termination
     Terminated on reaching the designated goal (`info["is_success"]`); truncated after
-    `max_steps` steps.
+    `max_steps` steps. Single envs: stepping after the end raises; vector envs: autoreset, as
+    gymnasium's. A step after the episode ended (or before the first reset) raises
+    `EpisodeNotRunning`, gymnasium's `ResetNeeded`: call `reset()`.
 
     ## Arguments
     - `maps`: "train" (maps 0-99), "test" (maps 100-119) or a sequence of map ids in [0, 120).
     - `goals`: a sequence of goal ids, or None: the 12 training goals when every map is a
       training map, else all 16.
-    - `max_steps`: episode cap (100, section 5.4.1).
-    - `curriculum_episodes`: length of the curriculum (10,000 episodes, section 5.4.1).
+    - `max_steps`: episode cap, a positive int (100, section 5.4.1).
+    - `curriculum_episodes`: length of the curriculum, a positive int (10,000 episodes, section
+      5.4.1).
     - `render_mode`: None or "rgb_array" (the whole map, the goals numbered, the designated
       goal framed in black, the path, the agent and its window).
 
@@ -298,7 +291,9 @@ class GoalGridEnv(gym.Env):
     BFS distance, N the number of free cells other than the goal's; ties in row-major order)
     and "near_goal" (a radius r: the start is drawn among the free cells at most r rows and
     columns from the goal, so that it is in view for r <= 3, and at most 2r steps from it: the
-    low level's pre-training task). "start", "curriculum" and "near_goal" exclude each other.
+    low level's pre-training task). "start", "curriculum" and "near_goal" exclude each other;
+    any other key is an error. The action is an int, a numpy integer or a 0-d integer array in
+    [0, 4); a bool, a float or a string is an error naming the action space.
     By default the map and the goal are uniform over the env's sets and the start uniform
     over the free cells other than the goal's; the draws are made in that order (map, goal,
     start; `draw_task`). `optimal_actions()` lists the actions that shorten the BFS distance
@@ -341,6 +336,7 @@ class GoalGridEnv(gym.Env):
         self._stack = np.zeros((CHANNELS, _PAD, _PAD), np.float32)  # padded channels, designated goal filled
         self._steps = 0
         self._path: list[int] = []  # flat cells visited, start included
+        self._ended = True  # no episode running: step() raises until reset()
 
     # ------------------------------------------------------------------ helpers
     @property
@@ -378,6 +374,8 @@ class GoalGridEnv(gym.Env):
 
     # ------------------------------------------------------------------ gymnasium API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        options, seed = check_options(options, OPTIONS), check_seed(seed)
+        self._ended = True  # until the new episode has begun
         super().reset(seed=seed)
         self._map, self._goal, self._cell = draw_task(self.np_random, self.maps, self.goals,
                                                       self.curriculum_episodes, options)
@@ -388,24 +386,21 @@ class GoalGridEnv(gym.Env):
         stack[1] = stack[2 + self._goal]  # the designated goal's channel
         self._stack = stack
         self._next = t.next_cell
-        self._steps, self._path = 0, [self._cell]
+        self._steps, self._path, self._ended = 0, [self._cell], False
         return self._observe()
 
     def step(self, action):
-        if self._t is None:
-            raise RuntimeError("call reset() before step()")
-        try:
-            a = int(action)
-        except (TypeError, ValueError):
-            a = -1
-        if a != action or not 0 <= a < NUM_ACTIONS:
-            raise action_error(action)
+        if self._ended:
+            raise EpisodeNotRunning(NOT_STARTED if self._t is None else EPISODE_ENDED)
+        a = action if type(action) is int and 0 <= action < NUM_ACTIONS else check_action(action, NUM_ACTIONS,
+                                                                                          ACTION_TEXT)
         self._cell = cell = self._next[self._cell][a]
         self._steps += 1
         self._path.append(cell)
         obs, info = self._observe()
         terminated = info["is_success"]
         truncated = (not terminated) and self._steps >= self.max_steps
+        self._ended = terminated or truncated
         return obs, (1.0 if terminated else 0.0), terminated, truncated, info
 
     def render(self):

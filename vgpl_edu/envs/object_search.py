@@ -5,6 +5,7 @@ the target is already visible, chapter 4) and its defaults.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any, Callable
 
 import gymnasium as gym
@@ -18,11 +19,13 @@ from ..world.draw import colorize_depth, colorize_semantic, panels, side_by_side
 from ..world.lattice import all_bounding_boxes
 from ..world.physics import MotionConfig, RobotWorld, action_names
 from .context import WorldContext, resolve_house
-from .observations import (check_extra_observations, check_observation, extra_space, image_space, resize_area,
-                           resize_labels, target_space)
+from .observations import (EPISODE_ENDED, NOT_STARTED, EpisodeNotRunning, check_action, check_extra_observations,
+                           check_int, check_observation, check_options, check_seed, extra_space, image_space, is_int,
+                           resize_area, resize_labels, target_space)
 
 BACKENDS = ("live", "tabulated")
 STARTS = ("random", "visible", "house")
+RESET_OPTIONS = ("target", "start")
 
 
 class ObjectSearchEnv(gym.Env):
@@ -69,9 +72,13 @@ class ObjectSearchEnv(gym.Env):
 
     ## Termination
     Terminated on reaching a goal pose (`info["is_success"]`); truncated after `max_steps`.
+    Single envs: stepping after the end raises; vector envs: autoreset, as gymnasium's. A step
+    after the episode ended (or before the first reset) raises `EpisodeNotRunning`, gymnasium's
+    `ResetNeeded`: call `reset()`.
 
     ## Arguments
-    - `house`: a `House`, an int seed (a generated multi-room house) or a layout .json path.
+    - `house`: a `House`, an int seed >= 0 (a generated multi-room house) or a layout .json
+      path (a str or a pathlib.Path).
     - `target`: a category name, a sequence of names (one drawn per episode) or None (any
       searchable category of the house); `reset(options={"target": name})` overrides it.
     - `target_as`: "label" or "image"; `target_instance`: the target image's instance.
@@ -79,13 +86,18 @@ class ObjectSearchEnv(gym.Env):
     - `backend`: "live" (pymunk moves and a camera render per new pose) or "tabulated"
       (transition and image tables precomputed over the lattice); same observations.
     - `observation`: a tuple of observation keys (above).
-    - `max_steps`: episode cap (500 by default, chapter 3).
+    - `max_steps`: episode cap, a positive int (500 by default, chapter 3).
     - `start`: "random" (any non-goal pose), "visible" (target in view) or "house" (the
-      layout's robot start); `reset(options={"start": pose_id})` overrides it.
+      layout's robot start); `reset(options={"start": pose_id})` overrides it. The reset
+      options are "target" and "start"; any other key is an error.
     - `extra_observations`: {key: array (P, ...)} per lattice pose, or {key: {target: array
       (P, ...)}} per target and pose (the env never computes them; it looks them up).
-    - `reward_fn`, `render_mode` ("rgb_array"), `camera`, `motion`, `goal_k` (the 5 of the goal
-      rule), `cache_frames` (live backend: keep rendered frames per pose).
+    - `reward_fn`, `render_mode` ("rgb_array"), `camera` (a `CameraConfig`), `motion` (a
+      `MotionConfig`), `goal_k` (the 5 of the goal rule, a positive int), `target_instance` (an
+      int >= 0), `cache_frames` (a bool; live backend: keep rendered frames per pose).
+
+    The action is an int, a numpy integer or a 0-d integer array in [0, n); a bool, a float or
+    a string is an error naming the action space.
 
     ## Info
     pose (x, y, heading deg, pitch deg), pose_id, target, visible (categories in view),
@@ -124,8 +136,18 @@ class ObjectSearchEnv(gym.Env):
             raise ValueError(f"start must be one of {', '.join(map(repr, STARTS))}; got {start!r}")
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode must be None or 'rgb_array'; got {render_mode!r}")
-        if not isinstance(max_steps, (int, np.integer)) or max_steps < 1:
-            raise ValueError(f"max_steps must be a positive int; got {max_steps!r}")
+        max_steps = check_int("max_steps", max_steps)
+        goal_k = check_int("goal_k", goal_k, 1, what=" (the 5 of the goal rule)")
+        target_instance = check_int("target_instance", target_instance, 0)
+        if not isinstance(cache_frames, (bool, np.bool_)):
+            raise ValueError(f"cache_frames must be a bool; got {cache_frames!r}")
+        for name, value, kind in (("camera", camera, CameraConfig), ("motion", motion, MotionConfig)):
+            if value is not None and not isinstance(value, kind):
+                raise ValueError(f"{name} must be a {kind.__name__} or None; got {type(value).__name__}")
+        if reward_fn is not None and (isinstance(reward_fn, type) or not callable(reward_fn)):
+            got = f"the class {reward_fn.__name__}" if isinstance(reward_fn, type) else type(reward_fn).__name__
+            raise ValueError("reward_fn must be a reward object (e.g. vgpl_edu.rewards.RF1()) or a callable "
+                             f"(env, info) -> float, got {got}")
         self.actions = action_names(action_set)
         self.keys = check_observation(observation, allow_empty=bool(extra_observations))
         self.target_key, target_box_space = target_space(target_as, camera or CameraConfig())
@@ -138,11 +160,13 @@ class ObjectSearchEnv(gym.Env):
         self.world = RobotWorld(self.house, self.motion) if backend == "live" else None
         self.targets = self._check_targets(target)
         self.action_set, self.backend, self.target_as = action_set, backend, target_as
-        self.max_steps, self.start_mode, self.render_mode = int(max_steps), start, render_mode
+        self.max_steps, self.start_mode, self.render_mode = max_steps, start, render_mode
         self.target_instance, self.cache_frames = target_instance, cache_frames
         self.reward_fn = reward_fn if reward_fn is not None else SparseGoalReward()
         self.extras = check_extra_observations(extra_observations, len(self.lattice), self.targets)
         self.action_space = spaces.Discrete(len(self.actions))
+        self._n_actions = len(self.actions)
+        self._action_text = f"for action_set {action_set!r} ({', '.join(self.actions)})"  # for errors
         self.observation_space = spaces.Dict(
             {**{k: image_space(k, self.camera) for k in self.keys}, self.target_key: target_box_space,
              **{k: extra_space(v if kind == "pose" else next(iter(v.values()))) for k, (kind, v) in self.extras.items()}})
@@ -152,6 +176,7 @@ class ObjectSearchEnv(gym.Env):
         self._target: str | None = None
         self._pid = self.lattice.start
         self._path: list[int] = []
+        self._ended = True  # no episode running: step() raises until reset()
 
     # ------------------------------------------------------------------ set-up helpers
     def _check_targets(self, target) -> tuple[str, ...]:
@@ -160,6 +185,8 @@ class ObjectSearchEnv(gym.Env):
             if not searchable:
                 raise ValueError("this house has no searchable category")
             return searchable
+        if not isinstance(target, (str, Sequence, np.ndarray)):
+            raise ValueError(f"target must be a category name, a sequence of names or None; got {target!r}")
         names = (target,) if isinstance(target, str) else tuple(target)
         if not names:
             raise ValueError("target: an empty sequence; give a category name, a sequence of names or None")
@@ -167,7 +194,9 @@ class ObjectSearchEnv(gym.Env):
             self._check_target(name)
         return names
 
-    def _check_target(self, name: str) -> str:
+    def _check_target(self, name: str, where: str = "target") -> str:
+        if not isinstance(name, str):
+            raise ValueError(f"{where} must be a category name (e.g. 'tv'); got {name!r}")
         category(name)  # unknown category -> ValueError listing the catalog
         if name not in self.house.categories:
             raise ValueError(f"target {name!r} is not in this house; allowed: {', '.join(self.house.categories)}")
@@ -268,19 +297,21 @@ class ObjectSearchEnv(gym.Env):
 
     # ------------------------------------------------------------------ gymnasium API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        options, seed = check_options(options, RESET_OPTIONS), check_seed(seed)
+        self._ended = True  # until the new episode has begun
         super().reset(seed=seed)
-        options = options or {}
         target = options.get("target")
         if target is None:
             target = self.targets[int(self.np_random.integers(len(self.targets)))]
-        self._set_target(self._check_target(target))
+        self._set_target(self._check_target(target, "options['target']"))
         if "start" in options:
-            pid = int(options["start"])
-            if not 0 <= pid < len(self.lattice):
-                raise ValueError(f"options['start'] must be a pose id in [0, {len(self.lattice)}); got {pid}")
+            pid = options["start"]
+            if not is_int(pid) or not 0 <= pid < len(self.lattice):
+                raise ValueError(f"options['start'] must be a pose id in [0, {len(self.lattice)}); got {pid!r}")
+            pid = int(pid)
         else:
             pid = self._start_pose(self.start_mode)
-        self._pid, self._steps, self._path = pid, 0, [pid]
+        self._pid, self._steps, self._path, self._ended = pid, 0, [pid], False
         if self.backend == "live":
             self.world.place(self.lattice.poses[pid])
         obs, info = self._observe(pid, False)
@@ -291,16 +322,10 @@ class ObjectSearchEnv(gym.Env):
         return obs, info
 
     def step(self, action):
-        if self._target is None:
-            raise RuntimeError("call reset() before step()")
-        try:
-            a = int(action)
-        except (TypeError, ValueError):
-            a = -1
-        if a != action or not 0 <= a < len(self.actions):
-            raise ValueError(
-                f"action must be an int in [0, {len(self.actions)}) for action_set {self.action_set!r} "
-                f"({', '.join(self.actions)}); got {action!r}")
+        if self._ended:
+            raise EpisodeNotRunning(NOT_STARTED if self._target is None else EPISODE_ENDED)
+        a = action if type(action) is int and 0 <= action < self._n_actions else check_action(
+            action, self._n_actions, self._action_text)
         prev = self._pid
         if self.backend == "tabulated":
             pid = self._next[prev][a]
@@ -319,6 +344,7 @@ class ObjectSearchEnv(gym.Env):
             reward = float(self.reward_fn(self, info))
         terminated = info["is_success"]
         truncated = (not terminated) and self._steps >= self.max_steps
+        self._ended = terminated or truncated
         return obs, reward, terminated, truncated, info
 
     def render(self):

@@ -1,4 +1,6 @@
-"""Observation images and their 10x10 versions, shared by the envs and the wrappers.
+"""Observation images and their 10x10 versions, shared by the envs and the wrappers; and the
+argument checks every env of the package shares (ints, actions, reset options, stepping without
+a running episode).
 
 Chapters 3-5 feed policies semantic and depth images (and chapter 4 a target attention mask)
 resized to 10x10. Depth and the mask are area-averaged (each output cell is the mean of the
@@ -8,11 +10,17 @@ and a single frame give bit-identical results.
 """
 from __future__ import annotations
 
+import difflib
+import operator
+from collections.abc import Iterable, Mapping
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 from gymnasium import spaces
+from gymnasium.error import ResetNeeded
 
+from ..utils.checks import check_int, got as _got, is_int  # noqa: F401 - the envs import them from here too
 from ..world.camera import CameraConfig
 from ..world.catalog import CATEGORY_NAMES, NUM_CLASSES
 
@@ -51,10 +59,13 @@ def resize_labels(labels: np.ndarray, n: int = SMALL) -> np.ndarray:
 
 
 def check_observation(observation, allow_empty: bool = False) -> tuple[str, ...]:
-    """Validate the `observation` argument: a tuple of known keys (empty only with `allow_empty`,
-    where the caller's extra observations are all the policy sees)."""
+    """Validate the `observation` argument: a key or a tuple (list) of known keys (empty only with
+    `allow_empty`, where the caller's extra observations are all the policy sees)."""
     if isinstance(observation, str):
         observation = (observation,)
+    if not isinstance(observation, (tuple, list)):
+        raise ValueError(f"observation must be a key or a tuple of keys of {', '.join(OBSERVATION_KEYS)}; "
+                         f"got {observation!r}")
     keys = tuple(observation)
     if not keys and not allow_empty:
         raise ValueError(f"observation must name at least one of {', '.join(OBSERVATION_KEYS)}")
@@ -135,3 +146,54 @@ def extra_space(arr: np.ndarray) -> spaces.Box:
         info = np.iinfo(arr.dtype)
         return spaces.Box(info.min, info.max, arr.shape[1:], arr.dtype)
     return spaces.Box(-np.inf, np.inf, arr.shape[1:], arr.dtype)
+
+
+# ---------------------------------------------------------------------------- argument checks of every env
+EPISODE_ENDED = "episode ended (terminated/truncated): call reset() before step()"
+NOT_STARTED = "call reset() before step()"
+
+
+class EpisodeNotRunning(ResetNeeded, RuntimeError):
+    """step() with no episode running: before the first reset() or after the episode ended.
+    Gymnasium's `ResetNeeded` (what its OrderEnforcing wrapper raises), and a RuntimeError."""
+
+
+def check_action(action: Any, n: int, space: str) -> int:
+    """`action` as an index into `Discrete(n)`: an int, a numpy integer or a 0-d integer array;
+    a bool, a float, a string or an integer out of [0, n) is a ValueError naming the action
+    space (`space`, e.g. "(up, down, left, right)"). The envs call it only off their fast path
+    (`type(action) is int` and in range)."""
+    if isinstance(action, np.integer):  # e.g. an action space's sample()
+        a = int(action)
+    elif isinstance(action, (bool, np.bool_)) or "bool" in str(getattr(action, "dtype", "")):
+        a = None  # a bool (or a bool tensor) is not an action
+    else:
+        try:
+            a = operator.index(action)  # an int, a 0-d integer array (or tensor)
+        except TypeError:
+            a = None
+    if a is None or not 0 <= a < n:
+        raise ValueError(f"action must be an int in [0, {n}) {space}; got {_got(action)}")
+    return a
+
+
+def check_options(options: Any, known: Iterable[str]) -> dict:
+    """The reset `options` as a dict (None: empty) whose keys are all `known`, else a
+    ValueError naming the unknown key, the known ones and a close match ("did you mean ...?")."""
+    if options is None:
+        return {}
+    if not isinstance(options, Mapping):
+        raise ValueError(f"options must be a dict of reset options or None; got {_got(options)}")
+    known = tuple(known)
+    for key in options:
+        if key not in known:
+            close = difflib.get_close_matches(str(key), known, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise ValueError(f"options: unknown key {key!r}; allowed: {', '.join(known)}{hint}")
+    return dict(options)
+
+
+def check_seed(seed: Any, name: str = "seed") -> int | None:
+    """A reset seed: None or an int >= 0 (a numpy integer becomes an int, as gymnasium's seeding
+    wants one; a bool is not a seed)."""
+    return None if seed is None else check_int(name, seed, 0, what=" or None")

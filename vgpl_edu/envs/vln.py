@@ -35,6 +35,7 @@ from ..world.catalog import CATEGORY_NAMES, NUM_CLASSES
 from ..world.generate import generate_house
 from ..world.lattice import Lattice
 from ..world.layout import House
+from .observations import check_int, is_int
 
 VIEWPOINT_STRIDE = 4  # lattice steps between viewpoints (4 x 0.2 m = 0.8 m)
 STRAIGHT_SLACK = 2  # a straight edge may take a path this many lattice steps longer (a side step)
@@ -101,7 +102,11 @@ class NavGraph:
         return all(int(b) in self.neighbors[int(a)] for a, b in zip(path, path[1:]))
 
     def views_towards(self, theta: float, spread: int = 1) -> np.ndarray:
-        """Indices of the panorama views (every pitch) within `spread` headings of direction theta."""
+        """Indices of the panorama views (every pitch) within `spread` headings of direction theta
+        (`spread` an int in [0, 5]: 6 would count the opposite heading twice)."""
+        if not is_int(spread) or not 0 <= spread < PANO_HEADINGS // 2:
+            raise ValueError(f"spread must be an int in [0, {PANO_HEADINGS // 2 - 1}] (headings each side); "
+                             f"got {spread!r}")
         k = int(nearest_heading(theta))
         heads = [(k + d) % PANO_HEADINGS for d in range(-spread, spread + 1)]
         return np.array([p * PANO_HEADINGS + h for p in range(len(PANO_PITCHES_DEG)) for h in heads])
@@ -112,7 +117,9 @@ class NavGraph:
         return _panorama(self)[1]
 
     def _check(self, v: int, name: str) -> None:
-        if not 0 <= int(v) < len(self):
+        if not is_int(v):
+            raise ValueError(f"{name} must be a viewpoint id, an int; got {v!r}")
+        if not 0 <= v < len(self):
             raise ValueError(f"{name}: viewpoint {v} out of range; the graph has {len(self)} viewpoints")
 
 
@@ -204,6 +211,8 @@ def _all_pairs(xy: np.ndarray, neighbors: Sequence[np.ndarray]) -> tuple[np.ndar
 def build_nav_graph(house: House) -> NavGraph:
     """The navigation graph of a house: of the 16 sub-grid offsets, the one whose largest
     connected component has the most viewpoints (ties: the first), that component only."""
+    if not isinstance(house, House):
+        raise ValueError(f"house must be a House (nav_graph takes a seed); got {type(house).__name__}")
     lattice = Lattice(house, "nav6")
     cells, adj = _position_graph(lattice)
     best: tuple[list[int], list[int], list[set[int]]] | None = None
@@ -224,10 +233,14 @@ def build_nav_graph(house: House) -> NavGraph:
     return NavGraph(house, xy, neighbors, dist, nxt, hops, room)
 
 
-@functools.lru_cache(maxsize=64)
 def nav_graph(house_seed: int) -> NavGraph:
-    """The navigation graph of the generated multi-room house of `house_seed` (cached)."""
-    return build_nav_graph(generate_house(int(house_seed)))
+    """The navigation graph of the generated multi-room house of `house_seed`, an int >= 0 (cached)."""
+    return _nav_graph(check_int("house_seed", house_seed, 0))
+
+
+@functools.lru_cache(maxsize=64)
+def _nav_graph(house_seed: int) -> NavGraph:
+    return build_nav_graph(generate_house(house_seed))
 
 
 # ---------------------------------------------------------------------------- panoramas (Eq. 6.1)

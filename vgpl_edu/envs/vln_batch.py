@@ -12,6 +12,7 @@ import numpy as np
 from ..language import Vocabulary
 from .vln import (INSTRUCTION_LEN, LEVEL, MAX_CANDIDATES, MAX_STEPS, PANO_HEADINGS, SUCCESS_RADIUS, VIEW_PHI,
                   VIEW_THETA, NavGraph, nav_graph, nearest_heading, orientation, panorama)
+from .observations import check_int, is_int
 from .vln_routes import Route, check_route
 
 
@@ -40,9 +41,8 @@ class VLNBatch:
                  instruction_index: int | Sequence[int] = 0, max_steps: int = MAX_STEPS) -> None:
         if len(routes) == 0:
             raise ValueError("routes: at least one route is needed")
-        if max_steps < 1:
-            raise ValueError(f"max_steps must be positive; got {max_steps}")
-        index = ([instruction_index] * len(routes) if isinstance(instruction_index, (int, np.integer))
+        max_steps, max_len = check_int("max_steps", max_steps), check_int("max_len", max_len)
+        index = ([instruction_index] * len(routes) if is_int(instruction_index)
                  else list(instruction_index))
         if len(index) != len(routes):
             raise ValueError(f"instruction_index: {len(index)} indices for {len(routes)} routes")

@@ -7,24 +7,32 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from .observations import SMALL, resize_area, resize_labels
+from .observations import SMALL, check_int, resize_area, resize_labels
 
 GOAL_KEYS = ("target", "target_image")  # the goal description does not change within an episode
+
+
+def _keys(keys) -> tuple[str, ...]:
+    """The wrappers' `keys` argument: a key or a tuple (list) of keys."""
+    if isinstance(keys, str):
+        return (keys,)
+    if not isinstance(keys, (tuple, list)):
+        raise ValueError(f"keys must be a tuple of observation keys or None; got {keys!r}")
+    return tuple(keys)
 
 
 class HistoryStack(gym.ObservationWrapper):
     """Stack the last k frames of each image key along a new first axis: (k, ...).
 
     At reset the first frame is repeated k times. The goal description is passed unstacked.
+    `k` is a positive int; `keys` a tuple of observation keys (None: every key but the goal's).
     """
 
     def __init__(self, env: gym.Env, k: int = 4, keys: tuple[str, ...] | None = None) -> None:
         super().__init__(env)
-        if not isinstance(k, (int, np.integer)) or k < 1:
-            raise ValueError(f"k must be a positive int; got {k!r}")
+        self.k = check_int("k", k)
         space = env.observation_space
-        self.k = int(k)
-        self.keys = tuple(keys) if keys is not None else tuple(n for n in space.spaces if n not in GOAL_KEYS)
+        self.keys = _keys(keys) if keys is not None else tuple(n for n in space.spaces if n not in GOAL_KEYS)
         for n in self.keys:
             if n not in space.spaces:
                 raise ValueError(f"keys: {n!r} is not an observation key; allowed: {', '.join(space.spaces)}")
@@ -63,7 +71,7 @@ class Resize10(gym.ObservationWrapper):
     def __init__(self, env: gym.Env, keys: tuple[str, ...] | None = None) -> None:
         super().__init__(env)
         space = env.observation_space
-        self.keys = tuple(keys) if keys is not None else tuple(n for n in self.RESIZABLE if n in space.spaces)
+        self.keys = _keys(keys) if keys is not None else tuple(n for n in self.RESIZABLE if n in space.spaces)
         for n in self.keys:
             if n not in self.RESIZABLE or n not in space.spaces:
                 raise ValueError(f"keys: cannot resize {n!r}; allowed: {', '.join(x for x in self.RESIZABLE if x in space.spaces)}")

@@ -53,7 +53,8 @@ class GoalsRelationalGraph:
             raise ValueError(f"num_goals must be an integer >= 1, got {num_goals!r}")
         if isinstance(max_low_steps, bool) or not isinstance(max_low_steps, (int, np.integer)) or max_low_steps < 1:
             raise ValueError(f"max_low_steps must be an integer >= 1, got {max_low_steps!r}")
-        if not isinstance(gamma, (int, float, np.floating, np.integer)) or not 0.0 < float(gamma) <= 1.0:
+        if isinstance(gamma, (bool, np.bool_)) or not isinstance(gamma, (int, float, np.floating, np.integer)) \
+                or not 0.0 < float(gamma) <= 1.0:
             raise ValueError(f"gamma must be in (0, 1], got {gamma!r}")
         self.num_goals, self.max_low_steps, self.gamma = int(num_goals), int(max_low_steps), float(gamma)
         n = self.max_low_steps

@@ -22,12 +22,3 @@ def seed_everything(seed: int) -> np.random.Generator:
     torch.manual_seed(seed)
     return np.random.default_rng(seed)
 
-
-def check_seed(name: str, value: object) -> int:
-    """``value`` as a seed: a non-negative int (a bool is not one; numpy integers are); a ValueError
-    naming ``name`` otherwise."""
-    import numbers
-
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 0:
-        raise ValueError(f"{name} must be a non-negative integer seed; got {value!r}")
-    return int(value)

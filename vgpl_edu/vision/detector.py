@@ -27,6 +27,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from ..utils.checks import check_binary, check_range, check_shape
 from ..budget import progress
 from ..rewards import DetectorAreaTable
 from ..utils import TorchThreads, seed_everything
@@ -198,10 +199,17 @@ def detection_loss(logits: torch.Tensor, boxes_pred: torch.Tensor, labels: torch
 
     logits: (B,) presence logits (p_i = sigmoid(logit)); labels: (B,) p* in {0, 1};
     boxes: (B, 4). The box term counts positives only. reduction="sum" is Eq. 2.1 as written;
-    "mean" divides it by B (so the learning rate does not depend on the batch size).
+    "mean" divides it by B (so the learning rate does not depend on the batch size). box_weight
+    (lambda) >= 0.
     """
     if reduction not in ("mean", "sum"):
         raise ValueError(f"reduction must be 'mean' or 'sum'; got {reduction!r}")
+    dims = check_shape("logits", logits, ("B",), numpy=False)
+    check_shape("boxes_pred", boxes_pred, ("B", 4), dims, numpy=False)
+    check_shape("labels", labels, ("B",), dims, numpy=False)
+    check_shape("boxes_true", boxes_true, ("B", 4), dims, numpy=False)
+    check_binary("labels", labels)
+    check_range("box_weight", box_weight, 0.0, what=" (lambda of the box term)")
     labels = labels.float()
     bce = nn.functional.binary_cross_entropy_with_logits(logits, labels, reduction="sum")
     l2 = (labels * ((boxes_pred - boxes_true) ** 2).sum(dim=1)).sum()

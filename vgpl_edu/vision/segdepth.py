@@ -31,6 +31,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from ..utils.checks import check_labels, check_range, check_shape
 from ..budget import progress
 from ..utils import TorchThreads, seed_everything
 from ..world.camera import CameraConfig
@@ -167,12 +168,15 @@ def segdepth_loss(seg_logits: torch.Tensor, seg_target: torch.Tensor, depth_pred
                   depth_target: torch.Tensor, lam: float = 0.01) -> torch.Tensor:
     """Eq. 4.1: L = 1/N sum_i -p*_i log p_i + lam 1/N sum_i ||d_i - d*_i||^2, over the N pixels.
 
-    seg_logits (B, C, H, W); seg_target (B, H, W) class ids; depth_pred, depth_target (B, H, W) metres.
+    seg_logits (B, C, H, W); seg_target (B, H, W) integer class ids in 0..C-1; depth_pred, depth_target
+    (B, H, W) metres; lam >= 0.
     """
-    if seg_logits.shape[0] != seg_target.shape[0] or seg_logits.shape[2:] != seg_target.shape[1:]:
-        raise ValueError(f"seg_logits {tuple(seg_logits.shape)} and seg_target {tuple(seg_target.shape)} do not match")
-    if depth_pred.shape != depth_target.shape:
-        raise ValueError(f"depth_pred {tuple(depth_pred.shape)} and depth_target {tuple(depth_target.shape)} differ")
+    dims = check_shape("depth_pred", depth_pred, ("B", "H", "W"), numpy=False)
+    check_shape("depth_target", depth_target, ("B", "H", "W"), dims, numpy=False)
+    check_shape("seg_logits", seg_logits, ("B", "C", "H", "W"), dims, numpy=False)
+    check_shape("seg_target", seg_target, ("B", "H", "W"), dims, numpy=False)
+    check_labels("seg_target", seg_target, dims["C"][0])
+    check_range("lam", lam, 0.0, what=" (lambda, the weight of the depth term)")
     return F.cross_entropy(seg_logits, seg_target.long()) + lam * (depth_pred - depth_target).pow(2).mean()
 
 

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..utils.checks import check_int, check_shape
 from .camera import CameraConfig, Scene, category_areas, render
 from .catalog import NUM_CLASSES, label_of
 from .layout import House
@@ -147,8 +148,15 @@ class Lattice:
 
 
 def goal_poses(areas: np.ndarray, k: int = 5) -> np.ndarray:
-    """Ids of the goal poses: target area at least the k-th largest area (and above zero)."""
+    """Ids of the goal poses: target area at least the k-th largest area (and above zero).
+    areas: (P,) the target's area (pixels, >= 0) at every pose; k: a positive int (the 5 of the rule)."""
     areas = np.asarray(areas)
+    check_shape("areas", areas, ("P",))
+    if areas.dtype == np.bool_ or not np.issubdtype(areas.dtype, np.number):
+        raise ValueError(f"areas must hold numbers (pixels per pose), got dtype {areas.dtype}")
+    check_int("k", k, 1, what=" (the k-th largest area is the goal threshold)")
+    if areas.size and areas.min() < 0:
+        raise ValueError(f"areas must be >= 0 (pixels per pose), got {areas.min()} at pose {int(areas.argmin())}")
     if areas.size == 0 or areas.max() <= 0:
         return np.zeros(0, dtype=np.int64)
     threshold = np.sort(areas)[-min(k, areas.size)]

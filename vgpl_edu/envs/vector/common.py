@@ -11,6 +11,8 @@ import numpy as np
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode
 
+from ..observations import check_seed, is_int
+
 MODES = {"next_step": AutoresetMode.NEXT_STEP, "same_step": AutoresetMode.SAME_STEP,
          "disabled": AutoresetMode.DISABLED}
 
@@ -26,15 +28,18 @@ def autoreset_mode_of(mode: str | AutoresetMode, allowed: Sequence[str] = tuple(
 
 
 def reset_seeds(seed: int | Sequence[int | None] | None, n: int) -> list[int | None]:
-    """Per-env seeds as SyncVectorEnv makes them: None for all, an int -> seed + i, or a list of n."""
+    """Per-env seeds as SyncVectorEnv makes them: None for all, an int >= 0 -> seed + i, or a list
+    of n ints >= 0 or Nones."""
     if seed is None:
         return [None] * n
-    if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
-        return [int(seed) + i for i in range(n)]
+    if is_int(seed):
+        return [check_seed(seed) + i for i in range(n)]
+    if not isinstance(seed, (Sequence, np.ndarray)) or isinstance(seed, str):
+        raise ValueError(f"seed must be an int >= 0, a list of {n} ints or Nones, or None; got {seed!r}")
     seeds = list(seed)
     if len(seeds) != n:
         raise ValueError(f"seed: a list gives one seed per env ({n}); got {len(seeds)}")
-    return seeds
+    return [check_seed(s, f"seed[{i}]") for i, s in enumerate(seeds)]
 
 
 def reset_mask(options: dict, n: int) -> np.ndarray:

@@ -25,6 +25,7 @@ from gymnasium.vector.utils import batch_space
 from ...world.gridworld import GRID_SIZE, NUM_GOALS, draw_grid_map
 from ..goal_grid import (ACTIONS, NUM_ACTIONS, OPTIONS, _tables, check_render_mode, check_settings, draw_task,
                          observation_space)
+from ..observations import NOT_STARTED, EpisodeNotRunning, check_int, check_options
 from .common import autoreset_mode_of, reset_mask, reset_seeds, seed_sub_envs
 
 CELLS = GRID_SIZE * GRID_SIZE
@@ -41,6 +42,8 @@ class GoalGridVectorEnv(VectorEnv):
     ## Description
     `num_envs` episodes of `GoalGridEnv` (`vgpl_edu.envs.goal_grid`) stepped together as array
     operations. `gymnasium.make_vec("vgpl/GoalGrid-v0", num_envs=N, **kwargs)` returns it.
+    Single envs: stepping after the end raises; vector envs: autoreset, as gymnasium's (here
+    unless `autoreset_mode="disabled"`).
 
     ## Arguments
     Those of `GoalGridEnv` (maps, goals, max_steps, curriculum_episodes, render_mode), with:
@@ -59,7 +62,7 @@ class GoalGridVectorEnv(VectorEnv):
     every env or a sequence of num_envs values (None: that env has no such option; "start" is
     per env when it is a sequence of (row, col) pairs), and "reset_mask", a bool array of shape
     (num_envs,): reset only those envs (the others keep their episodes; their info entries are
-    masked out, as SyncVectorEnv gives them).
+    masked out, as SyncVectorEnv gives them). Any other key is an error.
 
     ## Info
     The single env's keys (pose, pose_id, map, goal, target, min_steps, is_success,
@@ -83,17 +86,15 @@ class GoalGridVectorEnv(VectorEnv):
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
         max_episode_steps: int | None = None,
     ) -> None:
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise ValueError(f"num_envs must be a positive int; got {num_envs!r}")
-        if max_episode_steps is not None and (isinstance(max_episode_steps, bool) or not isinstance(
-                max_episode_steps, (int, np.integer)) or max_episode_steps < 1):
-            raise ValueError(f"max_episode_steps must be a positive int or None; got {max_episode_steps!r}")
+        num_envs = check_int("num_envs", num_envs)
+        if max_episode_steps is not None:
+            max_episode_steps = check_int("max_episode_steps", max_episode_steps, 1, what=" or None")
         self.maps, self.goals, self.max_steps, self.curriculum_episodes = check_settings(
             maps, goals, max_steps, curriculum_episodes)
         self.render_mode = check_render_mode(render_mode)
         self.autoreset_mode = autoreset_mode_of(autoreset_mode)
-        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
-        self.num_envs = N = int(num_envs)
+        self.max_episode_steps = max_episode_steps
+        self.num_envs = N = num_envs
         self.metadata = {**type(self).metadata, "autoreset_mode": self.autoreset_mode}
         self.single_observation_space = observation_space()
         self.single_action_space = spaces.Discrete(NUM_ACTIONS)
@@ -185,10 +186,7 @@ class GoalGridVectorEnv(VectorEnv):
 
     def reset(self, *, seed: int | Sequence[int | None] | None = None, options: dict | None = None):
         N = self.num_envs
-        options = dict(options or {})
-        unknown = sorted(set(options) - set(RESET_OPTIONS))
-        if unknown:
-            raise ValueError(f"options: unknown key {unknown[0]!r}; allowed: {', '.join(RESET_OPTIONS)}")
+        options = check_options(options, RESET_OPTIONS)
         seeds = reset_seeds(seed, N)
         mask = reset_mask(options, N)
         per_env = self._env_options(options)
@@ -200,9 +198,7 @@ class GoalGridVectorEnv(VectorEnv):
 
     def _check_actions(self, actions: Any) -> np.ndarray:
         a = np.asarray(actions)
-        ok = a.shape == (self.num_envs,) and a.dtype.kind in "iuf"
-        if ok and a.dtype.kind == "f":
-            ok = bool(np.all(a == np.round(a)))
+        ok = a.shape == (self.num_envs,) and a.dtype.kind in "iu"  # ints, as every env takes (no floats, no bools)
         if ok:
             a = a.astype(np.int64, copy=False)
             ok = bool(np.all((a >= 0) & (a < NUM_ACTIONS)))
@@ -213,12 +209,12 @@ class GoalGridVectorEnv(VectorEnv):
 
     def step(self, actions):
         if not self._started:
-            raise RuntimeError("call reset() before step()")
+            raise EpisodeNotRunning(NOT_STARTED)
         a = self._check_actions(actions)
         mode = self.autoreset_mode
         if mode == AutoresetMode.DISABLED and self._autoreset.any():
-            raise RuntimeError(f"envs {np.flatnonzero(self._autoreset).tolist()} have ended (autoreset_mode "
-                               "'disabled'): reset them with options={'reset_mask': ...} before stepping")
+            raise EpisodeNotRunning(f"envs {np.flatnonzero(self._autoreset).tolist()} have ended (autoreset_mode "
+                                    "'disabled'): reset them with options={'reset_mask': ...} before stepping")
         resetting = self._autoreset if mode == AutoresetMode.NEXT_STEP else np.zeros(self.num_envs, bool)
         move = ~resetting
         self._cell = np.where(move, self._next[self._row, self._cell, a], self._cell)

@@ -26,6 +26,7 @@ from gymnasium.vector.utils import batch_space
 
 from ...rewards import Reward
 from ..object_search import ObjectSearchEnv
+from ..observations import NOT_STARTED, EpisodeNotRunning, check_int, check_options, is_int
 from .common import autoreset_mode_of, reset_mask, reset_seeds, seed_sub_envs
 
 INFO_KEYS = ("pose", "pose_id", "target", "visible", "target_area", "target_box", "phi", "min_steps",
@@ -47,6 +48,7 @@ class ObjectSearchVectorEnv(VectorEnv):
     ## Description
     `num_envs` episodes of `ObjectSearchEnv` (tabulated backend) stepped together as array
     operations. `gymnasium.make_vec("vgpl/ObjectSearch-v0", num_envs=N, **kwargs)` returns it.
+    Single envs: stepping after the end raises; vector envs: autoreset, as gymnasium's.
 
     ## Arguments
     Those of `ObjectSearchEnv` (see its documentation), with:
@@ -58,10 +60,12 @@ class ObjectSearchVectorEnv(VectorEnv):
     - `autoreset_mode`: "next_step" (as SyncVectorEnv; the step after an episode ends resets
       it and ignores its action) or "same_step" (the ended episode's last observation and info
       are in info["final_obs"] / info["final_info"], the returned observation is the new one's).
+    - `max_steps` caps the episodes (gymnasium's `max_episode_steps` is refused unless None).
 
     `reset(seed=..., options=...)`: seed an int (env i gets seed + i), a list or None; options
-    "house", "target", "start" (a value for every env, or a sequence of num_envs values) and
-    "reset_mask" (reset only these envs).
+    "house" (an index into the houses), "target", "start" (a pose id; each a value for every
+    env, or a sequence of num_envs values) and "reset_mask" (reset only these envs); any other
+    key is an error.
 
     ## Info
     The single env's keys, as SyncVectorEnv batches them (an array per key and a boolean
@@ -72,8 +76,7 @@ class ObjectSearchVectorEnv(VectorEnv):
                  reward_fn: Reward | None = None, extra_observations: Any = None,
                  autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP, render_mode: str | None = None,
                  **kwargs: Any) -> None:
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise ValueError(f"num_envs must be a positive int; got {num_envs!r}")
+        num_envs = check_int("num_envs", num_envs)
         if backend != "tabulated":
             raise ValueError(f"the vector env steps the tabulated tables: backend must be 'tabulated'; got {backend!r} "
                              "(for the live backend use gymnasium.make_vec(..., vectorization_mode='sync'))")
@@ -82,7 +85,9 @@ class ObjectSearchVectorEnv(VectorEnv):
         if reward_fn is not None and not isinstance(reward_fn, Reward):
             raise ValueError("reward_fn of the vector env must be a vgpl_edu.rewards.Reward (RF1, RF2, "
                              f"IncrementalAreaReward, ...), which works on arrays; got {reward_fn!r}")
-        kwargs.pop("max_episode_steps", None)  # gymnasium.make_vec may pass the spec's (None here)
+        cap = kwargs.pop("max_episode_steps", None)  # gymnasium.make_vec passes the spec's (None here)
+        if cap is not None:
+            raise ValueError(f"max_episode_steps: the house vector env caps its episodes with max_steps; got {cap!r}")
         self.autoreset_mode = autoreset_mode_of(autoreset_mode, ("next_step", "same_step"))
         several = isinstance(house, (list, tuple))
         houses = list(house) if several else [house]
@@ -103,7 +108,7 @@ class ObjectSearchVectorEnv(VectorEnv):
             if env.observation_space != first.observation_space or env.action_space != first.action_space:
                 raise ValueError("every house must give the same observation and action spaces "
                                  "(same keys, camera, action set and extra observation shapes)")
-        self.num_envs = int(num_envs)
+        self.num_envs = num_envs
         self.reward_fn = first.reward_fn
         self.max_steps, self.start_mode = first.max_steps, first.start_mode
         self.single_observation_space = first.observation_space
@@ -188,15 +193,22 @@ class ObjectSearchVectorEnv(VectorEnv):
             return value[i]
         return value
 
+    def _house_option(self, options: dict, i: int) -> int:
+        """options["house"] for env i: an index into the houses."""
+        h = self._option(options, "house", i)
+        if not is_int(h) or not 0 <= h < len(self.templates):
+            raise ValueError(f"options['house'] must be a house index in [0, {len(self.templates)}); got {h!r}")
+        return int(h)
+
     def _begin(self, i: int, options: dict) -> None:
         """Start episode i anew (its task and start pose drawn as the single env draws them)."""
         rng = self._rngs[i]
         if "target" in options:
             target = self._option(options, "target", i)
+            if not isinstance(target, str):
+                raise ValueError(f"options['target'] must be a category name (e.g. 'tv'); got {target!r}")
             if "house" in options:
-                h = int(self._option(options, "house", i))
-                if not 0 <= h < len(self.templates):
-                    raise ValueError(f"options['house'] must be a house index in [0, {len(self.templates)}); got {h}")
+                h = self._house_option(options, i)
             elif len(self.templates) == 1:
                 h = 0
             else:
@@ -205,25 +217,24 @@ class ObjectSearchVectorEnv(VectorEnv):
                     raise ValueError(f"options['target'] {target!r} is a target of {len(hs)} of the houses; "
                                      "give options['house'] too")
                 h = hs[0]
-            self.templates[h]._check_target(target)
+            self.templates[h]._check_target(target, "options['target']")
             if (h, target) not in self.tasks:
                 raise ValueError(f"options['target'] {target!r} is not a target of house {h}; allowed: "
                                  f"{', '.join(t for hh, t in self.tasks if hh == h)}")
             k = self.tasks.index((h, target))
         elif "house" in options:
-            h = int(self._option(options, "house", i))
+            h = self._house_option(options, i)
             ks = [k for k, (hh, _) in enumerate(self.tasks) if hh == h]
-            if not ks:
-                raise ValueError(f"options['house'] must be a house index in [0, {len(self.templates)}); got {h}")
             k = ks[int(rng.integers(len(ks)))]
         else:
             k = int(rng.integers(len(self.tasks)))
         h = int(self.task_house[k])
         if "start" in options:
-            pid = int(self._option(options, "start", i))
+            pid = self._option(options, "start", i)
             n = len(self.templates[h].lattice)
-            if not 0 <= pid < n:
-                raise ValueError(f"options['start'] must be a pose id in [0, {n}); got {pid}")
+            if not is_int(pid) or not 0 <= pid < n:
+                raise ValueError(f"options['start'] must be a pose id in [0, {n}); got {pid!r}")
+            pid = int(pid)
         else:
             starts = self._starts[k]
             pid = int(starts[rng.integers(starts.size)])
@@ -243,13 +254,10 @@ class ObjectSearchVectorEnv(VectorEnv):
         return self.task_offset[self._task[idx]] + self.local_pose[self._g[idx]]
 
     def reset(self, *, seed: int | Sequence[int | None] | None = None, options: dict | None = None):
-        super().reset(seed=seed if isinstance(seed, (int, np.integer)) else None)
         N = self.num_envs
-        options = dict(options or {})
-        unknown = sorted(set(options) - set(RESET_OPTIONS))
-        if unknown:
-            raise ValueError(f"options: unknown key {unknown[0]!r}; allowed: {', '.join(RESET_OPTIONS)}")
+        options = check_options(options, RESET_OPTIONS)
         seeds, mask = reset_seeds(seed, N), reset_mask(options, N)
+        super().reset(seed=seeds[0] if is_int(seed) else None)
         idx = np.flatnonzero(mask)
         seed_sub_envs(self._rngs, seeds, idx)
         for i in idx.tolist():
@@ -261,7 +269,7 @@ class ObjectSearchVectorEnv(VectorEnv):
 
     def step(self, actions):
         if not self._started:
-            raise RuntimeError("call reset() before step()")
+            raise EpisodeNotRunning(NOT_STARTED)
         a = np.asarray(actions)
         n_actions = self.single_action_space.n
         if a.shape != (self.num_envs,) or a.dtype.kind not in "iu" or a.min() < 0 or a.max() >= n_actions:
