@@ -198,3 +198,38 @@ def test_the_environment_variables_move_the_data_and_the_cache(tmp_path):
                                      cwd=tmp_path, check=True, timeout=60).stdout)
     assert here["layout"] == "checkout" and here["data"] == str(paths.REPO_DIR / "data")
     assert here["cache"] == str(paths.REPO_DIR / "data" / "checkpoints")
+
+
+# ---------------------------------------------------------------------------- library calls of the same kinds
+def test_the_panel_names_a_bad_seed_and_the_missing_extra(monkeypatch):
+    import gymnasium as gym
+
+    from vgpl_edu.interactive import Panel
+
+    env = gym.make("vgpl/GoalGrid-v0")
+    for seed, match in (("abc", "seed must be a non-negative int"), (-1, "seed must be a non-negative int"),
+                        (True, r"got True \(a bool")):
+        with pytest.raises(ValueError, match=match):
+            Panel(env, seed=seed)
+    with pytest.raises(ValueError, match="view_scale must be an int from 1 to 16"):
+        Panel(env, view_scale=0)
+    with pytest.raises(ValueError, match="options must be a dict"):
+        Panel(env, options=["target"])
+    monkeypatch.setitem(sys.modules, "ipywidgets", None)  # as if the notebooks extra were not installed
+    with pytest.raises(ImportError, match=r"vgpl_edu\[notebooks\]"):
+        Panel(env)
+
+
+def test_tradeoff_without_committed_tables_is_an_error_not_zero_agents(tmp_path, monkeypatch):
+    monkeypatch.setattr(experiments, "RESULTS_DIR", tmp_path)
+    with pytest.raises(ValueError, match="there are none under"):
+        experiments.load("tradeoff").run("lesson")
+
+
+def test_shipped_models_missing_names_the_fix(tmp_path, monkeypatch):
+    monkeypatch.setattr(paths, "MODELS_DIR", tmp_path / "models")
+    assert "git checkout -- data/models" in paths.shipped_models_missing()
+    monkeypatch.setattr(paths, "IN_CHECKOUT", False)
+    assert "vgpl_edu_models" in paths.shipped_models_missing()
+    monkeypatch.setattr(paths, "MODELS_DIR", paths.REPO_DIR / "data" / "models")
+    assert paths.shipped_models_missing() is None

@@ -14,7 +14,7 @@ import pytest
 import torch
 from torch import nn
 
-from vgpl_edu import evaluation as ev
+from vgpl_edu import evaluation as ev, rewards
 from vgpl_edu.agents import common, gaple, hiem, vln
 from vgpl_edu.utils import checks
 from vgpl_edu.agents import scene_priors as sp
@@ -571,3 +571,21 @@ def test_the_issues_cases():
         _segdepth(lam=-1)()
     with pytest.raises(ValueError, match="^seg_target must hold class ids in 0..1, got ids from 0 to 99"):
         _segdepth(seg_target=torch.tensor([[[0, 99]]]))()  # used to be torch's IndexError
+
+
+@pytest.mark.parametrize("call, match", [
+    (lambda: rewards.incremental_area_reward(np.ones(3), np.zeros((3, 1))), r"record must have area's shape \(3,\)"),
+    (lambda: rewards.incremental_area_reward(np.ones(3), np.zeros(3), k=-1), "k must be a finite number >= 0"),
+    (lambda: rewards.rf2_reward(np.ones(3), k=float("nan")), "k must be a finite number >= 0"),
+    (lambda: rewards.rf1_reward(np.array([0.0, 1.0])), "at_goal must hold bools"),
+], ids=["incremental (B, 1) record", "incremental k < 0", "rf2 k nan", "rf1 float at_goal"])
+def test_chapter_2_rewards_check_their_inputs(call, match):
+    with pytest.raises(ValueError, match=match):
+        call()
+
+
+def test_chapter_2_rewards_compute_what_they_did():
+    r, record = rewards.incremental_area_reward(np.array([0.2, 0.1]), np.array([0.1, 0.3]), k=2.0)
+    assert r.tolist() == [0.4, 0.0] and record.tolist() == [0.2, 0.3]
+    assert rewards.rf1_reward(np.array([True, False])).tolist() == [10.0, -0.01]
+    assert rewards.rf2_reward(np.array([0.5]), 2).tolist() == [1.0]

@@ -13,7 +13,8 @@ def test_committed_path_keeps_paper_at_the_top_and_other_budgets_apart():
 
 
 def test_reproduce_at_lesson_leaves_the_paper_result_alone(tmp_path, monkeypatch):
-    monkeypatch.setattr(experiments, "RESULTS_DIR", tmp_path)
+    monkeypatch.setattr(experiments, "RESULTS_DIR", tmp_path)  # where the committed results are read
+    monkeypatch.setattr(experiments.paths, "RESULTS_DIR", tmp_path)  # and where reproduce writes
     (tmp_path / "table3.1-baselines.json").write_text("{}")  # the committed paper table
     result = reproduce("table3.1-baselines", "smoke")
     assert result["path"] == str(tmp_path / "smoke" / "table3.1-baselines.json")

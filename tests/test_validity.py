@@ -166,6 +166,7 @@ def test_a_changed_constant_in_one_update_moves_that_family_only(monkeypatch):
 def _copy_package(tmp_path: Path) -> Path:
     """The package in tmp_path/vgpl_edu with the checkout's data (a link), for editing its source."""
     shutil.copytree(ROOT / "vgpl_edu", tmp_path / "vgpl_edu", ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copy2(ROOT / "pyproject.toml", tmp_path / "pyproject.toml")  # a checkout's layout (`vgpl_edu.paths`)
     (tmp_path / "data").mkdir()
     for part in (ROOT / "data").iterdir():
         if part.name != "checkpoints":  # a cache of its own: what the run writes shows there

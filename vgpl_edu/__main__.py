@@ -172,6 +172,10 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
             changed = families.stamp_shipped(reprobed=args.reprobed)
             print(f"{changed} manifests stamped; written: {families.validity.COMMITTED_PROBES}")
         else:
+            from .paths import shipped_models_missing
+
+            if shipped_models_missing():
+                raise ValueError(shipped_models_missing())
             stale = 0
             for fid, row in families.check_shipped().items():
                 stale += row["stale"]

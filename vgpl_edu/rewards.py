@@ -47,22 +47,31 @@ Inputs = dict[str, np.ndarray]  # a reward's inputs: per pose (P,) arrays, or th
 
 # ---------------------------------------------------------------- the rewards, on arrays
 def rf1_reward(at_goal, goal_reward: float = 10.0, step_reward: float = -0.01) -> np.ndarray:
-    """Reward function 1 (Sec. 2.4): +10 at a goal state, -0.01 elsewhere; `at_goal` bools per episode."""
+    """Reward function 1 (Sec. 2.4): +10 at a goal state, -0.01 elsewhere; `at_goal` bools per episode
+    (an array of any shape, or one bool); returns its shape."""
+    if np.asarray(at_goal).dtype != np.bool_:
+        raise ValueError(f"at_goal must hold bools (whether each episode is at a goal state); got dtype "
+                         f"{np.asarray(at_goal).dtype}")
     return np.where(at_goal, goal_reward, step_reward)
 
 
 def rf2_reward(area, k: float = 1.0) -> np.ndarray:
-    """Reward function 2 (Sec. 2.4): r_t = k a_t at every step."""
+    """Reward function 2 (Sec. 2.4): r_t = k a_t at every step; `area` a_t per episode (any shape), k >= 0."""
+    _check_k(k)
     return k * np.asarray(area, dtype=np.float64)
 
 
 def incremental_area_reward(area, record, k: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """Ours (Sec. 2.3.2): r_t = k a_t iff a_t > a_{t-1}, ..., a_0, else 0.
 
-    area: a_t per episode; record: max(a_0, ..., a_{t-1}) per episode. Returns (r_t, the new
-    record max(a_0, ..., a_t)).
+    area: a_t per episode; record: max(a_0, ..., a_{t-1}) per episode, the same shape (one number
+    each for one episode); k >= 0. Returns (r_t, the new record max(a_0, ..., a_t)), that shape.
     """
+    _check_k(k)
     area = np.asarray(area, dtype=np.float64)
+    if area.shape != np.shape(record):
+        raise ValueError(f"record must have area's shape {area.shape} (one record per episode); got "
+                         f"{np.shape(record)}")
     reward = np.where(area > record, k * area, 0.0)
     return reward, np.maximum(record, area)
 

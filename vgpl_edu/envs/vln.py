@@ -246,6 +246,8 @@ def _nav_graph(house_seed: int) -> NavGraph:
 # ---------------------------------------------------------------------------- panoramas (Eq. 6.1)
 def orientation(theta, phi) -> np.ndarray:
     """Eq. 6.1's orientation feature (..., 4) float32: (cos theta, sin theta, cos phi, sin phi).
+    theta (heading) and phi (pitch), radians, broadcast against each other by numpy's rules: one
+    pitch for every view (a scalar, or (1, V) against (B, V) headings) is meant.
 
     The dissertation prints cos phi twice; we read the 4th entry as sin phi, as EnvDrop's code
     does (its angle feature is sin / cos of heading and elevation)."""
