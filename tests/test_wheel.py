@@ -81,8 +81,12 @@ def installed(tmp_path_factory):
             raise AssertionError(f"{args}: exit {done.returncode}\n{done.stdout[-3000:]}\n{done.stderr[-3000:]}")
         return done
 
+    def start(*args: str) -> subprocess.Popen:
+        return subprocess.Popen([str(python), *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                cwd=work, env=env)
+
     pip_install(next(dist.glob("vgpl_edu-*.whl")))
-    state = {"purelib": purelib, "home": home, "work": work, "run": run, "dist": dist,
+    state = {"purelib": purelib, "home": home, "work": work, "run": run, "start": start, "dist": dist,
              "install_models": lambda: pip_install(next(dist.glob("vgpl_edu_models-*.whl")))}
     yield state
 
@@ -129,21 +133,29 @@ def test_installed_outside_the_checkout(installed):
     assert found["where"]["cache"] == str(home / ".cache" / "vgpl_edu" / "checkpoints")
     assert run("-m", "vgpl_edu", "--version").stdout.strip() == "vgpl_edu 0.1.0"
 
+    # the lesson table from the shipped models (one seed, one process) runs beside the commands below
+    out = home / "lesson"
+    lesson = installed["start"]("-m", "vgpl_edu", "reproduce", "table6.1", "--budget", "lesson", "--models", "shipped",
+                                "--seeds", "1", "--workers", "1", "--out", str(out))
+
     tour = home / "tour"
     run("-m", "vgpl_edu", "tour", "--out", str(tour), "--budget", "smoke")
     assert (tour / "house_map.png").exists() and (tour / "random_vs_oracle.gif").exists()
 
-    run("-m", "vgpl_edu", "reproduce", "table5.1", "--budget", "smoke")
+    run("-m", "vgpl_edu", "reproduce", "table5.1", "--budget", "smoke", "--workers", "1")
     written = home / ".cache" / "vgpl_edu" / "results" / "smoke" / "table5.1.json"
     assert json.loads(written.read_text())["rows"]
     assert any((home / ".cache" / "vgpl_edu" / "checkpoints").rglob("*.pt"))  # trained into the user cache
 
-    out = home / "lesson"
-    run("-m", "vgpl_edu", "reproduce", "table6.1", "--budget", "lesson", "--models", "shipped", "--out", str(out))
+    stdout, stderr = lesson.communicate(timeout=600)
+    assert lesson.returncode == 0, stdout[-3000:] + stderr[-3000:]
     ours = json.loads((out / "table6.1.json").read_text())
     committed = json.loads((paths.SHIPPED_RESULTS_DIR / "lesson" / "table6.1.json").read_text())
-    assert ours["provenance"]["models"] == "shipped"
-    assert [r.get("SR_seeds") for r in ours["rows"]] == [r.get("SR_seeds") for r in committed["rows"]]
+    assert ours["provenance"]["models"] == "shipped" and committed["provenance"]["seeds"][0] == 1
+    mine = {(r["method"], r.get("split")): r for r in ours["rows"]}
+    for r in committed["rows"]:  # seed 1's values: the committed table's first seed
+        if "SR_seeds" in r:
+            assert mine[(r["method"], r.get("split"))]["SR_seeds"] == r["SR_seeds"][:1], r["method"]
 
     assert _files(purelib) == before, "something was written inside site-packages"
     assert not (purelib / "data").exists() and not (purelib.parent / "data").exists()

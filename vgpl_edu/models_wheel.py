@@ -58,10 +58,11 @@ def build_models_wheel(out: str | Path, root: str | Path | None = None) -> Path:
     os.close(fd)
     record = []
     try:
-        with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=1) as z:
+        with zipfile.ZipFile(tmp, "w") as z:
             def add(name: str, data: bytes) -> None:
                 info = zipfile.ZipInfo(name, DATE)
-                info.compress_type = zipfile.ZIP_DEFLATED
+                # float16 weights barely compress (13% at the fastest level): stored, they build and install at once
+                info.compress_type = zipfile.ZIP_STORED if name.endswith(".pt") else zipfile.ZIP_DEFLATED
                 info.external_attr = 0o644 << 16
                 z.writestr(info, data)
                 record.append(f"{name},{_record_hash(data)},{len(data)}")
