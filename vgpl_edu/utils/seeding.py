@@ -21,3 +21,4 @@ def seed_everything(seed: int) -> np.random.Generator:
 
     torch.manual_seed(seed)
     return np.random.default_rng(seed)
+
