@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import cv2
 import numpy as np
@@ -49,9 +50,17 @@ class PerceptionConfig:
 
 # --- the hand tracker and the object localiser (opencv) ------------------------------------
 def _mask(frame: np.ndarray, rgb, tol: int = 24) -> np.ndarray:
+    lo, hi = _bounds(tuple(int(v) for v in rgb), tol)
+    return cv2.inRange(frame, lo, hi)
+
+
+@lru_cache(maxsize=None)
+def _bounds(rgb: tuple[int, ...], tol: int) -> tuple[np.ndarray, np.ndarray]:
+    """A colour's inRange bounds, +-tol clipped to 0..255 (computed once per colour: masks run per frame)."""
     lo = np.clip(np.array(rgb) - tol, 0, 255).astype(np.uint8)
     hi = np.clip(np.array(rgb) + tol, 0, 255).astype(np.uint8)
-    return cv2.inRange(frame, lo, hi)
+    lo.flags.writeable = hi.flags.writeable = False
+    return lo, hi
 
 
 def _hand_mask(frame: np.ndarray) -> np.ndarray:
@@ -169,10 +178,13 @@ def reach_points(frames: np.ndarray, track: np.ndarray) -> np.ndarray:
 def crop(frame: np.ndarray, xy, size: int = CROP, hide_hand: bool = True) -> np.ndarray:
     """A size x size crop centred at table point `xy`, hand, arm and gripper painted table colour."""
     h, w = frame.shape[:2]
-    c = int(np.clip(round(xy[0] * PX_PER_M), 0, w)), int(np.clip(round((TABLE[1] - xy[1]) * PX_PER_M), 0, h))
-    pad = np.pad(frame, ((size, size), (size, size), (0, 0)), mode="constant")
-    pad[:size], pad[-size:], pad[:, :size], pad[:, -size:] = TABLE_RGB, TABLE_RGB, TABLE_RGB, TABLE_RGB
-    out = pad[c[1] + size - size // 2: c[1] + size + size // 2, c[0] + size - size // 2: c[0] + size + size // 2].copy()
+    cx, cy = min(max(round(xy[0] * PX_PER_M), 0), w), min(max(round((TABLE[1] - xy[1]) * PX_PER_M), 0), h)
+    r0, c0, side = cy - size // 2, cx - size // 2, 2 * (size // 2)
+    out = np.empty((side, side, frame.shape[2]), frame.dtype)
+    out[:] = TABLE_RGB  # beyond the frame: table colour
+    fr0, fr1, fc0, fc1 = max(r0, 0), min(r0 + side, h), max(c0, 0), min(c0 + side, w)
+    if fr0 < fr1 and fc0 < fc1:
+        out[fr0 - r0:fr1 - r0, fc0 - c0:fc1 - c0] = frame[fr0:fr1, fc0:fc1]
     if hide_hand:
         out[_hand_mask(out) > 0] = TABLE_RGB
     return out
