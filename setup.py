@@ -24,6 +24,10 @@ class BuildWithData(build_py):
         if getattr(self, "editable_mode", False):
             return
         dest = Path(self.build_lib) / "vgpl_edu" / "_data"
+        missing = [name for name in PACKAGED if not (DATA / name).exists()]
+        if missing:  # a wheel without them would install, then fail at the first table
+            raise SystemExit(f"building vgpl_edu: data/{', data/'.join(missing)} missing beside setup.py "
+                             "(build from a checkout or from the sdist, which carries them: MANIFEST.in)")
         for name in PACKAGED:
             src = DATA / name
             if src.is_file():
