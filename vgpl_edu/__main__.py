@@ -37,7 +37,7 @@ def main(argv: list[str] | None = None) -> int:
     from . import __version__
 
     parser = _Parser(prog="python -m vgpl_edu", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--version", action="version", version=f"vgpl_edu {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     p_tour = sub.add_parser("tour", help="write pictures of a house, its camera views and a Random-vs-Oracle table")
