@@ -174,8 +174,9 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
         else:
             from .paths import shipped_models_missing
 
-            if shipped_models_missing():
-                raise ValueError(shipped_models_missing())
+            missing = shipped_models_missing()
+            if missing:
+                raise ValueError(missing)
             stale = 0
             for fid, row in families.check_shipped().items():
                 stale += row["stale"]

@@ -152,16 +152,20 @@ def check_locations(out: Path, ship: bool = False) -> None:
 def result_path(name: str, budget: str | None = None) -> Path:
     """Where `reproduce` writes a table by default: in a checkout where its committed result lies
     (`committed_path`), installed under the user cache (`vgpl_edu.paths.RESULTS_DIR`)."""
-    budget = get_budget(budget)
-    return paths.RESULTS_DIR / f"{name}.json" if budget == "paper" else paths.RESULTS_DIR / budget / f"{name}.json"
+    return _table_file(paths.RESULTS_DIR, name, budget)
 
 
 def committed_path(name: str, budget: str | None = None) -> Path:
     """Where the committed result of a table at a budget lies: `data/results/<name>.json` for
     `paper` (the tables the README quotes), `data/results/<budget>/<name>.json` for another budget
     (the `lesson` results the notebooks show, re-tested from the shipped `lesson` models)."""
+    return _table_file(RESULTS_DIR, name, budget)
+
+
+def _table_file(root: Path, name: str, budget: str | None) -> Path:
+    """`root/<name>.json` at `paper`, `root/<budget>/<name>.json` at another budget."""
     budget = get_budget(budget)
-    return RESULTS_DIR / f"{name}.json" if budget == "paper" else RESULTS_DIR / budget / f"{name}.json"
+    return root / f"{name}.json" if budget == "paper" else root / budget / f"{name}.json"
 
 
 def shown_result(name: str, budget: str | None = None, retest: bool = False) -> tuple[dict | None, str]:

@@ -21,4 +21,3 @@ def seed_everything(seed: int) -> np.random.Generator:
 
     torch.manual_seed(seed)
     return np.random.default_rng(seed)
-
