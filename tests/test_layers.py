@@ -30,7 +30,7 @@ LAYERS: dict[str, int] = {
     "vision": 4, "demos": 4, "playback": 4,
     "agents": 5,
     "evaluation": 6,
-    "experiments": 7, "exercises": 7, "plotting": 7, "tour": 7, "bench": 7, "interactive": 7, "models_wheel": 7,
+    "experiments": 7, "exercises": 7, "plotting": 7, "tour": 7, "bench": 7, "interactive": 7, "models_wheel": 7, "site": 7,
     "__main__": 7,
 }
 

@@ -118,6 +118,46 @@ def success_within(records: Sequence[EpisodeRecord], k: float) -> float:
 # ---------------------------------------------------------------------------- tables
 
 
+SHOWCASE_RULES = ("typical success", "typical failure", "best")
+"""how a notebook picks the test episode it shows (`representative_episode`)"""
+
+
+def representative_episode(success: Sequence[bool], spl: Sequence[float], rule: str = "typical success",
+                           label: str = "test episodes") -> tuple[int, str]:
+    """The index of the episode a notebook shows of a method's fixed test list, and the rule that chose
+    it, printed beside the episode (so a showcase is neither the best case sold as typical nor luck):
+
+    - "typical success": of the successful episodes, the one of median SPL (the lower median where
+      their number is even; the first in test order among equals);
+    - "typical failure": the first failure in test order (a failure's SPL is 0, so no median tells them apart);
+    - "best": the success of highest SPL, labelled as the best case.
+
+    success, spl: per episode of the test list, in its order. A rule with no episode to pick (no success,
+    no failure) is a ValueError that says so."""
+    if rule not in SHOWCASE_RULES:
+        raise ValueError(f"rule must be one of {', '.join(map(repr, SHOWCASE_RULES))}; got {rule!r}")
+    success = [bool(s) for s in success]
+    spl = [float(v) for v in spl]
+    if len(success) != len(spl) or not success:
+        raise ValueError(f"success and spl must be non-empty and of one length; got {len(success)} and {len(spl)}")
+    n = len(success)
+    wins = [i for i in range(n) if success[i]]
+    if rule == "typical failure":
+        fails = [i for i in range(n) if not success[i]]
+        if not fails:
+            raise ValueError(f"no failure among the {n} {label}: there is no typical failure to show")
+        return fails[0], f"typical failure: the first of the {len(fails)} failures among the {n} {label} (in test order)"
+    if not wins:
+        raise ValueError(f"no success among the {n} {label}: there is no {rule} success to show")
+    ranked = sorted(wins, key=lambda i: (spl[i], i))
+    if rule == "best":
+        i = max(wins, key=lambda i: (spl[i], -i))
+        return i, f"best case (not typical): the success of highest SPL ({spl[i]:.2f}) among the {n} {label}"
+    i = ranked[(len(ranked) - 1) // 2]
+    return i, (f"typical success: the success of median SPL ({spl[i]:.2f}) among the {len(wins)} successes of the "
+               f"{n} {label}")
+
+
 def _format(value: Any) -> str:
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return "-"

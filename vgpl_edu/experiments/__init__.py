@@ -46,6 +46,30 @@ EXPERIMENTS: dict[str, str] = {  # table name -> "module" or "module:object" wit
     "table6.1": "vgpl_edu.experiments.vln:TABLE_6_1",
     "tradeoff": "vgpl_edu.experiments.tradeoff:TRADEOFF",  # chapter 7: optimality vs generalizability, from the committed tables
 }
+WATCH: dict[str, str] = {  # notebook -> "module:function" of its "Watch it learn" cell (`utils.learning_curves`)
+    "01_reward_from_vision": "vgpl_edu.experiments.reward_from_vision:watch_it_learn",
+    "02_hiem": "vgpl_edu.experiments.hiem:watch_it_learn",
+    "03_generalizable_approach": "vgpl_edu.experiments.approach:watch_it_learn",
+    "04_goals_relational_graph": "vgpl_edu.experiments.goal_grid:watch_it_learn",
+    "04b_grg_object_search": "vgpl_edu.experiments.grg_search:watch_it_learn",
+    "05_human_priors": "vgpl_edu.experiments.vln:watch_it_learn",
+}
+"""Each function is `watch_it_learn(size="lesson", seeds=(1, 2, 3), progress=None) -> LiveCurves`: a small
+agent of the chapter trained now, per seed, beside Random on the same tasks. `size` is a budget name
+(smoke: a few seconds, a curve that need not rise; lesson and paper: at most 2 minutes on 2 cores, one
+progress bar) or "test", the size where the curve rises in every seed, at most 30 s
+(`tests/test_watch_it_learn.py`)."""
+WATCH_SIZES = ("smoke", "lesson", "paper", "full", "test")
+
+
+def watch_function(notebook: str):
+    """The "Watch it learn" function of a notebook (`WATCH`)."""
+    if notebook not in WATCH:
+        raise ValueError(f"no 'Watch it learn' cell for {notebook!r}; the notebooks with one: {', '.join(WATCH)}")
+    module, _, name = WATCH[notebook].partition(":")
+    return getattr(importlib.import_module(module), name)
+
+
 KEYS = ("method", "split", "scenario")  # what identifies a row; the other fields are metrics
 
 RESULTS_DIR = paths.SHIPPED_RESULTS_DIR  # the committed results (data/results; `vgpl_edu.paths`)

@@ -6,7 +6,7 @@ figure can be composed from several calls; one figure per function. pyplot is im
 the functions: importing this package picks no backend.
 
 - `houses`: the task's houses (chapter 1): `plot_house`, `plot_views`, `plot_goal_poses`
-- `training_curves`: `plot_training_curves` (every chapter)
+- `training_curves`: `plot_training_curves` (every chapter), `plot_live_curves` (every "Watch it learn" cell)
 - `reward_from_vision` (chapter 2): `plot_search_curves`
 - `hiem` (chapter 3): `plot_option_trajectory`, `plot_option_trajectories`, `plot_who_acts`
 - `generalizable_approach` (chapter 4): `plot_segdepth_examples`, `plot_success_bars`,
@@ -28,11 +28,12 @@ from .houses import plot_goal_poses, plot_house, plot_views
 from .human_priors import plot_localisation, plot_precedence_graph, plot_route, plot_word_attention
 from .optimality_vs_generalizability import plot_tradeoff
 from .reward_from_vision import plot_search_curves
-from .training_curves import plot_training_curves
+from .training_curves import plot_live_curves, plot_training_curves
 
 __all__ = [
     "plot_house", "plot_views", "plot_goal_poses",
     "plot_training_curves",
+    "plot_live_curves",
     "plot_search_curves",
     "plot_option_trajectory", "plot_option_trajectories", "plot_who_acts",
     "plot_segdepth_examples", "plot_success_bars", "plot_feature_distances",

@@ -47,3 +47,20 @@ def plot_training_curves(curves: Mapping[str, object], ax=None, smooth: int = 1,
     if curves:
         ax.legend(fontsize=8, frameon=False)
     return fig, ax
+
+
+def plot_live_curves(curves, ax=None, smooth: int = 1, title: str | None = None, figsize=(7, 3.8)):
+    """A `utils.learning_curves.LiveCurves` ("Watch it learn"): the agent's mean success over its seeds
+    with a band from the lowest to the highest seed, Random's beside it the same way, and the first and
+    last tenth of training shaded (what `LiveCurves.rises` compares). `smooth`: moving-average window."""
+    n = len(curves.seeds)
+    fig, ax = plot_training_curves(
+        {f"{curves.method} (range over {n} seeds)": (curves.x, np.stack([curves.success[s] for s in curves.seeds])),
+         f"Random (range over {n} seeds)": (curves.x, np.stack([curves.random[s] for s in curves.seeds]))},
+        ax=ax, smooth=smooth, ylabel=curves.y_label, xlabel=curves.x_label, figsize=figsize,
+        title=title or f"{curves.method}, trained now at `{curves.size}`")
+    k = max(1, round(len(curves.x) * 0.1))
+    for lo, hi in ((curves.x[0], curves.x[k - 1]), (curves.x[-k], curves.x[-1])):
+        ax.axvspan(lo, hi, color="0.85", alpha=0.5, linewidth=0, zorder=0)
+    ax.set_ylim(-0.03, 1.03)
+    return fig, ax

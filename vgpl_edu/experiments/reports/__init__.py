@@ -25,7 +25,7 @@ from ... import paths
 from ...utils.stats import BASELINE_DID_NOT_LEARN, DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, interval_text
 
 __all__ = ["effect_text", "claim_line", "what_matches", "budget_note", "tally", "paper_section", "CHAPTERS", "VERDICT_WORDS",
-           "DEFINES_VERDICTS"]
+           "DEFINES_VERDICTS", "claims_table", "all_claims", "about_these_results"]
 
 DATA = paths.DATA_DIR
 """the data folder the committed JSONs (results/) and shipped manifests (models/) are read from (`vgpl_edu.paths`)"""
@@ -105,3 +105,79 @@ def what_matches(claims: Iterable[Mapping], result: Mapping, heading: str = "Wha
     counts = ", ".join(f"{n} {v}" for v, n in tally(claims).items() if n)
     lines = [f"{heading} ({budget_note(result)}): {counts or 'no claims'}."]
     return "\n".join(lines + [claim_line(c) for c in claims])
+
+
+# ---------------------------------------------------------------- a notebook's results, taught
+def _result_of(claim: Mapping, results: Mapping) -> Mapping:
+    """The result a claim was judged on: `results` itself (one result, with its provenance) or, from a
+    {table name: result} dict, the claim's table's."""
+    if "provenance" in results:
+        return results
+    name = claim.get("table")
+    if name not in results:
+        raise KeyError(f"claim {claim.get('id')!r} is of {name!r}; results has {', '.join(map(str, results))}")
+    return results[name]
+
+
+def claims_table(headlines: Iterable[tuple[str, str]], claims: Iterable[Mapping], results: Mapping,
+                 fmt: str = "{:+.3f}") -> str:
+    """A chapter's headline claims as one Markdown table: the dissertation's words, what we measured
+    (the claim as we test it, with its effect and 95% interval), the verdict, and the run it was
+    judged on (its budget and training seeds, `budget_note`).
+
+    headlines: (claim id, the dissertation's words) of the three to five claims a chapter leads with,
+    its module's `HEADLINES`; claims: the claims of the result(s) on screen (`TABLE.claims(result)`);
+    results: that result, or {table name: result} where the claims come from several tables. A
+    headline whose claim is missing is a KeyError naming the claims there are (`find_claim`); the
+    full list is `all_claims`."""
+    from ..base import find_claim
+
+    claims = list(claims)
+    rows = ["| The dissertation says | We measured | Verdict | Judged on |", "|---|---|---|---|"]
+    for claim_id, words in headlines:
+        c = find_claim(claims, claim_id)
+        where = ", ".join(str(c[k]) for k in ("task", "scenario") if c.get(k))
+        ours = (f"{where}: " if where else "") + c["claim"]
+        e = effect_text(c, fmt)
+        if e:
+            ours += f" (effect {e})"
+        if c["verdict"] == BASELINE_DID_NOT_LEARN and c.get("baseline_vs_random"):
+            ours += f" (the baseline against Random: {c['baseline_vs_random']})"
+        cells = [words, ours, f"**{c['verdict']}**", budget_note(_result_of(c, results))]
+        rows.append("| " + " | ".join(cell.replace("|", "\\|").replace("\n", " ") for cell in cells) + " |")
+    return "\n".join(rows)
+
+
+def all_claims(claims: Iterable[Mapping], result: Mapping) -> str:
+    """Every claim of the result on screen, one bullet each, behind the headline table
+    (`what_matches` with the heading "All claims")."""
+    return what_matches(claims, result, heading="All claims")
+
+
+def about_these_results(shown: Mapping[str, tuple[Mapping | None, str]], retest: str | None = "RETEST") -> str:
+    """A notebook's "About these results" cell: for each result on screen (name -> `shown_result`'s
+    (result, line)), which run it is (the line), and its provenance (budget, training seeds, where the
+    models came from, the commit and date it was written at); then how to change what is shown: the
+    `retest` flag of the notebook (None: it has none), `VGPL_MODELS` and `reproduce`."""
+    lines = ["**About these results.**", ""]
+    for name, (result, line) in shown.items():
+        if result is None:
+            lines.append(f"- `{name}`: {line}")
+            continue
+        p = result.get("provenance", {})
+        seeds = ", ".join(map(str, p.get("seeds") or [])) or "-"
+        commit = str(p.get("commit") or "?")[:7] + (" (dirty tree)" if p.get("dirty") else "")
+        lines.append(f"- `{name}`: {line}. Budget `{p.get('budget', '?')}`, training seeds {seeds}, models "
+                     f"`{p.get('models', '?')}`, written at commit {commit} on {str(p.get('date', '?'))[:10]}"
+                     f" in {p.get('wall_time_s', '?')} s.")
+    lines.append("")
+    how = []
+    if retest:
+        how.append(f"`{retest} = True` in the results cell runs a table now, at the notebook's budget, from that "
+                   "budget's shipped models where they match this code (else it trains them)")
+    how.append("`VGPL_MODELS` chooses where a run takes its models: `auto` (shipped where they match the code, "
+               "else the local cache, trained if missing), `shipped` (nothing trains) or `train` (the local cache)")
+    how.append("`python -m vgpl_edu reproduce <table> --budget <budget>` writes a table's JSON from the command line, "
+               "and `python -m vgpl_edu where` prints where the results and models are")
+    lines += [f"- {h}." for h in how]
+    return "\n".join(lines)
