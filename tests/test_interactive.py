@@ -96,3 +96,27 @@ def test_bad_input():
         p.press(7)
     with pytest.raises(ValueError, match="png expects"):
         png(np.zeros((4, 4)))
+
+
+def test_a_blocked_move_says_blocked():
+    p = Panel(gym.make("vgpl/ObjectSearch-v0", house=0, target="tv", max_steps=60), seed=3)
+    seen = set()
+    for _ in range(40):
+        if p.done:
+            break
+        p.press("move_forward")
+        blocked = bool(p._info["collided"])
+        seen.add(blocked)
+        assert ("blocked" in p.status.value) == blocked
+        assert blocked == (p.records[-1].where == p.records[-2].where)
+    assert seen == {True, False}  # walked into a wall at least once, and moved at least once
+    grid = Panel(gym.make("vgpl/GoalGrid-v0"), seed=1)
+    seen = set()
+    for action in ["up"] * 16 + ["left"] * 16:
+        if grid.done:
+            break
+        grid.press(action)
+        stayed = grid.records[-1].where == grid.records[-2].where
+        seen.add(stayed)
+        assert ("blocked" in grid.status.value) == stayed
+    assert seen == {True, False}

@@ -245,3 +245,16 @@ def test_goal_names():
     assert goal_name(3) == "g3" and goal_name(np.int64(15)) == "g15" and goal_name(RANDOM) == "random"
     assert goal_name("tv") == "tv"
     assert grid_records(3, 5, [0, 0], subgoals=[RANDOM, 5])[0].option == "random"
+
+
+def test_house_maps_name_their_objects():
+    from vgpl_edu.world import generate_house
+    from vgpl_edu.world.draw import PX_PER_M, to_px, top_down
+
+    house = generate_house(0)
+    plain, named = top_down(house, (2.0, 2.0, 0)), top_down(house, (2.0, 2.0, 0), labels=True)
+    assert plain.shape == named.shape
+    for obj in house.objects:  # text drawn over every object's centre
+        cx, cy = to_px(house, (obj.box.x0 + obj.box.x1) / 2, (obj.box.y0 + obj.box.y1) / 2, PX_PER_M)
+        window = (slice(max(0, cy - 8), cy + 8), slice(max(0, cx - 30), cx + 30))
+        assert (plain[window] != named[window]).any(), obj.category

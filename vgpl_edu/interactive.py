@@ -138,10 +138,22 @@ class Panel:
             return self.records[-1]
         obs, reward, terminated, truncated, info = self.env.step(int(action))
         self._obs, self._info = obs, info
+        before = self.records[-1].where
         self.records.append(env_record(self.env, len(self.records), obs, info, reward, int(action)))
         self.done = bool(terminated or truncated)
-        self._show("found it!" if terminated else "out of steps" if truncated else "")
+        notes = ["blocked: the move hit a wall or an object, the robot stayed"] if self._blocked(info, before) else []
+        notes += ["found it!"] if terminated else ["out of steps"] if truncated else []
+        self._show("; ".join(notes))
         return self.records[-1]
+
+    def _blocked(self, info: dict, before: int) -> bool:
+        """Whether the last action was blocked: the house envs say so (`info["collided"]`); on the grid a
+        move that leaves the agent on its cell was (every grid action is a move)."""
+        from .envs.goal_grid import GoalGridEnv
+
+        if "collided" in info:
+            return bool(info["collided"])
+        return isinstance(self.env.unwrapped, GoalGridEnv) and self.records[-1].where == before
 
     def _on_keys(self, change: dict) -> None:
         text = change["new"]

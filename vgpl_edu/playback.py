@@ -36,7 +36,7 @@ VIEW_TITLES = {"rgb": "RGB", "semantic": "semantic", "depth": "depth", "window":
 @dataclass(frozen=True, eq=False)
 class HouseMap:
     """A house from above with the lattice's poses (chapters 1-5.4.2): `draw(path)` is
-    `world.draw.top_down` with the robot at the path's last pose and its view wedge."""
+    `world.draw.top_down` with the robot at the path's last pose and its view wedge, the objects named."""
 
     house: House
     lattice: Any  # world.lattice.Lattice
@@ -48,7 +48,7 @@ class HouseMap:
         lat = self.lattice
         p = lat.poses[int(path[-1])]
         return top_down(self.house, (p.x, p.y, p.heading), [tuple(lat.xy[int(i)]) for i in path], self.fov_deg,
-                        lat.motion.turn_deg, goals=[tuple(lat.xy[i]) for i in self.goals], highlight=self.target)
+                        lat.motion.turn_deg, goals=[tuple(lat.xy[i]) for i in self.goals], highlight=self.target, labels=True)
 
 
 @dataclass(frozen=True, eq=False)
@@ -80,7 +80,7 @@ class RouteMap:
         v = int(path[-1])
         # top_down takes the heading in units of turn_deg: one degree here
         return top_down(self.graph.house, (xy[v, 0], xy[v, 1], math.degrees(theta)), [tuple(xy[int(i)]) for i in path],
-                        self.fov_deg, 1.0, goals=[tuple(xy[self.goal])])
+                        self.fov_deg, 1.0, goals=[tuple(xy[self.goal])], labels=True)
 
 
 MapView = HouseMap | GridMapView | RouteMap

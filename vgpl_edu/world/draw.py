@@ -64,9 +64,25 @@ def _static_map(house_json: str, scale: int) -> np.ndarray:
     return img
 
 
+def label_objects(img: np.ndarray, house: House, scale: int = PX_PER_M) -> np.ndarray:
+    """Each object's category written on the map (in place; returns `img`), centred on its box, dark
+    text on a light outline so it reads on any colour; "bathroom_sink" shows as "bathroom sink"."""
+    font, size = cv2.FONT_HERSHEY_SIMPLEX, 0.28 * scale / PX_PER_M
+    for obj in house.objects:
+        b = obj.box
+        text = obj.category.replace("_", " ")
+        (tw, th), _ = cv2.getTextSize(text, font, size, 1)
+        cx, cy = to_px(house, (b.x0 + b.x1) / 2, (b.y0 + b.y1) / 2, scale)
+        at = (int(np.clip(cx - tw // 2, 0, max(0, img.shape[1] - tw))), int(np.clip(cy + th // 2, th, img.shape[0] - 1)))
+        cv2.putText(img, text, at, font, size, (255, 255, 255), 3, cv2.LINE_AA)
+        cv2.putText(img, text, at, font, size, (20, 20, 20), 1, cv2.LINE_AA)
+    return img
+
+
 def top_down(house: House, pose=None, path=(), fov_deg: float = 90.0, turn_deg: float = 90.0,
-             goals=(), scale: int = PX_PER_M, highlight: str | None = None) -> np.ndarray:
-    """The house from above: walls, objects, goal positions, the path and the robot with its view."""
+             goals=(), scale: int = PX_PER_M, highlight: str | None = None, labels: bool = False) -> np.ndarray:
+    """The house from above: walls, objects, goal positions, the path and the robot with its view;
+    `labels`: each object's category written on it (`label_objects`: the maps of animations and the panel)."""
     img = _static_map(house.to_json(), scale).copy()
     if highlight is not None:
         for obj in house.objects:
@@ -91,6 +107,8 @@ def top_down(house: House, pose=None, path=(), fov_deg: float = 90.0, turn_deg: 
         img = cv2.addWeighted(overlay, 0.4, img, 0.6, 0)
         cv2.circle(img, c, int(0.15 * scale), (220, 60, 30), -1)
         cv2.line(img, c, to_px(house, x + 0.25 * math.cos(th), y + 0.25 * math.sin(th), scale), (20, 20, 20), 2)
+    if labels:
+        label_objects(img, house, scale)
     return img
 
 
