@@ -34,5 +34,6 @@ def test_no_verdict_typed_in_markdown(path):
 @pytest.mark.parametrize("path", CHAPTERS, ids=[p.stem for p in CHAPTERS])
 def test_what_matches_and_the_paper_section_are_printed(path):
     code = "\n".join(cells(path, "code"))
-    assert "what_matches(" in code, f"{path.name} prints no 'What matches' from its claims (reports.what_matches)"
+    assert "what_matches(" in code or "claims_table(" in code, (
+        f"{path.name} prints no 'What matches' from its claims (reports.what_matches / claims_table)")
     assert "paper_section(" in code, f"{path.name} prints no `paper` discussion (reports.paper_section)"

@@ -154,11 +154,13 @@ def all_claims(claims: Iterable[Mapping], result: Mapping) -> str:
     return what_matches(claims, result, heading="All claims")
 
 
-def about_these_results(shown: Mapping[str, tuple[Mapping | None, str]], retest: str | None = "RETEST") -> str:
+def about_these_results(shown: Mapping[str, tuple[Mapping | None, str]], retest: str | None = "RETEST",
+                        retest_text: str | None = None) -> str:
     """A notebook's "About these results" cell: for each result on screen (name -> `shown_result`'s
     (result, line)), which run it is (the line), and its provenance (budget, training seeds, where the
     models came from, the commit and date it was written at); then how to change what is shown: the
-    `retest` flag of the notebook (None: it has none), `VGPL_MODELS` and `reproduce`."""
+    `retest` flag of the notebook (None: it has none; `retest_text`: what it does where that differs from
+    the default sentence, e.g. a notebook that re-tests the `paper` models), `VGPL_MODELS` and `reproduce`."""
     lines = ["**About these results.**", ""]
     for name, (result, line) in shown.items():
         if result is None:
@@ -173,8 +175,9 @@ def about_these_results(shown: Mapping[str, tuple[Mapping | None, str]], retest:
     lines.append("")
     how = []
     if retest:
-        how.append(f"`{retest} = True` in the results cell runs a table now, at the notebook's budget, from that "
-                   "budget's shipped models where they match this code (else it trains them)")
+        how.append(f"`{retest} = True` in the results cell " + (retest_text or (
+            "runs a table now, at the notebook's budget, from that budget's shipped models where they match this "
+            "code (else it trains them)")))
     how.append("`VGPL_MODELS` chooses where a run takes its models: `auto` (shipped where they match the code, "
                "else the local cache, trained if missing), `shipped` (nothing trains) or `train` (the local cache)")
     how.append("`python -m vgpl_edu reproduce <table> --budget <budget>` writes a table's JSON from the command line, "
