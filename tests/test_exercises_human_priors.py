@@ -110,6 +110,50 @@ def test_check_edge_rule_rejects_wrong(fn, capsys):
     assert "wrong on case" in out and "correct:" not in out
 
 
+def edges_previous_only(demo):  # wrong: looks only at the action just before (misses "another object in between")
+    out = []
+    for (o, _, a, s2), (obj, before, action, _) in zip(demo, demo[1:]):
+        if (o, s2) == (obj, before) and f"{a} {o}" != f"{action} {obj}":
+            out.append((f"{a} {o}", f"{action} {obj}"))
+    return out
+
+
+def edges_state_before(demo):  # wrong: matches the precondition against an earlier action's state before
+    produced, out = {}, []
+    for obj, before, action, after in demo:
+        node = f"{action} {obj}"
+        cause = produced.get((obj, before))
+        if cause is not None and cause != node:
+            out.append((cause, node))
+        produced[(obj, before)] = node
+    return out
+
+
+@pytest.mark.parametrize("fn, part", [
+    (edges_state_only, "the object is left out of the match"),
+    (edges_previous_only, "only the action just before is looked at"),
+    (edges_previous_on_object, "the previous action on the same object is taken, whatever it produced"),
+    (edges_state_before, "the precondition is matched against an earlier action's state BEFORE"),
+    (edges_first_producer, "the first producer is kept"),
+    (edges_self_loops, "edges from a node to itself are kept"),
+    (edges_reversed, "the edges point backwards"),
+])
+def test_check_edge_rule_names_the_wrong_part(fn, part, capsys):
+    assert check_edge_rule(fn) is False
+    out = capsys.readouterr().out
+    assert f"what is wrong: {part}" in out, out
+    assert out.count("what is wrong") == 1
+
+
+def test_an_unrecognised_mistake_shows_the_case_without_a_guess(capsys):
+    def edges_drops_the_last(demo):
+        return edges(demo)[:-1]
+
+    assert check_edge_rule(edges_drops_the_last) is False
+    out = capsys.readouterr().out
+    assert "wrong on case" in out and "what is wrong" not in out
+
+
 # ---------------------------------------------------------------------------- ready nodes
 def ready(graph, states, done):
     return {v for v in graph if v not in done and states.get(graph.nodes[v]["quad"][0]) == graph.nodes[v]["quad"][1]
@@ -172,6 +216,25 @@ def test_check_ready_nodes_rejects_wrong(fn, capsys):
     assert check_ready_nodes(fn) is False
     out = capsys.readouterr().out
     assert "wrong on case" in out and "correct:" not in out
+
+
+@pytest.mark.parametrize("fn, part", [
+    (ready_includes_done, "`done` is ignored for the node itself"),
+    (ready_ignores_predecessors, "the predecessors are not checked against `done`"),
+    (ready_any_predecessor, "one done predecessor is taken as enough"),
+    (ready_ignores_states, "the perceived states are not checked"),
+    (ready_consequence, "the consequence s' = quad[3] is checked instead of the precondition"),
+])
+def test_check_ready_nodes_names_the_wrong_part(fn, part, capsys):
+    assert check_ready_nodes(fn) is False
+    out = capsys.readouterr().out
+    assert f"what is wrong: {part}" in out, out
+
+
+def test_a_wrong_answer_that_raises_gets_no_guess(capsys):
+    assert check_ready_nodes(ready_missing_object_raises) is False
+    out = capsys.readouterr().out
+    assert "raised KeyError" in out and "what is wrong" not in out
 
 
 # ---------------------------------------------------------------------------- both

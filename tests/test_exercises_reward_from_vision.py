@@ -1,5 +1,6 @@
-"""The checkers of notebook 01: they accept right answers, reject wrong ones without raising,
-and their references agree with Sec. 2.3.2 and Eq. 2.1 by hand."""
+"""The checkers of notebook 01: they accept right answers, reject wrong ones without raising, name
+the part that is wrong where a common mistake explains the answer, and their references agree with
+Sec. 2.3.2 and Eq. 2.1 by hand."""
 from __future__ import annotations
 
 import math
@@ -10,7 +11,9 @@ import torch
 
 import vgpl_edu.exercises as exercises
 from vgpl_edu.exercises import check_detection_loss, check_incremental_reward, check_n_step_returns
-from vgpl_edu.exercises.reward_from_vision import _loss_cases, _reference_loss, _return_cases, _reward_cases
+from vgpl_edu.exercises.reward_from_vision import (LOSS_MISTAKES, RETURN_MISTAKES, REWARD_MISTAKES, _loss_cases,
+                                                   _reference_loss, _return_cases, _reward_cases)
+from vgpl_edu.rewards import reward_sequence
 
 
 def _area(a):
@@ -131,6 +134,33 @@ def test_check_incremental_reward_reports_the_step(capsys):
     assert "expected a list" in capsys.readouterr().out
 
 
+@pytest.mark.parametrize("fn, what", [
+    (rf2, "the record part is missing: you pay k a_t at every step, as reward function 2 does"),
+    (ties_rewarded, "a tie with the record is paid"),
+    (previous_only, "you compare a_t with the previous step's area a_{t-1} only"),
+    (increment_only, "you pay the gain k (a_t - record)"),
+    (record_from_first_step, "the record starts at a_0"),
+    (forgets_k, "k is missing"),
+])
+def test_check_incremental_reward_names_the_mistake(fn, what, capsys):
+    assert check_incremental_reward(fn) is False
+    out = capsys.readouterr().out
+    assert "wrong on case" in out and f"what is wrong: {what}" in out, out
+
+
+def test_no_mistake_is_named_where_none_explains_the_answer(capsys):
+    assert check_incremental_reward(one_short) is False  # one reward short: no formula of the table
+    assert "what is wrong" not in capsys.readouterr().out
+    assert check_incremental_reward(no_none) is False  # it raises: the exception is the message
+    assert "what is wrong" not in capsys.readouterr().out
+
+
+def test_every_reward_mistake_differs_from_ours_somewhere():
+    cases = _reward_cases()
+    for what, wrong in REWARD_MISTAKES.items():
+        assert any(not np.allclose(wrong(areas, k), reward_sequence("ours", areas, k)) for _, areas, k in cases), what
+
+
 # ---------------------------------------------------------------------------- Eq. 2.1
 def loss(logits, boxes_pred, labels, boxes_true):
     bce = torch.nn.functional.binary_cross_entropy_with_logits(logits, labels, reduction="sum")
@@ -190,6 +220,25 @@ def loss_per_pair(logits, boxes_pred, labels, boxes_true):  # forgot to sum: one
     return bce + 0.5 * labels * ((boxes_pred - boxes_true) ** 2).sum(1)
 
 
+def loss_no_box_term(logits, boxes_pred, labels, boxes_true):  # the cross-entropy alone
+    return torch.nn.functional.binary_cross_entropy_with_logits(logits, labels, reduction="sum")
+
+
+def loss_box_term_subtracted(logits, boxes_pred, labels, boxes_true):
+    bce = torch.nn.functional.binary_cross_entropy_with_logits(logits, labels, reduction="sum")
+    return bce - 0.5 * (labels * ((boxes_pred - boxes_true) ** 2).sum(1)).sum()
+
+
+def loss_bce_sign_flipped(logits, boxes_pred, labels, boxes_true):  # the log-likelihood, not its negative
+    p = torch.sigmoid(logits)
+    log_likelihood = (labels * torch.log(p) + (1 - labels) * torch.log(1 - p)).sum()
+    return log_likelihood + 0.5 * (labels * ((boxes_pred - boxes_true) ** 2).sum(1)).sum()
+
+
+def loss_box_term_only(logits, boxes_pred, labels, boxes_true):
+    return 0.5 * (labels * ((boxes_pred - boxes_true) ** 2).sum(1)).sum() + 0 * logits.sum()
+
+
 def test_reference_loss_by_hand():
     name, logits, pred, labels, true = _loss_cases()[0]
     value, grad_logits, grad_boxes = _reference_loss(logits, pred, labels, true)
@@ -231,6 +280,30 @@ def test_check_detection_loss_explains(capsys):
     assert "gradient with respect to boxes_pred" in capsys.readouterr().out
     assert check_detection_loss(loss_box_on_all) is False
     assert "expected L = " in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("fn, what", [
+    (loss_mean, "your L is the sum divided by the batch size B"),
+    (loss_no_box_term, "the box term is missing"),
+    (loss_box_term_subtracted, "the box term has the wrong sign"),
+    (loss_bce_sign_flipped, "the cross-entropy has the wrong sign"),
+    (loss_box_term_only, "the cross-entropy term is missing"),
+    (loss_box_on_all, "the indicator 1_i^obj is missing"),
+    (loss_lambda_1, "lambda is off"),
+    (loss_norm_not_squared, "the box error is not squared"),
+    (loss_mean_over_positives, "your box term is averaged over the positives"),
+])
+def test_check_detection_loss_names_the_mistake(fn, what, capsys):
+    assert check_detection_loss(fn) is False
+    out = capsys.readouterr().out
+    assert "expected L = " in out and f"what is wrong: {what}" in out, out
+
+
+def test_every_loss_mistake_differs_from_eq_2_1_somewhere():
+    cases = _loss_cases()
+    for what, wrong in LOSS_MISTAKES.items():
+        assert any(not math.isclose(float(wrong(lg, bp, lb, bt)), _reference_loss(lg, bp, lb, bt)[0], rel_tol=1e-6)
+                   for _, lg, bp, lb, bt in cases), what
 
 
 # ---------------------------------------------------------------------------- n-step returns
@@ -279,6 +352,30 @@ def returns_transposed(rewards, dones, bootstrap, gamma):
     return returns_loop(rewards, dones, bootstrap, gamma).T
 
 
+def returns_done_cuts_the_reward(rewards, dones, bootstrap, gamma):  # (1 - done) on the whole step
+    out, running = torch.zeros_like(rewards), bootstrap
+    for t in reversed(range(len(rewards))):
+        running = (1 - dones[t]) * (rewards[t] + gamma * running)
+        out[t] = running
+    return out
+
+
+def returns_gamma_on_every_term(rewards, dones, bootstrap, gamma):  # R_t = gamma r_t + gamma^2 r_{t+1} + ...
+    out, running = torch.zeros_like(rewards), bootstrap
+    for t in reversed(range(len(rewards))):
+        running = gamma * (rewards[t] + (1 - dones[t]) * running)
+        out[t] = running
+    return out
+
+
+def returns_bootstrap_gamma_squared(rewards, dones, bootstrap, gamma):  # V(s_n) discounted once more
+    return returns_loop(rewards, dones, gamma * bootstrap, gamma)
+
+
+def returns_bootstrap_undiscounted(rewards, dones, bootstrap, gamma):  # R_{n-1} = r_{n-1} + V(s_n)
+    return returns_loop(rewards, dones, bootstrap / gamma, gamma)
+
+
 def test_return_cases_by_hand():
     name, r, d, v, gamma = _return_cases()[0]
     assert returns_loop(torch.tensor(r), torch.tensor(d), torch.tensor(v), gamma)[:, 0].tolist() == [
@@ -299,9 +396,45 @@ def test_check_n_step_returns_rejects_wrong_without_raising(fn, capsys):
     assert "wrong on case" in capsys.readouterr().out
 
 
+@pytest.mark.parametrize("fn, what", [
+    (returns_ignoring_dones, "an episode's end does not cut your sum"),
+    (returns_no_bootstrap, "the critic's bootstrap is missing"),
+    (returns_done_cuts_the_reward, "your done mask cuts the step's own reward too"),
+    (returns_gamma_on_every_term, "gamma's power is off by one: each reward of your sum carries one gamma too many"),
+    (returns_bootstrap_gamma_squared, "gamma's power on V(s_n) is off by one: yours discounts it once more"),
+    (returns_bootstrap_undiscounted, "gamma's power on V(s_n) is off by one: yours adds it undiscounted"),
+    (returns_forward, "you accumulate forward in time"),
+])
+def test_check_n_step_returns_names_the_mistake(fn, what, capsys):
+    assert check_n_step_returns(fn) is False
+    out = capsys.readouterr().out
+    assert "wrong on case" in out and f"what is wrong: {what}" in out, out
+
+
+def test_every_return_mistake_differs_from_the_library_somewhere():
+    from vgpl_edu.agents.common import n_step_returns
+
+    for what, wrong in RETURN_MISTAKES.items():
+        differs = False
+        for _, r, d, v, gamma in _return_cases():
+            r, d, v = (torch.tensor(x, dtype=torch.float64) for x in (r, d, v))
+            differs |= not torch.allclose(wrong(r, d, v, gamma), n_step_returns(r, d, v, gamma))
+        assert differs, what
+
+
+def returns_cut_one_step_early(rewards, dones, bootstrap, gamma):  # done_{t+1} cuts after t: in no formula
+    out, running = torch.zeros_like(rewards), bootstrap
+    for t in reversed(range(len(rewards))):
+        after = dones[t + 1] if t + 1 < len(rewards) else torch.zeros_like(dones[t])
+        running = rewards[t] + gamma * (1 - after) * running
+        out[t] = running
+    return out
+
+
 def test_check_n_step_returns_explains(capsys):
-    assert check_n_step_returns(returns_ignoring_dones) is False
-    assert "does done_t cut the sum at step t?" in capsys.readouterr().out
+    assert check_n_step_returns(returns_cut_one_step_early) is False
+    out = capsys.readouterr().out
+    assert "does done_t cut the sum at step t?" in out and "what is wrong" not in out, out
     assert check_n_step_returns(returns_transposed) is False
     assert "expected shape" in capsys.readouterr().out
     assert check_n_step_returns(not_implemented) is False

@@ -1,14 +1,20 @@
 """Tables 3.1 and 3.2 (`vgpl_edu.experiments.hiem`) at the smoke budget: the rows named as the
 dissertation names them, the intervals over the training seeds, the claims, a --ship round trip that
 re-tests the same rows from the shipped files alone, and Figure 3.3's episodes."""
+import copy
 import json
 
 import numpy as np
 import pytest
+import torch
 
+from vgpl_edu.agents.hiem import HIEMConfig, HIEMPolicy, train_hiem
+from vgpl_edu.agents.hiem_proxy import train_proxy
+from vgpl_edu.evaluation import evaluate
 from vgpl_edu.experiments import RunOptions, reproduce
 from vgpl_edu.experiments import hiem as exp
 from vgpl_edu.experiments.base import find_claim
+from vgpl_edu.utils import TorchThreads
 from vgpl_edu.utils.stats import BASELINE_DID_NOT_LEARN, DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, VERDICTS, compare
 
 from conftest import model_sandbox
@@ -157,3 +163,42 @@ def test_the_segmentation_network_never_saw_a_chapter_3_house():
     seen = {generate_house(s).fingerprint() for s in (*approach.SEG_TRAIN_HOUSES, *approach.SEG_HELD_OUT)}
     assert len(seen) == len(approach.SEG_TRAIN_HOUSES) + len(approach.SEG_HELD_OUT)
     assert not seen & {exp.house(h).fingerprint() for h in (exp.HOUSE_3_1, *exp.HOUSES_3_2)}
+
+
+# ---------------------------------------------------------------- notebook 02's watch and the options' use
+@TorchThreads(1)
+def test_train_hiem_computes_the_same_with_the_watch_hook():
+    s = exp.WatchSize.at("smoke")
+    task = exp.watch_task(s.max_steps)
+    cfg = HIEMConfig(alpha_decay_episodes=s.alpha_decay_episodes, alpha_delay_episodes=s.alpha_delay_episodes)
+    proxy, _ = train_proxy(task, s.train_config(s.proxy_steps, 1), quiet=True)
+    tests = task.test_tasks(4, exp.TEST_SEED)
+    env = task.env(len(tests))
+
+    def test_now(steps, nets, alpha):  # what watch_it_learn does between two steps
+        policy = HIEMPolicy(task, cfg, copy.deepcopy(nets["high"]), copy.deepcopy(nets["low"]), proxy, 0.0, 0.05, 1)
+        evaluate(policy, env, len(tests), seed=1, tasks=tests, progress=False)
+
+    plain, record = train_hiem(task, cfg, s.train_config(s.steps, 1), proxy, quiet=True)
+    watched, record2 = train_hiem(task, cfg, s.train_config(s.steps, 1), proxy, quiet=True, on_step=test_now)
+    assert record == record2
+    for name in plain:
+        for a, b in zip(plain[name].state_dict().values(), watched[name].state_dict().values()):
+            assert torch.equal(a, b)
+
+
+def test_option_use_counts_by_hand():
+    class Log:  # two envs: env 0 holds options of 1, 2 and 1 steps; env 1 one option of 3 steps
+        cfg = HIEMConfig()
+        log = [(None, None, np.array([0, 0])), (None, None, np.array([0, 1])), (None, None, np.array([1, 2])),
+               (None, None, np.array([0, 0]))]
+        terms = [np.array([np.nan, np.nan]), np.array([0.9, 0.2]), np.array([0.1, 0.3]), np.array([np.nan, 0.4])]
+
+    class R:
+        def __init__(self, steps):
+            self.steps = steps
+
+    use = exp.OptionUse.measure(Log(), [R(4), R(3)])
+    assert use.options == 4 and use.mean_length == 7 / 4 and use.one_step_share == 0.5
+    assert use.term_share == 0.5  # env 0's second option began where term could end the first; its third was forced
+    assert abs(use.mean_term - np.mean([0.9, 0.1, 0.2, 0.3])) < 1e-12

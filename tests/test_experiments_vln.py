@@ -29,19 +29,8 @@ def test_the_baselines_bound_the_table():
         V.run_baseline("oracle", batch, 5)
 
 
-def test_the_follower_learns_to_follow_in_a_small_house():
-    """Trained on one house's routes and tested on them: SR well above the random walk's."""
-    data, vocab = vln_data.load_dataset("lesson"), vln_data.load_vocab("lesson")
-    house = data["train"][0].house
-    routes = [r for r in data["train"] if r.house == house]
-    cfg = agent_module.VLNConfig(teacher_iterations=300, student_iterations=0, batch=16, lr=3e-3, seed=1)
-    agent, _ = agent_module.train(cfg, V._sampler(routes, vocab, cfg.batch), len(vocab),
-                                  world.FEATURE_DIM + world.ANGLE_DIM, quiet=True)
-    batch = V.episode_batch(V.episodes(routes), vocab)
-    assert len(batch) == sum(len(r.instructions) for r in routes)
-    learned = agent_module.summarize(agent_module.evaluate_routes(agent, batch))["SR"]
-    floor = agent_module.summarize(V.run_baseline("random walk", batch, V.random_walk_hops("lesson")))["SR"]
-    assert learned >= floor + 0.3, (learned, floor)
+# The follower learning to follow instructions (held-out routes of one house) is tests/test_watch_it_learn.py's
+# notebook 05 case.
 
 
 def test_table_6_1_at_smoke_ships_and_retests_from_the_shipped_models(sandbox):

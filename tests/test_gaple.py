@@ -4,9 +4,8 @@ import pytest
 import torch
 
 from vgpl_edu.agents import gaple as G
-from vgpl_edu.agents.baselines import RandomPolicy
 from vgpl_edu.envs.context import WorldContext
-from vgpl_edu.evaluation import evaluate, success_within
+from vgpl_edu.evaluation import evaluate
 from vgpl_edu.world.camera import CameraConfig
 from vgpl_edu.world.catalog import label_of
 from vgpl_edu.world.generate import generate_house
@@ -78,19 +77,8 @@ def test_schedule_trains_every_pair_equally(room):
     assert steps.sum() == 3_000 and steps.max() - steps.min() <= 2 * cfg.train_cap
 
 
-def test_gaple_learns_to_approach_in_a_room(room):
-    targets = ("tv", "sofa", "houseplant")
-    cfg = G.ApproachConfig(total_steps=60_000, seed=0)
-    tables = G.ApproachTables(cfg, [G.HouseViews(room, targets)])
-    net, _ = G.train_approach(cfg, tables, quiet=True)
-    rng = np.random.default_rng(0)
-    tasks = [{"house": 0, "target": t, "start": int(p)} for t in targets
-             for p in rng.choice(room.start_poses(t, "visible"), 20)]
-    env = tables.env(len(tasks), max_steps=200)
-    trained = evaluate(G.ApproachPolicy(tables, net, seed=0), env, len(tasks), seed=0, tasks=tasks, progress=False)
-    random = evaluate(RandomPolicy(6, seed=0), env, len(tasks), seed=0, tasks=tasks, progress=False)
-    env.close()
-    assert success_within(trained.records, 5) > success_within(random.records, 5) + 0.25
+# GAPLE learning to approach in this room is tests/test_watch_it_learn.py's notebook 03 case (three seeds,
+# each ending above where it began and above Random on the same starts).
 
 
 def test_the_policy_forwards_only_the_running_envs(room):

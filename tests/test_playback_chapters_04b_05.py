@@ -184,3 +184,14 @@ def test_contrast_route_picks_by_its_rule(vln_route, monkeypatch):
         V.contrast_route({"h": "h"}, routes, vocab)
     with pytest.raises(ValueError, match="no route"):
         V.contrast_route(agents, [], vocab)
+
+
+def test_attention_shifts_count_a_change_only_past_the_margin():
+    vocab = vln_data.load_vocab("smoke")
+    tokens = np.array([vocab.index["sofa"], vocab.index["stop"], vocab.eos_id, vocab.pad_id])
+    betas = np.array([[0.50, 0.48, 0.02, 0.0], [0.48, 0.50, 0.02, 0.0], [0.10, 0.85, 0.05, 0.0],
+                      [0.80, 0.15, 0.05, 0.0]])
+    s = V.attention_shifts(tokens, betas, vocab)
+    assert s["top"] == ["sofa", "stop", "stop", "sofa"] and s["flips"] == [1, 3] and s["changes"] == [3]
+    np.testing.assert_allclose(s["moved"], [0.02, 0.38, 0.70])
+    assert V.attention_shifts(tokens, betas, vocab, margin=0.0)["changes"] == [1, 3]

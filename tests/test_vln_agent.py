@@ -204,3 +204,23 @@ def test_rollout_records_the_attention_per_step():
     assert out["trace"][0]["words"].shape == (2, 3) and out["alive"].sum() == 2 + 4
     with pytest.raises(ValueError, match="mode"):
         vln.rollout(agent, ToyBatch([1]), "beam")
+
+
+def test_a_watcher_changes_no_trained_number():
+    """`train`'s on_update (notebook 05's live curve tests the follower there) changes nothing it computes."""
+    from vgpl_edu.envs import vln as world, vln_data
+    from vgpl_edu.experiments import vln as V
+
+    data, vocab = vln_data.load_dataset("smoke"), vln_data.load_vocab("smoke")
+    cfg = vln.VLNConfig(teacher_iterations=3, student_iterations=3, batch=4, seed=2)
+    make, D = V._sampler(data["train"], vocab, cfg.batch), world.FEATURE_DIM + world.ANGLE_DIM
+    plain, record = vln.train(cfg, make, len(vocab), D, quiet=True)
+    test, seen = V.episode_batch(V.episodes(data["val_seen"]), vocab), []
+
+    def look(updates, agent):
+        seen.append(updates)
+        vln.evaluate_routes(agent, test)
+
+    watched, again = vln.train(cfg, make, len(vocab), D, quiet=True, on_update=look)
+    assert seen == list(range(7)) and again["loss"] == record["loss"]
+    assert all(torch.equal(a, b) for a, b in zip(plain.state_dict().values(), watched.state_dict().values()))

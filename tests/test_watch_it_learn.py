@@ -1,5 +1,6 @@
 """Learning you can watch: each chapter's "Watch it learn" agent, trained at its `test` size, ends
-every seed's curve above where it began (the last tenth's success above the first tenth's), and the
+every seed's curve above where it began (the last tenth's success above the first tenth's) and above
+Random's rate on the same tasks, and the
 sentence the notebook prints is the curves' (issue 32, item 1)."""
 from __future__ import annotations
 
@@ -25,6 +26,8 @@ def test_the_live_agent_learns_in_every_seed(notebook):
     ends = curves.ends()
     assert all(curves.rises().values()), f"{notebook}: a seed's last tenth is not above its first: {ends}"
     assert "rose in every one of the 3 seeds" in curves.describe()
+    random = curves.random_rate()
+    assert all(last > random for _, last in ends.values()), f"{notebook}: a seed ends at or below Random's {random:.2f}: {ends}"
     assert seconds < TEST_SECONDS * 2, f"{notebook}: the test size took {seconds:.0f} s"
 
 

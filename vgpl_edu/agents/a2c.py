@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import gymnasium as gym
 import numpy as np
@@ -174,7 +174,8 @@ def as_tensors(obs: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:
 # (`agents.common.n_step_returns`, `a2c_loss`): every actor-critic of the package trains with them.
 @TorchThreads(1)  # small networks: one thread is the fastest on 2 cores (restored on return)
 def train_a2c(cfg: A2CConfig, scenes: Sequence[SearchScene], quiet: bool | None = None,
-              desc: str = "A2C") -> tuple[SearchPolicyNet, dict[str, Any]]:
+              desc: str = "A2C", on_update: Callable[[int], None] | None = None
+              ) -> tuple[SearchPolicyNet, dict[str, Any]]:
     """Train one policy on every (scene, target) of `scenes`; rewards from the detector's tables.
 
     The env is `search_env(scenes, cfg.num_envs, cfg.reward, cfg.k, cfg.max_steps)` with
@@ -183,7 +184,9 @@ def train_a2c(cfg: A2CConfig, scenes: Sequence[SearchScene], quiet: bool | None 
     same step, and done_t cuts the n-step return there. Returns the network and a history: per
     finished training episode its "success", "length" and "end_step" (the environment steps
     of the whole training when it ended, for `learning_curve`); per update the losses and
-    entropy; "train_seconds". `quiet`: no progress bar (None: `budget.is_quiet()`).
+    entropy; "train_seconds". `quiet`: no progress bar (None: `budget.is_quiet()`). `on_update`:
+    called after each update with the number of updates done (a caller's progress bar over several
+    trainings); it sees nothing and changes nothing the training computes.
     """
     seed_everything(cfg.seed)
     env = search_env(scenes, cfg.num_envs, cfg.reward, cfg.k, cfg.max_steps)
@@ -230,6 +233,8 @@ def train_a2c(cfg: A2CConfig, scenes: Sequence[SearchScene], quiet: bool | None 
         opt.step()
         for k, v in parts.items():
             history[k].append(v)
+        if on_update is not None:
+            on_update(u + 1)
     env.close()
     history["train_seconds"] = time.perf_counter() - start
     return net.eval(), history

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import gymnasium as gym
 import numpy as np
@@ -307,12 +307,17 @@ def _place(env, tables: ApproachTables, envs: np.ndarray, steps: np.ndarray, run
 # ---------------------------------------------------------------- training
 @TorchThreads(1)
 def train_approach(cfg: ApproachConfig, tables: ApproachTables, quiet: bool | None = None,
-                   desc: str = "approach") -> tuple[nn.Module, dict]:
+                   desc: str = "approach", after_update: Callable[[nn.Module, int], None] | None = None
+                   ) -> tuple[nn.Module, dict]:
     """A2C on every (house, target) of `tables`, the least-trained pair started next.
 
     Returns the network and a record: per finished training episode "success", "length" and
     "end_step"; "pair_steps", the training steps each pair got; "train_seconds". `quiet`: no
-    progress bar (None: `budget.is_quiet()`)."""
+    progress bar (None: `budget.is_quiet()`). `after_update(net, steps)`, where given, is called
+    once before the first update (steps 0) and after every update, with the environment steps done
+    so far (notebook 03's live curve tests the policy there, `experiments.approach.watch`); it must
+    leave the network's weights and the global random generators as it found them, so that the
+    training computes what it computes without it."""
     seed_everything(cfg.seed)
     rng = np.random.default_rng(cfg.seed)
     env = tables.env(cfg.num_envs, max_steps=cfg.train_cap)
@@ -327,6 +332,8 @@ def train_approach(cfg: ApproachConfig, tables: ApproachTables, quiet: bool | No
     record: dict[str, Any] = {"success": [], "length": [], "end_step": []}
     start, done_steps = time.perf_counter(), 0
     bar = progress(None, quiet=quiet, total=cfg.total_steps, desc=desc, unit="step", mininterval=2.0)
+    if after_update is not None:
+        after_update(net, 0)
     while done_steps < cfg.total_steps:
         xs, actions, rewards, dones = [], [], [], []
         for _ in range(cfg.n_steps):
@@ -360,6 +367,8 @@ def train_approach(cfg: ApproachConfig, tables: ApproachTables, quiet: bool | No
         nn.utils.clip_grad_norm_(net.parameters(), cfg.max_grad_norm)
         opt.step()
         bar.update(cfg.num_envs * cfg.n_steps)
+        if after_update is not None:
+            after_update(net, done_steps)
     bar.close()
     env.close()
     record["pair_steps"] = {f"{tables.houses[h].ctx.house.name}:{t}": int(s) for (h, t), s in zip(tables.tasks, steps)}

@@ -26,7 +26,7 @@ sizes (`TrainConfig`) and the nav6 `NUM_ACTIONS`; the baselines of Table 3.1 are
 """
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -297,11 +297,21 @@ def build_nets(task: SearchTask, cfg: HIEMConfig) -> tuple[HighLevelNet, LowLeve
                   else None)
 
 
+StepHook = Callable[[int, dict[str, nn.Module], float], None]
+"""`train_hiem`'s `on_step`: (atomic steps done, the nets {"high"[, "low"]}, alpha's mean over the envs)"""
+
+
 def train_hiem(task: SearchTask, cfg: HIEMConfig, train: TrainConfig, proxy: LowLevelNet | None,
-               desc: str | None = None) -> tuple[dict[str, nn.Module], dict]:
+               desc: str | None = None, quiet: bool | None = None,
+               on_step: StepHook | None = None) -> tuple[dict[str, nn.Module], dict]:
     """Train HIEM (or the ablation `cfg.variant`) on `task` with the frozen proxy: Q_h^e and term by
     Eq. 3.3 and 3.5, Q_l^e by Eq. 3.4, Double DQN on one replay of atomic transitions. Returns the
-    nets {"high", "low"} and the training record (success-rate curve with alpha, episodes)."""
+    nets {"high", "low"} and the training record (success-rate curve with alpha, episodes).
+
+    quiet: no progress bar (None: `budget.is_quiet()`). on_step: called after every vector step (a
+    watch's test of the policy so far, `experiments.hiem.watch`); it must leave the nets' weights and
+    modes alone and draw from its own random streams, so that the training computes the same numbers
+    with it as without."""
     from .. import budget as _budget
 
     seed_everything(train.seed)
@@ -327,7 +337,8 @@ def train_hiem(task: SearchTask, cfg: HIEMConfig, train: TrainConfig, proxy: Low
     episode, started = np.arange(N), N  # each env's episode index: alpha's schedule counts episodes
     successes: list[bool] = []
     curve: list[tuple] = []
-    bar = _budget.progress(None, total=train.steps, desc=desc or cfg.variant, unit="step")
+    bar = _budget.progress(None, total=train.steps, desc=desc or cfg.variant, unit="step", quiet=quiet)
+    nets = {"high": high} | ({"low": low} if low is not None else {})
     for step in range(0, train.steps, N):
         state = inputs.state()
         eps, alpha = train.epsilon(step), np.array([cfg.alpha(int(e)) for e in episode])
@@ -352,9 +363,10 @@ def train_hiem(task: SearchTask, cfg: HIEMConfig, train: TrainConfig, proxy: Low
                 _update(replay.sample(train.batch_size, rng), cfg, space, tables, high_learner, term_opt, low_learner)
         curve_point(curve, step, successes, 100 * N, float(alpha.mean()))
         bar.update(N)
+        if on_step is not None:
+            on_step(step + N, nets, float(alpha.mean()))
     bar.close()
     env.close()
-    nets = {"high": high} | ({"low": low} if low is not None else {})
     return nets, {"curve": curve, "episodes": started, "alpha_end": cfg.alpha(started)}
 
 
@@ -396,7 +408,9 @@ def _update(b: dict[str, torch.Tensor], cfg: HIEMConfig, space: SubgoalSpace, ta
 class HIEMPolicy:
     """A trained HIEM (or ablation) as a test policy for `evaluate` on `task.env(N)`: alpha is that
     of the end of training, every choice epsilon-greedy with `epsilon`. `log` keeps, per step,
-    each env's sub-goal, which low level acted (`ACTORS`) and the option's steps so far (`timeline`)."""
+    each env's sub-goal, which low level acted (`ACTORS`) and the option's steps so far (`timeline`);
+    `terms`, per step, each env's term(s, g, sg) of the option it held where term could end it (the
+    option not forced to end there, the variant learning term), NaN elsewhere."""
 
     def __init__(self, task: SearchTask, cfg: HIEMConfig, high: HighLevelNet, low: LowLevelNet | None,
                  proxy: LowLevelNet | None, alpha: float, epsilon: float = 0.05, seed: int = 0) -> None:
@@ -405,14 +419,15 @@ class HIEMPolicy:
         self.space = SubgoalSpace(task.context, tables=self.tables)
         self.nets = tuple(None if n is None else n.eval() for n in (high, low, proxy))
         self.rng = np.random.default_rng(seed)
-        self.log: list[tuple[np.ndarray, np.ndarray]] = []
+        self.log: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        self.terms: list[np.ndarray] = []
 
     def reset(self, obs: dict, info: dict) -> None:
         n = len(info["pose_id"])
         self.inputs = SearchInputs(n, self.tables)
         self.inputs.start(np.arange(n), info["pose_id"], obs["target"])
         self.agent = HIEMAgent(self.cfg, self.space, self.tables, *self.nets, n, self.rng)
-        self.first, self.log = True, []
+        self.first, self.log, self.terms = True, [], []
 
     def __call__(self, obs: dict, info: dict) -> np.ndarray:
         n = len(info["pose_id"])
@@ -423,6 +438,9 @@ class HIEMPolicy:
         state = self.inputs.state()
         with torch.no_grad():
             q, term = self.nets[0](*self.inputs.tensors(state))
+        free = ~self.agent.needs_option & self.cfg.learns_termination  # the options term may end here
+        held = term.numpy()[np.arange(n), self.agent.subgoal]
+        self.terms.append(np.where(free, held, np.nan))
         self.agent.draw_terminations(term)
         self.agent.propose(state, q, self.epsilon, np.full(n, self.alpha))
         actions = self.agent.act(state, self.epsilon, self.epsilon)

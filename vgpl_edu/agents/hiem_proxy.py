@@ -21,10 +21,11 @@ from .search import SearchInputs, SearchTask, state_spec, subgoal_inputs
 
 
 def train_proxy(task: SearchTask, train: TrainConfig, max_option_steps: int = 25,
-                desc: str = "proxy") -> tuple[LowLevelNet, dict]:
+                desc: str = "proxy", quiet: bool | None = None) -> tuple[LowLevelNet, dict]:
     """Pre-train the proxy Q_l^i(s, sg, a) by Eq. 3.6: approach a sub-goal object from where it is
     in view, within an option's `max_option_steps`; r^i = 1 at the object's goal poses. Returns
-    the net (frozen: the public code fixes it after pre-training) and its training record."""
+    the net (frozen: the public code fixes it after pre-training) and its training record.
+    quiet: no progress bar (None: `budget.is_quiet()`)."""
     seed_everything(train.seed)
     rng = np.random.default_rng(train.seed)
     tables = task.tables
@@ -42,7 +43,7 @@ def train_proxy(task: SearchTask, train: TrainConfig, max_option_steps: int = 25
     channel = np.array([tables.channel(t) for t in info["target"]])
     successes: list[bool] = []
     curve: list[tuple] = []
-    bar = _budget.progress(None, total=train.steps, desc=desc, unit="step")
+    bar = _budget.progress(None, total=train.steps, desc=desc, unit="step", quiet=quiet)
     for step in range(0, train.steps, train.num_envs):
         state = inputs.state()
         with torch.no_grad():

@@ -23,6 +23,7 @@ as EnvDrop does. Each equation is one named method.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -224,8 +225,9 @@ def rollout(agent: VLNAgent, batch, mode: str = "greedy", record: bool = False) 
     modes (`TRAINING_MODES`) ask the expert (`batch.teacher_actions`): a test never does. Returns
     {"loss": the imitation loss (mean cross-entropy against the expert's action over the live steps;
     None in a greedy test), "log_probs", "values", "entropies", "rewards" (lists over steps of (B,)
-    tensors / arrays, for A2C), "alive" (B, T) mask, and with `record` the per-step attention and
-    actions}.
+    tensors / arrays, for A2C), "alive" (B, T) mask, and with `record` the "trace": per step the
+    attention ("views", "words"), the "action" taken, "alive", the policy's "probs" over the candidates
+    and, in a training mode, the "expert"'s action (the imitation target)}.
     """
     if mode not in (*TRAINING_MODES, "greedy"):
         raise ValueError(f"mode must be 'teacher', 'student' or 'greedy'; got {mode!r}")
@@ -261,7 +263,8 @@ def rollout(agent: VLNAgent, batch, mode: str = "greedy", record: bool = False) 
         acted[done] = 0
         if record:
             trace.append({"views": attention["views"].detach().numpy(), "words": attention["words"].detach().numpy(),
-                          "action": acted.copy(), "alive": ~done})
+                          "action": acted.copy(), "alive": ~done, "probs": probs.detach().numpy(),
+                          **({"expert": teacher.numpy().copy()} if imitate else {})})
         alive.append(~done)
         obs, now_done = batch.step(acted)
         after = batch.distance_to_goal()
@@ -315,11 +318,14 @@ def a2c_loss(out: dict, metrics: list[dict], gamma: float) -> torch.Tensor:
 
 
 def train(cfg: VLNConfig, make_batch, vocab_size: int, feature_dim: int, quiet: bool | None = None,
-          make_extra_batch=None) -> tuple[VLNAgent, dict]:
+          make_extra_batch=None, on_update: Callable[[int, VLNAgent], None] | None = None) -> tuple[VLNAgent, dict]:
     """Train one agent. make_batch(rng) -> a `VLNBatch` of training episodes (`cfg.batch` routes,
     one instruction each); make_extra_batch(rng) -> one of object routes (with `cfg.extra_low_level`).
     Returns (agent, record: "loss" per batch, "phase" per batch, "train_seconds"). `quiet`: no progress
-    bar (None: `budget.is_quiet()`)."""
+    bar (None: `budget.is_quiet()`). on_update(updates so far, agent), if given, is called before the
+    first update (0) and after every update (a watcher: `experiments.vln.watch_it_learn` tests the
+    agent there), and the agent is put back into training mode after it; a watcher that draws no
+    random number (a greedy test draws none) leaves every trained number as it is."""
     if cfg.extra_low_level and make_extra_batch is None:
         raise ValueError("extra_low_level needs make_extra_batch (the object routes)")
     rng = seed_everything(cfg.seed)
@@ -330,6 +336,13 @@ def train(cfg: VLNConfig, make_batch, vocab_size: int, feature_dim: int, quiet: 
     record: dict = {"loss": [], "phase": []}
     start = time.perf_counter()
     agent.train()
+
+    def watch(updates: int) -> None:  # the watcher's look, the agent back in training mode after it
+        if on_update is not None:
+            on_update(updates, agent)
+            agent.train()
+
+    watch(0)
     for i, phase in enumerate(progress(phases, quiet=quiet, desc=f"VLN {cfg.model}")):
         extra = cfg.extra_low_level and i % 2 == 1 and phase != "a2c"
         batch = make_extra_batch(rng) if extra else make_batch(rng)
@@ -343,6 +356,7 @@ def train(cfg: VLNConfig, make_batch, vocab_size: int, feature_dim: int, quiet: 
         optimiser.step()
         record["loss"].append(round(float(out["loss"].detach()), 4))
         record["phase"].append(phase + ("-extra" if extra else ""))
+        watch(i + 1)
     record["train_seconds"] = time.perf_counter() - start
     agent.eval()
     return agent, record

@@ -2,8 +2,10 @@
 
 A checker never raises on a wrong answer: it prints the first case that fails (inputs,
 expected, got) and returns False; it prints "correct" and returns True when every case
-matches the library. A function that still raises NotImplementedError gets a hint. Only a
-`student_fn` that is not callable is an error (TypeError).
+matches the library. Where the wrong answer is a common mistake (the rule with one part left
+out or changed: `EDGE_MISTAKES`, `READY_MISTAKES`), the message names that part. A function
+that still raises NotImplementedError gets a hint. Only a `student_fn` that is not callable is
+an error (TypeError).
 """
 from __future__ import annotations
 
@@ -15,7 +17,7 @@ import numpy as np
 from ..agents.graph_policy import GraphPolicy
 from ..demos import SALAD, STACKING, demonstrate
 from ..graphs.precedence import build_precedence_graph, demo_edges
-from .world_tour import _call, _require_callable
+from .world_tour import _call, _diagnosis, _require_callable
 
 Quad = tuple[str, str, str, str]
 
@@ -84,6 +86,50 @@ def _edge_cases() -> list[tuple[str, list[Quad]]]:
     return cases
 
 
+def _edges_matching(demo: list[Quad], key, pick_latest: bool = True, window: int | None = None,
+                    self_loops: bool = False) -> list[tuple[str, str]]:
+    """The edge rule with its parts as arguments, to compute the common mistakes: an action's cause is an
+    earlier action (the latest, else the first; only the last `window` ones where given) whose
+    key(quad, "after") equals this action's key(quad, "before")."""
+    out = []
+    for i, q in enumerate(demo):
+        node = f"{q[2]} {q[0]}"
+        earlier = list(enumerate(demo[:i]))[-window:] if window else list(enumerate(demo[:i]))
+        causes = [f"{p[2]} {p[0]}" for _, p in earlier if key(p, "after") == key(q, "before")]
+        if causes:
+            cause = causes[-1] if pick_latest else causes[0]
+            if self_loops or cause != node:
+                out.append((cause, node))
+    return out
+
+
+def _object_state(q: Quad, when: str) -> tuple[str, str]:
+    return (q[0], q[1] if when == "before" else q[3])
+
+
+EDGE_MISTAKES: dict[str, Callable[[list[Quad]], list[tuple[str, str]]]] = {
+    "the object is left out of the match: your rule links an action to an earlier one whose consequence has "
+    "the same state name on ANOTHER object (a cross-object edge); the precondition is the pair (o_i, s_i), "
+    "object and state": lambda d: _edges_matching(d, lambda q, when: q[1] if when == "before" else q[3]),
+    "only the action just before is looked at: a precondition produced further back, with another object's "
+    "action in between, gets no edge; look back to the most recent action whose consequence is (o_i, s_i)":
+        lambda d: _edges_matching(d, _object_state, window=1),
+    "the previous action on the same object is taken, whatever it produced: the edge needs its consequence "
+    "(o_k, s'_k) to be this action's precondition (o_i, s_i)":
+        lambda d: _edges_matching(d, lambda q, when: q[0]),
+    "the precondition is matched against an earlier action's state BEFORE (o_k, s_k); it must match its "
+    "consequence (o_k, s'_k)": lambda d: _edges_matching(d, lambda q, when: (q[0], q[1])),
+    "the first producer is kept: where two earlier actions produced (o_i, s_i), the edge comes from the most "
+    "recent one": lambda d: _edges_matching(d, _object_state, pick_latest=False),
+    "edges from a node to itself are kept (cut, then cut again): the rule makes no self-loop":
+        lambda d: _edges_matching(d, _object_state, self_loops=True),
+    "the edges point backwards: an edge goes from the earlier action (the cause) to the later one":
+        lambda d: [(v, u) for u, v in demo_edges(d)],
+}
+"""what is wrong -> the edge rule with that mistake (the message `check_edge_rule` prints where a wrong
+answer equals one of them on every case)"""
+
+
 def _as_edges(got) -> set[tuple[str, str]] | None:
     try:
         edges = {(u, v) for u, v in got}
@@ -116,8 +162,11 @@ def check_edge_rule(student_fn: Callable) -> bool:
         if edges != set(expected):
             missing = [e for e in dict.fromkeys(expected) if e not in edges]
             extra = sorted(edges - set(expected))
+            why = _diagnosis(student_fn, [([tuple(q) for q in d],) for _, d in cases], EDGE_MISTAKES,
+                             lambda got, wrong: _as_edges(got) == set(wrong),
+                             copy=lambda args: ([tuple(q) for q in args[0]],))
             print(f"wrong on case {name!r}:\n  demo ={_show_demo(demo)}\n  expected {list(dict.fromkeys(expected))}"
-                  f"\n  got      {sorted(edges)}\n  missing {missing}, extra {extra}")
+                  f"\n  got      {sorted(edges)}\n  missing {missing}, extra {extra}{why}")
             return False
     print(f"correct: your edge rule matches demo_edges on all {len(cases)} demonstrations")
     return True
@@ -186,6 +235,46 @@ def _ready_cases() -> list[tuple[str, nx.DiGraph, dict[str, str], set[str]]]:
     return cases
 
 
+def _ready_variant(graph: nx.DiGraph, states: dict[str, str], done: set[str], skip_done: bool = True,
+                   check_state: int | None = 1, predecessors=all) -> set[str]:
+    """The ready rule with its parts as arguments, to compute the common mistakes: not done (`skip_done`),
+    the object perceived in quad[check_state] (None: not checked), `predecessors` (all, any or None) done."""
+    out = set()
+    for v in graph:
+        quad, preds = graph.nodes[v]["quad"], list(graph.predecessors(v))
+        if skip_done and v in done:
+            continue
+        if check_state is not None and states.get(quad[0]) != quad[check_state]:
+            continue
+        if predecessors is not None and preds and not predecessors(u in done for u in preds):
+            continue
+        out.add(v)
+    return out
+
+
+READY_MISTAKES: dict[str, Callable[[nx.DiGraph, dict, set], set[str]]] = {
+    "`done` is ignored for the node itself: a node already done is returned as ready again (its precondition "
+    "may still seem to hold); leave out every node in `done`": lambda g, s, d: _ready_variant(g, s, d, skip_done=False),
+    "the predecessors are not checked against `done`: a node is ready only once every predecessor "
+    "(graph.predecessors(v)) is in `done`": lambda g, s, d: _ready_variant(g, s, d, predecessors=None),
+    "one done predecessor is taken as enough: EVERY predecessor must be done (all, not any)":
+        lambda g, s, d: _ready_variant(g, s, d, predecessors=any),
+    "the perceived states are not checked: the node's object must be perceived in its precondition state "
+    "s = quad[1]": lambda g, s, d: _ready_variant(g, s, d, check_state=None),
+    "the consequence s' = quad[3] is checked instead of the precondition s = quad[1]":
+        lambda g, s, d: _ready_variant(g, s, d, check_state=3),
+}
+"""what is wrong -> the ready rule with that mistake (the message `check_ready_nodes` prints where a
+wrong answer equals one of them on every case)"""
+
+
+def _set_of(got) -> set | None:
+    try:
+        return set(got)
+    except TypeError:
+        return None
+
+
 def _show_graph(graph: nx.DiGraph) -> str:
     nodes = "".join(f"\n    {v}: quad {graph.nodes[v]['quad']}, predecessors {sorted(graph.predecessors(v))}" for v in graph)
     return nodes
@@ -214,9 +303,12 @@ def check_ready_nodes(student_fn: Callable) -> bool:
             return False
         if nodes != expected:
             shown = _show_graph(graph) if len(graph) <= 6 else f" ({len(graph)} nodes)"
+            why = _diagnosis(student_fn, [(g, st, d) for _, g, st, d in cases], READY_MISTAKES,
+                             lambda got, wrong: _set_of(got) == wrong,
+                             copy=lambda args: (args[0].copy(), dict(args[1]), set(args[2])))
             print(f"wrong on case {name!r}:\n  graph:{shown}\n  states = {states}\n  done = {sorted(done)}"
                   f"\n  expected {sorted(expected)}\n  got      {sorted(map(str, nodes))}"
-                  f"\n  missing {sorted(expected - nodes)}, extra {sorted(map(str, nodes - expected))}")
+                  f"\n  missing {sorted(expected - nodes)}, extra {sorted(map(str, nodes - expected))}{why}")
             return False
     print(f"correct: your ready nodes match GraphPolicy.ready on all {len(cases)} cases")
     return True

@@ -3,8 +3,12 @@ the n-step returns of the A2C update.
 
 A checker never raises on a wrong answer: it prints the first case that fails (inputs,
 expected, got) and returns False; it prints "correct" and returns True when every case
-matches the library. A function that still raises NotImplementedError gets a hint. Only a
-`student_fn` that is not callable is an error (TypeError).
+matches the library. Where the answer is a common mistake (our reward without its record, Eq.
+2.1 without its box term or with a sign flipped, n-step returns not cut at an episode's end or
+off by one power of gamma, ...), it names the part that is wrong: each mistake is a formula
+compared with the answer on every case (`world_tour._diagnosis`; the `*_MISTAKES` tables). A
+function that still raises NotImplementedError gets a hint. Only a `student_fn` that is not
+callable is an error (TypeError).
 """
 from __future__ import annotations
 
@@ -17,7 +21,7 @@ import torch
 
 from ..rewards import reward_sequence
 from ..vision.detector import detection_loss
-from .world_tour import _call, _require_callable
+from .world_tour import _call, _diagnosis, _require_callable
 
 NAN = float("nan")
 
@@ -64,6 +68,59 @@ def _show_rewards(values) -> str:
     return "[" + ", ".join(f"{v:.4g}" for v in values) + "]"
 
 
+def _areas(areas) -> list[float]:
+    """Box sizes per step, 0.0 where nothing is detected (None or NaN)."""
+    return [0.0 if a is None or a != a else float(a) for a in list(areas)]
+
+
+def _paid_where(areas, k: float, beats: Callable[[float, float, float], bool], record_at_start: bool = False,
+                pay: Callable[[float, float], float] = lambda a, record: a) -> list[float]:
+    """Rewards k pay(a_t, record) where beats(a_t, record, a_{t-1}), 0 elsewhere; the record (the
+    largest earlier area) starts at 0, or at a_0 with `record_at_start` (a_0 then earns 0)."""
+    a = _areas(areas)
+    out, record, previous = [], 0.0, 0.0
+    for t, x in enumerate(a):
+        if record_at_start and t == 0:
+            out.append(0.0)
+            record = previous = x
+            continue
+        out.append(k * pay(x, record) if beats(x, record, previous) else 0.0)
+        record, previous = max(record, x), x
+    return out
+
+
+REWARD_MISTAKES: dict[str, Callable] = {
+    "the record part is missing: you pay k a_t at every step, as reward function 2 does; ours pays k a_t only "
+    "where a_t is above the record, max(a_0, ..., a_{t-1}) (0 before the first step)":
+        lambda areas, k: [k * a for a in _areas(areas)],
+    "a tie with the record is paid: the test is strict, a_t > max(a_0, ..., a_{t-1}), so an area equal to the "
+    "record earns 0":
+        lambda areas, k: _paid_where(areas, k, lambda a, rec, prev: a >= rec and a > 0),
+    "you compare a_t with the previous step's area a_{t-1} only; the record is the largest of every earlier "
+    "area, max(a_0, ..., a_{t-1})":
+        lambda areas, k: _paid_where(areas, k, lambda a, rec, prev: a > prev),
+    "you pay the gain k (a_t - record); ours pays the whole area, k a_t, where a_t beats the record":
+        lambda areas, k: _paid_where(areas, k, lambda a, rec, prev: a > rec, pay=lambda a, rec: a - rec),
+    "the record starts at a_0, so your first step earns nothing; it starts at 0, so a first area above 0 earns "
+    "k a_0":
+        lambda areas, k: _paid_where(areas, k, lambda a, rec, prev: a > rec, record_at_start=True),
+    "k is missing: r_t = k a_t, not a_t":
+        lambda areas, k: reward_sequence("ours", areas, 1.0),
+}
+"""the common mistakes in our reward, named by what is wrong (`check_incremental_reward`)"""
+
+
+def _same_rewards(got, expected) -> bool:
+    values = [float(v) for v in got]
+    return len(values) == len(expected) and all(math.isclose(v, e, rel_tol=1e-9, abs_tol=1e-12)
+                                                for v, e in zip(values, expected))
+
+
+def _fresh_areas(args: tuple) -> tuple:
+    areas, k = args
+    return (areas.copy() if isinstance(areas, np.ndarray) else list(areas)), k
+
+
 def check_incremental_reward(student_fn: Callable) -> bool:
     """Check `student_fn(areas, k) -> list of rewards` against the library's reward,
     `vgpl_edu.rewards.incremental_area_reward` applied step by step (`reward_sequence("ours", areas, k)`).
@@ -95,9 +152,11 @@ def check_incremental_reward(student_fn: Callable) -> bool:
         if bad:
             t = bad[0]
             record = max([0.0] + [0.0 if a is None or a != a else float(a) for a in list(areas)[:t]])
+            why = _diagnosis(student_fn, [(a, k) for _, a, k in cases], REWARD_MISTAKES, _same_rewards, _fresh_areas)
             print(f"wrong on case {name!r}: at step t = {t} expected r_t = {expected[t]:.6g}, got {values[t]:.6g} "
                   f"(a_t = {_show_areas([list(areas)[t]])[1:-1]}, the record before it: {record:g}){shown}"
-                  + (f"\n  expected {_show_rewards(expected)}\n  got      {_show_rewards(values)}" if shown else ""))
+                  + (f"\n  expected {_show_rewards(expected)}\n  got      {_show_rewards(values)}" if shown else "")
+                  + why)
             return False
     print(f"correct: your reward matches vgpl_edu.rewards.incremental_area_reward on all {len(cases)} cases")
     return True
@@ -151,6 +210,54 @@ def _reference_loss(logits, pred, labels, true) -> tuple[float, torch.Tensor, to
     return float(loss.detach()), lg.grad, bp.grad
 
 
+def _eq21_variant(combine: Callable) -> Callable:
+    """A variant of Eq. 2.1 called like the student's loss: combine(bce, squared, box, labels) of Eq. 2.1's
+    pieces summed over the batch, the cross-entropy, each pair's squared box error (B,) and the box term's
+    sum over the positives (before lambda)."""
+    def loss(logits, pred, labels, true):
+        bce = torch.nn.functional.binary_cross_entropy_with_logits(logits, labels, reduction="sum")
+        squared = ((pred - true) ** 2).sum(1)
+        return combine(bce, squared, (labels * squared).sum(), labels)
+    return loss
+
+
+LOSS_MISTAKES: dict[str, Callable] = {
+    "your L is the sum divided by the batch size B: Eq. 2.1 sums over the batch (the training divides by B; "
+    "the exercise asks for Eq. 2.1 as written)":
+        _eq21_variant(lambda bce, sq, box, labels: (bce + 0.5 * box) / len(labels)),
+    "the box term is missing: your L is the cross-entropy alone; Eq. 2.1 adds "
+    "lambda sum_i 1_i^obj ||b_i - b*_i||^2":
+        _eq21_variant(lambda bce, sq, box, labels: bce),
+    "the box term has the wrong sign: Eq. 2.1 adds lambda sum_i 1_i^obj ||b_i - b*_i||^2 to the cross-entropy; "
+    "you subtract it":
+        _eq21_variant(lambda bce, sq, box, labels: bce - 0.5 * box),
+    "the cross-entropy has the wrong sign: -[p* log p + (1 - p*) log(1 - p)] is the loss (>= 0, to minimise); "
+    "you add its negative":
+        _eq21_variant(lambda bce, sq, box, labels: -bce + 0.5 * box),
+    "the cross-entropy term is missing: your L is the box term alone":
+        _eq21_variant(lambda bce, sq, box, labels: 0.5 * box),
+    "the indicator 1_i^obj is missing: your box term sums over every pair; only a positive (p*_i = 1) has a "
+    "box to regress":
+        _eq21_variant(lambda bce, sq, box, labels: bce + 0.5 * sq.sum()),
+    "lambda is off: Eq. 2.1 weighs the box term by lambda = 0.5; yours weighs it by 1":
+        _eq21_variant(lambda bce, sq, box, labels: bce + box),
+    "the box error is not squared: Eq. 2.1 takes ||b_i - b*_i||_2^2, the squared norm":
+        _eq21_variant(lambda bce, sq, box, labels: bce + 0.5 * (labels * sq.sqrt()).sum()),
+    "your box term is averaged over the positives; Eq. 2.1 sums it over them":
+        _eq21_variant(lambda bce, sq, box, labels: bce + 0.5 * box / labels.sum().clamp(min=1)),
+}
+"""the common mistakes in Eq. 2.1, named by what is wrong (`check_detection_loss`)"""
+
+
+def _same_value(got, expected) -> bool:
+    value = float(got.detach()) if isinstance(got, torch.Tensor) else float(got)
+    return math.isclose(value, float(expected), rel_tol=1e-6, abs_tol=1e-8)
+
+
+def _fresh_tensors(args: tuple) -> tuple:
+    return tuple(a.clone() if isinstance(a, torch.Tensor) else a for a in args)
+
+
 def _show_loss_case(logits, pred, labels, true) -> str:
     if len(logits) > 4:
         return ""
@@ -188,11 +295,8 @@ def check_detection_loss(student_fn: Callable) -> bool:
             return False
         value = float(got.detach())
         if not math.isclose(value, expected, rel_tol=1e-6, abs_tol=1e-8):
-            n = len(labels)
-            why = ""
-            if n > 1 and math.isclose(value * n, expected, rel_tol=1e-6, abs_tol=1e-8):
-                why = f"\n  (your value is the sum divided by the batch size B = {n}: Eq. 2.1 sums over the batch)"
-            print(f"wrong on case {name!r}: expected L = {expected:.6f}, got {value:.6f}{why}{shown}")
+            why = _diagnosis(student_fn, [args for _, *args in cases], LOSS_MISTAKES, _same_value, _fresh_tensors)
+            print(f"wrong on case {name!r}: expected L = {expected:.6f}, got {value:.6f}{shown}{why}")
             return False
         if not got.requires_grad:
             print(f"wrong on case {name!r}: the value {value:.6f} is right, but it carries no gradient; "
@@ -239,6 +343,63 @@ def _return_cases() -> list[tuple[str, list, list, list, float]]:
     return cases
 
 
+def _backwards(rewards, dones, start, step: Callable) -> torch.Tensor:
+    """R_t from t = n - 1 down to 0: R_t = step(r_t, done_t, R_{t+1}), R_n = start."""
+    out, running = torch.zeros_like(rewards), start
+    for t in range(len(rewards) - 1, -1, -1):
+        running = step(rewards[t], dones[t], running)
+        out[t] = running
+    return out
+
+
+def _forwards(rewards, dones, bootstrap, gamma) -> torch.Tensor:
+    """The sum run forward in time (from step 0 on, starting at 0)."""
+    out, running = torch.zeros_like(rewards), torch.zeros_like(bootstrap)
+    for t in range(len(rewards)):
+        running = rewards[t] + gamma * (1 - dones[t]) * running
+        out[t] = running
+    return out
+
+
+def _bootstrap_undiscounted(rewards, dones, bootstrap, gamma) -> torch.Tensor:
+    """R_{n-1} = r_{n-1} + (1 - done_{n-1}) V(s_n), without gamma; the earlier steps as they should be."""
+    last = len(rewards) - 1
+    out, running = torch.zeros_like(rewards), bootstrap
+    for t in range(last, -1, -1):
+        running = rewards[t] + (1.0 if t == last else gamma) * (1 - dones[t]) * running
+        out[t] = running
+    return out
+
+
+RETURN_MISTAKES: dict[str, Callable] = {
+    "an episode's end does not cut your sum: where done_t = 1 the return is r_t alone (what follows belongs to "
+    "the next episode); multiply gamma R_{t+1} by (1 - done_t)":
+        lambda r, d, v, g: _backwards(r, d, v, lambda rt, dt, R: rt + g * R),
+    "the critic's bootstrap is missing: after the last step R_n = V(s_n), not 0":
+        lambda r, d, v, g: _backwards(r, d, torch.zeros_like(v), lambda rt, dt, R: rt + g * (1 - dt) * R),
+    "your done mask cuts the step's own reward too: where done_t = 1, R_t = r_t; (1 - done_t) multiplies only "
+    "gamma R_{t+1}":
+        lambda r, d, v, g: _backwards(r, d, v, lambda rt, dt, R: (1 - dt) * (rt + g * R)),
+    "gamma's power is off by one: each reward of your sum carries one gamma too many (it starts at gamma r_t); "
+    "the step's own reward is not discounted, R_t = r_t + gamma r_{t+1} + ... + gamma^(n-t) V(s_n)":
+        lambda r, d, v, g: _backwards(r, d, v, lambda rt, dt, R: g * (rt + (1 - dt) * R)),
+    "gamma's power on V(s_n) is off by one: yours discounts it once more, R_{n-1} = r_{n-1} + gamma^2 V(s_n); "
+    "it is r_{n-1} + gamma V(s_n)":
+        lambda r, d, v, g: _backwards(r, d, g * v, lambda rt, dt, R: rt + g * (1 - dt) * R),
+    "gamma's power on V(s_n) is off by one: yours adds it undiscounted, R_{n-1} = r_{n-1} + V(s_n); it is "
+    "r_{n-1} + gamma V(s_n)":
+        lambda r, d, v, g: _bootstrap_undiscounted(r, d, v, g),
+    "you accumulate forward in time: R_t sums the rewards from step t on, so run t from n - 1 down to 0":
+        _forwards,
+}
+"""the common mistakes in the n-step returns, named by what is wrong (`check_n_step_returns`)"""
+
+
+def _same_tensor(got, expected) -> bool:
+    x = torch.as_tensor(got, dtype=torch.float64)
+    return x.shape == expected.shape and bool(torch.allclose(x, expected, rtol=1e-9, atol=1e-9))
+
+
 def check_n_step_returns(student_fn: Callable) -> bool:
     """Check `student_fn(rewards, dones, bootstrap, gamma) -> returns` against
     `vgpl_edu.agents.a2c.n_step_returns`, the targets R_t of the A2C update (Sec. 2.3.2).
@@ -274,9 +435,11 @@ def check_n_step_returns(student_fn: Callable) -> bool:
             shown = (f"\n  rewards = {rewards}, dones = {dones}, bootstrap = {bootstrap}, gamma = {gamma}"
                      f"\n  expected {np.round(expected.numpy(), 5).tolist()}\n  got      "
                      f"{np.round(got_t.numpy(), 5).tolist()}") if small else ""
-            hint = " (does done_t cut the sum at step t?)" if bool(d[t:, j].any()) else ""
+            why = _diagnosis(student_fn, [tuple(torch.tensor(x, dtype=torch.float64) for x in c[1:4]) + (c[4],)
+                                          for c in cases], RETURN_MISTAKES, _same_tensor, _fresh_tensors)
+            hint = " (does done_t cut the sum at step t?)" if bool(d[t:, j].any()) and not why else ""
             print(f"wrong on case {name!r}: R at step t = {t} of env {j}: expected {float(expected[t, j]):.6g}, "
-                  f"got {float(got_t[t, j]):.6g}{hint}{shown}")
+                  f"got {float(got_t[t, j]):.6g}{hint}{shown}{why}")
             return False
     print(f"correct: your returns match vgpl_edu.agents.a2c.n_step_returns on all {len(cases)} cases")
     return True

@@ -8,7 +8,7 @@ matches the library. A function that still raises NotImplementedError gets a hin
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -33,6 +33,28 @@ def _call(fn: Callable, args: tuple, kwargs: dict, case: str) -> tuple[bool, Any
     except Exception as err:  # a wrong answer is reported, never raised
         print(f"wrong on case {case}: your function raised {type(err).__name__}: {err}")
     return False, None
+
+
+def _diagnosis(student_fn: Callable, cases: Sequence[tuple], mistakes: Mapping[str, Callable],
+               same: Callable[[Any, Any], bool], copy: Callable[[tuple], tuple] = tuple) -> str:
+    """The part a wrong answer gets wrong, for a checker's message: the first of `mistakes` (what is
+    wrong -> the formula with that mistake, called like `student_fn`) whose value is the student's
+    answer on every case of `cases` (argument tuples; `same(answer, mistake's value)`), as a line
+    "what is wrong: ..."; "" where none is (or where the student's function raises). `copy` gives each
+    call fresh arguments, so that a function that changes its inputs in place misleads nothing."""
+    answers = []
+    for args in cases:
+        try:
+            answers.append(student_fn(*copy(args)))
+        except Exception:  # the checker has reported it already
+            return ""
+    for what, wrong in mistakes.items():
+        try:
+            if all(same(got, wrong(*copy(args))) for got, args in zip(answers, cases)):
+                return f"\n  what is wrong: {what}"
+        except (TypeError, ValueError, RuntimeError):  # an answer of another type or shape: not this mistake
+            continue
+    return ""
 
 
 def _float_matches(case: str, got: Any, expected: float, label: str = "", detail: str = "") -> bool:

@@ -331,7 +331,10 @@ class TradeOff:
                                                               "unseen SR (rho of optimality and the gap above 0)"))
         return out
 
-    def format(self, result: dict) -> str:
+    def format(self, result: dict, correlations: bool = True) -> str:
+        """The printed table: one row per agent, then (with `correlations`) rho over all agents, within each
+        chapter and against the gap, each with its verdict, then the agents the gate dropped and the sources
+        skipped or left out."""
         from ..evaluation import SummaryTable
 
         def cell(r: dict, k: str) -> str:
@@ -342,9 +345,11 @@ class TradeOff:
                                "gap (SR)": interval_text(r["gap"], r["gap_ci"], seeds=r["gap_seeds"])}
                               for r in result["rows"]])
         lines = [f"budget {result['provenance']['budget']} (the committed {result['read_budget']} results): "
-                 f"{len(result['rows'])} agents", str(table), "", correlation_text(result["correlation"])]
-        lines += [f"  chapter {c}: {correlation_text(v)}" for c, v in result["by_chapter"].items()]
-        lines.append(correlation_text(result["gap_correlation"]))
+                 f"{len(result['rows'])} agents", str(table)]
+        if correlations:
+            lines += ["", correlation_text(result["correlation"])]
+            lines += [f"  chapter {c}: {correlation_text(v)}" for c, v in result["by_chapter"].items()]
+            lines.append(correlation_text(result["gap_correlation"]))
         dropped = [g for g in result.get("gate", []) if not g["kept"]]
         lines += ["", f"dropped by the gate (SR on the trained condition not above Random's, compare over the seeds): "
                       f"{len(dropped)} of {len(result.get('gate', []))} agents"]

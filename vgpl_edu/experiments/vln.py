@@ -15,11 +15,14 @@ The dissertation reports no numbers for section 6.1; it expects the hierarchical
 """
 from __future__ import annotations
 
+import functools
+import time
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
+from tqdm.auto import tqdm
 
 from ..agents import vln as agent_module
 from ..agents.vln import VLNAgent, VLNConfig, evaluate_routes, summarize
@@ -27,10 +30,11 @@ from ..budget import Scale, get_budget, is_quiet
 from ..envs import vln as world, vln_data
 from ..envs.vln_batch import VLNBatch
 from ..envs.vln_data import VLNSizes
-from ..envs.vln_routes import Route
+from ..envs.vln_routes import Route, sample_routes
 from ..playback import StepRecord, route_records
 from ..utils import TorchThreads
 from ..utils.checkpoint import CacheEntry, ModelCache, sha256_file
+from ..utils.learning_curves import LiveCurves
 from ..utils.seeding import DISSERTATION_SEEDS
 from ..utils.stats import NOT_SEPARATED, against_learned, against_reference, compare, defined, interval_text, seed_fields
 from ..utils.training import training_fields
@@ -353,16 +357,17 @@ class VLNTable(Table):
                              **drops))
         return out
 
-    def format(self, result: dict) -> str:
+    def format(self, result: dict, claims: bool = True) -> str:
         """Table 6.1 as printed: every method's metrics per split with their 95% t intervals over the seeds
-        (two seeds: their range), then the claims judged on its rows."""
+        (two seeds: their range), then (with `claims`) the claims judged on its rows."""
         lines = [f"{'method':<28} {'split':<11} " + " ".join(f"{k:>18}" for k in METRICS)]
         for r in result["rows"]:
             cells = [interval_text(r[k], r.get(f"{k}_ci"), seeds=r.get(f"{k}_seeds")) if f"{k}_ci" in r
                      else f"{r[k]:.2f}" for k in METRICS]
             lines.append(f"{r['method']:<28} {r['split']:<11} " + " ".join(f"{c:>18}" for c in cells))
         lines.append("(the dissertation reports no numbers for section 6.1)")
-        for c in self.claims(result):  # each verdict with its effect (the difference of SR) and the effect's interval
+        # each verdict with its effect (the difference of SR) and the effect's interval
+        for c in self.claims(result) if claims else ():
             effect = ("" if c.get("effect") is None else
                       f" (effect {interval_text(c['effect'], c['effect_ci'], '{:+.3f}')})")
             lines.append(f"- {c['claim']}: {c['verdict']}{effect}")
@@ -388,6 +393,38 @@ def attended_words(tokens: Sequence[int], beta: Sequence[float], vocab, top: int
     real = np.flatnonzero(tokens != vocab.pad_id)
     order = real[np.argsort(-beta[real], kind="stable")][:top]
     return [(vocab.tokens[int(tokens[j])], float(beta[j])) for j in order]
+
+
+ATTENTION_MARGIN = 0.05
+"""how far a new most attended word must be ahead of the old one for `attention_shifts` to count a change"""
+
+
+def attention_shifts(tokens: Sequence[int], betas: np.ndarray, vocab, margin: float = ATTENTION_MARGIN) -> dict:
+    """How an episode's word attention beta_t (one row per step, Eq. 6.3's or 6.5's; over the tokens of
+    its instruction, padding included) moves from step to step:
+
+    - "top": the most attended word per step (padding never counts) and "top_weight" its weight;
+    - "flips": the steps t >= 1 whose most attended word differs from step t - 1's;
+    - "changes": those of the flips where the new word's weight exceeds the old word's weight at that
+      step by at least `margin` (two near-tied words trading places is not a change of sub-goal);
+    - "moved": per step t >= 1, how much beta moved, its total variation 0.5 * sum_j |beta_t,j - beta_t-1,j|
+      (0: the same weights, 1: weight on other words entirely).
+    """
+    tokens, betas = np.asarray(tokens), np.asarray(betas, dtype=float)
+    if betas.ndim != 2 or tokens.shape != betas.shape[1:]:
+        raise ValueError(f"betas must be (steps, {tokens.shape[0] if tokens.ndim == 1 else '?'}) for tokens "
+                         f"{tokens.shape}; got {betas.shape}")
+    if margin < 0:
+        raise ValueError(f"margin must be >= 0; got {margin}")
+    real = tokens != vocab.pad_id
+    top = [int(j) for j in np.argmax(np.where(real, betas, -np.inf), axis=1)]
+    flips = [t for t in range(1, len(top)) if top[t] != top[t - 1]]
+    return {"top": [vocab.tokens[int(tokens[j])] for j in top],
+            "top_weight": [float(betas[t, j]) for t, j in enumerate(top)],
+            "flips": flips,
+            "changes": [t for t in flips if betas[t, top[t]] - betas[t, top[t - 1]] >= margin],
+            "moved": [float(v) for v in 0.5 * np.abs(np.diff(betas, axis=0)).sum(1)],
+            "margin": margin}
 
 
 def playback_records(batch: VLNBatch, trace: list[dict], b: int = 0, top_words: int | None = 3
@@ -436,3 +473,98 @@ def contrast_route(agents: dict[str, VLNAgent], routes: Sequence[Route], vocab) 
         if found is not None:
             return found, success
     return 0, success
+
+
+# ---------------------------------------------------------------- Watch it learn: the follower in a small house
+WATCH_HOUSE = vln_data.VLN_SEED_BASE  # the first training house of every budget's data (9000)
+WATCH_HELD_OUT = 48
+"""held-out routes: the first routes drawn in the house, the same at every size, never trained on"""
+WATCH_SEED = 6101  # the routes' draws (instructions, start headings); no other experiment uses it
+
+
+@dataclass(frozen=True)
+class WatchSize:
+    """How the follower of "Watch it learn" trains at one size (`watch_it_learn`)."""
+
+    updates: int
+    """teacher-forcing updates (batches) per training seed"""
+    batch: int
+    """episodes per batch"""
+    every: int
+    """updates between two tests on the held-out routes (and one test before the first update)"""
+    routes: int
+    """training routes in the house, one instruction each (drawn after the held-out ones)"""
+    lr: float = 5e-3
+    """Adam's learning rate"""
+    hidden: int = 64
+    """LSTM size (the word embedding has half of it): smaller than Table 6.1's 128, to train in seconds"""
+
+    def __post_init__(self) -> None:
+        if min(self.updates, self.batch, self.every, self.routes) < 1 or self.updates % self.every:
+            raise ValueError(f"updates, batch, every and routes must be positive, and updates a multiple of every; "
+                             f"got {self}")
+
+
+WATCH_SIZES = {
+    "smoke": WatchSize(updates=2, batch=4, every=2, routes=50),
+    "test": WatchSize(updates=60, batch=16, every=10, routes=600),
+    "lesson": WatchSize(updates=300, batch=16, every=15, routes=2000),
+}
+WATCH_SIZES |= {"paper": WATCH_SIZES["lesson"], "full": WATCH_SIZES["lesson"]}
+
+
+@functools.lru_cache(maxsize=4)
+def watch_routes(routes: int) -> tuple[tuple[Route, ...], tuple[Route, ...]]:
+    """(training routes, held-out routes) of the watch's house: `WATCH_HELD_OUT` + `routes` distinct
+    shortest paths of 4 to 7 hops with one instruction each, the held-out ones drawn first (so that
+    they are the same whatever `routes` is)."""
+    graph = world.nav_graph(WATCH_HOUSE)
+    drawn = sample_routes(graph, WATCH_HOUSE, WATCH_HELD_OUT + routes, np.random.default_rng([WATCH_SEED, WATCH_HOUSE]),
+                          instructions=1)
+    return tuple(drawn[WATCH_HELD_OUT:]), tuple(drawn[:WATCH_HELD_OUT])
+
+
+@TorchThreads(1)
+def watch_it_learn(size: str = "lesson", seeds: Sequence[int] = (1, 2, 3), progress: bool | None = None) -> LiveCurves:
+    """The follower (Eq. 6.2-6.4) learning to follow instructions in one small house, live: per training
+    seed, `WatchSize.updates` batches of teacher forcing (`agents.vln.train`, the trainer of Table 6.1,
+    with a smaller network), and its greedy success on the fixed held-out routes of the house before the
+    first update and every `every` updates (`agents.vln.train`'s `on_update`, which changes no trained
+    number). Beside it, the random walk of Table 6.1 on the same routes (one level per seed). size: a
+    budget name or "test" (`WATCH_SIZES`); progress: one bar over every seed's updates (None: unless
+    `is_quiet(size)`; "test" is quiet)."""
+    if size not in WATCH_SIZES:
+        raise ValueError(f"size must be one of {', '.join(map(repr, WATCH_SIZES))}; got {size!r}")
+    w = WATCH_SIZES[size]
+    seeds = [int(s) for s in seeds]
+    train_routes, held = watch_routes(w.routes)
+    vocab = vln_data.load_vocab("lesson")
+    hops = int(round(np.mean([len(r.path) - 1 for r in train_routes])))  # the random walk's length
+    show = not (size == "test" or is_quiet(size)) if progress is None else progress
+    bar = tqdm(total=len(seeds) * w.updates, desc=f"follower, {len(seeds)} seeds", disable=not show)
+    success, random = {}, {}
+    start, cpu = time.perf_counter(), time.process_time()
+    for seed in seeds:
+        cfg = VLNConfig(model="follower", embedding=w.hidden // 2, hidden=w.hidden, teacher_iterations=w.updates,
+                        student_iterations=0, batch=w.batch, lr=w.lr, seed=seed)
+        points = []
+
+        def look(updates: int, agent: VLNAgent) -> None:
+            if updates:
+                bar.update(1)
+            if updates % w.every == 0:
+                points.append(summarize(evaluate_routes(agent, episode_batch(episodes(held), vocab)))["SR"])
+
+        agent_module.train(cfg, _sampler(list(train_routes), vocab, w.batch), len(vocab),
+                           world.FEATURE_DIM + world.ANGLE_DIM, quiet=True, on_update=look)
+        success[seed] = points
+        walk = run_baseline("random walk", episode_batch(episodes(held), vocab), hops, TEST_SEED + seed)
+        random[seed] = summarize(walk)["SR"]
+    bar.close()
+    return LiveCurves(
+        "the follower (Eq. 6.2-6.4)", np.arange(0, w.updates + 1, w.every), success, random, size,
+        time.perf_counter() - start, x_label="teacher-forcing updates", y_label="success rate on held-out routes",
+        note=(f"each point: its greedy success on the same {len(held)} held-out routes of house {WATCH_HOUSE}, "
+              f"never trained on, tested every {w.every} updates of {w.batch} training episodes"),
+        meta={"size": asdict(w), "house": WATCH_HOUSE, "held_out": len(held), "train_routes": len(train_routes),
+              "random_walk_hops": hops, "cpu_seconds": time.process_time() - cpu})

@@ -36,7 +36,8 @@ fixed test lists), `models` (the segmentation network, with its trainer family, 
 pixel trunk), `views` (what a method sees at every pose, kept on disk, and its tables), `probes`
 (the policies' trainer families), `policies` (the approach policies' configs, cache and training),
 `testing` (the tests and Figure 4.8's distances), `tables` (rows, claims, the report and the
-tables), `playback` (a test episode to watch).
+tables), `playback` (a test episode to watch), `watch` (notebook 03's "Watch it learn": GAPLE trained
+now on one room).
 """
 from .models import (PROBE_SEGDEPTH, SMOKE_NET, catalog_features, embed, model_id, pixel_trunk, segdepth_config,
                      segdepth_entry, segdepth_family, segdepth_key, segdepth_net, segdepth_scores, target_features,
@@ -54,6 +55,7 @@ from .tasks import (BLOCKED, CHAPTER, CONDITIONS, DOMAINS, KS, LEARNED, METHOD_C
                     setting_tasks, test_tasks, textured)
 from .testing import feature_distances, growth, metrics, run_tests, test_method
 from .views import build_tables, cached_views, house_views, pixel_features, predicted_views, tables_for
+from .watch import NEW_TARGETS, WATCH_METHOD, WATCH_TARGETS, WatchSize, watch_it_learn, watch_room, watch_tests
 
 __all__ = [
     "CHAPTER", "ApproachScale", "METHODS", "LEARNED", "BLOCKED", "METHOD_CONFIG", "METHOD_NAMES", "SETTINGS",
@@ -74,4 +76,5 @@ __all__ = [
     "BlockedTable", "ShiftTable", "DistanceFigure", "TABLE_4_1", "TABLE_4_2", "TABLE_4_3", "TABLE_4_4", "FIG_4_6",
     "FIG_4_8", "TABLES",
     "PREDICTED_VIEWS", "shown_test", "episode_steps",
+    "WatchSize", "WATCH_METHOD", "WATCH_TARGETS", "NEW_TARGETS", "watch_room", "watch_tests", "watch_it_learn",
 ]

@@ -278,12 +278,12 @@ def _theirs(result: dict, row: dict, field: str, pct: bool = True) -> str:
     return "-"
 
 
-def format_result(result: dict) -> str:
-    """The printed report: our rows with intervals beside the dissertation's, then the claims."""
+def format_result(result: dict, claims: bool = True) -> str:
+    """The printed report: our rows with intervals beside the dissertation's, then (`claims`) the claims."""
     name, rows = result["table"], result["rows"]
     if name == "fig4.8":
         lines = [f"{h}: depth {c['depth'][:9]}\n{' ' * len(h)}  pixel {c['pixel'][:9]}" for h, c in result["houses"].items()]
-        return "\n".join(lines + [format_claims(FIG_4_8.claims(result), table=False)])
+        return "\n".join(lines + ([format_claims(FIG_4_8.claims(result), table=False)] if claims else []))
     fields = {"table4.1": [f"drop_{k}x" for k in KS], "fig4.6": [f"{c}_{k}x" for c in CONDITIONS for k in KS],
               "table4.2": ["steps_trained", "steps_new"], "table4.3": ["trained_5x", "new_5x", "drop_5x"],
               "table4.4": ["SR_trained", "SR_new", "steps_trained", "steps_new"]}[name]
@@ -298,6 +298,8 @@ def format_result(result: dict) -> str:
     out = ("Means over the training seeds %s, 95%% t intervals over the seeds (success in %%):\n"
            % result["provenance"]["seeds"])
     out += "\n".join(lines)
+    if not claims:
+        return out
     how = ("from the per-seed values (`stats.compare`: Welch's t, paired where the same models are tested twice; "
            "against a learned method, gated on its being above a) random)")
     if name == "table4.3" and "e_rows" not in result:  # written before the result kept e)'s rows: its own claims

@@ -27,18 +27,21 @@ docs/ARCHITECTURE.md, Validity); the `lesson` and `paper` models are shipped in
 `data/models/hiem/<budget>/`.
 
 The package by concern: `tasks` (the houses, methods, search tasks and `SearchScale`), `probes` (the
-trainer families), `models` (configs, cache keys, training), `tables` (the tables and their claims)
-and `playback` (Figure 3.3's episodes for the notebook).
+trainer families), `models` (configs, cache keys, training), `tables` (the tables and their claims),
+`playback` (Figure 3.3's episodes and the test list's option use, for the notebook) and `watch` (the
+notebook's "Watch it learn": HIEM trained now on a small task, `watch_it_learn`).
 """
 from .models import (CHAPTER, hiem_config, mean_train_seconds, model_entry, model_key, test_policy, train_config,
                      train_missing, train_model, trained_proxy)
-from .playback import episode_records, figure_3_3, learning_curves
+from .playback import (COLLAPSED_SHARE, OptionUse, RunOverTests, episode_records, figure_3_3, learning_curves,
+                       option_labels, test_list_runs)
 from .probes import FAMILY_KEYS, families, family, manifest_family, train_method
 from .tables import (INTRINSIC, NO_INTRINSIC, TABLE_3_1, TABLE_3_2, SearchTable, above, table_3_1_claims,
                      table_3_2_claims, test_method, test_summary)
 from .tasks import (HOUSE_3_1, HOUSES_3_2, LEARNED, METHODS_3_1, METHODS_3_2, METHODS_PREDICTED, METRICS, PREDICTED,
                     SEGMENTER_BUDGET, TEST_EPSILON, TEST_SEED, VARIANT_OF, SearchScale, house, house_task, is_learned,
                     proxies, proxy_of, search_task, split, uses_proxy)
+from .watch import WATCH_HOUSE, WatchSize, watch_it_learn, watch_task
 
 __all__ = [
     "CHAPTER", "FAMILY_KEYS", "HOUSE_3_1", "HOUSES_3_2", "INTRINSIC", "LEARNED", "METHODS_3_1", "METHODS_3_2",
@@ -47,5 +50,6 @@ __all__ = [
     "family", "figure_3_3", "hiem_config", "house", "house_task", "is_learned", "learning_curves", "manifest_family",
     "mean_train_seconds", "model_entry", "model_key", "proxies", "proxy_of", "search_task", "split",
     "table_3_1_claims", "table_3_2_claims", "test_method", "test_policy", "test_summary", "train_config",
-    "train_method", "train_missing", "train_model", "trained_proxy", "uses_proxy",
+    "train_method", "train_missing", "train_model", "trained_proxy", "uses_proxy", "WATCH_HOUSE", "WatchSize",
+    "watch_it_learn", "watch_task", "COLLAPSED_SHARE", "OptionUse", "RunOverTests", "option_labels", "test_list_runs",
 ]

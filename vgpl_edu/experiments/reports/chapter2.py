@@ -21,6 +21,24 @@ from ..reward_from_vision.tasks import (ABLATION, METHODS, SCENARIOS, SHIFTED,
 from ...utils.stats import (DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, VERDICTS, against_reference,
                             interval_text)
 
+HEADLINES = (
+    ("table2.1/al_below/ours-low/random-walk/1obj-1scene",
+     "trained model based on our proposed reward function outperforms other baseline methods with a significant "
+     "margin (less steps to find the target object [...]"),
+    ("table2.1/sr_above/ours-high/random-walk/1obj-1scene", "[...] with a higher success rate"),
+    ("table2.1/sr_above/RF1/random-walk/1obj-1scene",
+     "reward function 1 and 2's performances are worse than random walk, or can not converge"),
+    ("table2.1/sr_above/RF2/random-walk/1obj-1scene",
+     "\"-\" indicates the model does not converge or during testing the robot is trapped in sub-optimal states for "
+     "good (Table 2.1, Reward Func. 2: -, 0.0%)"),
+    ("table2.1/al_above/ours-high/ours-low/16obj-4scene",
+     "model trained with multiple objects and multiple scenes takes more steps to achieve higher success rates with "
+     "the high exploration rate"),
+)
+"""Chapter 2's headline claims (section 2.4.2's observations): (claim id, the dissertation's words), for a
+notebook's claims table (`reports.claims_table`); the first scenario's, where the dissertation tested every
+method, and the 16-object one for the exploration rate."""
+
 
 def readme_section(data: Path | str, *args: str) -> str:
     """The README's generated block of `.ci/readme/chapter2.py`, printed from the committed JSONs under `data`

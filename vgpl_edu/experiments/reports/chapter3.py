@@ -21,6 +21,26 @@ from ...envs.object_search import ObjectSearchEnv
 from ...utils.stats import (BASELINE_DID_NOT_LEARN, DOES_NOT_HOLD, HOLDS, NOT_SEPARATED,
                             VERDICTS, against_reference, interval_text)
 
+HEADLINES = (
+    ("table3.1/spl_above/HIEM/DQN",
+     "Table 3.1 shows comparisons of all the methods in performing the object search task. It demonstrates the "
+     "superiority of our method over all metrics"),
+    ("table3.1/intrinsic_helps/HIEM/DQN",
+     "The intrinsic rewards help to explore. [...] all the other methods where no intrinsic rewards is involved "
+     "achieve unsatisfactory success rate."),
+    ("table3.1/spl_above/HIEM/HIEM-low",
+     "Our intrinsic-extrinsic modeling contributes to a more optimal policy. [...] our HIEM adopts the novel "
+     "intrinsic-extrinsic modeling and yields a more optimal policy"),
+    ("table3.1/termination_helps/HIEM/HIEM-term",
+     "Early termination to the non-optimal low-level policy is necessary. [...] mitigated by terminating the "
+     "low-level policy at a valuable state in HIEM-low and HIEM when comparing them with H-DQN and HIEM-term"),
+    ("table3.2/spl_above/HIEM/DQN",
+     "We also report in Table 3.2 the average SPL achieved by all methods on 4 random environments. It further "
+     "validates the superiority of our HIEM on other environments as well."),
+)
+"""Chapter 3's headline claims (section 3.4.3's observations, quoted) for a notebook's claims table
+(`reports.claims_table`): the claim id and the dissertation's words; the claims of Tables 3.1 and 3.2."""
+
 
 def readme_section(data: Path | str, *args: str) -> str:
     """The README's generated block of `.ci/readme/chapter3.py`, printed from the committed JSONs under `data`

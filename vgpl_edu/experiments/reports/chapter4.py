@@ -18,6 +18,26 @@ from ..approach.tables import _cell, result_episodes
 from ..base import find_claim
 from ...utils import stats
 
+HEADLINES = (
+    ("table4.1/drops_less/d/b-gt/s1/5x",
+     "the results indicate a clear generalization capability improvement of our method d) comparing with the "
+     "method b) that both take ground truth attention mask [Fig. 4.6, Table 4.1; setting 1, new objects]"),
+    ("table4.1/drops_less/e/b-pred/s1/5x",
+     "[...] and our method e) with the method b) that both take predicted attention mask [setting 1, new objects]"),
+    ("table4.1/drops_less/e/b-pred/s2/5x",
+     "on new objects under Setting 1) and under Setting 2) where each model is trained with multiple different "
+     "environments, method b) performs worse than our method [setting 2, new houses]"),
+    ("table4.3/drops_more/b-pred-blocked/e/s1/5x",
+     "The results indicate that the modified method b) [its target object input channel blocked] remains to have "
+     "concerns on generalizing well [Table 4.3]"),
+    ("fig4.8/grows_more/depth/pixel",
+     "within a small range of physical distances (1 to 9 steps), the distance in the depth feature space increases "
+     "notably [...] the distance in ResNet-50 feature space grows almost independently w.r.t. the growing of the "
+     "physical distance [Fig. 4.8]"),
+)
+"""Chapter 4's headline claims, (claim id, the dissertation's words), for notebook 03's claims table
+(`reports.claims_table`); every claim of the tables is behind `reports.all_claims`."""
+
 
 def readme_section(data: Path | str, *args: str) -> str:
     """The README's generated block of `.ci/readme/chapter4.py`, printed from the committed JSONs under `data`

@@ -17,6 +17,23 @@ from ...utils.checkpoint import models_source
 from ...utils.stats import HOLDS, VERDICTS, interval_text
 
 
+HEADLINES = (
+    ("demo-graph/sr_above/graph-policy/replay/salad/new-layout",
+     "Equipped with the learned precedence graph, our high-level network is expected to generalize well to new "
+     "configurations of the demonstrated task, such as making salads in a novel kitchen with all ingredients "
+     "placed in different positions."),
+    ("demo-graph/sr_above/graph-policy/replay/stacking/other-hand",
+     "Therefore, simply mimicking the action sequences of human demonstrators inevitably constrains the robots "
+     "with handedness."),
+    ("demo-graph/sr_above/graph-policy/replay/stacking/new-layout-other-hand",
+     "Instead of learning an action policy from human demonstrations, we hereby propose to capture a middle level "
+     "representation of human demonstrations as a high-level environment dynamic to facilitate the robot learning "
+     "of the generalizable action policy."),
+)
+"""Section 6.2's headline claims: (claim id, the dissertation's words), for a notebook's claims table
+(`reports.claims_table`): the graph policy against the replay of a demonstration in a new layout, with the other
+hand, and with both."""
+
 def readme_section(data: Path | str, *args: str) -> str:
     """The README's generated block of `.ci/readme/chapter6_demo.py`, printed from the committed JSONs under `data`
     (a data folder: the repository's data/, `vgpl_edu.paths.DATA_DIR`; args: what the block's command passes

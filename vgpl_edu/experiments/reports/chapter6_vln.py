@@ -16,6 +16,21 @@ from .. import vln as V
 from ...utils.stats import HOLDS, compare, interval_text
 
 
+HEADLINES = (
+    ("table6.1/drops_less/hierarchical/follower",
+     "Since the sub-task is provided as a simple concept, we decouple the policy learning from the language "
+     "understanding. As a result, our two-layer hierarchical method is expected to be more robust."),
+    ("table6.1/extra_data_raises_unseen_sr/hierarchical",
+     "The additional dataset supplements the VLN dataset with sub-goals that are of high variety [...], which in "
+     "consequence help to learn a more robust low-level policy."),
+    ("table6.1/above_random_walk/hierarchical",
+     "The instructions transfer the high-level environment dynamics that enable the policy to generalize towards "
+     "the new environments."),
+)
+"""Section 6.1's headline claims: (claim id, the dissertation's words), for a notebook's claims table
+(`reports.claims_table`): the hierarchical model's robustness (its drop from seen to unseen houses against the
+follower's), the extra low-level data, and the hierarchical model in houses it never saw."""
+
 def readme_section(data: Path | str, *args: str) -> str:
     """The README's generated block of `.ci/readme/chapter6_vln.py`, printed from the committed JSONs under `data`
     (a data folder: the repository's data/, `vgpl_edu.paths.DATA_DIR`; args: what the block's command passes

@@ -14,6 +14,20 @@ from .. import committed_path, tradeoff as T
 from ...utils.stats import DOES_NOT_HOLD, HOLDS, interval_text
 
 
+HEADLINES = (
+    ("tradeoff/all",
+     "it is critical to achieving a balance between them and we should benefit a lot from developing the relations "
+     "between them like the one built for the speed-accuracy trade-off."),
+    ("tradeoff/gap",
+     "while the optimality relies heavily on the knowledge of the environments, the generalizability requires the "
+     "policy to be environment-independent."),
+    ("tradeoff/chapter/4",
+     "2) the relations between the optimality and the generalizability of a policy."),
+)
+"""Chapter 7's headline claims (the conclusion's open questions, as `experiments.tradeoff` tests them): (claim id,
+the dissertation's words), for a notebook's claims table (`reports.claims_table`): a trade-off across all agents,
+the more optimal agents losing more on the unseen condition, and within chapter 4, the chapter with most agents."""
+
 def readme_section(data: Path | str, *args: str) -> str:
     """The README's generated block of `.ci/readme/chapter7.py`, printed from the committed JSONs under `data`
     (a data folder: the repository's data/, `vgpl_edu.paths.DATA_DIR`; args: what the block's command passes

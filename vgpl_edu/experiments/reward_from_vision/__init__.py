@@ -45,7 +45,8 @@ never seen in training: view features, detector maps recomputed on the shifted v
 
 The package by concern: `tasks` (the scenes, scenarios, methods, `Table21Scale`, the scene tables and
 the fixed test list), `probes` (the trainer families), `models` (the detector and the policies in the
-model cache), `tables` (the table, its rows and claims) and `playback` (episodes for the notebook).
+model cache), `tables` (the table, its rows and claims), `playback` (episodes for the notebook) and
+`watch` (the notebook's "Watch it learn": A2C with our reward trained live on a tiny room, `watch_it_learn`).
 """
 from .models import (CHAPTER, DetectorScale, a2c_config, checkpoint_name, detector, detector_configs, policy,
                      policy_cache, policy_config, train_missing, train_policy)
@@ -57,6 +58,7 @@ from .tables import (CLAIMS, TABLE_2_1, RowInputs, SearchRewardTable, detector_a
 from .tasks import (ABLATION, CURVE_POINTS, EVAL_SEED, HOUSES, METHODS, MULTIROOM, SCENARIOS, SCENES, SEEDS, SENSOR,
                     SHIFTED, SHIFTED_METHODS, TRAINED, Table21Scale, evaluate_method, scene_context, scene_tables,
                     summarize, test_tasks)
+from .watch import WatchSize, watch_it_learn
 
 __all__ = [
     "ABLATION", "CHAPTER", "CLAIMS", "CURVE_POINTS", "EVAL_SEED", "HOUSES", "METHODS", "MULTIROOM", "PROBE_SCENES",
@@ -67,5 +69,5 @@ __all__ = [
     "probe_house", "rf1_goals", "row_compare", "row_verdict", "scene_context", "scene_tables", "seed_row",
     "sensor_claims",
     "shown_episode", "summarize", "summary_table", "test_row", "test_tasks", "train_detector", "train_missing",
-    "train_policy", "training_record",
+    "train_policy", "training_record", "WatchSize", "watch_it_learn",
 ]
