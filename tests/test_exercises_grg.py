@@ -268,3 +268,59 @@ def test_checkers_need_a_callable():
 def test_exported():
     assert {"check_posterior_weight", "check_planner", "check_option_target", "check_spl",
             "check_goal_poses"} <= set(exercises.__all__)
+
+
+# ---------------------------------------------------------------------------- the checkers name the wrong part
+def weight_values_missing(counts, prior, gamma):  # sums P(X = x_k) over k <= N: the share of runs that saw j
+    a = prior + counts
+    return float(a[:-1].sum() / a.sum())
+
+
+def weight_nan_no_prior(counts, prior, gamma):  # counts alone, 0 / 0 when nothing is recorded
+    n = len(counts) - 1
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return float(counts[:n] @ gamma ** np.arange(n) / counts.sum())
+
+
+@pytest.mark.parametrize("fn, words", [
+    (weight_no_prior, "the prior term is missing"),
+    (weight_nan_no_prior, "the prior term is missing"),
+    (weight_gamma_k, "the exponent of gamma is off by one"),
+    (weight_not_seen_valued, "x_(N+1) = 0"),
+    (weight_values_missing, "the values x_k are missing"),
+])
+def test_check_posterior_weight_names_the_wrong_part(fn, words, capsys):
+    assert check_posterior_weight(fn) is False
+    out = capsys.readouterr().out
+    assert "what is wrong: " + words.split(":")[0] in out or words in out, out
+
+
+def test_check_posterior_weight_names_nothing_it_cannot_tell(capsys):
+    assert check_posterior_weight(lambda c, p, g: 0.123) is False
+    assert "what is wrong" not in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("fn, words", [
+    (plan_reversed_path, "is reversed"),
+    (plan_direct_edge, "your value is the direct edge"),
+])
+def test_check_planner_names_the_wrong_part(fn, words, capsys):
+    assert check_planner(fn) is False
+    assert words in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("fn, words", [
+    (target_vanilla_dqn, "without Double DQN's online argmax"),
+    (target_ignores_done, "the done mask is missing"),
+    (target_online_values, "valued by the online network"),
+    (target_one_step_gamma, "gamma^N_t"),
+])
+def test_check_option_target_names_the_wrong_part(fn, words, capsys):
+    assert check_option_target(fn) is False
+    out = capsys.readouterr().out
+    assert "what is wrong: " in out and words in out, out
+
+
+def test_check_option_target_names_nothing_it_cannot_tell(capsys):
+    assert check_option_target(lambda r, d, e, q, qt: r + 1.0) is False
+    assert "what is wrong" not in capsys.readouterr().out

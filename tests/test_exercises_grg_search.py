@@ -38,3 +38,32 @@ def test_the_reference_is_the_librarys_layer():
 
     expected = reference_gcn_layer(a, h[0].numpy().astype(float), layer.linear.weight.detach().numpy().T.astype(float))
     assert np.allclose(layer(h)[0].detach().numpy(), expected, atol=1e-5)
+
+
+def test_the_checker_names_the_wrong_part(capsys):
+    def right_adjacency(a):
+        return a + np.eye(len(a))
+
+    def no_self_loops(a, h, w):
+        d = 1 / np.sqrt(np.maximum(a.sum(axis=1), 1e-12))
+        return d[:, None] * a * d[None, :] @ h @ w
+
+    def unnormalised(a, h, w):
+        return right_adjacency(a) @ h @ w
+
+    def row_normalised(a, h, w):
+        a = right_adjacency(a)
+        return a / a.sum(axis=1, keepdims=True) @ h @ w
+
+    def degrees_of_a(a, h, w):
+        d = a.sum(axis=1)
+        inv = np.where(d > 0, 1 / np.sqrt(np.maximum(d, 1e-12)), 0.0)
+        return inv[:, None] * right_adjacency(a) * inv[None, :] @ h @ w
+
+    for fn, words in ((no_self_loops, "the self-loops are missing"), (unnormalised, "the normalisation is missing"),
+                      (row_normalised, "the normalisation is one-sided"), (degrees_of_a, "the degrees are those of A")):
+        assert not check_gcn_layer(fn)
+        out = capsys.readouterr().out
+        assert "what is wrong: " + words in out, (fn.__name__, out)
+    assert not check_gcn_layer(lambda a, h, w: np.zeros((len(a), w.shape[1])) + 7.0)
+    assert "what is wrong" not in capsys.readouterr().out

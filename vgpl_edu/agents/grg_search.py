@@ -26,6 +26,7 @@ The methods are flags of `GRGSearchConfig.method`, as in Table 5.4: "h-dqn", "hr
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -352,7 +353,8 @@ class HouseEpisodes(OptionEpisodes):
 
 def run_episodes(agent: GRGSearchAgent, episodes: int, rng: np.random.Generator, *, learning: bool, epsilon,
                  tasks: list[dict] | None = None, seed: int = 0, desc: str | None = None,
-                 subgoals: list | None = None) -> list[EpisodeRecord]:
+                 subgoals: list | None = None, quiet: bool | None = None,
+                 on_episodes: Callable[[int], None] | None = None) -> list[EpisodeRecord]:
     """The two-level loop of section 5.3.1 (`options.run_options`) on `agent.task`, N envs at a time.
     learning=True trains (GRG counts, high-level replay and updates) with the curriculum; else
     `tasks[k]` (house, target, start) gives episode k. `epsilon`: the high level's exploration, a float
@@ -361,7 +363,8 @@ def run_episodes(agent: GRGSearchAgent, episodes: int, rng: np.random.Generator,
     or "random")."""
     run = HouseEpisodes(agent, episodes, rng, learning, tasks, seed, subgoals)
     try:
-        run_options(agent, run, rng, learning=learning, epsilon=epsilon, desc=desc)
+        run_options(agent, run, rng, learning=learning, epsilon=epsilon, desc=desc, quiet=quiet,
+                    on_episodes=on_episodes)
     finally:
         run.env.close()
     return run.records
@@ -369,12 +372,17 @@ def run_episodes(agent: GRGSearchAgent, episodes: int, rng: np.random.Generator,
 
 @TorchThreads(1)
 def train_grg_search(cfg: GRGSearchConfig, task: MultiSearchTask, low_cfg: ApproachConfig, low_net: nn.Module,
-                     desc: str | None = None, low_inputs: ApproachTables | None = None
+                     desc: str | None = None, low_inputs: ApproachTables | None = None, quiet: bool | None = None,
+                     on_episodes: Callable[[GRGSearchAgent, int], None] | None = None
                      ) -> tuple[GRGSearchAgent, list[EpisodeRecord]]:
-    """Train a hierarchical method on a task with the curriculum; returns the agent and its episodes."""
+    """Train a hierarchical method on a task with the curriculum; returns the agent and its episodes.
+    `quiet`: the progress bar (None: `budget.is_quiet()`); `on_episodes(agent, n)`, where given, is
+    called whenever episodes end, n of them so far (a watch tests the agent there; `options.run_options`)."""
     rng = seed_everything(cfg.seed)
     agent = GRGSearchAgent(cfg, task, low_cfg, low_net, low_inputs=low_inputs)
-    out = run_episodes(agent, cfg.episodes, rng, learning=True, seed=cfg.seed, desc=desc,
+    hook = None if on_episodes is None else (lambda n: on_episodes(agent, n))
+    out = run_episodes(agent, cfg.episodes, rng, learning=True, seed=cfg.seed, desc=desc, quiet=quiet,
+                       on_episodes=hook,
                        epsilon=lambda k: linear_epsilon(k, cfg.eps_start, cfg.eps_end, cfg.eps_episodes))
     return agent, out
 

@@ -266,14 +266,16 @@ class GridEpisodes(OptionEpisodes):
 def run_episodes(agent: HierarchicalAgent, env: GoalGridVectorEnv, episodes: int, rng: np.random.Generator, *,
                  learning: bool, epsilon: float | Callable[[np.ndarray], np.ndarray],
                  options: Callable[[int], dict] | None = None, seed: int | None = None,
-                 records: bool = False, desc: str | None = None) -> Rollout:
+                 records: bool = False, desc: str | None = None, quiet: bool | None = None,
+                 on_episodes: Callable[[int], None] | None = None) -> Rollout:
     """Run `episodes` episodes of the two-level loop (section 5.3.1, `options.run_options`) on the N
     envs of `env` (autoreset "disabled"): learning=True trains (GRG counts, high-level replay and
     updates), learning=False tests. `epsilon`: the high level's exploration, a float or a function of
-    the envs' episode indices; `options(k)`: episode k's reset options (a curriculum index, a task).
+    the envs' episode indices; `options(k)`: episode k's reset options (a curriculum index, a task);
+    `quiet` and `on_episodes`: `run_options`'.
     """
     run = GridEpisodes(agent, env, episodes, options, seed, records)
-    run_options(agent, run, rng, learning=learning, epsilon=epsilon, desc=desc)
+    run_options(agent, run, rng, learning=learning, epsilon=epsilon, desc=desc, quiet=quiet, on_episodes=on_episodes)
     return run.out
 
 
@@ -327,14 +329,19 @@ def make_env(cfg: HRLConfig) -> GoalGridVectorEnv:
 
 
 @TorchThreads(1)  # small networks: one thread is the fastest on a few cores
-def train_hierarchical(cfg: HRLConfig, low_net: QNetwork, desc: str | None = None) -> tuple[HierarchicalAgent, Rollout]:
+def train_hierarchical(cfg: HRLConfig, low_net: QNetwork, desc: str | None = None, quiet: bool | None = None,
+                       on_episodes: Callable[[HierarchicalAgent, int], None] | None = None
+                       ) -> tuple[HierarchicalAgent, Rollout]:
     """Train a hierarchical method with the curriculum of section 5.4.1 on the env its config
-    describes; returns the agent and what its training episodes did (returns, steps, ...)."""
+    describes; returns the agent and what its training episodes did (returns, steps, ...). `quiet`:
+    the progress bar (None: `budget.is_quiet()`); `on_episodes(agent, n)`, where given, is called
+    whenever episodes end, n of them so far (a watch tests the agent there; `options.run_options`)."""
     rng = seed_everything(cfg.seed)
     agent = HierarchicalAgent(cfg, low_net)
+    hook = None if on_episodes is None else (lambda n: on_episodes(agent, n))
     out = run_episodes(agent, make_env(cfg), cfg.episodes, rng, learning=True,
                        epsilon=lambda k: linear_epsilon(k, cfg.eps_start, cfg.eps_end, cfg.eps_episodes),
-                       options=lambda k: {"curriculum": k}, seed=cfg.seed, desc=desc)
+                       options=lambda k: {"curriculum": k}, seed=cfg.seed, desc=desc, quiet=quiet, on_episodes=hook)
     return agent, out
 
 

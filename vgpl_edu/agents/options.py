@@ -341,19 +341,24 @@ class OptionEpisodes:
 
 
 def run_options(agent: OptionAgent, run: OptionEpisodes, rng: np.random.Generator, *, learning: bool,
-                epsilon: float | Callable[[np.ndarray], np.ndarray], desc: str | None = None) -> None:
+                epsilon: float | Callable[[np.ndarray], np.ndarray], desc: str | None = None,
+                quiet: bool | None = None, on_episodes: Callable[[int], None] | None = None) -> None:
     """The two-level loop of section 5.3.1 on the N envs of `run`: learning=True trains (GRG counts,
     high-level replay and updates, one per `update_every` ended options once `learning_starts` are
     stored), learning=False tests. `epsilon`: the high level's exploration, a float or a function of
-    the envs' episode indices. The records are `run`'s."""
+    the envs' episode indices. The records are `run`'s. `quiet`: the training's progress bar (None:
+    `budget.is_quiet()`; a test has none). `on_episodes(n)`, where given, is called after each pass in
+    which episodes ended, with how many have ended so far (a "Watch it learn" curve tests the agent
+    there, on its own envs and random stream: the loop's numbers do not change)."""
     cfg, K = agent.cfg, agent.K
     goal = run.reset()
     n = len(run.episode)
     opt = agent.option_state(n)
     agent.plan_episodes(opt, np.arange(n), goal)
     credit = 0  # options stored since the last high-level update
-    quiet = {} if learning else {"disable": True}  # a progress bar while training (not at the smoke budget)
-    bar = progress(None, total=run.total, desc=desc or cfg.method, unit="ep", **quiet)
+    finished = 0  # episodes ended so far (`on_episodes`)
+    # a progress bar while training (not at the smoke budget, nor where quiet), none while testing
+    bar = progress(None, total=run.total, desc=desc or cfg.method, unit="ep", quiet=quiet if learning else True)
     while run.live.any():
         live = run.live
         # 1. the high level proposes a sub-goal wherever no option runs (one batched forward)
@@ -384,7 +389,10 @@ def run_options(agent: OptionAgent, run: OptionEpisodes, rng: np.random.Generato
         # 5. episodes that ended: their records, then the next episodes begin (planned anew)
         if ended.any():
             bar.update(int((ended & live).sum()))
+            finished += int((ended & live).sum())
             fresh, goal = run.next_episodes(ended, live, reward, terminated)
             if fresh.size:
                 agent.plan_episodes(opt, fresh, goal)
+            if on_episodes is not None:
+                on_episodes(finished)
     bar.close()

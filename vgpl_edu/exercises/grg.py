@@ -9,6 +9,7 @@ matches the library. A function that still raises NotImplementedError gets a hin
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -57,6 +58,34 @@ def _reference_weight(counts: np.ndarray, prior: np.ndarray, gamma: float) -> fl
     return grg.weight(0, 1)
 
 
+def _weight_variants(counts: np.ndarray, prior: np.ndarray, gamma: float) -> dict[str, float]:
+    """Common wrong versions of Eq. 5.1 on one case: {what is wrong: the weight it gives}."""
+    n = len(counts) - 1
+    c, a = counts.astype(float), prior.astype(float) + counts.astype(float)
+    x = np.r_[gamma ** np.arange(n), 0.0]  # the right values x_k
+    out = {}
+    if c.sum() > 0:
+        out["the prior term is missing: your weight is Eq. 5.1 with the counts c_ij alone, without alpha_ij "
+            "(P(X_ij = x_k | D) = (alpha_k + c_k) / sum_k' (alpha_k' + c_k'))"] = float(c @ x / c.sum())
+    off_by_one = float(a[:n] @ gamma ** np.arange(1, n + 1) / a.sum())  # x_k = gamma^k
+    out["the exponent of gamma is off by one: your weight values event k at gamma^k; Eq. 5.1's events are "
+        "x_k = gamma^(k-1), so a goal seen after 1 step counts 1"] = off_by_one
+    out["the last event is valued: 'g_j does not appear' (event N + 1) must count x_(N+1) = 0, yours counts "
+        "gamma^N"] = float(a @ gamma ** np.arange(n + 1) / a.sum())
+    out["the values x_k are missing: your weight is the share of runs in which g_j appeared, "
+        "sum_(k <= N) P(X_ij = x_k | D), as if gamma were 1"] = float(a[:n].sum() / a.sum())
+    return out
+
+
+def _diagnosis(got: float, expected: float, variants: dict[str, float]) -> str:
+    """The first wrong version that `got` equals (and the right answer does not), as "\n  why: ...", else ""."""
+    for why, value in variants.items():
+        if math.isclose(got, value, rel_tol=1e-9, abs_tol=1e-12) and not math.isclose(
+                expected, value, rel_tol=1e-9, abs_tol=1e-12):
+            return f"\n  what is wrong: {why}"
+    return ""
+
+
 def check_posterior_weight(student_fn: Callable) -> bool:
     """Check `student_fn(counts, prior, gamma) -> float` against `GoalsRelationalGraph.weight`.
 
@@ -72,7 +101,17 @@ def check_posterior_weight(student_fn: Callable) -> bool:
         if not ok:
             return False
         detail = f"\n  counts = {counts.tolist()}, prior = {np.round(prior, 4).tolist()}, gamma = {gamma:g}"
-        if not _float_matches(name, got, _reference_weight(counts, prior, gamma), "w = ", detail):
+        expected = _reference_weight(counts, prior, gamma)
+        try:
+            value = float(got)
+        except (TypeError, ValueError):
+            value = None
+        if value is not None and math.isnan(value) and counts.sum() == 0:
+            detail += ("\n  what is wrong: the prior term is missing: with nothing recorded the counts alone sum to 0 "
+                       "(0 / 0); Eq. 5.1 divides by sum_k (alpha_k + c_k), which the prior keeps positive")
+        elif value is not None:
+            detail += _diagnosis(value, expected, _weight_variants(counts, prior, gamma))
+        if not _float_matches(name, got, expected, "w = ", detail):
             return False
     print(f"correct: your weight matches GoalsRelationalGraph.weight (Eq. 5.1) on all {len(cases)} cases")
     return True
@@ -171,8 +210,20 @@ def check_planner(student_fn: Callable) -> bool:
             print(f"wrong on case {name!r}: expected a (path, value) pair, got {got!r}")
             return False
         if not np.isclose(value, expected, rtol=1e-9, atol=1e-12):
+            why = ""
+            if i != j and np.isclose(value, w[i, j], rtol=1e-9, atol=1e-12):
+                why = (f"\n  what is wrong: your value is the direct edge w_{i}{j}; the best plan may pass through "
+                       "other goals, and its value is the largest product of the weights along any path")
+            elif value > expected:
+                why = ("\n  what is wrong: your value is above the best product of weights along any path from "
+                       f"{i} to {j}: C(tau*) is a product of weights in [0, 1] along one path")
             print(f"wrong on case {name!r}: expected the value C = {expected:.6f}, got {value:.6f} "
-                  f"(your path {path}){shown}")
+                  f"(your path {path}){why}{shown}")
+            return False
+        if len(path) >= 2 and path[0] == j and path[-1] == i and _path_problem(path[::-1], w, i, j) is None:
+            print(f"wrong on case {name!r}: the value {value:.6f} is right, but your path {path} is reversed\n"
+                  f"  what is wrong: your path runs from j = {j} to i = {i}; a plan tau*_ij must start at i = {i} "
+                  f"(the sub-goal) and end at j = {j} (the goal){shown}")
             return False
         problem = _path_problem(path, w, i, j)
         if problem is not None:
@@ -216,6 +267,25 @@ def _target_cases() -> list[tuple[str, np.ndarray, np.ndarray, np.ndarray, np.nd
     return cases
 
 
+def _target_variants(reward, discount, done, online, target) -> dict[str, np.ndarray]:
+    """Common wrong versions of the Double-DQN target on one case: {what is wrong: the targets it gives}."""
+    rows = np.arange(len(reward))
+    best = np.argmax(online, axis=1)
+    chosen = target[rows, best]
+    masked = np.where(np.isfinite(online), target, -np.inf).max(axis=1)
+    return {
+        "without Double DQN's online argmax: your target bootstraps from max_sg' Q'(s', g, sg') of the target "
+        "network (plain DQN); Double DQN lets the online network choose sg' = argmax next_online and the target "
+        "network value it (next_target at that sg')": reward + discount * (1 - done) * masked,
+        "the done mask is missing: where the episode ended (done = 1) the target is the reward alone, "
+        "y = r, with no bootstrap; multiply the bootstrap by (1 - done)": reward + discount * chosen,
+        "the next sub-goal is valued by the online network (max next_online); Double DQN values the online "
+        "network's choice with the target network, next_target": reward + discount * (1 - done) * online.max(axis=1),
+        "the discount is one step's gamma (0.99); an option that ran N_t low-level steps is discounted by "
+        "gamma^N_t, the `discount` argument": reward + 0.99 * (1 - done) * chosen,
+    }
+
+
 def check_option_target(student_fn: Callable) -> bool:
     """Check `student_fn(reward, discount, done, next_online, next_target) -> y` against
     `vgpl_edu.agents.common.double_dqn_targets`, the target R_1^e of Eq. 5.2 for one option each.
@@ -245,10 +315,17 @@ def check_option_target(student_fn: Callable) -> bool:
             print(f"wrong on case {name!r}: expected an array of {len(reward)} targets, got {got!r}")
             return False
         if got.shape != expected.shape or not np.allclose(got, expected, rtol=1e-6, atol=1e-9):
+            why = ""
+            if got.shape == expected.shape:
+                for what, value in _target_variants(reward, discount, done, online, target).items():
+                    if np.allclose(got, value, rtol=1e-6, atol=1e-9) and not np.allclose(expected, value, rtol=1e-6,
+                                                                                         atol=1e-9):
+                        why = f"\n  what is wrong: {what}"
+                        break
             print(f"wrong on case {name!r}: expected y = {np.round(expected, 6).tolist()}, got "
                   f"{np.round(got, 6).tolist()}\n  reward = {reward.tolist()}, discount = {np.round(discount, 4).tolist()}, "
                   f"done = {done.tolist()}\n  next_online = {np.round(online, 3).tolist()}\n"
-                  f"  next_target = {np.round(target, 3).tolist()}")
+                  f"  next_target = {np.round(target, 3).tolist()}{why}")
             return False
     print(f"correct: your targets match double_dqn_targets (Eq. 5.2's R_1^e, Double DQN) on all {len(cases)} cases")
     return True

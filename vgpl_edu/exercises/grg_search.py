@@ -48,8 +48,8 @@ def check_gcn_layer(student_fn: Callable) -> bool:
             print(f"wrong on case {case!r}: expected shape {expected.shape}, got {value.shape}")
             return False
         if not np.allclose(value, expected, atol=1e-5):
-            hint = " (did you add the self-loops, A + I?)" if np.allclose(
-                value, _no_self_loops(*args), atol=1e-5) else ""
+            hint = next((f"\nwhat is wrong: {why}" for why, wrong in _variants(*args).items()
+                         if np.allclose(value, wrong, atol=1e-5) and not np.allclose(expected, wrong, atol=1e-5)), "")
             print(f"wrong on case {case!r}: expected\n{np.round(expected, 4)}\ngot\n{np.round(value, 4)}{hint}")
             return False
     print(f"correct: one graph convolution matches on {len(_cases())} cases")
@@ -60,3 +60,22 @@ def _no_self_loops(adjacency, h, w) -> np.ndarray:
     d = adjacency.sum(axis=1)
     inv = np.where(d > 0, 1.0 / np.sqrt(np.maximum(d, 1e-12)), 0.0)
     return (inv[:, None] * adjacency * inv[None, :]) @ h @ w
+
+
+def _variants(adjacency, h, w) -> dict[str, np.ndarray]:
+    """Common wrong versions of one graph convolution: {what is wrong: the output it gives}."""
+    a = np.asarray(adjacency, dtype=np.float64)
+    a_loop = a + np.eye(len(a))
+    d_loop = a_loop.sum(axis=1)
+    d_a = a.sum(axis=1)
+    inv_a = np.where(d_a > 0, 1.0 / np.sqrt(np.maximum(d_a, 1e-12)), 0.0)
+    return {
+        "the self-loops are missing: A_hat = D^-1/2 (A + I) D^-1/2 adds I so that each node keeps its own "
+        "features; yours normalises A alone": _no_self_loops(a, h, w),
+        "the normalisation is missing: your output is (A + I) H W; Kipf and Welling scale it by D^-1/2 on both "
+        "sides (D: the degrees of A + I)": a_loop @ h @ w,
+        "the normalisation is one-sided: your output is D^-1 (A + I) H W (a mean over each node's neighbours); "
+        "Kipf and Welling's is symmetric, D^-1/2 (A + I) D^-1/2": (a_loop / d_loop[:, None]) @ h @ w,
+        "the degrees are those of A, not of A + I: D counts the self-loop too": (inv_a[:, None] * a_loop
+                                                                                  * inv_a[None, :]) @ h @ w,
+    }

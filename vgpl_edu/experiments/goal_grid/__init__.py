@@ -16,18 +16,19 @@ first where they match (`reproduce --models auto | shipped | train`).
 By concern: `tasks` (the budget's sizes, the method names, the fixed test tasks), `probes` (the
 trainings as the cache stores them and their trainer families), `models` (configs, cache keys,
 the cache), `tables` (the tests, rows, claims and the three tables), `playback` (episodes to
-watch, the trainers' speed).
+watch, the trainers' speed), `watch` (the "Watch it learn" cell's DQN, trained now).
 """
 from .models import (cache_key, checkpoint_name, flat_config, flat_dqn, flat_dqn_entry, hierarchical,
                      hierarchical_config, hierarchical_entry, low_level, low_level_config, low_level_entry, model_entry,
                      model_keys, train_missing, train_model, training_seconds)
-from .playback import flat_episode, flat_steps, trace_steps, training_throughput
+from .playback import flat_episode, flat_steps, pick_episode, trace_spl, trace_steps, training_throughput
 from .probes import PROBE_LOW, families, family, manifest_family
 from .tables import (CHANCE_CHAIN_FRACTION, TABLE_5_1, TABLE_5_3, TABLE_5_4, TABLES, GridTable, above, chain_fraction,
                      claims, evaluate_method, evaluate_methods, failed_min_steps, method_rows, option_outcomes,
                      seed_results, table_5_1_claims, table_5_3_claims, table_5_4_claims)
 from .tasks import (CHAPTER, METHOD_KEYS, METHOD_NAMES, METRICS, OPTION_KEYS, SEEDS, SPLITS, TEST_EPSILON, GridScale,
                     first_seed, test_tasks)
+from .watch import WatchSize, watch_it_learn
 
 __all__ = [
     "CHAPTER", "GridScale", "SEEDS", "SPLITS", "METHOD_NAMES", "METHOD_KEYS", "METRICS", "OPTION_KEYS", "TEST_EPSILON",
@@ -39,5 +40,6 @@ __all__ = [
     "evaluate_method", "option_outcomes", "failed_min_steps", "seed_results", "method_rows", "evaluate_methods",
     "chain_fraction", "CHANCE_CHAIN_FRACTION", "above", "table_5_1_claims", "table_5_3_claims", "table_5_4_claims",
     "GridTable", "TABLE_5_1", "TABLE_5_3", "TABLE_5_4", "TABLES", "claims",
-    "trace_steps", "flat_episode", "flat_steps", "training_throughput",
+    "trace_steps", "trace_spl", "pick_episode", "flat_episode", "flat_steps", "training_throughput",
+    "WatchSize", "watch_it_learn",
 ]

@@ -11,12 +11,28 @@ from ...agents.dqn import DQNConfig, train_dqn
 from ...agents.hrl_grg import HRLConfig, train_hierarchical
 from ...agents.nets import QNetwork
 from ...envs.goal_grid import NUM_ACTIONS
-from ...evaluation import EpisodeRecord
+from ...evaluation import EpisodeRecord, representative_episode
 from ...playback import StepRecord, goal_name, grid_records
 from ...utils import TorchThreads
 from ...world.gridworld import GRID_SIZE
 from .tables import evaluate_method
 from .tasks import METHOD_KEYS, METHOD_NAMES, first_seed
+
+
+def trace_spl(trace: dict) -> float:
+    """A recorded test episode's SPL term: S * l / max(l, p) (l the shortest path, p the steps taken)."""
+    return trace["min_steps"] / max(trace["min_steps"], trace["steps"]) if trace["success"] else 0.0
+
+
+def pick_episode(traces: list[dict], rule: str = "typical success", label: str = "test episodes") -> tuple[int, str]:
+    """The episode a notebook shows of recorded test episodes (`evaluate_hierarchical(..., records=True)`'s
+    traces, in test order), by `evaluation.representative_episode`'s rule, and the rule's text; a rule
+    that needs a success where there is none falls back to the typical failure, and says so."""
+    success = [bool(t["success"]) for t in traces]
+    if rule != "typical failure" and not any(success):
+        k, text = representative_episode(success, [0.0] * len(traces), "typical failure", label)
+        return k, f"no success among the {len(traces)} {label}, so the {text}"
+    return representative_episode(success, [trace_spl(t) for t in traces], rule, label)
 
 
 def trace_steps(trace: dict, max_steps: int | None = None) -> list[StepRecord]:

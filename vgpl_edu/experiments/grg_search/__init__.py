@@ -9,7 +9,8 @@ houses (the House3D stand-in, Table 5.6), on chapter 3's search task, and what H
 - `models`: configs, cache names, training (`CHAPTER`'s cache) and a trained method on a test task;
 - `tables`: Tables 5.5 and 5.6, their rows and claims;
 - `figure`: Figure 5.6 and the random-walk check of Random's SR;
-- `playback`: one test episode beside its baseline's, for notebook 04b's animation.
+- `playback`: one test episode beside its baseline's, for notebook 04b's animation;
+- `watch`: the "Watch it learn" cell's agent, HRL-GRG's high level and GRG trained now in a few rooms.
 """
 from .figure import (FIG_5_6, STRONG, Figure56, compare_relations, random_walk_success, random_walk_table,
                      same_room_pairs, strong_edges, true_relations)
@@ -21,6 +22,7 @@ from .tables import TABLE_5_5, TABLE_5_6, GRGSearchTable, test_cell
 from .tasks import (ROOM_KINDS, SETTINGS, SPLITS, TEST_EPSILON, TEST_SEED, UNSEEN_HOUSE_GOALS, UNSEEN_PER_KIND,
                     RoomScale, goal_split, house_goal_split, house_seeds, house_task, kind_categories, limits,
                     multi_room_house, room_seeds, room_task, setting_task)
+from .watch import WatchSize, watch_it_learn, watch_rooms
 
 __all__ = [
     "CHAPTER", "FIG_5_6", "GRGSearchTable", "HIERARCHICAL", "METHODS_5_5", "METHODS_5_6", "ROOM_KINDS", "RoomScale",
@@ -30,4 +32,5 @@ __all__ = [
     "kind_categories", "limits", "manifest_family", "model_entry", "model_name", "multi_room_house", "option_name",
     "playback_baseline", "policy_on", "random_walk_success", "random_walk_table", "room_seeds", "room_task",
     "same_room_pairs", "search_playback", "setting_task", "strong_edges", "test_cell", "true_relations",
+    "WatchSize", "watch_it_learn", "watch_rooms",
 ]

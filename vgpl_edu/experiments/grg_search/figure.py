@@ -127,14 +127,17 @@ class Figure56(Table):
         raise ValueError(f"{self.NAME} trains no model of its own: its HRL-GRG models are Table 5.6's "
                          f"(`reproduce table5.6 --budget full --estimate`)")
 
-    def format(self, result: dict) -> str:
+    def format(self, result: dict, claims: bool = True) -> str:
+        """The shares of the strong edges with their intervals, the claims (where `claims`) and each seed's
+        strongest edges."""
         row = result["rows"][0]
         text = lambda k: interval_text(row[k], row[f"{k}_ci"], seeds=row.get(f"{k}_seeds"))  # noqa: E731
         lines = [f"true share of the strong edges {text('true_share')} "
                  f"(chance {row['chance']:.3f}), strong edges per seed {row['strong_edges']}"]
         lines.append(f"same-room share {text('room_share')} "
                      f"(chance {row['room_chance']:.3f})")
-        lines.append(format_claims(self.claims(result), table=False))
+        if claims:
+            lines.append(format_claims(self.claims(result), table=False))
         for seed, edges in result["edges"].items():
             lines.append(f"seed {seed}: " + ", ".join(f"{a} -> {b} {w}" for a, b, w in edges[:12]))
         return "\n".join(lines)

@@ -91,6 +91,34 @@ class GRGSearchTable(Table):
     def claims(self, result: Mapping) -> list[dict]:
         return CLAIMS[self.NAME](self.NAME, result["rows"])
 
+    def lead(self, result: Mapping) -> str:
+        """What the table shows where the dissertation makes its point, in a sentence printed from the rows:
+        Table 5.5's improvements over Random in unseen rooms on unseen goals, Table 5.6's SR on the unseen goals
+        of the single house and in the unseen houses; each learned method's training success over the last tenth
+        of its training beside it (did it learn at this budget)."""
+        rows = result["rows"]
+
+        def value(r: dict, k: str) -> str:
+            return interval_text(r.get(k), r.get(f"{k}_ci"), seeds=r.get(f"{k}_seeds"))
+
+        def trained(r: dict) -> str:
+            last = r.get("train_SR_last")
+            return "" if last is None else f" (its training success over the last tenth: {last:.2f})"
+
+        if self.gains:
+            cell = ("unseen rooms", "unseen goals")
+            ours, theirs, rnd = (_row(rows, m, *cell) for m in ("HRL-GRG", "SCENE PRIORS", "Random"))
+            return (f"In {cell[0]}, on {cell[1]}: HRL-GRG improves SR over Random by {value(ours, 'SR_gain')}"
+                    f"{trained(ours)}, SCENE PRIORS by {value(theirs, 'SR_gain')}{trained(theirs)}; Random's SR there "
+                    f"is {value(rnd, 'SR')} (budget {result['provenance']['budget']}).")
+        parts = []
+        for cell in (("single house", "unseen goals"), ("multiple houses", "unseen houses")):
+            best = max((m for m in METHODS_5_6 if m != "HRL-GRG"), key=lambda m: _row(rows, m, *cell)["SR"])
+            ours, other = _row(rows, "HRL-GRG", *cell), _row(rows, best, *cell)
+            parts.append(f"{cell[0]}, {cell[1]}: HRL-GRG's SR {value(ours, 'SR')}{trained(ours)}, the best other "
+                         f"method's ({best}) {value(other, 'SR')}{trained(other)}")
+        return "; ".join(parts) + f" (budget {result['provenance']['budget']})."
+
     def paper_trainings(self) -> Iterable[tuple[str, float]]:
         """Every paper model of the table, its ratio the full budget's training length over paper's (atomic
         steps of the low level and the flat methods, episodes of HRL and HRL-GRG) times the full budget's

@@ -19,6 +19,25 @@ from ...utils import stats
 from ...utils.stats import interval_text
 from ...world import gridworld
 
+HEADLINES = (
+    ("table5.3/sr_above/HRL-GRG/H-DQN",
+     "Whereas H-DQN achieves comparable performance to our method for seen goals, but it struggles to generalize "
+     "towards unseen goals. On the other hand, our proposed method generalizes well to both seen goals and unseen "
+     "goals"),
+    ("table5.3/sr_above/HRL-GRG/DQN",
+     "the performance of DQN leaves much to be desired for both seen goals and unseen goals"),
+    ("table5.3/grg_chains/HRL-GRG",
+     "Figure 5.3 shows a visualization of the learned GRG, which captures the goal relations well."),
+    ("table5.4/most_harmful/-relation",
+     "The results reported in Table 5.4 clearly show that both of them contribute to the performance of our "
+     "proposed method, whereas weighing the candidate sub-goals by relations contributes more."),
+    ("table5.1/sr_above/DQN/DQN_ONEHOT",
+     "It is empirically shown to be better than embedding the goal with a one-hot vector (DQN_ONEHOT) or full "
+     "observations of all goal positions (DQN_FULL) (see Table 5.1)."),
+)
+"""Section 5.4.1's headline claims (the dissertation's words, quoted) for notebook 04's claims table
+(`reports.claims_table`): the claim id and its words; the claims of Tables 5.1, 5.3 and 5.4."""
+
 
 def readme_section(data: Path | str, *args: str) -> str:
     """The README's generated block of `.ci/readme/chapter5_grid.py`, printed from the committed JSONs under `data`

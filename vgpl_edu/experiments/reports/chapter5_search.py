@@ -18,6 +18,28 @@ from ...utils.stats import (BASELINE_DID_NOT_LEARN, DOES_NOT_HOLD, HOLDS, NOT_SE
                             against_reference, defined, interval_text)
 
 
+HEADLINES = (
+    ("table5.5/sr_gain_above/HRL-GRG/SCENE_PRIORS/unseen_rooms/unseen_goals",
+     "We report the results in Table 5.5 where we compare the two methods in terms of their performance improvement "
+     "over the RANDOM method. [...] we observe a superior generalization ability of our method especially to the "
+     "unseen goals."),
+    ("table5.5/sr_drops_unseen/SCENE_PRIORS/seen_rooms",
+     "Table 5.5 indicates an overfitting issue of the SCENE PRIORS method as reported in Yang et al. (2018) as well."),
+    ("table5.6/sr_above/HRL-GRG/HRL/single_house/unseen_goals",
+     "Similar to the grid-world domain, the baseline methods lack generalization ability towards achieving the "
+     "unseen goals, even though they perform fairly well for the seen ones."),
+    ("table5.6/sr_above/HRL-GRG/HRL/multiple_houses/unseen_houses",
+     "all the baselines struggle with the object search task under multiple environments even during the training "
+     "stage. In comparison, our method achieves far superior performance with the help of the object relations "
+     "captured by our GRG"),
+    ("fig5.6/true_share_above_chance/HRL-GRG",
+     "Figure 5.6: The object relations captured by our GRG in the House3D environment for the robotic object search "
+     "task."),
+)
+"""Section 5.4.2's headline claims (the dissertation's words, quoted) for notebook 04b's claims table
+(`reports.claims_table`): the claim id and its words; the claims of Tables 5.5 and 5.6 and Figure 5.6."""
+
+
 def readme_section(data: Path | str, *args: str) -> str:
     """The README's generated block of `.ci/readme/chapter5_search.py`, printed from the committed JSONs under `data`
     (a data folder: the repository's data/, `vgpl_edu.paths.DATA_DIR`; args: what the block's command passes
