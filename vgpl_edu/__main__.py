@@ -1,4 +1,5 @@
-"""Command line: `python -m vgpl_edu tour | bench | reproduce <table> | validity | vln-data | where | models-wheel`.
+"""Command line: `python -m vgpl_edu tour | bench | reproduce <table> | validity | vln-data | where | models-wheel |
+site`.
 
 A user's mistake (a bad value, an unwritable folder, a missing file or cluster) is one line,
 ``error: ...`` naming the problem and the fix, and exit code 2 (README, "Bad input")."""
@@ -96,6 +97,14 @@ def main(argv: list[str] | None = None) -> int:
     p_wheel = sub.add_parser("models-wheel", help="maintainers: build the companion wheel vgpl_edu_models (the shipped "
                                                   "models, for an installed vgpl_edu) into a folder")
     p_wheel.add_argument("--out", required=True, help="folder for the .whl")
+    p_site = sub.add_parser("site", help="build the course as a browsable site (Sphinx + MyST-NB) from the notebooks "
+                                         "executed at a budget, with an API reference from the docstrings")
+    p_site.add_argument("--budget", default=None, help="smoke | lesson | paper | full: the notebooks' budget "
+                                                       "(default: VGPL_BUDGET or lesson)")
+    p_site.add_argument("--out", default=None, help="folder for html/ (the site) and build/ (the executed notebooks, "
+                                                    "the Sphinx source; default: data/site/<budget>)")
+    p_site.add_argument("--executed", default=None, metavar="DIR",
+                        help="build from these executed notebooks instead of executing notebooks/ (the same names)")
     args = parser.parse_args(argv)
 
     try:
@@ -130,6 +139,23 @@ def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
         path = build_models_wheel(args.out)
         print(f"written: {path} ({path.stat().st_size / 2**20:.0f} MiB); install it beside the vgpl_edu wheel "
               f"with `pip install {path.name}`")
+    elif args.command == "site":
+        from .site import SiteError, build_site
+
+        try:
+            result = build_site(args.budget, args.out, args.executed)
+        except SiteError as err:  # a notebook that fails, a page or link that does not resolve
+            for problem in err.problems:
+                print(f"error: {_one_line(problem)}", file=sys.stderr)
+            return 1
+        warned = ", ".join(f"{n} from the {where}" for where, n in result.warnings.items())
+        print(f"built in {result.build_seconds:.0f} s"
+              + (f" (after {result.execute_seconds:.0f} s executing the notebooks)" if result.execute_seconds else "")
+              + f": {len(result.chapters)} chapters, {result.pages} pages, {result.links} local links, "
+              f"{result.images} images, all resolving; Sphinx warnings: {warned} ({result.warnings_file})")
+        print(f"the site: {result.index}")
+        print(f"open it: python -m http.server -d {result.html_dir} (then http://localhost:8000), "
+              f"or the file {result.index} in a browser")
     elif args.command == "tour":
         from .tour import tour
 
