@@ -17,12 +17,38 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
+from ..budget import BUDGETS, is_quiet
 from .training import SHARE, _ends
 
-__all__ = ["LiveCurves", "tenths"]
+__all__ = ["LiveCurves", "tenths", "WatchSizes", "watch_start"]
+
+
+class WatchSizes:
+    """A chapter's "Watch it learn" sizes, a frozen dataclass that subclasses this: `SIZES` holds the
+    fields of "smoke", "test" and "lesson"; `at(size)` gives a size ("paper" and "full" are "lesson": the
+    cell's limit of two minutes is the same at every budget)."""
+
+    SIZES: ClassVar[dict[str, dict]]
+
+    @classmethod
+    def at(cls, size: str):
+        name = "lesson" if size in ("paper", "full") else size
+        if name not in cls.SIZES:
+            raise ValueError(f"size must be one of 'smoke', 'lesson', 'paper', 'full', 'test'; got {size!r}")
+        return cls(**cls.SIZES[name])
+
+
+def watch_start(size: str, seeds: Sequence[int], progress: bool | None) -> tuple[tuple[int, ...], bool]:
+    """A `watch_it_learn`'s seeds as ints (at least one) and whether it shows its one progress bar
+    (`progress`; None: unless `budget.is_quiet(size)`, i.e. at smoke)."""
+    seeds = tuple(int(x) for x in seeds)
+    if not seeds:
+        raise ValueError("seeds: give at least one training seed")
+    return seeds, (not is_quiet(size if size in BUDGETS else None) if progress is None else bool(progress))
 
 
 def tenths(values: Sequence[float], share: float = SHARE) -> tuple[float, float]:

@@ -29,11 +29,10 @@ from tqdm.auto import tqdm
 
 from ...agents.baselines import RandomPolicy
 from ...agents.gaple import NUM_ACTIONS, ApproachConfig, ApproachPolicy, ApproachTables, HouseViews, train_approach
-from ...budget import BUDGETS, is_quiet
 from ...envs.context import WorldContext
 from ...evaluation import evaluate, success_within
 from ...utils import TorchThreads
-from ...utils.learning_curves import LiveCurves
+from ...utils.learning_curves import LiveCurves, WatchSizes, watch_start
 from ...world.camera import CameraConfig
 from ...world.generate import generate_house
 from ...world.physics import MotionConfig
@@ -58,7 +57,7 @@ NEAR = 10
 
 
 @dataclass(frozen=True)
-class WatchSize:
+class WatchSize(WatchSizes):
     """How much the "Watch it learn" cell trains and tests at a size (a budget name, or "test")."""
 
     steps: int
@@ -82,14 +81,6 @@ class WatchSize:
             raise ValueError(f"every must be a multiple of an update's {update} steps and steps of every; got "
                              f"{self.every} and {self.steps}")
 
-    @classmethod
-    def at(cls, size: str) -> "WatchSize":
-        """The sizes of `size`: "smoke", "test", or "lesson" (also "paper" and "full": the cell's
-        limit of two minutes is the same at every budget)."""
-        name = "lesson" if size in ("paper", "full") else size
-        if name not in cls.SIZES:
-            raise ValueError(f"size must be one of 'smoke', 'lesson', 'paper', 'full', 'test'; got {size!r}")
-        return cls(**cls.SIZES[name])
 
 
 @functools.lru_cache(maxsize=1)
@@ -138,10 +129,7 @@ def watch_it_learn(size: str = "lesson", seeds: Sequence[int] = (1, 2, 3), progr
     holds each seed's trained policy and Random on the room's three other objects (`NEW_TARGETS`).
     progress: one bar over every seed's training steps (None: a bar unless `is_quiet(size)`, at smoke)."""
     s = WatchSize.at(size)
-    seeds = tuple(int(x) for x in seeds)
-    if not seeds:
-        raise ValueError("seeds: give at least one training seed")
-    show = not is_quiet(size if size in BUDGETS else None) if progress is None else bool(progress)
+    seeds, show = watch_start(size, seeds, progress)
     start = time.perf_counter()
     ctx = watch_room()
     trained, other = _Tests(ctx, WATCH_TARGETS, s), _Tests(ctx, NEW_TARGETS, s)  # the same lists for every seed

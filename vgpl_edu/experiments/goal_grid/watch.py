@@ -33,10 +33,10 @@ from tqdm.auto import tqdm
 
 from ...agents.baselines import RandomPolicy
 from ...agents.dqn import DQNConfig, DQNPolicy, train_dqn
-from ...budget import BUDGETS, QUIET_ENV_VAR, is_quiet
+from ...budget import QUIET_ENV_VAR
 from ...evaluation import evaluate
 from ...utils import TorchThreads
-from ...utils.learning_curves import LiveCurves
+from ...utils.learning_curves import LiveCurves, WatchSizes, watch_start
 from .models import low_level_config
 from .tasks import GridScale
 
@@ -47,7 +47,7 @@ WATCH_SEED = 5410
 
 
 @dataclass(frozen=True)
-class WatchSize:
+class WatchSize(WatchSizes):
     """How much the "Watch it learn" cell trains at a size (a budget name, or "test")."""
 
     episodes: int
@@ -81,14 +81,6 @@ class WatchSize:
             raise ValueError(f"episodes must be at least two windows and a multiple of window; got {self.episodes} "
                              f"and {self.window}")
 
-    @classmethod
-    def at(cls, size: str) -> WatchSize:
-        """The sizes of `size`: "smoke", "test", or "lesson" (also "paper" and "full": the cell's limit of two
-        minutes is the same at every budget)."""
-        name = "lesson" if size in ("paper", "full") else size
-        if name not in cls.SIZES:
-            raise ValueError(f"size must be one of 'smoke', 'lesson', 'paper', 'full', 'test'; got {size!r}")
-        return cls(**cls.SIZES[name])
 
 
 def watch_config(s: WatchSize, seed: int) -> DQNConfig:
@@ -118,10 +110,7 @@ def watch_it_learn(size: str = "lesson", seeds: Sequence[int] = (1, 2, 3), progr
     drawn the same way; `meta["unseen_maps"]` holds each seed's greedy policy and Random on the test maps.
     progress: one bar over every seed's training episodes (None: a bar unless `is_quiet(size)`, at smoke)."""
     s = WatchSize.at(size)
-    seeds = tuple(int(x) for x in seeds)
-    if not seeds:
-        raise ValueError("seeds: give at least one training seed")
-    show = not is_quiet(size if size in BUDGETS else None) if progress is None else bool(progress)
+    seeds, show = watch_start(size, seeds, progress)
     start = time.perf_counter()
     x = np.arange(s.window, s.episodes + 1, s.window)
     success, random, unseen = {}, {}, {"success": {}, "random": {}}

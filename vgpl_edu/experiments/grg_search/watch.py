@@ -36,10 +36,9 @@ from ...agents import grg_search as grg_agent
 from ...agents.baselines import RandomPolicy
 from ...agents.gaple import NUM_ACTIONS
 from ...agents.search import MultiSearchTask
-from ...budget import BUDGETS, is_quiet
 from ...evaluation import evaluate, success_rate
 from ...utils import TorchThreads, seed_everything
-from ...utils.learning_curves import LiveCurves
+from ...utils.learning_curves import LiveCurves, WatchSizes, watch_start
 from .models import hier_config, low_config, low_net
 from .tasks import ROOM_KINDS, SETTINGS, room, room_seeds, setting_task
 
@@ -50,7 +49,7 @@ WATCH_SEED = 5421
 
 
 @dataclass(frozen=True)
-class WatchSize:
+class WatchSize(WatchSizes):
     """How much the "Watch it learn" cell trains and tests at a size (a budget name, or "test")."""
 
     rooms: int
@@ -80,14 +79,6 @@ class WatchSize:
         if self.episodes % self.every:
             raise ValueError(f"episodes must be a multiple of every; got {self.episodes} and {self.every}")
 
-    @classmethod
-    def at(cls, size: str) -> WatchSize:
-        """The sizes of `size`: "smoke", "test", or "lesson" (also "paper" and "full": the cell's limit of two
-        minutes is the same at every budget)."""
-        name = "lesson" if size in ("paper", "full") else size
-        if name not in cls.SIZES:
-            raise ValueError(f"size must be one of 'smoke', 'lesson', 'paper', 'full', 'test'; got {size!r}")
-        return cls(**cls.SIZES[name])
 
 
 def watch_rooms(s: WatchSize) -> MultiSearchTask:
@@ -107,10 +98,7 @@ def watch_it_learn(size: str = "lesson", seeds: Sequence[int] = (1, 2, 3), progr
     Random on the same tests. progress: one bar over every seed's training episodes (None: a bar unless
     `is_quiet(size)`, at smoke)."""
     s = WatchSize.at(size)
-    seeds = tuple(int(x) for x in seeds)
-    if not seeds:
-        raise ValueError("seeds: give at least one training seed")
-    show = not is_quiet(size if size in BUDGETS else None) if progress is None else bool(progress)
+    seeds, show = watch_start(size, seeds, progress)
     start = time.perf_counter()
     task = watch_rooms(s)
     low_cfg = low_config("rooms", s.low_budget, 1)

@@ -34,10 +34,9 @@ from ...agents.common import NUM_ACTIONS, TrainConfig
 from ...agents.hiem import HIEMConfig, HIEMPolicy, train_hiem
 from ...agents.hiem_proxy import train_proxy
 from ...agents.search import SearchTask
-from ...budget import BUDGETS, is_quiet
 from ...evaluation import evaluate
 from ...utils import TorchThreads
-from ...utils.learning_curves import LiveCurves
+from ...utils.learning_curves import LiveCurves, WatchSizes, watch_start
 from ...world.generate import generate_house
 from .tasks import TEST_EPSILON, TEST_SEED
 
@@ -48,7 +47,7 @@ WATCH_HOUSE = 4
 
 
 @dataclass(frozen=True)
-class WatchSize:
+class WatchSize(WatchSizes):
     """How much the "Watch it learn" HIEM trains and tests at a size (a budget name, or "test")."""
 
     steps: int
@@ -88,14 +87,6 @@ class WatchSize:
         """atomic steps between two tests of the policy"""
         return self.steps // self.points
 
-    @classmethod
-    def at(cls, size: str) -> "WatchSize":
-        """The sizes of `size`: "smoke", "test", or "lesson" (also "paper" and "full": the cell's limit
-        of two minutes is the same at every budget)."""
-        name = "lesson" if size in ("paper", "full") else size
-        if name not in cls.SIZES:
-            raise ValueError(f"size must be one of 'smoke', 'lesson', 'paper', 'full', 'test'; got {size!r}")
-        return cls(**cls.SIZES[name])
 
     def train_config(self, steps: int, seed: int) -> TrainConfig:
         """A training of `steps` atomic steps with these sizes (the chapter's `TrainConfig` otherwise)."""
@@ -117,10 +108,7 @@ def watch_it_learn(size: str = "lesson", seeds: Sequence[int] = (1, 2, 3), progr
     same tests. progress: one bar over every seed's training steps (None: a bar unless `is_quiet(size)`,
     i.e. at smoke)."""
     s = WatchSize.at(size)
-    seeds = tuple(int(x) for x in seeds)
-    if not seeds:
-        raise ValueError("seeds: give at least one training seed")
-    show = not is_quiet(size if size in BUDGETS else None) if progress is None else bool(progress)
+    seeds, show = watch_start(size, seeds, progress)
     start, cpu = time.perf_counter(), time.process_time()
     task = watch_task(s.max_steps)
     tests = task.test_tasks(s.tests, TEST_SEED)

@@ -27,10 +27,9 @@ from tqdm.auto import tqdm
 
 from ...agents.a2c import A2CConfig, search_env, train_a2c
 from ...agents.baselines import RandomPolicy
-from ...budget import BUDGETS, is_quiet
 from ...envs.object_search import ObjectSearchEnv
 from ...evaluation import evaluate
-from ...utils.learning_curves import LiveCurves
+from ...utils.learning_curves import LiveCurves, WatchSizes, watch_start
 from ...vision.dataset import box_from_pixels
 from ...vision.detector import DetectorConfig, SiameseDetector, Trunk
 from ...vision.search_scene import SearchScene, build_search_scene, location_maps
@@ -43,7 +42,7 @@ METHOD = "A2C with our reward"
 
 
 @dataclass(frozen=True)
-class WatchSize:
+class WatchSize(WatchSizes):
     """How much the "Watch it learn" cell trains at a size (a budget name, or "test")."""
 
     room: float
@@ -63,14 +62,6 @@ class WatchSize:
         "lesson": dict(room=4.2, train_steps=160_000, max_steps=400, points=20, random_episodes=200),
     }
 
-    @classmethod
-    def at(cls, size: str) -> "WatchSize":
-        """The sizes of `size`: "smoke", "test", or "lesson" (also "paper" and "full": the cell's
-        limit of two minutes is the same at every budget)."""
-        name = "lesson" if size in ("paper", "full") else size
-        if name not in cls.SIZES:
-            raise ValueError(f"size must be one of 'smoke', 'lesson', 'paper', 'full', 'test'; got {size!r}")
-        return cls(**cls.SIZES[name])
 
 
 def tiny_room(size: float = 2.4) -> House:
@@ -126,10 +117,7 @@ def watch_it_learn(size: str = "lesson", seeds: Sequence[int] = (1, 2, 3), progr
     curves beside the random walk's level on the same task. progress: one bar over every seed's
     updates (None: a bar unless `is_quiet(size)`, i.e. at smoke)."""
     s = WatchSize.at(size)
-    seeds = tuple(int(x) for x in seeds)
-    if not seeds:
-        raise ValueError("seeds: give at least one training seed")
-    show = not is_quiet(size if size in BUDGETS else None) if progress is None else bool(progress)
+    seeds, show = watch_start(size, seeds, progress)
     start = time.perf_counter()
     scene = tiny_scene(s.room)
     configs = {seed: A2CConfig(reward="ours", exploration="low", total_steps=s.train_steps, max_steps=s.max_steps,
