@@ -292,6 +292,7 @@ def test_bad_scene_input(tables):
 
 
 # ---------------------------------------------------------------- Table 2.1 at smoke
+@pytest.mark.slow
 def test_table_2_1_at_smoke(tmp_path, monkeypatch):
     from conftest import model_sandbox
     from vgpl_edu.experiments import RunOptions, reproduce

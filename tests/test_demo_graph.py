@@ -47,6 +47,7 @@ def test_claims_compare_the_seeds_replay_as_a_reference_the_ablations_paired():
     assert same["verdict"] == NOT_SEPARATED and same["effect"] == 0
 
 
+@pytest.mark.slow
 def test_demo_graph_at_smoke_ships_and_retests_from_the_shipped_models(tmp_path, monkeypatch):
     monkeypatch.setattr(checkpoint, "CHECKPOINTS_DIR", tmp_path / "checkpoints")
     monkeypatch.setattr(checkpoint, "SHIPPED_DIR", tmp_path / "models")

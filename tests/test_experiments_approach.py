@@ -122,6 +122,7 @@ def test_the_views_cache_computes_once_per_key(tmp_path, monkeypatch):
     assert not list((tmp_path / "views").glob(".*"))  # no temporary file left
 
 
+@pytest.mark.slow
 def test_tables_at_smoke(tmp_path, one_process):
     r41 = reproduce("table4.1", "smoke", out_dir=tmp_path, options=one_process)
     rows = {(r["method"], r["setting"]): r for r in r41["rows"]}
@@ -155,6 +156,7 @@ def test_tables_at_smoke(tmp_path, one_process):
     assert "depth" in A.format_result(r48)
 
 
+@pytest.mark.slow
 def test_table_4_4_at_smoke(tmp_path, one_process):
     r = reproduce("table4.4", "smoke", out_dir=tmp_path, options=one_process)
     assert {(x["setting"], x["domain"]) for x in r["rows"]} == {(st, d) for st in A.SETTINGS for d in A.DOMAINS}

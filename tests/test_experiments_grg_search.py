@@ -18,6 +18,7 @@ def sandbox(tmp_path, monkeypatch):
     return model_sandbox(tmp_path, monkeypatch, G)
 
 
+@pytest.mark.slow
 def test_table_5_5_at_smoke_ships_and_retests_from_the_shipped_models(sandbox, monkeypatch):
     options = RunOptions(workers=1)  # in this process, so that the sandbox holds
     result = reproduce("table5.5", "smoke", sandbox / "a", options, ship=True)
@@ -44,6 +45,7 @@ def test_table_5_5_at_smoke_ships_and_retests_from_the_shipped_models(sandbox, m
     assert json.loads((sandbox / "b" / "table5.5.json").read_text())["rows"] == result["rows"]
 
 
+@pytest.mark.slow
 def test_table_5_6_at_smoke(sandbox):
     result = reproduce("table5.6", "smoke", sandbox / "a", RunOptions(workers=1))
     cells = {(r["scenario"], r["split"]) for r in result["rows"]}

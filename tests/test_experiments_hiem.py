@@ -29,6 +29,7 @@ def sandbox(tmp_path, monkeypatch):
     return tmp_path
 
 
+@pytest.mark.slow
 def test_table_3_1_at_smoke_ships_and_retests_from_the_shipped_models(sandbox, monkeypatch):
     options = RunOptions(workers=1, seeds=(1, 2))  # in this process, so that the sandbox holds
     result = reproduce("table3.1", "smoke", sandbox / "a", options, ship=True)
@@ -92,6 +93,7 @@ def test_table_3_1_at_smoke_ships_and_retests_from_the_shipped_models(sandbox, m
     plt.close("all")
 
 
+@pytest.mark.slow
 def test_table_3_2_averages_spl_over_four_other_houses(sandbox):
     result = reproduce("table3.2", "smoke", sandbox / "a", RunOptions(workers=1))
     assert [r["method"] for r in result["rows"]] == list(exp.METHODS_3_2)

@@ -14,6 +14,7 @@ from vgpl_edu.envs import vln as world, vln_data
 from vgpl_edu.envs.vln_batch import VLNBatch
 from vgpl_edu.experiments import grg_search as G
 from vgpl_edu.experiments import vln as V
+from vgpl_edu.experiments.vln import playback as VP
 from vgpl_edu.graphs.grg import GoalsRelationalGraph
 from vgpl_edu.language import SPECIALS, Vocabulary
 from vgpl_edu.playback import StepRecord
@@ -171,7 +172,7 @@ def test_playback_records_of_a_greedy_rollout(vln_route):
 def test_contrast_route_picks_by_its_rule(vln_route, monkeypatch):
     route, vocab = vln_route
     outcomes = {}
-    monkeypatch.setattr(V, "evaluate_routes", lambda agent, batch: [{"success": float(s)} for s in outcomes[agent]])
+    monkeypatch.setattr(VP, "evaluate_routes", lambda agent, batch: [{"success": float(s)} for s in outcomes[agent]])
     agents, routes = {"hierarchical": "h", "follower": "f"}, [route] * 4
     for h, f, shown in [([0, 1, 1, 0], [0, 1, 0, 1], 2),  # the first agent alone succeeds at 2
                         ([0, 1, 0, 0], [0, 1, 0, 1], 3),  # else the second alone, at 3

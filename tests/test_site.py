@@ -2,10 +2,12 @@
 executed, and checked: every chapter page, its figures and animations, every cross-reference and local link, the
 API pages, the math.
 
-The build test reads nbval's outputs of this run (the root conftest.py keeps them and runs this test after the
-notebooks), so the notebooks are not executed twice; it executes only those nbval did not run whole (all of them
-when this file runs alone: minutes). The other tests are quick: the checker on hand-made sites, the command's
-one-line errors.
+The build test is in the `slow` lane (`python -m pytest -m slow`, which `.ci/run` runs after the default suite).
+Where the notebooks run in the same session (`python -m pytest -m "not paper and not browser"`: every lane but the
+paper and browser ones), it reads nbval's outputs of this run (the root conftest.py keeps them and runs this test
+after the notebooks), so the notebooks are not executed twice; it executes only those nbval did not run whole (all
+of them in the slow lane, or when this file runs alone: minutes). The other tests are quick and in the default
+suite: the checker on hand-made sites, the command's one-line errors.
 """
 from __future__ import annotations
 
@@ -74,6 +76,7 @@ def _is_animation(out) -> bool:  # plotting.animation_html: matplotlib's to_jsht
 
 
 # ---------------------------------------------------------------- the site, built from this run's notebooks
+@pytest.mark.slow
 @pytest.mark.after_notebooks
 def test_the_site_builds_from_the_executed_notebooks_and_every_page_and_link_resolves(nbval_executed, tmp_path):
     pytest.importorskip("myst_nb")  # the `site` extra (environment.txt pins it)

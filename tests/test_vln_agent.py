@@ -186,12 +186,13 @@ def test_the_experiments_test_path_never_asks_the_teacher(monkeypatch):
     from vgpl_edu.envs import vln as world, vln_data
     from vgpl_edu.envs.vln_batch import VLNBatch
     from vgpl_edu.experiments import vln as V
+    from vgpl_edu.experiments.vln import tables as VT
 
     def refuse(self):
         raise AssertionError("a greedy test asked the expert")
     vocab = vln_data.load_vocab("smoke")
     agent = vln.VLNAgent(len(vocab), world.FEATURE_DIM + world.ANGLE_DIM, vln.VLNConfig(hidden=8, embedding=4))
-    monkeypatch.setattr(V, "trained_agent", lambda method, budget, seed: agent)
+    monkeypatch.setattr(VT, "trained_agent", lambda method, budget, seed: agent)
     monkeypatch.setattr(VLNBatch, "teacher_actions", refuse)
     out = V.test_method("follower", "smoke", 1)
     assert set(out) == set(V.SPLITS) and all(r["episodes"] > 0 and 0 <= r["SR"] <= 1 for r in out.values())

@@ -52,3 +52,39 @@ def test_live_curves_refuse_mismatched_seeds_and_lengths():
         LiveCurves("A", [0, 1], {1: [0, 1]}, {2: 0.0}, "test", 0.0)
     with pytest.raises(ValueError, match="seed 1's curve has"):
         LiveCurves("A", [0, 1, 2], {1: [0, 1]}, {1: 0.0}, "test", 0.0)
+
+
+def test_the_hrl_grg_watcher_changes_no_trained_number():
+    """`train_grg_search`'s `on_episodes` (`agents.options.run_options`' hook, where notebook 04b's watch tests
+    the agent) changes nothing the training computes: the same high level, GRG counts and training episodes
+    with a tester that runs the agent's own high level and GRG on fixed starts at every call, and without."""
+    import dataclasses
+
+    import torch
+
+    from vgpl_edu.agents import grg_search as G
+    from vgpl_edu.experiments.grg_search import watch as W
+    from vgpl_edu.experiments.grg_search.models import hier_config, low_config, low_net
+
+    s = W.WatchSize.at("smoke")
+    task = W.watch_rooms(s)
+    low_cfg, low = low_config("rooms", s.low_budget, 1), low_net("rooms", s.low_budget, 1)
+    low_inputs = G.low_tables(task, low_cfg)
+    tests = task.test_tasks(s.tests, W.WATCH_SEED)
+    cfg = dataclasses.replace(hier_config("HRL-GRG", "rooms", s.low_budget, 3), episodes=12, curriculum_episodes=6,
+                              eps_episodes=6, batch_size=4, learning_starts=4)
+    calls = []
+
+    def test_now(agent, ended):
+        tester = G.GRGSearchAgent(dataclasses.replace(agent.cfg, num_envs=len(tests), replay_size=1), task, low_cfg,
+                                  low, grg=agent.grg, high=agent.high, low_inputs=low_inputs)
+        calls.append((ended, [r.success for r in G.evaluate_grg_search(tester, tests, seed=3, epsilon=0.0)]))
+
+    plain, plain_runs = G.train_grg_search(cfg, task, low_cfg, low, low_inputs=low_inputs, quiet=True)
+    watched, watched_runs = G.train_grg_search(cfg, task, low_cfg, low, low_inputs=low_inputs, quiet=True,
+                                               on_episodes=test_now)
+    assert calls and calls[-1][0] == cfg.episodes  # the hook ran, up to the last episode
+    assert plain.learner.updates == watched.learner.updates > 0
+    assert all(torch.equal(a, b) for a, b in zip(plain.high.state_dict().values(), watched.high.state_dict().values()))
+    assert np.array_equal(plain.grg._counts, watched.grg._counts) and plain.grg.runs.sum() > 0
+    assert [(r.success, r.steps, r.path) for r in plain_runs] == [(r.success, r.steps, r.path) for r in watched_runs]

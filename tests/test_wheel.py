@@ -23,7 +23,8 @@ import pytest
 from vgpl_edu import paths
 
 ROOT = Path(__file__).resolve().parents[1]
-pytestmark = pytest.mark.skipif(not (ROOT / ".git").exists(), reason="builds the wheel from a git checkout's files")
+pytestmark = [pytest.mark.slow,  # builds and installs two wheels in a fresh venv: the slow lane
+              pytest.mark.skipif(not (ROOT / ".git").exists(), reason="builds the wheel from a git checkout's files")]
 
 BUILD_FILES = ("pyproject.toml", "setup.py", "README.md", "LICENSE")
 BUILD_TREES = ("vgpl_edu", "data")

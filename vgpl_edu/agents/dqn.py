@@ -160,9 +160,11 @@ def update(net: QNetwork, learner: Learner, replay: ReplayBuffer, cfg: DQNConfig
 
 
 @TorchThreads(1)  # small networks: one thread is the fastest on a few cores
-def train_dqn(cfg: DQNConfig, init_state: dict | None = None, desc: str = "DQN") -> tuple[QNetwork, Rollout]:
+def train_dqn(cfg: DQNConfig, init_state: dict | None = None, desc: str = "DQN",
+              quiet: bool | None = None) -> tuple[QNetwork, Rollout]:
     """Train a goal-grid Double DQN on the env its config describes; returns the network and
-    what its training episodes did (returns, steps, ...; in episode order)."""
+    what its training episodes did (returns, steps, ...; in episode order). quiet: no progress bar
+    (None: `budget.is_quiet()`, so none at smoke or under `VGPL_QUIET`)."""
     channels, onehot = check_variant(cfg.variant)
     rng = seed_everything(cfg.seed)
     env = make_env(cfg)
@@ -179,7 +181,7 @@ def train_dqn(cfg: DQNConfig, init_state: dict | None = None, desc: str = "DQN")
     out, running = Rollout.empty(cfg.episodes), np.zeros(env.num_envs)
     out.min_steps[episodes.episode[episodes.active]] = info["min_steps"][episodes.active]
     credit = 0  # env steps since the last update
-    bar = progress(None, total=cfg.episodes, desc=desc, unit="ep")
+    bar = progress(None, total=cfg.episodes, desc=desc, unit="ep", quiet=quiet)
     while episodes.active.any():
         live = episodes.active
         x, g = to_input(obs["window"], channels), obs["goal"]

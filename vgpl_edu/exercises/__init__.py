@@ -7,9 +7,10 @@ from .hiem import check_alpha_schedule, check_extrinsic_target, check_terminatio
 from .human_priors import check_edge_rule, check_ready_nodes
 from .vln import check_subgoal_attention
 from .reward_from_vision import check_detection_loss, check_incremental_reward, check_n_step_returns
+from .tradeoff import check_spearman
 from .world_tour import check_goal_poses, check_spl
 
 __all__ = ["check_alpha_schedule", "check_attention_state", "check_segdepth_loss", "check_detection_loss", "check_edge_rule", "check_extrinsic_target", "check_gcn_layer",
            "check_goal_poses", "check_incremental_reward",
            "check_n_step_returns", "check_option_target", "check_planner", "check_posterior_weight",
-           "check_ready_nodes", "check_spl", "check_subgoal_attention", "check_termination_loss"]
+           "check_ready_nodes", "check_spearman", "check_spl", "check_subgoal_attention", "check_termination_loss"]

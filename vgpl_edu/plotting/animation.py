@@ -106,15 +106,32 @@ def animate_episode(records, *, keys: Sequence[str] | None = None, stride: int =
     return anim
 
 
-def animation_html(anim, embed_limit_mb: float = 40.0):
-    """The animation as inline HTML for a notebook (`to_jshtml`: play, step and loop buttons, no
-    ffmpeg), its figure closed so that no still copy is shown as well."""
+def animation_html(anim, embed_limit_mb: float = 40.0, progress: bool | None = None):
+    """The animation as inline HTML for a notebook (what `to_jshtml` writes: play, step and loop
+    buttons, no ffmpeg), its figure closed so that no still copy is shown as well. progress: one bar
+    over the frames while they are drawn (None: unless `budget.is_quiet()`, so none at smoke)."""
+    import tempfile
+    from pathlib import Path
+
     import matplotlib
     import matplotlib.pyplot as plt
     from IPython.display import HTML
+    from matplotlib.animation import HTMLWriter
+    from tqdm.auto import tqdm
 
-    with matplotlib.rc_context({"animation.embed_limit": embed_limit_mb}):
-        html = anim.to_jshtml(default_mode="once")
+    from ..budget import is_quiet
+
+    show = not is_quiet() if progress is None else progress
+    with matplotlib.rc_context({"animation.embed_limit": embed_limit_mb}), tempfile.TemporaryDirectory() as tmp, \
+            tqdm(desc="drawing the animation", unit="frame", disable=not show, mininterval=1.0) as bar:
+        def drawn(frame: int, frames: int | None) -> None:
+            bar.total = frames
+            bar.update(1)
+
+        path = Path(tmp, "animation.html")  # Animation.to_jshtml's steps, with a progress callback
+        anim.save(str(path), writer=HTMLWriter(fps=1000.0 / anim._interval, embed_frames=True, default_mode="once"),
+                  progress_callback=drawn)
+        html = path.read_text()
     plt.close(anim._fig)
     return HTML(html)
 

@@ -20,9 +20,7 @@ the 20 test maps, never trained on (`meta["unseen_maps"]`).
 """
 from __future__ import annotations
 
-import contextlib
 import dataclasses
-import os
 import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
@@ -33,7 +31,6 @@ from tqdm.auto import tqdm
 
 from ...agents.baselines import RandomPolicy
 from ...agents.dqn import DQNConfig, DQNPolicy, train_dqn
-from ...budget import QUIET_ENV_VAR
 from ...evaluation import evaluate
 from ...utils import TorchThreads
 from ...utils.learning_curves import LiveCurves, WatchSizes, watch_start
@@ -119,8 +116,7 @@ def watch_it_learn(size: str = "lesson", seeds: Sequence[int] = (1, 2, 3), progr
         for seed in seeds:
             bar.set_postfix_str(f"seed {seed}")
             cfg = watch_config(s, seed)
-            with _inner_bars_off():  # the cell's one bar is this one
-                net, run = train_dqn(cfg, desc=f"watch seed {seed}")
+            net, run = train_dqn(cfg, desc=f"watch seed {seed}", quiet=True)  # the cell's one bar is this one
             bar.update(s.episodes)
             success[seed] = run.success.astype(float).reshape(-1, s.window).mean(axis=1)
             random[seed] = _success(RandomPolicy(4, seed=seed), cfg, "train", s.random_episodes)
@@ -137,17 +133,3 @@ def watch_it_learn(size: str = "lesson", seeds: Sequence[int] = (1, 2, 3), progr
                             f"on {s.random_episodes} episodes drawn the same way"),
                       meta={"sizes": asdict(s), "config": asdict(cfg) | {"seed": None},
                             "unseen_maps": {"episodes": s.random_episodes, **unseen}})
-
-
-@contextlib.contextmanager
-def _inner_bars_off():
-    """`train_dqn` takes no `quiet`: its bar follows `budget.is_quiet()`, which `VGPL_QUIET` silences."""
-    before = os.environ.get(QUIET_ENV_VAR)
-    os.environ[QUIET_ENV_VAR] = "1"
-    try:
-        yield
-    finally:
-        if before is None:
-            os.environ.pop(QUIET_ENV_VAR, None)
-        else:
-            os.environ[QUIET_ENV_VAR] = before
