@@ -32,7 +32,20 @@ def test_table_5_5_at_smoke_ships_and_retests_from_the_shipped_models(sandbox, m
                           and x["split"] == r["split"])
             assert r["SR_gain"] == pytest.approx(r["SR"] - random["SR"], abs=1e-3)
     shipped = {p.name for p in (sandbox / "models" / "grg_search" / "smoke").glob("*.pt")}
-    assert shipped == {"rooms-low-seed1.pt", "rooms-SCENE_PRIORS-seed1.pt", "rooms-HRL-GRG-seed1.pt"}
+    sweeps = {f"rooms-SCENE_PRIORS-sweep{i}-seed1.pt" for i in range(len(G.models.SWEEP["SCENE PRIORS"]))}
+    assert shipped == {"rooms-low-seed1.pt", "rooms-SCENE_PRIORS-seed1.pt", "rooms-HRL-GRG-seed1.pt"} | sweeps
+    # equal budgets: SCENE PRIORS trains at least HRL-GRG's steps, its pre-training included, with its curriculum
+    sp, ours = (next(r for r in result["rows"] if r["method"] == m) for m in ("SCENE PRIORS", "HRL-GRG"))
+    assert sp["total_env_steps"] >= G.models.hierarchical_bound("rooms", "smoke") >= ours["total_env_steps"] > 0
+    assert "every baseline at least HRL-GRG's" in G.TABLE_5_5.format(result)
+    # the sweep: its six runs in the JSON, one chosen (the highest training success), its parameters the model's
+    assert len(result["sweeps"]) == len(sweeps) and sum(r["chosen"] for r in result["sweeps"]) == 1
+    best = next(r for r in result["sweeps"] if r["chosen"])
+    score = [-1.0 if r["train_SR_last"] is None else r["train_SR_last"] for r in result["sweeps"]]  # None: none ended
+    assert best["index"] == score.index(max(score))  # the first of the best
+    cfg = G.models.model_key("SCENE PRIORS", "rooms", "smoke", 1)[1]
+    assert (cfg["train"]["lr"], cfg["entropy_weight"]) == (best["lr"], best["entropy_weight"])
+    assert cfg["curriculum_episodes"] == G.models.hier_config("HRL-GRG", "rooms", "smoke", 1).curriculum_episodes
     assert {c["verdict"] for c in result["claims"]} <= set(VERDICTS)
     # one seed: no interval, so SCENE PRIORS is not shown above Random and every claim against it is gated
     assert all(c["verdict"] == BASELINE_DID_NOT_LEARN and c["effect_ci"] is None for c in result["claims"])
@@ -249,3 +262,23 @@ def test_final_training_success_reads_the_last_share_of_a_shipped_record(sandbox
     assert G.final_training_success("SCENE PRIORS", "rooms", 1, share=0.5) == 0.5
     with pytest.raises(FileNotFoundError, match="rooms-DQN-seed1.pt"):
         G.final_training_success("DQN", "rooms", 1)
+
+
+def test_the_sweep_chooses_the_best_training_success_and_the_first_on_a_tie(monkeypatch):
+    M = G.models
+    grid = M.SWEEP["SCENE PRIORS"]
+    scores = [0.2, None, 0.5, 0.5, 0.1, 0.4]  # None: no training episode ended in that run
+    runs = [{"index": i, "train_SR_last": s} for i, s in enumerate(scores)]
+    monkeypatch.setattr(M, "sweep_results", lambda method, setting, budget: runs)
+    assert M.chosen_params("SCENE PRIORS", "rooms", "paper") == grid[2]
+    train, extra = M.baseline_setup("SCENE PRIORS", "rooms", "paper", 5)
+    assert (train.lr, extra["entropy_weight"]) == (grid[2]["lr"], grid[2]["entropy_weight"])
+    # equal budgets: the hierarchical methods' whole bound, pre-training included, and HRL-GRG's curriculum
+    s = G.RoomScale.at("paper")
+    assert train.steps == M.hierarchical_bound("rooms", "paper") == s.low_steps + s.hier_episodes * 200
+    assert extra["curriculum_episodes"] == M.hier_config("HRL-GRG", "rooms", "paper", 5).curriculum_episodes
+    short, short_extra = M.baseline_setup("SCENE PRIORS", "rooms", "paper", 1, grid[0], M.SWEEP_SHARE)
+    assert short.steps == train.steps // 4 and short_extra["curriculum_episodes"] == extra["curriculum_episodes"] // 4
+    # the house settings (Table 5.6) keep their budget and keys until they are retrained the same way
+    assert M.baseline_setup("DQN", "house", "paper", 1) == (M.flat_config("paper", 1), {})
+    assert M.rollout_steps(2120, 8, 10) == 2160 and M.rollout_steps(160, 16) == 160

@@ -140,3 +140,29 @@ def test_bad_input(single_house):
     for bad in (np.zeros(3, np.int64), np.array([0, 6]), np.array([0.5, 1.0]), np.array([-1, 0])):
         with pytest.raises(ValueError, match="actions must be 2 ints"):
             env.step(bad)
+
+
+def test_the_curriculum_starts_near_the_goal_then_anywhere(single_house):
+    """`curriculum_episodes`: the k-th episode begun starts among the nearest (k + 10) / curriculum_episodes of its
+    target's starts (section 5.4.1), then anywhere once the curriculum is over. (Without it the env draws as
+    SyncVectorEnv's single envs do: the tests above.)"""
+    from vgpl_edu.envs.observations import curriculum_count
+
+    env = gym.make_vec("vgpl/ObjectSearch-v0", num_envs=4, house=single_house, backend="tabulated",
+                       observation=("depth10",), max_steps=5, autoreset_mode="same_step", curriculum_episodes=100)
+    ctx = env.templates[0].ctx
+    _, info = env.reset(seed=1)
+    for k in range(4):  # episodes 0..3: among the nearest (k + 10)% of their target's starts
+        nearest = ctx.nearest_starts(str(info["target"][k]))
+        assert int(info["pose_id"][k]) in nearest[:curriculum_count(len(nearest), k, 100)].tolist()
+    early, late = list(info["min_steps"]), []
+    rng = np.random.default_rng(0)
+    while env.episodes_begun < 300:  # every episode ends within 5 steps
+        _, _, terminated, truncated, info = env.step(rng.integers(6, size=4))
+        new = np.flatnonzero(terminated | truncated)  # same-step autoreset: these began an episode just now
+        (early if env.episodes_begun <= 12 else late if env.episodes_begun > 100 else []).extend(info["min_steps"][new])
+    assert np.mean(early) < np.mean(late) - 2  # near the goal at first, then anywhere
+    assert curriculum_count(10, 0, 100) == 1 and curriculum_count(10, 95, 100) == 10
+    with pytest.raises(ValueError, match="curriculum_episodes"):
+        gym.make_vec("vgpl/ObjectSearch-v0", num_envs=2, house=single_house, backend="tabulated",
+                     observation=("depth10",), curriculum_episodes=0)

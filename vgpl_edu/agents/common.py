@@ -144,6 +144,15 @@ def linear_epsilon(step, start: float, end: float, duration: int):
     return end + (start - end) * np.clip(1.0 - np.asarray(step, dtype=float) / duration, 0.0, 1.0)
 
 
+def rollout_steps(total: int, num_envs: int, n_steps: int = 1) -> int:
+    """The atomic env steps a training loop takes that steps `num_envs` envs in rollouts of `n_steps`
+    until `total` steps are reached (A2C's, the approach policy's: `while done < total`, `n_steps`
+    vector steps at a time; DQN's one vector step at a time, `n_steps` 1): `total` rounded up to
+    whole rollouts."""
+    chunk = num_envs * n_steps
+    return -(-int(total) // chunk) * chunk
+
+
 DrawOrder = Literal["coins_first", "choices_first"]
 
 

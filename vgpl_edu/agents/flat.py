@@ -36,12 +36,13 @@ class FlatNet(nn.Module):
         return self.head(z) if self.value is None else (self.head(z), self.value(z).squeeze(1))
 
 
-def train_dqn(task: AnySearchTask, train: TrainConfig, desc: str = "DQN",
-              net: nn.Module | None = None) -> tuple[dict[str, nn.Module], dict]:
+def train_dqn(task: AnySearchTask, train: TrainConfig, desc: str = "DQN", net: nn.Module | None = None,
+              curriculum_episodes: int | None = None) -> tuple[dict[str, nn.Module], dict]:
     """DQN with Double-DQN targets, epsilon-greedy, one replay of atomic transitions. `net`: the Q
-    network (default `FlatNet` on the task's channels), any module of the trunk's inputs."""
+    network (default `FlatNet` on the task's channels), any module of the trunk's inputs;
+    `curriculum_episodes`: section 5.4.1's curriculum (`search.start_training`; None: none)."""
     rng = np.random.default_rng(train.seed)
-    env, inputs, T = start_training(task, train)
+    env, inputs, T = start_training(task, train, curriculum_episodes)
     net = net if net is not None else FlatNet(len(task.tables.categories), T, size=task.size)
     learner = Learner(net, train.lr, "adam", clip=10.0, target_update=train.target_update)
     spec = state_spec(T)
@@ -79,11 +80,12 @@ def train_dqn(task: AnySearchTask, train: TrainConfig, desc: str = "DQN",
 
 
 def train_a2c(task: AnySearchTask, train: TrainConfig, n_steps: int = 10, entropy_weight: float = 0.01,
-              desc: str = "A2C", net: nn.Module | None = None) -> tuple[dict[str, nn.Module], dict]:
+              desc: str = "A2C", net: nn.Module | None = None, curriculum_episodes: int | None = None
+              ) -> tuple[dict[str, nn.Module], dict]:
     """A2C (`search.train_actor_critic`: `n_steps`-step rollouts, chapter 2's n-step returns and loss)
     on `FlatNet` with a value head, built once the training is seeded; or on `net`, any actor-critic
-    of the trunk's inputs."""
+    of the trunk's inputs; `curriculum_episodes` as `train_dqn`'s."""
     def make(num_targets: int) -> nn.Module:
         return net if net is not None else FlatNet(len(task.tables.categories), num_targets, value=True,
                                                    size=task.size)
-    return train_actor_critic(task, train, make, n_steps, entropy_weight, desc)
+    return train_actor_critic(task, train, make, n_steps, entropy_weight, desc, curriculum_episodes)

@@ -33,6 +33,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from ..envs.observations import curriculum_count
 from ..envs.records import EpisodeRecord
 from ..graphs.grg import GoalsRelationalGraph
 from ..utils import TorchThreads, seed_everything
@@ -221,12 +222,12 @@ class GRGSearchAgent(OptionAgent):
         return actions
 
 
-def _curriculum_start(task: MultiSearchTask, house: int, target: str, fraction: float, rng) -> int:
-    """A start among the `fraction` of the target's random starts nearest to its goal (at least one)."""
-    ctx = task.tasks[house].context
-    starts = ctx.start_poses(target, "random")
-    nearest = starts[np.argsort(ctx.goals(target)[2][starts], kind="stable")]
-    return int(nearest[rng.integers(max(int(len(nearest) * min(fraction, 1.0)), 1))])
+def _curriculum_start(task: MultiSearchTask, house: int, target: str, episode: int, curriculum_episodes: int,
+                      rng) -> int:
+    """Episode `episode`'s start: among the target's random starts nearest to its goal, the share the
+    curriculum allows (`envs.observations.curriculum_count`; at least one)."""
+    nearest = task.tasks[house].context.nearest_starts(target, "random")
+    return int(nearest[rng.integers(curriculum_count(len(nearest), episode, curriculum_episodes))])
 
 
 class HouseEpisodes(OptionEpisodes):
@@ -254,8 +255,8 @@ class HouseEpisodes(OptionEpisodes):
             return self.tasks[k]
         task = self.agent.task
         h, c = self.pairs[int(self.rng.integers(len(self.pairs)))]
-        fraction = (k + 10) / self.agent.cfg.curriculum_episodes
-        return {"house": h, "target": c, "start": _curriculum_start(task, h, c, fraction, self.rng)}
+        start = _curriculum_start(task, h, c, k, self.agent.cfg.curriculum_episodes, self.rng)
+        return {"house": h, "target": c, "start": start}
 
     def _reset(self, mask: np.ndarray, seed: int | None = None) -> bool:
         """Begin the episodes of the envs in `mask` that have one left (False: none had)."""

@@ -272,16 +272,19 @@ class OnTables(nn.Module):
         return self.net(full, depth, target)
 
 
-def train_scene_priors(task, train, graph: CorpusGraph, embeddings: np.ndarray, desc: str = "SCENE PRIORS"):
+def train_scene_priors(task, train, graph: CorpusGraph, embeddings: np.ndarray, desc: str = "SCENE PRIORS",
+                       entropy_weight: float = 0.01, curriculum_episodes: int | None = None):
     """SCENE PRIORS trained by chapter 3's A2C (`search.train_actor_critic`, the loop the flat A2C
-    baseline trains with: n-step returns and loss of chapter 2, the A3C stand-in) on a search task;
-    returns ({"net": the ScenePriorsNet}, the training record)."""
+    baseline trains with: n-step returns and loss of chapter 2, the A3C stand-in) on a search task,
+    with section 5.4.1's curriculum over `curriculum_episodes` episodes where given; returns
+    ({"net": the ScenePriorsNet}, the training record)."""
     if tuple(graph.categories) != tuple(CATEGORY_NAMES):
         raise ValueError("the graph must cover the catalog's categories: the target arrives as the catalog one-hot")
     seed_everything(train.seed)
     net = ScenePriorsNet(graph, embeddings, NUM_ACTIONS, size=task.size)
     wrapped = OnTables(net, task.tables.categories)
-    _, record = train_actor_critic(task, train, lambda num_targets: wrapped, desc=desc)
+    _, record = train_actor_critic(task, train, lambda num_targets: wrapped, entropy_weight=entropy_weight, desc=desc,
+                                   curriculum_episodes=curriculum_episodes)
     return {"net": net}, record
 
 

@@ -77,13 +77,16 @@ class SearchTask:
         if not isinstance(self.size, int) or self.size < 1:
             raise ValueError(f"size must be a positive int (the images' side in cells); got {self.size!r}")
 
-    def env(self, num_envs: int, max_steps: int | None = None, start: str = "random"):
-        """The vector env (same-step autoreset: an ended episode's last view is in info["final_obs"])."""
+    def env(self, num_envs: int, max_steps: int | None = None, start: str = "random",
+            curriculum_episodes: int | None = None):
+        """The vector env (same-step autoreset: an ended episode's last view is in info["final_obs"]);
+        `curriculum_episodes`: section 5.4.1's start-near-the-goal curriculum over its autoresets."""
         import gymnasium as gym
 
         return gym.make_vec("vgpl/ObjectSearch-v0", num_envs=num_envs, house=self.house, target=list(self.targets),
                             backend="tabulated", action_set="nav6", observation=("depth10",),
-                            max_steps=max_steps or self.max_steps, start=start, autoreset_mode="same_step")
+                            max_steps=max_steps or self.max_steps, start=start, autoreset_mode="same_step",
+                            **_curriculum(curriculum_episodes))
 
     @cached_property
     def context(self):
@@ -140,14 +143,16 @@ class MultiSearchTask:
     def size(self) -> int:
         return self.tasks[0].size
 
-    def env(self, num_envs: int, max_steps: int | None = None, start: str = "random"):
-        """The vector env over the houses (info["house"]: an episode's index in `tasks`)."""
+    def env(self, num_envs: int, max_steps: int | None = None, start: str = "random",
+            curriculum_episodes: int | None = None):
+        """The vector env over the houses (info["house"]: an episode's index in `tasks`);
+        `curriculum_episodes` as `SearchTask.env`'s."""
         import gymnasium as gym
 
         return gym.make_vec("vgpl/ObjectSearch-v0", num_envs=num_envs, house=[t.house for t in self.tasks],
                             target=[list(t.targets) for t in self.tasks], backend="tabulated", action_set="nav6",
                             observation=("depth10",), max_steps=max_steps or self.max_steps, start=start,
-                            autoreset_mode="same_step")
+                            autoreset_mode="same_step", **_curriculum(curriculum_episodes))
 
     @cached_property
     def tables(self) -> SearchTables:
@@ -162,6 +167,11 @@ class MultiSearchTask:
         """`episodes` per house: each house's own fixed list (`SearchTask.test_tasks`, seeded with
         `seed + house index`), with its "house" index, house after house."""
         return [{"house": h, **t} for h, task in enumerate(self.tasks) for t in task.test_tasks(episodes, seed + h)]
+
+
+def _curriculum(curriculum_episodes: int | None) -> dict:
+    """The vector env's curriculum argument, left out where there is none (the env as it always was)."""
+    return {} if curriculum_episodes is None else {"curriculum_episodes": curriculum_episodes}
 
 
 AnySearchTask = SearchTask | MultiSearchTask  # what the agents train and test on
@@ -374,11 +384,13 @@ def state_spec(num_targets: int, history: int = HISTORY) -> dict[str, tuple[tupl
 # ---------------------------------------------------------------- a one-level learner's loop and test policy
 # Chapter 3's flat A2C baseline (`agents.flat`) and chapter 5.4.2's SCENE PRIORS (`agents.scene_priors`,
 # trained with A3C by its authors) train with the same actor-critic loop; both, and DQN, test with `FlatPolicy`.
-def start_training(task: AnySearchTask, train: TrainConfig) -> tuple[Any, SearchInputs, int]:
-    """Seed the training (`train.seed`), build the task's N envs, reset them and start their inputs:
-    (env, inputs, the number of targets T)."""
+def start_training(task: AnySearchTask, train: TrainConfig, curriculum_episodes: int | None = None
+                   ) -> tuple[Any, SearchInputs, int]:
+    """Seed the training (`train.seed`), build the task's N envs (with section 5.4.1's curriculum over
+    `curriculum_episodes` episodes where given), reset them and start their inputs: (env, inputs, the
+    number of targets T)."""
     seed_everything(train.seed)
-    env = task.env(train.num_envs)
+    env = task.env(train.num_envs, curriculum_episodes=curriculum_episodes)
     inputs = SearchInputs(train.num_envs, task.tables)
     obs, info = env.reset(seed=train.seed)
     inputs.start(np.arange(train.num_envs), task.tables.rows(info), obs["target"])
@@ -386,14 +398,15 @@ def start_training(task: AnySearchTask, train: TrainConfig) -> tuple[Any, Search
 
 
 def train_actor_critic(task: AnySearchTask, train: TrainConfig, make_net: Callable[[int], nn.Module],
-                       n_steps: int = 10, entropy_weight: float = 0.01, desc: str = "A2C"
-                       ) -> tuple[dict[str, nn.Module], dict]:
+                       n_steps: int = 10, entropy_weight: float = 0.01, desc: str = "A2C",
+                       curriculum_episodes: int | None = None) -> tuple[dict[str, nn.Module], dict]:
     """A2C, our stand-in for A3C: `n_steps`-step rollouts of the N envs, chapter 2's n-step returns
     and loss (`common.n_step_returns`, `a2c_loss`). `make_net(T)` gives the actor-critic, (policy
     logits, value) from the trunk's inputs for T targets; it is called once the training is seeded
     and its envs started, so a network it builds starts from the training seed's weights (the flat
-    baseline's `FlatNet`; SCENE PRIORS brings its own). Returns ({"net": it}, {"curve", "episodes"})."""
-    env, inputs, T = start_training(task, train)
+    baseline's `FlatNet`; SCENE PRIORS brings its own). `curriculum_episodes`: section 5.4.1's
+    curriculum (`start_training`; None: none). Returns ({"net": it}, {"curve", "episodes"})."""
+    env, inputs, T = start_training(task, train, curriculum_episodes)
     net = make_net(T)
     opt = torch.optim.Adam(net.parameters(), lr=train.lr)
     successes: list[bool] = []

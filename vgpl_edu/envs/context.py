@@ -135,6 +135,17 @@ class WorldContext:
             self._starts[key] = ids
         return self._starts[key]
 
+    def nearest_starts(self, target: str, mode: str = "random") -> np.ndarray:
+        """`start_poses(target, mode)` ordered by their minimal steps to a goal, nearest first (ties in
+        pose order): the order section 5.4.1's curriculum draws from (`observations.curriculum_count`)."""
+        key = (target, mode, "nearest")
+        if key not in self._starts:
+            starts = self.start_poses(target, mode)
+            ids = starts[np.argsort(self.goals(target)[2][starts], kind="stable")]
+            ids.flags.writeable = False
+            self._starts[key] = ids
+        return self._starts[key]
+
     def target_lookups(self, target: str) -> tuple[list, list, list, list]:
         """Python lists per pose for an env's hot path: is-goal, minimal steps, target area, box."""
         if target not in self._lookups:

@@ -11,7 +11,7 @@ from gymnasium import spaces
 from ..world.gridworld import (GRID_SIZE, NUM_GOALS, NUM_MAPS, TEST_MAPS, TRAIN_GOALS, TRAIN_MAPS, WINDOW,
                                GridMap, draw_grid_map, load_maps)
 from .observations import (EPISODE_ENDED, NOT_STARTED, EpisodeNotRunning, check_action, check_int, check_options,
-                           check_seed, is_int)
+                           check_seed, curriculum_count, is_int)
 
 ACTIONS = ("up", "down", "left", "right")
 NUM_ACTIONS = len(ACTIONS)
@@ -216,7 +216,7 @@ def _start(rng: np.random.Generator, options: dict, t: _MapTables, map_id: int, 
         i = options["curriculum"]
         if not is_int(i) or i < 0:
             raise ValueError(f"options['curriculum'] must be an episode index, an int >= 0; got {i!r}")
-        n = max(int(n * min((int(i) + 10) / curriculum_episodes, 1.0)), 1)  # section 5.4.1
+        n = curriculum_count(n, int(i), curriculum_episodes)  # section 5.4.1
     return int(order[int(rng.integers(n))])
 
 

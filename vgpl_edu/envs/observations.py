@@ -24,6 +24,17 @@ from ..utils.checks import check_int, got as _got, is_int  # noqa: F401 - the en
 from ..world.camera import CameraConfig
 from ..world.catalog import CATEGORY_NAMES, NUM_CLASSES
 
+CURRICULUM_HEAD_START = 10
+"""section 5.4.1's curriculum: episode k starts among the nearest (k + 10) / curriculum_episodes of the starts"""
+
+
+def curriculum_count(n: int, episode: int, curriculum_episodes: int) -> int:
+    """How many of `n` starts, nearest to the goal first, episode `episode` (0, 1, ...) may start from
+    under section 5.4.1's curriculum of `curriculum_episodes` episodes: the nearest share
+    (episode + 10) / curriculum_episodes, at least one; all of them once the curriculum is over."""
+    return max(int(n * min((int(episode) + CURRICULUM_HEAD_START) / curriculum_episodes, 1.0)), 1)
+
+
 SMALL = 10  # side of the resized images
 IMAGE_KEYS = ("rgb", "semantic", "depth", "mask")
 SMALL_KEYS = ("semantic10", "depth10", "mask10")

@@ -26,7 +26,7 @@ from gymnasium.vector.utils import batch_space
 
 from ...rewards import Reward
 from ..object_search import ObjectSearchEnv
-from ..observations import NOT_STARTED, EpisodeNotRunning, check_int, check_options, is_int
+from ..observations import NOT_STARTED, EpisodeNotRunning, check_int, check_options, curriculum_count, is_int
 from .common import autoreset_mode_of, reset_mask, reset_seeds, seed_sub_envs
 
 INFO_KEYS = ("pose", "pose_id", "target", "visible", "target_area", "target_box", "phi", "min_steps",
@@ -61,6 +61,12 @@ class ObjectSearchVectorEnv(VectorEnv):
       it and ignores its action) or "same_step" (the ended episode's last observation and info
       are in info["final_obs"] / info["final_info"], the returned observation is the new one's).
     - `max_steps` caps the episodes (gymnasium's `max_episode_steps` is refused unless None).
+    - `curriculum_episodes` (vector env only; None: none): section 5.4.1's curriculum for a learner
+      that resets through the autoreset (a flat baseline of chapter 5.4.2 gets HRL-GRG's): the k-th
+      episode begun (counted over the N envs, in the order they begin, from the first reset on)
+      starts among the nearest (k + 10) / curriculum_episodes of its target's starts
+      (`WorldContext.nearest_starts`, `observations.curriculum_count`), drawn with the sub-env's own
+      generator; a "start" option overrides it.
 
     `reset(seed=..., options=...)`: seed an int (env i gets seed + i), a list or None; options
     "house" (an index into the houses), "target", "start" (a pose id; each a value for every
@@ -75,8 +81,10 @@ class ObjectSearchVectorEnv(VectorEnv):
     def __init__(self, num_envs: int, house: Any = 0, target: Any = None, backend: str = "tabulated",
                  reward_fn: Reward | None = None, extra_observations: Any = None,
                  autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP, render_mode: str | None = None,
-                 **kwargs: Any) -> None:
+                 curriculum_episodes: int | None = None, **kwargs: Any) -> None:
         num_envs = check_int("num_envs", num_envs)
+        if curriculum_episodes is not None:
+            curriculum_episodes = check_int("curriculum_episodes", curriculum_episodes)
         if backend != "tabulated":
             raise ValueError(f"the vector env steps the tabulated tables: backend must be 'tabulated'; got {backend!r} "
                              "(for the live backend use gymnasium.make_vec(..., vectorization_mode='sync'))")
@@ -128,6 +136,8 @@ class ObjectSearchVectorEnv(VectorEnv):
         self._all = np.ones(N, bool)
         self._all.flags.writeable = False
         self._started = False
+        self.curriculum_episodes = curriculum_episodes
+        self.episodes_begun = 0  # the curriculum's episode index of the next episode to begin
 
     # ------------------------------------------------------------------ tables
     def _build_tables(self) -> None:
@@ -235,9 +245,14 @@ class ObjectSearchVectorEnv(VectorEnv):
             if not is_int(pid) or not 0 <= pid < n:
                 raise ValueError(f"options['start'] must be a pose id in [0, {n}); got {pid!r}")
             pid = int(pid)
+        elif self.curriculum_episodes is not None:
+            nearest = self.templates[h].ctx.nearest_starts(self.task_names[k], self.start_mode)
+            pid = int(nearest[rng.integers(curriculum_count(len(nearest), self.episodes_begun,
+                                                            self.curriculum_episodes))])
         else:
             starts = self._starts[k]
             pid = int(starts[rng.integers(starts.size)])
+        self.episodes_begun += 1
         self._task[i], self._g[i], self._steps[i] = k, self.pose_offset[h] + pid, 0
 
     def _start_state(self, idx: np.ndarray) -> None:

@@ -15,7 +15,7 @@ from ...world.catalog import CATALOG, CATEGORY_NAMES, label_of
 from ...world.lattice import goal_poses
 from ..base import Table, claim, format_claims
 from .models import CHAPTER, learned, model_entry, train_missing
-from .tasks import SETTINGS, RoomScale, fixed_tests
+from .tasks import HOUSE_SEEDS, SETTINGS, RoomScale, fixed_tests
 
 STRONG = 0.5  # Figure 5.6 draws the edges with weight >= 0.5
 FIGURE_MODELS = (("HRL-GRG",), ("houses",))
@@ -76,7 +76,7 @@ class Figure56(Table):
     CHAPTER = CHAPTER
 
     def default_seeds(self, budget: str) -> Sequence[int]:
-        return RoomScale.at(budget).train_seeds
+        return RoomScale.at(budget).train_seeds[:HOUSE_SEEDS]  # Table 5.6's models
 
     def train(self, budget: str, seeds: Sequence[int], options=None) -> int:
         return train_missing(*FIGURE_MODELS, budget, seeds, options)

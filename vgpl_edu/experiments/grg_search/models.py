@@ -13,7 +13,7 @@ import torch
 from ...agents import flat, gaple, scene_priors
 from ...agents import grg_search as grg_agent
 from ...agents.baselines import RandomPolicy
-from ...agents.common import TrainConfig
+from ...agents.common import TrainConfig, rollout_steps
 from ...agents.gaple import ApproachConfig
 from ...agents.grg_search import GRGSearchConfig
 from ...agents.search import FlatPolicy
@@ -46,25 +46,76 @@ def hier_config(method: str, setting: str, budget: str, seed: int) -> GRGSearchC
                            learning_starts=min(200, 4 * s.num_envs), seed=seed)
 
 
-def flat_config(budget: str, seed: int) -> TrainConfig:
+def flat_config(budget: str, seed: int, steps: int | None = None, lr: float | None = None) -> TrainConfig:
+    """A flat learner's training (DQN, A2C, SCENE PRIORS): `RoomScale.flat_steps` atomic steps unless
+    `steps` says otherwise, TrainConfig's learning rate unless `lr` does."""
     s = RoomScale.at(budget)
-    return TrainConfig(steps=s.flat_steps, num_envs=s.num_envs, seed=seed,
-                       learning_starts=min(1_000, max(64, s.flat_steps // 4)))
+    steps = s.flat_steps if steps is None else steps
+    return TrainConfig(steps=steps, num_envs=s.num_envs, seed=seed, learning_starts=min(1_000, max(64, steps // 4)),
+                       **({} if lr is None else {"lr": lr}))
+
+
+EQUAL_BUDGET = ("rooms",)
+"""The settings whose flat baselines get at least the hierarchical methods' whole budget, pre-training included,
+HRL-GRG's curriculum, and a learning rate (and entropy weight) from a sweep (`sweep_results`): Table 5.5 (issue 33;
+Table 5.6's house settings keep `RoomScale.flat_steps` and no curriculum until they are retrained the same way)."""
+N_STEPS = {"A2C": 10, "SCENE PRIORS": 10, "DQN": 1}
+"""vector steps per update of each flat learner's loop (`rollout_steps`): A2C's n-step rollouts; DQN one"""
+
+
+def hierarchical_bound(setting: str, budget: str) -> int:
+    """The most atomic steps HRL or HRL-GRG can take in `setting`, pre-training included: the low level's
+    pre-training (whole rollouts, `rollout_steps`) plus every one of its `hier_episodes` run to the episode cap."""
+    lc = low_config(setting, budget, 0)
+    return (rollout_steps(lc.total_steps, lc.num_envs, lc.n_steps)
+            + RoomScale.at(budget).hier_episodes * limits(setting, budget)["max_steps"])
+
+
+def baseline_setup(method: str, setting: str, budget: str, seed: int,
+                   params: dict | None = None, share: int = 1) -> tuple[TrainConfig, dict]:
+    """A flat baseline's training config and its trainer's other arguments (`train_flat`). In an `EQUAL_BUDGET`
+    setting: `hierarchical_bound` steps (divided by `share`, a sweep's shorter run), HRL-GRG's curriculum (its
+    length divided by `share`), the learning rate and, for the actor-critics, the entropy weight of `params`
+    (None: the sweep's choice, `chosen_params`). Elsewhere `flat_config` and no extra argument."""
+    if setting not in EQUAL_BUDGET:
+        return flat_config(budget, seed), {}
+    params = chosen_params(method, setting, budget) if params is None else params
+    train = flat_config(budget, seed, steps=hierarchical_bound(setting, budget) // share, lr=params["lr"])
+    extra = {"curriculum_episodes": max(1, hier_config("HRL-GRG", setting, budget, seed).curriculum_episodes // share)}
+    if method != "DQN":
+        extra["entropy_weight"] = params["entropy_weight"]
+    return train, extra
+
+
+def train_flat(method: str, task, train: TrainConfig, extra: dict, desc: str | None = None) -> tuple[dict, dict]:
+    """Train a flat learner (DQN, A2C, SCENE PRIORS) on a task: ({"net": its network}, its record)."""
+    if method == "SCENE PRIORS":
+        return scene_priors.train_scene_priors(task, train, *corpus(), desc=desc or method, **extra)
+    net = flat_net(method, task)
+    trainer = flat.train_dqn if method == "DQN" else flat.train_a2c
+    _, record = trainer(task, train, desc=desc or method, net=net, **extra)
+    return {"net": net.net}, record
+
+
+def task_key(setting: str, budget: str) -> dict:
+    """What a setting's models train on (the first part of every model's config)."""
+    task = setting_task(SETTINGS[setting]["train"], budget)
+    return {"setting": setting, "houses": [t.house.name for t in task.tasks],
+            "targets": [list(t.targets) for t in task.tasks], "size": task.size, "max_steps": task.max_steps}
 
 
 def model_key(method: str, setting: str, budget: str, seed: int) -> tuple[str, dict]:
     """A model's cache name and config: what it trains on and with."""
-    task = setting_task(SETTINGS[setting]["train"], budget)
-    cfg = {"setting": setting, "houses": [t.house.name for t in task.tasks],
-           "targets": [list(t.targets) for t in task.tasks],
-           "size": task.size, "max_steps": task.max_steps}
+    cfg = task_key(setting, budget)
     if method == "low":
         cfg["approach"] = dataclasses.asdict(low_config(setting, budget, seed))
     elif method in HIERARCHICAL:
         cfg["grg"] = dataclasses.asdict(hier_config(method, setting, budget, seed))
         cfg["low"] = model_key("low", setting, budget, seed)[1]
     else:
-        cfg["train"] = dataclasses.asdict(flat_config(budget, seed))
+        train, extra = baseline_setup(method, setting, budget, seed)
+        cfg["train"] = dataclasses.asdict(train)
+        cfg |= extra  # an EQUAL_BUDGET setting's curriculum and entropy weight (none elsewhere: the keys as before)
         if method == "SCENE PRIORS":
             cfg["corpus"], cfg["embeddings"] = dataclasses.asdict(scene_priors.CorpusConfig()), EMBEDDINGS
     return model_name(method, setting, seed), cfg
@@ -103,13 +154,9 @@ def model_entry(method: str, setting: str, budget: str, seed: int) -> CacheEntry
                                                          low_config(setting, budget, seed), low, desc=method,
                                                          low_inputs=low_inputs(train_spec, setting, budget))
             nets = {} if agent.high is None else {"high": agent.high}
-            return nets, {"grg": agent.grg.state_dict(), "success": [bool(r.success) for r in episodes]}
-        if method == "SCENE PRIORS":
-            return scene_priors.train_scene_priors(task, flat_config(budget, seed), *corpus())
-        net = flat_net(method, task)
-        trainer = flat.train_dqn if method == "DQN" else flat.train_a2c
-        _, record = trainer(task, flat_config(budget, seed), desc=method, net=net)
-        return {"net": net.net}, record
+            return nets, {"grg": agent.grg.state_dict(), "success": [bool(r.success) for r in episodes],
+                          "steps": [int(r.steps) for r in episodes]}
+        return train_flat(method, task, *baseline_setup(method, setting, budget, seed))
 
     return CHAPTER.model_cache(budget).get_or_train(name, cfg, family(method), train, seed=seed)
 
@@ -125,6 +172,78 @@ def low_net(setting: str, budget: str, seed: int):
     return entry.load_into(gaple.build_net(low_config(setting, budget, seed)), "net")
 
 
+def env_steps(method: str, setting: str, budget: str, seed: int) -> int | None:
+    """The atomic env steps a model's training took, pre-training included (`total_env_steps` in the tables):
+    the flat learners' loops take whole rollouts (`rollout_steps`); HRL and HRL-GRG the low level's pre-training
+    plus their episodes' steps (their record's "steps"; None for a model trained before it was recorded)."""
+    if method == "Random":
+        return 0
+    if method == "low":
+        lc = low_config(setting, budget, seed)
+        return rollout_steps(lc.total_steps, lc.num_envs, lc.n_steps)
+    if method in HIERARCHICAL:
+        steps = model_entry(method, setting, budget, seed).extra.get("steps")
+        return None if steps is None else env_steps("low", setting, budget, seed) + int(sum(steps))
+    train, _ = baseline_setup(method, setting, budget, seed)
+    return rollout_steps(train.steps, train.num_envs, N_STEPS[method])
+
+
+# ---------------------------------------------------------------- the baselines' sweep (EQUAL_BUDGET settings)
+SWEEP = {"SCENE PRIORS": tuple({"lr": lr, "entropy_weight": w} for lr in (3e-4, 1e-3, 3e-3) for w in (0.01, 0.05)),
+         "A2C": tuple({"lr": lr, "entropy_weight": w} for lr in (3e-4, 1e-3, 3e-3) for w in (0.01, 0.05)),
+         "DQN": tuple({"lr": lr} for lr in (3e-4, 1e-3, 3e-3))}
+"""Each flat baseline's grid: three learning rates (Adam; TrainConfig's 1e-3 in the middle) and, for the
+actor-critics, two entropy weights (chapter 2's 0.01 and more exploration)"""
+SWEEP_SHARE = 4
+"""a sweep run trains a quarter of the baseline's steps, with its curriculum a quarter as long, on the first
+training seed, and is scored by its training success over the last tenth (`training_success`)"""
+
+
+def sweep_key(method: str, setting: str, budget: str, index: int) -> tuple[str, dict]:
+    """A sweep run's cache name and config: "rooms-SCENE_PRIORS-sweep3-seed1" for `SWEEP[method][3]`."""
+    seed = RoomScale.at(budget).train_seeds[0]
+    train, extra = baseline_setup(method, setting, budget, seed, SWEEP[method][index], SWEEP_SHARE)
+    cfg = task_key(setting, budget) | {"train": dataclasses.asdict(train), **extra, "sweep": dict(SWEEP[method][index])}
+    if method == "SCENE PRIORS":
+        cfg["corpus"], cfg["embeddings"] = dataclasses.asdict(scene_priors.CorpusConfig()), EMBEDDINGS
+    return f"{setting}-{method.replace(' ', '_')}-sweep{index}-seed{seed}", cfg
+
+
+def sweep_entry(method: str, setting: str, budget: str, index: int) -> CacheEntry:
+    """The cached sweep run of `SWEEP[method][index]`, trained on the first call."""
+    name, cfg = sweep_key(method, setting, budget, index)
+    seed = cfg["train"]["seed"]
+    task = setting_task(SETTINGS[setting]["train"], budget)
+    train, extra = baseline_setup(method, setting, budget, seed, SWEEP[method][index], SWEEP_SHARE)
+
+    @TorchThreads(1)
+    def train_run():
+        return train_flat(method, task, train, extra, desc=f"{method} sweep {index}")
+
+    return CHAPTER.model_cache(budget).get_or_train(name, cfg, family(method), train_run, seed=seed)
+
+
+def sweep_results(method: str, setting: str, budget: str) -> list[dict]:
+    """Every sweep run of a baseline (trained where the cache lacks it): its parameters, steps, seed and
+    training success over the first and the last tenth (`training_success`; the first is None for a
+    curve record, whose early points are biased: `utils.training`)."""
+    out = []
+    for index, params in enumerate(SWEEP[method]):
+        train = sweep_key(method, setting, budget, index)[1]["train"]
+        first, last = training_success(sweep_entry(method, setting, budget, index).extra)
+        out.append({"method": method, "setting": setting, "index": index, **params, "steps": train["steps"],
+                    "seed": train["seed"], "train_SR_first": first, "train_SR_last": last})
+    return out
+
+
+def chosen_params(method: str, setting: str, budget: str) -> dict:
+    """The sweep's choice for a baseline: the parameters of its run with the highest training success over
+    the last tenth (the first in `SWEEP` order on a tie)."""
+    runs = sweep_results(method, setting, budget)
+    best = max(runs, key=lambda r: (r["train_SR_last"] if r["train_SR_last"] is not None else -1.0, -r["index"]))
+    return dict(SWEEP[method][best["index"]])
+
+
 # ---------------------------------------------------------------- training what a run needs
 def train_job(method: str, setting: str, budget: str, seed: int) -> None:
     """Train one model into the cache, or find it there (an executor's job)."""
@@ -137,11 +256,21 @@ def learned(methods: Iterable[str]) -> list[str]:
     return (["low"] if any(m in HIERARCHICAL for m in methods) else []) + [m for m in methods if m != "Random"]
 
 
+def sweep_job(method: str, setting: str, budget: str, index: int) -> None:
+    """Train one sweep run into the cache, or find it there (an executor's job)."""
+    sweep_entry(method, setting, budget, index)
+
+
 def train_missing(methods, settings, budget: str, seeds: Sequence[int], options=None) -> int:
-    """Train what the cache lacks on `options`' executor: the low levels, then the methods' models."""
+    """Train what the cache lacks on `options`' executor: the low levels, the flat baselines' sweeps
+    (`EQUAL_BUDGET` settings), then the methods' models."""
     cache = CHAPTER.model_cache(budget)
     keys = learned(methods)
     count = 0
+    sweeps = [(m, st, budget, i) for st in settings if st in EQUAL_BUDGET for m in keys if m in SWEEP
+              for i in range(len(SWEEP[m])) if cache.lookup(*sweep_key(m, st, budget, i), family(m)) is None]
+    CHAPTER.run_jobs(sweep_job, sweeps, "baseline sweeps", options)
+    count += len(sweeps)
     for group, desc in ((keys[:1] if keys[:1] == ["low"] else [], "low-level pre-trainings"),
                         ([k for k in keys if k != "low"], "trainings")):
         jobs = [(m, st, budget, s) for st in settings for s in seeds for m in group

@@ -39,6 +39,9 @@ PROBE_FLAT = TrainConfig(steps=1_600, num_envs=16, batch_size=16, buffer=2_000, 
 """DQN's, A2C's and SCENE PRIORS' training (`flat_config`) at its smallest that reaches a goal (the sparse reward
 is 0 otherwise): 80 episodes, epsilon annealed, 96 DQN updates with 4 target copies, 10 A2C updates"""
 PROBE_CORPUS = scene_priors.CorpusConfig(rooms=8)
+PROBE_BASELINE = {"entropy_weight": 0.05, "curriculum_episodes": 40}
+"""SCENE PRIORS' trainer arguments in an `EQUAL_BUDGET` setting (`baseline_setup`): an entropy weight of the sweep's
+grid and HRL-GRG's curriculum, below its end over the probe's 80 episodes (so the env's curriculum draws run)"""
 """SCENE PRIORS' external corpus at its smallest (two rooms of each kind)"""
 
 
@@ -72,7 +75,8 @@ def _probe(method: str) -> tuple[dict, dict]:
         return nets, {"grg": agent.grg.state_dict(), "success": [bool(r.success) for r in episodes],
                       "steps": [r.steps for r in episodes]}
     if method == "SCENE PRIORS":
-        nets, record = scene_priors.train_scene_priors(task, PROBE_FLAT, *corpus_of(PROBE_CORPUS), desc="probe")
+        nets, record = scene_priors.train_scene_priors(task, PROBE_FLAT, *corpus_of(PROBE_CORPUS), desc="probe",
+                                                       **PROBE_BASELINE)
         return nets, record
     net = flat_net(method, task)
     _, record = (flat.train_dqn if method == "DQN" else flat.train_a2c)(task, PROBE_FLAT, desc="probe", net=net)

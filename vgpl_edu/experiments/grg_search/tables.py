@@ -19,8 +19,9 @@ from ...utils.training import training_fields
 from .. import side_by_side
 from ..base import Table, claim, format_claims
 from .methods import HIERARCHICAL, METHODS_5_5, METHODS_5_6
-from .models import CHAPTER, learned, model_entry, model_name, policy_on, train_missing
-from .tasks import SETTINGS, TEST_EPSILON, RoomScale, fixed_tests
+from .models import (CHAPTER, EQUAL_BUDGET, SWEEP, chosen_params, env_steps, hierarchical_bound, learned,
+                     model_entry, model_name, policy_on, sweep_entry, sweep_results, train_missing)
+from .tasks import HOUSE_SEEDS, SETTINGS, TEST_EPSILON, RoomScale, fixed_tests
 
 
 @TorchThreads(1)
@@ -53,17 +54,30 @@ class GRGSearchTable(Table):
     """its settings (`SETTINGS`), each trained on its training task and tested on its cells"""
     gains: bool = False
     """the rows give each method's improvement over the same seed's Random (Table 5.5) beside SR and SPL"""
+    seed_count: int | None = None
+    """train only the first this many of `RoomScale.train_seeds` (None: all of them; Table 5.6: `HOUSE_SEEDS`)"""
 
     test_job = staticmethod(test_cell)
 
     def default_seeds(self, budget: str) -> Sequence[int]:
-        return RoomScale.at(budget).train_seeds
+        return RoomScale.at(budget).train_seeds[:self.seed_count]
 
     def train(self, budget: str, seeds: Sequence[int], options=None) -> int:
         return train_missing(self.methods, self.settings, budget, seeds, options)
 
     def model_entries(self, budget: str, seeds: Sequence[int]) -> Iterable:
-        return (model_entry(m, st, budget, s) for st in self.settings for s in seeds for m in learned(self.methods))
+        yield from (sweep_entry(m, st, budget, i) for st in self.settings if st in EQUAL_BUDGET
+                    for m in learned(self.methods) if m in SWEEP for i in range(len(SWEEP[m])))
+        yield from (model_entry(m, st, budget, s) for st in self.settings for s in seeds for m in learned(self.methods))
+
+    def sweeps(self, budget: str) -> list[dict]:
+        """Every sweep run of the table's flat baselines (`models.sweep_results`), with the choice marked."""
+        out = []
+        for st in self.settings:
+            for m in (m for m in learned(self.methods) if st in EQUAL_BUDGET and m in SWEEP):
+                choice = chosen_params(m, st, budget)
+                out += [r | {"chosen": all(r[k] == v for k, v in choice.items())} for r in sweep_results(m, st, budget)]
+        return out
 
     def test_jobs(self, budget: str, seeds: Sequence[int]) -> list[tuple]:
         return [(m, st, cell, budget, s) for st in self.settings for cell in SETTINGS[st]["cells"]
@@ -85,8 +99,12 @@ class GRGSearchTable(Table):
                     row["n_seeds"], row["episodes"] = len(seeds), episodes
                     if m in learned(self.methods):  # did it learn: its training success, first and last tenth
                         row |= training_fields([model_entry(m, st, budget, s).extra for s in seeds])
+                        steps = [env_steps(m, st, budget, s) for s in seeds]  # pre-training included
+                        row["total_env_steps_seeds"] = steps
+                        row["total_env_steps"] = None if None in steps else int(max(steps))
                     rows.append(row)
-        return rows, {"scale": dataclasses.asdict(RoomScale.at(budget)), "claims": self.claims({"rows": rows})}
+        return rows, {"scale": dataclasses.asdict(RoomScale.at(budget)), "claims": self.claims({"rows": rows}),
+                      "sweeps": self.sweeps(budget), "equal_budget": [st for st in self.settings if st in EQUAL_BUDGET]}
 
     def claims(self, result: Mapping) -> list[dict]:
         return CLAIMS[self.NAME](self.NAME, result["rows"])
@@ -128,8 +146,12 @@ class GRGSearchTable(Table):
         for st in self.settings:
             for seed in self.seeds("paper"):
                 for m in learned(self.methods):
-                    field = "low_steps" if m == "low" else "hier_episodes" if m in HIERARCHICAL else "flat_steps"
-                    yield model_name(m, st, seed), getattr(full, field) / getattr(paper, field) * per_seed
+                    if m not in HIERARCHICAL and m != "low" and st in EQUAL_BUDGET:  # the hierarchical methods' bound
+                        ratio = hierarchical_bound(st, "full") / hierarchical_bound(st, "paper")
+                    else:
+                        field = "low_steps" if m == "low" else "hier_episodes" if m in HIERARCHICAL else "flat_steps"
+                        ratio = getattr(full, field) / getattr(paper, field)
+                    yield model_name(m, st, seed), ratio * per_seed
 
     def full_estimate(self, result: dict | None = None) -> dict:
         """The base's estimate (each paper model's time times `paper_trainings`' ratio), with the trainings
@@ -151,10 +173,47 @@ class GRGSearchTable(Table):
                              for k in metrics)
                  for r in result["rows"]
                  if r.get(metrics[0]) is not None]
-        return "\n\n".join([str(side_by_side(result, metrics)),
-                            f"Means over the training seeds {result['provenance']['seeds']} with 95% t intervals "
-                            f"over the seeds (fewer than 3 seeds: their range):\n"
-                            + "\n".join(lines), "Claims:\n" + format_claims(self.claims(result), table=False)])
+        parts = [str(side_by_side(result, metrics)),
+                 f"Means over the training seeds {result['provenance']['seeds']} with 95% t intervals "
+                 f"over the seeds (fewer than 3 seeds: their range):\n" + "\n".join(lines)]
+        parts += [text for text in (budget_text(result), sweep_text(result)) if text]
+        return "\n\n".join(parts + ["Claims:\n" + format_claims(self.claims(result), table=False)])
+
+
+def budget_text(result: Mapping) -> str:
+    """Each learned method's training budget per setting, in atomic env steps with its pre-training (the
+    rows' `total_env_steps`: the most over the seeds), and whether every baseline had at least HRL-GRG's
+    (its fewest over the seeds); "" where the rows do not record it (models trained before it was)."""
+    lines = []
+    for setting in dict.fromkeys(r["setting"] for r in result["rows"]):
+        steps = {r["method"]: r["total_env_steps_seeds"] for r in result["rows"]
+                 if r["setting"] == setting and r.get("total_env_steps_seeds")}
+        if not steps or any(None in v for v in steps.values()):
+            continue
+        ours = min(steps.get("HRL-GRG", [0]))
+        line = f"  {setting}: " + "; ".join(f"{m} {max(v):,}" + (f" (its seeds {min(v):,} to {max(v):,})"
+                                                                  if min(v) != max(v) else "")
+                                            for m, v in steps.items())
+        short = [m for m, v in steps.items() if m != "HRL-GRG" and min(v) < ours]
+        lines.append(line + (f"; every baseline at least HRL-GRG's {ours:,}" if not short else
+                             f"; below HRL-GRG's {ours:,}: {', '.join(short)} (an unequal budget)"))
+    return ("Training budgets, atomic env steps with the pre-training (the low level's for HRL and HRL-GRG):\n"
+            + "\n".join(lines)) if lines else ""
+
+
+def sweep_text(result: Mapping) -> str:
+    """The flat baselines' sweep (`models.SWEEP`): each run's parameters and training success over the last
+    tenth, the chosen one marked; "" where the table had none."""
+    runs = result.get("sweeps") or []
+    if not runs:
+        return ""
+    lines = [f"  {'*' if r['chosen'] else ' '} {r['method']} in {r['setting']}: lr {r['lr']:g}"
+             + (f", entropy weight {r['entropy_weight']:g}" if "entropy_weight" in r else "")
+             + f": training success over the last tenth {r['train_SR_last']:.2f}" if r["train_SR_last"] is not None
+             else f"  {r['method']}: no training episode ended" for r in runs]
+    r0 = runs[0]
+    return (f"Sweep ({r0['steps']:,} atomic steps per run, a quarter of the baseline's, training seed {r0['seed']}; "
+            "* the run chosen, the highest training success):\n" + "\n".join(lines))
 
 
 # ---------------------------------------------------------------- the claims
@@ -293,4 +352,4 @@ TABLE_5_6 = GRGSearchTable(
         ("HRL", ((0.77, 0.15), (0.05, 0.00), (0.43, 0.05), (0.28, 0.02))),
         ("HRL-GRG", ((0.88, 0.33), (0.79, 0.21), (0.76, 0.20), (0.62, 0.10))))
         for (sc, sp), v in zip([*SETTINGS["house"]["cells"], *SETTINGS["houses"]["cells"]], values)),
-    methods=METHODS_5_6, settings=("house", "houses"))
+    methods=METHODS_5_6, settings=("house", "houses"), seed_count=HOUSE_SEEDS)

@@ -57,7 +57,8 @@ class RoomScale(Scale):
     low_steps: int
     """atomic steps of the low level's pre-training (chapter 4's approach policy, approach a visible object)"""
     flat_steps: int
-    """atomic steps of DQN, A2C and SCENE PRIORS"""
+    """atomic steps of DQN and A2C in the house settings (Table 5.6); in an `EQUAL_BUDGET` setting (the rooms of
+    Table 5.5) the flat baselines train `models.hierarchical_bound` steps instead"""
     hier_episodes: int
     """training episodes of HRL and HRL-GRG (the dissertation: 100,000)"""
     tests: int
@@ -75,11 +76,16 @@ class RoomScale(Scale):
                    "hier_episodes": 400, "tests": 20, "train_seeds": (1, 5)},
         # timed on the 2-core machine: each table within the 90 minutes (README, "Chapter 5.4.2 at the paper budget")
         "paper": {"train_rooms": 4, "test_rooms": 2, "train_houses": 4, "low_steps": 300_000, "flat_steps": 150_000,
-                  "hier_episodes": 1_500, "tests": 25, "train_seeds": (1, 5, 13)},
+                  "hier_episodes": 1_500, "tests": 25, "train_seeds": (1, 5, 13, 45, 99)},
         # AI2-THOR: 20 training and 5 test rooms per kind; the dissertation's 100,000 episodes, for a cluster
         "full": {"train_rooms": 20, "test_rooms": 5, "train_houses": 4, "low_steps": 2_000_000,
                  "flat_steps": 5_000_000, "hier_episodes": 100_000, "tests": 100, "train_seeds": (1, 5, 13, 45, 99)},
     }
+
+
+HOUSE_SEEDS = 3
+"""Table 5.6 and Figure 5.6 (the house settings) train the first 3 of `RoomScale.train_seeds` until they are
+retrained with equal budgets (issue 33), so that their shipped models stay the ones they are tested with"""
 
 
 def check_choice(name: str, value: str, allowed) -> None:
