@@ -36,7 +36,8 @@ def test_table_5_5_at_smoke_ships_and_retests_from_the_shipped_models(sandbox, m
     assert shipped == {"rooms-low-seed1.pt", "rooms-SCENE_PRIORS-seed1.pt", "rooms-HRL-GRG-seed1.pt"} | sweeps
     # equal budgets: SCENE PRIORS trains at least HRL-GRG's steps, its pre-training included, with its curriculum
     sp, ours = (next(r for r in result["rows"] if r["method"] == m) for m in ("SCENE PRIORS", "HRL-GRG"))
-    assert sp["total_env_steps"] >= G.models.hierarchical_bound("rooms", "smoke") >= ours["total_env_steps"] > 0
+    assert sp["total_env_steps"] >= G.models.method_budget("rooms", "smoke") == ours["total_env_steps"] > 0
+    assert ours["total_env_steps"] <= G.models.hierarchical_bound("rooms", "smoke")
     assert "every baseline at least HRL-GRG's" in G.TABLE_5_5.format(result)
     # the sweep: its six runs in the JSON, one chosen (the highest training success), its parameters the model's
     assert len(result["sweeps"]) == len(sweeps) and sum(r["chosen"] for r in result["sweeps"]) == 1
@@ -270,15 +271,20 @@ def test_the_sweep_chooses_the_best_training_success_and_the_first_on_a_tie(monk
     scores = [0.2, None, 0.5, 0.5, 0.1, 0.4]  # None: no training episode ended in that run
     runs = [{"index": i, "train_SR_last": s} for i, s in enumerate(scores)]
     monkeypatch.setattr(M, "sweep_results", lambda method, setting, budget: runs)
+    monkeypatch.setattr(M, "env_steps", lambda method, setting, budget, seed: 400_000 + seed)  # HRL-GRG's, measured
     assert M.chosen_params("SCENE PRIORS", "rooms", "paper") == grid[2]
     train, extra = M.baseline_setup("SCENE PRIORS", "rooms", "paper", 5)
     assert (train.lr, extra["entropy_weight"]) == (grid[2]["lr"], grid[2]["entropy_weight"])
-    # equal budgets: the hierarchical methods' whole bound, pre-training included, and HRL-GRG's curriculum
-    s = G.RoomScale.at("paper")
-    assert train.steps == M.hierarchical_bound("rooms", "paper") == s.low_steps + s.hier_episodes * 200
+    # equal budgets: the most HRL-GRG took in any default seed (99 here), pre-training included; its curriculum
+    assert train.steps == M.method_budget("rooms", "paper") == 400_099
     assert extra["curriculum_episodes"] == M.hier_config("HRL-GRG", "rooms", "paper", 5).curriculum_episodes
     short, short_extra = M.baseline_setup("SCENE PRIORS", "rooms", "paper", 1, grid[0], M.SWEEP_SHARE)
-    assert short.steps == train.steps // 4 and short_extra["curriculum_episodes"] == extra["curriculum_episodes"] // 4
+    assert short.steps == 100_025 and short_extra["curriculum_episodes"] == extra["curriculum_episodes"] // 4
+    s = G.RoomScale.at("paper")
+    assert M.hierarchical_bound("rooms", "paper") == s.low_steps + s.hier_episodes * 200  # the bound of it
+    monkeypatch.setattr(M, "env_steps", lambda method, setting, budget, seed: None if seed == 5 else 1)
+    with pytest.raises(ValueError, match="seeds \\[5\\] at paper recorded no steps"):
+        M.method_budget("rooms", "paper")
     # the house settings (Table 5.6) keep their budget and keys until they are retrained the same way
     assert M.baseline_setup("DQN", "house", "paper", 1) == (M.flat_config("paper", 1), {})
     assert M.rollout_steps(2120, 8, 10) == 2160 and M.rollout_steps(160, 16) == 160

@@ -56,7 +56,7 @@ def flat_config(budget: str, seed: int, steps: int | None = None, lr: float | No
 
 
 EQUAL_BUDGET = ("rooms",)
-"""The settings whose flat baselines get at least the hierarchical methods' whole budget, pre-training included,
+"""The settings whose flat baselines get at least HRL-GRG's whole budget, pre-training included (`method_budget`),
 HRL-GRG's curriculum, and a learning rate (and entropy weight) from a sweep (`sweep_results`): Table 5.5 (issue 33;
 Table 5.6's house settings keep `RoomScale.flat_steps` and no curriculum until they are retrained the same way)."""
 N_STEPS = {"A2C": 10, "SCENE PRIORS": 10, "DQN": 1}
@@ -64,23 +64,37 @@ N_STEPS = {"A2C": 10, "SCENE PRIORS": 10, "DQN": 1}
 
 
 def hierarchical_bound(setting: str, budget: str) -> int:
-    """The most atomic steps HRL or HRL-GRG can take in `setting`, pre-training included: the low level's
-    pre-training (whole rollouts, `rollout_steps`) plus every one of its `hier_episodes` run to the episode cap."""
+    """The most atomic steps HRL or HRL-GRG could take in `setting`, pre-training included: the low level's
+    pre-training (whole rollouts, `rollout_steps`) plus every one of its `hier_episodes` run to the episode cap
+    (an upper bound of `method_budget`; the full budget's estimate scales by it)."""
     lc = low_config(setting, budget, 0)
     return (rollout_steps(lc.total_steps, lc.num_envs, lc.n_steps)
             + RoomScale.at(budget).hier_episodes * limits(setting, budget)["max_steps"])
 
 
+def method_budget(setting: str, budget: str) -> int:
+    """The atomic steps the flat baselines train in an `EQUAL_BUDGET` setting: the most that HRL-GRG took in any
+    of the budget's training seeds (`RoomScale.train_seeds`, whatever seeds a run tests), its low level's
+    pre-training included (`env_steps`: measured, not bounded). HRL-GRG's models train first where missing
+    (`train_missing` trains them before the flat methods)."""
+    steps = {seed: env_steps("HRL-GRG", setting, budget, seed) for seed in RoomScale.at(budget).train_seeds}
+    unknown = [seed for seed, n in steps.items() if n is None]
+    if unknown:
+        raise ValueError(f"HRL-GRG's {setting} models of seeds {unknown} at {budget} recorded no steps (trained "
+                         "before they were recorded): delete them from the cache and the shipped models and retrain")
+    return max(steps.values())
+
+
 def baseline_setup(method: str, setting: str, budget: str, seed: int,
                    params: dict | None = None, share: int = 1) -> tuple[TrainConfig, dict]:
     """A flat baseline's training config and its trainer's other arguments (`train_flat`). In an `EQUAL_BUDGET`
-    setting: `hierarchical_bound` steps (divided by `share`, a sweep's shorter run), HRL-GRG's curriculum (its
+    setting: `method_budget` steps (divided by `share`, a sweep's shorter run), HRL-GRG's curriculum (its
     length divided by `share`), the learning rate and, for the actor-critics, the entropy weight of `params`
     (None: the sweep's choice, `chosen_params`). Elsewhere `flat_config` and no extra argument."""
     if setting not in EQUAL_BUDGET:
         return flat_config(budget, seed), {}
     params = chosen_params(method, setting, budget) if params is None else params
-    train = flat_config(budget, seed, steps=hierarchical_bound(setting, budget) // share, lr=params["lr"])
+    train = flat_config(budget, seed, steps=-(-method_budget(setting, budget) // share), lr=params["lr"])
     extra = {"curriculum_episodes": max(1, hier_config("HRL-GRG", setting, budget, seed).curriculum_episodes // share)}
     if method != "DQN":
         extra["entropy_weight"] = params["entropy_weight"]
@@ -262,20 +276,37 @@ def sweep_job(method: str, setting: str, budget: str, index: int) -> None:
 
 
 def train_missing(methods, settings, budget: str, seeds: Sequence[int], options=None) -> int:
-    """Train what the cache lacks on `options`' executor: the low levels, the flat baselines' sweeps
-    (`EQUAL_BUDGET` settings), then the methods' models."""
+    """Train what the cache lacks on `options`' executor, in order: the low levels; the hierarchical methods;
+    where a flat baseline trains in an `EQUAL_BUDGET` setting, HRL-GRG of every default seed (its budget,
+    `method_budget`) and the baseline's sweep; then the flat methods. Each list is made once the one before is
+    trained (a flat baseline's config reads HRL-GRG's records and the sweep's)."""
     cache = CHAPTER.model_cache(budget)
     keys = learned(methods)
+    flat_keys = [k for k in keys if k not in HIERARCHICAL and k != "low"]
+    equal = [st for st in settings if st in EQUAL_BUDGET] if flat_keys else []
+
+    def missing(method: str, setting: str, seed: int) -> bool:
+        return cache.lookup(*model_key(method, setting, budget, seed), family(method)) is None
+
+    stages = (
+        ("low-level pre-trainings", train_job, lambda: [
+            ("low", st, budget, s) for st in settings for s in seeds if "low" in keys and missing("low", st, s)]),
+        ("hierarchical trainings", train_job, lambda: [
+            (m, st, budget, s) for st in settings for s in seeds for m in keys if m in HIERARCHICAL
+            and missing(m, st, s)]),
+        ("HRL-GRG (the baselines' budget)", train_job, lambda: [
+            ("HRL-GRG", st, budget, s) for st in equal for s in RoomScale.at(budget).train_seeds
+            if missing("HRL-GRG", st, s)]),
+        ("baseline sweeps", sweep_job, lambda: [
+            (m, st, budget, i) for st in equal for m in flat_keys if m in SWEEP for i in range(len(SWEEP[m]))
+            if cache.lookup(*sweep_key(m, st, budget, i), family(m)) is None]),
+        ("flat trainings", train_job, lambda: [
+            (m, st, budget, s) for st in settings for s in seeds for m in flat_keys if missing(m, st, s)]),
+    )
     count = 0
-    sweeps = [(m, st, budget, i) for st in settings if st in EQUAL_BUDGET for m in keys if m in SWEEP
-              for i in range(len(SWEEP[m])) if cache.lookup(*sweep_key(m, st, budget, i), family(m)) is None]
-    CHAPTER.run_jobs(sweep_job, sweeps, "baseline sweeps", options)
-    count += len(sweeps)
-    for group, desc in ((keys[:1] if keys[:1] == ["low"] else [], "low-level pre-trainings"),
-                        ([k for k in keys if k != "low"], "trainings")):
-        jobs = [(m, st, budget, s) for st in settings for s in seeds for m in group
-                if cache.lookup(*model_key(m, st, budget, s), family(m)) is None]
-        CHAPTER.run_jobs(train_job, jobs, desc, options)
+    for desc, job, jobs_now in stages:
+        jobs = jobs_now()
+        CHAPTER.run_jobs(job, jobs, desc, options)
         count += len(jobs)
     return count
 

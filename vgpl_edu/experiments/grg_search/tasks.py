@@ -58,7 +58,7 @@ class RoomScale(Scale):
     """atomic steps of the low level's pre-training (chapter 4's approach policy, approach a visible object)"""
     flat_steps: int
     """atomic steps of DQN and A2C in the house settings (Table 5.6); in an `EQUAL_BUDGET` setting (the rooms of
-    Table 5.5) the flat baselines train `models.hierarchical_bound` steps instead"""
+    Table 5.5) the flat baselines train HRL-GRG's measured steps instead (`models.method_budget`)"""
     hier_episodes: int
     """training episodes of HRL and HRL-GRG (the dissertation: 100,000)"""
     tests: int
