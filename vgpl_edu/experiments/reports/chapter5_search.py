@@ -163,13 +163,22 @@ def readme_section(data: Path | str, *args: str) -> str:
     if path55.exists():
         d = json.loads(path55.read_text())
         models = manifests("table5.5")
-        sp, hg = config_of(models, "SCENE PRIORS")["train"], config_of(models, "HRL-GRG")["grg"]
+        sp_cfg = config_of(models, "SCENE PRIORS")
+        sp, hg = sp_cfg["train"], config_of(models, "HRL-GRG")["grg"]
         rooms = d["scale"]["train_rooms"]
         seeds = d["provenance"]["seeds"]
         cells = list(G.SETTINGS["rooms"]["cells"])
-        w(intro("table5.5", d, f"trains SCENE PRIORS ({sp['steps']:,} atomic steps) and HRL-GRG ({hg['episodes']:,} "
-                                f"episodes) on the seen goals of {rooms} training rooms of each of the four kinds "
-                                f"({d['scale']['test_rooms']} unseen rooms per kind for testing)"))
+        equal = "rooms" in d.get("equal_budget", [])
+        sp_what = (f"SCENE PRIORS ({sp['steps']:,} atomic steps, the most HRL-GRG took in any training seed with its "
+                   f"low level's pre-training (`models.method_budget`), with HRL-GRG's curriculum over "
+                   f"{sp_cfg['curriculum_episodes']:,} episodes, learning rate {sp['lr']:g} and entropy weight "
+                   f"{sp_cfg['entropy_weight']:g} from the sweep below)" if equal else
+                   f"SCENE PRIORS ({sp['steps']:,} atomic steps)")
+        sweeps = [m for m in models if "-sweep" in m["name"]]
+        w(intro("table5.5", d, (f"sweeps SCENE PRIORS' learning rate and entropy weight ({len(sweeps)} runs), "
+                                if sweeps else "") +
+                f"trains {sp_what} and HRL-GRG ({hg['episodes']:,} episodes) on the seen goals of {rooms} training "
+                f"rooms of each of the four kinds ({d['scale']['test_rooms']} unseen rooms per kind for testing)"))
         w("Table 5.5, the improvement over Random (the same seed's Random on the same tasks):\n")
         w("| cell | Random SR | method | SR gain ours | SPL gain ours | SR / SPL gain dissertation |")
         w("|---|---|---|---|---|---|")
@@ -196,6 +205,9 @@ def readme_section(data: Path | str, *args: str) -> str:
         out += gate_table(rows, ("SCENE PRIORS", "HRL-GRG"), cells)
         rnd_sr = [rows[("Random", *c)]["SR"] for c in cells]
         tail = {m: [G.final_training_success(m, "rooms", s) for s in seeds] for m in ("SCENE PRIORS", "HRL-GRG", "low")}
+        for block in (G.tables.budget_text(d), G.tables.sweep_text(d)):
+            if block:  # printed by `TABLE_5_5.format` from the JSON (`total_env_steps`, `sweeps`)
+                w("\n" + block.replace("\n  ", "\n- ").replace(":\n", ":\n\n", 1))
         w(f"\nIn the last tenth of its training (`experiments.grg_search.final_training_success`, from the shipped "
           f"models) SCENE PRIORS succeeded in {fmt(tail['SCENE PRIORS'])} of its episodes and HRL-GRG in "
           f"{fmt(tail['HRL-GRG'])} (training seeds {', '.join(map(str, seeds))}), against Random's test SR of "
@@ -235,7 +247,17 @@ def readme_section(data: Path | str, *args: str) -> str:
           + "; ".join(f"{c['id'].rsplit('/', 1)[1].replace('_', ' ')} **{c['verdict']}**{effect(c)}"
                       for c in claims if "/sr_drops_unseen/" in c["id"]) + ".")
         cap = G.limits("rooms", "paper")["max_steps"]
-        if not any(c.verdict == HOLDS for _, c in sp_vs_random):
+        if equal and not any(c.verdict == HOLDS for _, c in sp_vs_random):
+            tried = sorted({(r["lr"], r["entropy_weight"]) for r in d.get("sweeps", [])})
+            w(f"\nSCENE PRIORS is above Random in none of the four cells: \"{BASELINE_DID_NOT_LEARN}\". What was tried: "
+              f"HRL-GRG's whole budget ({sp['steps']:,} atomic steps, the most of its seeds, its pre-training "
+              f"included) with its curriculum, "
+              f"and the sweep's {len(tried)} settings of learning rate and entropy weight ("
+              + ", ".join(f"{lr:g} / {e:g}" for lr, e in tried) + ") on a quarter of those steps, the best kept. "
+              f"Hypothesis (not measured; the run that would test it: `{FULL.format(table='table5.5')}`): a flat "
+              f"actor-critic on the sparse success reward of {cap}-step episodes needs more steps than the hierarchy "
+              "whose low level is pre-trained to approach what it sees.")
+        elif not any(c.verdict == HOLDS for _, c in sp_vs_random):
             w(f"\nSCENE PRIORS is above Random in none of the four cells. Hypothesis (not measured; the run that would test it: `{FULL.format(table='table5.5')}`, SCENE PRIORS at "
           f"the dissertation's training length): SCENE PRIORS, a flat actor-critic on the sparse success reward of "
           f"{cap}-step episodes, has not started to learn in {sp['steps']:,} atomic steps, while HRL-GRG's high level "
