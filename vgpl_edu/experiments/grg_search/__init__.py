@@ -6,8 +6,9 @@ houses (the House3D stand-in, Table 5.6), on chapter 3's search task, and what H
   the budgets' `RoomScale` and the cells' fixed test lists;
 - `methods`: the tables' methods and the networks their trainings share;
 - `probes`: the trainer families and their probes (docs/ARCHITECTURE.md, Validity);
-- `models`: configs, cache names, training (`CHAPTER`'s cache) and a trained method on a test task;
-- `tables`: Tables 5.5 and 5.6, their rows and claims;
+- `models`: configs, cache names, training (`CHAPTER`'s cache), the flat baselines' budget, curriculum and
+  sweep (`EQUAL_BUDGET`, `method_budget`, `SWEEP`), and a trained method on a test task;
+- `tables`: Tables 5.5 and 5.6, their rows, claims, budgets and sweeps (`budget_text`, `sweep_text`);
 - `figure`: Figure 5.6 and the random-walk check of Random's SR;
 - `playback`: one test episode beside its baseline's, for notebook 04b's animation;
 - `watch`: the "Watch it learn" cell's agent, HRL-GRG's high level and GRG trained now in a few rooms.
@@ -18,7 +19,7 @@ from .methods import HIERARCHICAL, METHODS_5_5, METHODS_5_6
 from .models import CHAPTER, final_training_success, model_entry, model_name, policy_on
 from .playback import cell_episode, grg_plans, option_name, playback_baseline, search_playback
 from .probes import families, family, manifest_family
-from .tables import TABLE_5_5, TABLE_5_6, GRGSearchTable, test_cell
+from .tables import TABLE_5_5, TABLE_5_6, GRGSearchTable, budget_text, sweep_text, test_cell
 from .tasks import (ROOM_KINDS, SETTINGS, SPLITS, TEST_EPSILON, TEST_SEED, UNSEEN_HOUSE_GOALS, UNSEEN_PER_KIND,
                     RoomScale, goal_split, house_goal_split, house_seeds, house_task, kind_categories, limits,
                     multi_room_house, room_seeds, room_task, setting_task)
@@ -32,5 +33,6 @@ __all__ = [
     "kind_categories", "limits", "manifest_family", "model_entry", "model_name", "multi_room_house", "option_name",
     "playback_baseline", "policy_on", "random_walk_success", "random_walk_table", "room_seeds", "room_task",
     "same_room_pairs", "search_playback", "setting_task", "strong_edges", "test_cell", "true_relations",
+    "budget_text", "sweep_text",
     "WatchSize", "watch_it_learn", "watch_rooms",
 ]
