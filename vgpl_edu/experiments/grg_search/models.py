@@ -22,6 +22,7 @@ from ...graphs.grg import GoalsRelationalGraph
 from ...utils import TorchThreads
 from ...utils.checkpoint import CacheEntry
 from ...utils.training import training_success
+from .. import sweeps
 from ..base import Chapter
 from .methods import EMBEDDINGS, HIERARCHICAL, corpus, flat_net
 from .probes import family
@@ -203,12 +204,10 @@ def env_steps(method: str, setting: str, budget: str, seed: int) -> int | None:
 
 
 # ---------------------------------------------------------------- the baselines' sweep (EQUAL_BUDGET settings)
-SWEEP = {"SCENE PRIORS": tuple({"lr": lr, "entropy_weight": w} for lr in (3e-4, 1e-3, 3e-3) for w in (0.01, 0.05)),
-         "A2C": tuple({"lr": lr, "entropy_weight": w} for lr in (3e-4, 1e-3, 3e-3) for w in (0.01, 0.05)),
-         "DQN": tuple({"lr": lr} for lr in (3e-4, 1e-3, 3e-3))}
-"""Each flat baseline's grid: three learning rates (Adam; TrainConfig's 1e-3 in the middle) and, for the
-actor-critics, two entropy weights (chapter 2's 0.01 and more exploration)"""
-SWEEP_SHARE = 4
+SWEEP = {"SCENE PRIORS": sweeps.grid(actor_critic=True), "A2C": sweeps.grid(actor_critic=True),
+         "DQN": sweeps.grid(actor_critic=False)}
+"""Each flat baseline's grid (`experiments.sweeps`: three learning rates; two entropy weights for the actor-critics)"""
+SWEEP_SHARE = sweeps.SHARE
 """a sweep run trains a quarter of the baseline's steps, with its curriculum a quarter as long, on the first
 training seed, and is scored by its training success over the last tenth (`training_success`)"""
 
@@ -254,8 +253,7 @@ def chosen_params(method: str, setting: str, budget: str) -> dict:
     """The sweep's choice for a baseline: the parameters of its run with the highest training success over
     the last tenth (the first in `SWEEP` order on a tie)."""
     runs = sweep_results(method, setting, budget)
-    best = max(runs, key=lambda r: (r["train_SR_last"] if r["train_SR_last"] is not None else -1.0, -r["index"]))
-    return dict(SWEEP[method][best["index"]])
+    return dict(SWEEP[method][runs[sweeps.best_run([r["train_SR_last"] for r in runs])]["index"]])
 
 
 # ---------------------------------------------------------------- training what a run needs

@@ -1,0 +1,37 @@
+"""A baseline's small sweep, written once for every chapter (issue 33: a baseline learns before it is beaten):
+the grid of learning rates (and, for an actor-critic, entropy weights), how long a sweep run trains, and which
+run is chosen. A chapter trains the runs through its model cache (`grg_search.models.sweep_entry`), so that they
+are models like any other, shipped with the table and re-read from the shipped files; the table's JSON keeps every
+run (`sweeps`) and its `format` prints them.
+
+The choice is made on training success, never on the test list: the run with the highest success over the last
+tenth of its training (`utils.training.training_success`), the first in the grid's order on a tie; a run in which
+no training episode ended counts below every other.
+"""
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+LEARNING_RATES = (3e-4, 1e-3, 3e-3)
+"""Adam's learning rates a sweep tries: TrainConfig's 1e-3 and a factor of about 3 either side"""
+ENTROPY_WEIGHTS = (0.01, 0.05)
+"""an actor-critic's entropy weights: chapter 2's 0.01 and more exploration"""
+SHARE = 4
+"""a sweep run trains a quarter of the baseline's steps (its curriculum, where it has one, a quarter as long) on
+the table's first training seed"""
+
+
+def grid(actor_critic: bool) -> tuple[dict, ...]:
+    """The runs of a sweep: every learning rate, times every entropy weight for an actor-critic."""
+    if actor_critic:
+        return tuple({"lr": lr, "entropy_weight": w} for lr in LEARNING_RATES for w in ENTROPY_WEIGHTS)
+    return tuple({"lr": lr} for lr in LEARNING_RATES)
+
+
+def best_run(scores: Sequence[float | None]) -> int:
+    """The index of the chosen run: the highest training success over the last tenth (None: no episode ended,
+    below every score), the first on a tie."""
+    if not scores:
+        raise ValueError("a sweep needs at least one run")
+    ranked = [-1.0 if s is None else float(s) for s in scores]
+    return ranked.index(max(ranked))
