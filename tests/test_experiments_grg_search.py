@@ -38,7 +38,7 @@ def test_table_5_5_at_smoke_ships_and_retests_from_the_shipped_models(sandbox, m
     sp, ours = (next(r for r in result["rows"] if r["method"] == m) for m in ("SCENE PRIORS", "HRL-GRG"))
     assert sp["total_env_steps"] >= G.models.method_budget("rooms", "smoke") == ours["total_env_steps"] > 0
     assert ours["total_env_steps"] <= G.models.hierarchical_bound("rooms", "smoke")
-    assert "every baseline at least HRL-GRG's" in G.TABLE_5_5.format(result)
+    assert "every baseline's seeds at least HRL-GRG's most" in G.TABLE_5_5.format(result)
     # the sweep: its six runs in the JSON, one chosen (the highest training success), its parameters the model's
     assert len(result["sweeps"]) == len(sweeps) and sum(r["chosen"] for r in result["sweeps"]) == 1
     best = next(r for r in result["sweeps"] if r["chosen"])

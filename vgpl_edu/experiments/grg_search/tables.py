@@ -182,21 +182,21 @@ class GRGSearchTable(Table):
 
 def budget_text(result: Mapping) -> str:
     """Each learned method's training budget per setting, in atomic env steps with its pre-training (the
-    rows' `total_env_steps`: the most over the seeds), and whether every baseline had at least HRL-GRG's
-    (its fewest over the seeds); "" where the rows do not record it (models trained before it was)."""
+    rows' `total_env_steps`: the most over the seeds), and whether every baseline's fewest over its seeds was
+    at least HRL-GRG's most; "" where the rows do not record it (models trained before it was)."""
     lines = []
     for setting in dict.fromkeys(r["setting"] for r in result["rows"]):
         steps = {r["method"]: r["total_env_steps_seeds"] for r in result["rows"]
                  if r["setting"] == setting and r.get("total_env_steps_seeds")}
         if not steps or any(None in v for v in steps.values()):
             continue
-        ours = min(steps.get("HRL-GRG", [0]))
+        ours = max(steps.get("HRL-GRG", [0]))
         line = f"  {setting}: " + "; ".join(f"{m} {max(v):,}" + (f" (its seeds {min(v):,} to {max(v):,})"
                                                                   if min(v) != max(v) else "")
                                             for m, v in steps.items())
         short = [m for m, v in steps.items() if m != "HRL-GRG" and min(v) < ours]
-        lines.append(line + (f"; every baseline at least HRL-GRG's {ours:,}" if not short else
-                             f"; below HRL-GRG's {ours:,}: {', '.join(short)} (an unequal budget)"))
+        lines.append(line + (f"; every baseline's seeds at least HRL-GRG's most, {ours:,}" if not short else
+                             f"; below HRL-GRG's most, {ours:,}: {', '.join(short)} (an unequal budget)"))
     return ("Training budgets, atomic env steps with the pre-training (the low level's for HRL and HRL-GRG):\n"
             + "\n".join(lines)) if lines else ""
 
