@@ -70,3 +70,14 @@ def test_fields_of_supervised_records_name_their_phase():
                    "train_loss_last_seeds": [1.0, 1.0], "train_loss_phase": "student"}
     plain = training_fields([{"loss": [3.0, 1.0]}], share=0.5)
     assert plain["train_loss_first"] == 3.0 and plain["train_loss_last"] == 1.0 and "train_loss_phase" not in plain
+
+
+def test_the_learning_curve_at_its_tenths():
+    from vgpl_edu.utils.training import training_tenths
+
+    assert training_tenths({"success": [False] * 10 + [True] * 10}, parts=2) == [0.0, 1.0]
+    assert training_tenths({"returns": [0.0, 1.0, 0.5, 0.0]}, parts=2) == [0.5, 0.5]
+    assert training_tenths({"curve": [(100, 0.2), (200, 0.4), (300, 0.6)]}, parts=3) == pytest.approx([0.2, 0.4, 0.6])
+    assert training_tenths({"curve": [(100, 0.2)]}, parts=2) == [None, 0.2]  # a part with no point
+    with pytest.raises(ValueError, match="no training success"):
+        training_tenths({"loss": [1.0]})

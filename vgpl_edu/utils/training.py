@@ -123,3 +123,26 @@ def training_fields(records: Sequence[Mapping | Sequence[Mapping]], digits: int 
             raise ValueError(f"the records end in different phases: {sorted(map(str, phases))}")
         out["train_loss_phase"] = phases.pop()
     return out
+
+
+def training_tenths(record: Mapping, parts: int = 10) -> list[float | None]:
+    """A training's learning curve at `parts` equal parts of it (tenths), from the records `training_success`
+    reads: the share of successes among each part's episodes (``success``, ``returns``) or the mean of each
+    part's points (``curve``, either form; the first part of a ``(step, rate)`` curve is biased upward: the
+    module docstring); None for a part with nothing in it. Where a table says a baseline did not learn, this
+    is the curve it shows."""
+    check = int(parts)
+    if check < 1:
+        raise ValueError(f"parts must be positive; got {parts}")
+    if "success" in record or "returns" in record:
+        values = ([float(s) for s in record["success"]] if "success" in record
+                  else [float(r > 0) for r in record["returns"]])
+    else:
+        curve = record.get("curve")
+        if curve is None:
+            raise ValueError(f"no training success in a record with keys {sorted(record)}")
+        values = ([v for v in curve["SR"] if v is not None] if isinstance(curve, Mapping)
+                  else [float(point[1]) for point in curve])
+    n = len(values)
+    bounds = [round(n * k / parts) for k in range(parts + 1)]
+    return [float(np.mean(values[a:b])) if b > a else None for a, b in zip(bounds, bounds[1:])]

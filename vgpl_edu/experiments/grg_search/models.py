@@ -21,7 +21,7 @@ from ...budget import is_quiet
 from ...graphs.grg import GoalsRelationalGraph
 from ...utils import TorchThreads
 from ...utils.checkpoint import CacheEntry
-from ...utils.training import training_success
+from ...utils.training import training_success, training_tenths
 from .. import sweeps
 from ..base import Chapter
 from .methods import EMBEDDINGS, HIERARCHICAL, corpus, flat_net
@@ -141,14 +141,24 @@ def model_name(method: str, setting: str, seed: int) -> str:
     return f"{setting}-{method.replace(' ', '_')}-seed{seed}"
 
 
-def final_training_success(method: str, setting: str, seed: int, budget: str = "paper", share: float = 0.1) -> float:
-    """The success rate over the last `share` of a shipped model's training (its per-episode successes,
-    or the points of its learning curve for SCENE PRIORS, DQN and A2C): did the method learn at this budget?"""
+def shipped_record(method: str, setting: str, seed: int, budget: str = "paper") -> dict:
+    """A shipped model's training record (`CacheEntry.extra`), read from its file alone."""
     path = CHAPTER.shipped_file(budget, model_name(method, setting, seed))
     if not path.exists():
         raise FileNotFoundError(f"no shipped {budget} model {path.name} "
                                 f"(ship it: reproduce <table> --budget {budget} --ship)")
-    return training_success(torch.load(path, weights_only=True)["extra"], share)[1]
+    return torch.load(path, weights_only=True)["extra"]
+
+
+def final_training_success(method: str, setting: str, seed: int, budget: str = "paper", share: float = 0.1) -> float:
+    """The success rate over the last `share` of a shipped model's training (its per-episode successes,
+    or the points of its learning curve for SCENE PRIORS, DQN and A2C): did the method learn at this budget?"""
+    return training_success(shipped_record(method, setting, seed, budget), share)[1]
+
+
+def training_curve(method: str, setting: str, seed: int, budget: str = "paper") -> list[float | None]:
+    """A shipped model's training success at each tenth of its training (`utils.training.training_tenths`)."""
+    return training_tenths(shipped_record(method, setting, seed, budget))
 
 
 def model_entry(method: str, setting: str, budget: str, seed: int) -> CacheEntry:

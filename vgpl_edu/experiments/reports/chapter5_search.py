@@ -10,6 +10,8 @@ from __future__ import annotations
 import functools
 import glob
 import json
+
+import numpy as np
 from pathlib import Path
 
 from .. import grg_search as G
@@ -213,6 +215,15 @@ def readme_section(data: Path | str, *args: str) -> str:
           f"{fmt(tail['HRL-GRG'])} (training seeds {', '.join(map(str, seeds))}), against Random's test SR of "
           f"{min(rnd_sr):.2f}-{max(rnd_sr):.2f} in the four cells; the low level HRL-GRG stands on reached its visible "
           f"object in {fmt(tail['low'])} of its last tenth of pre-training episodes.\n")
+
+        curves = {m: [G.models.training_curve(m, "rooms", s) for s in seeds] for m in ("SCENE PRIORS", "HRL-GRG")}
+        tenths_mean = {m: [None if any(c[k] is None for c in cs) else float(np.mean([c[k] for c in cs]))
+                           for k in range(10)] for m, cs in curves.items()}
+        w("Their training success at each tenth of training, the mean over the seeds "
+          "(`grg_search.models.training_curve`; SCENE PRIORS' points average its last 100 episodes, so its first "
+          "tenth reads high, and HRL-GRG's curriculum starts its episodes near the goal): "
+          + "; ".join(f"{m} " + " ".join("-" if v is None else f"{v:.2f}" for v in vs) for m, vs in tenths_mean.items())
+          + ".\n")
 
         # HRL-GRG against Random, and against the dissertation's improvement
         hrl_vs_random = [(f"{sc}, {sp}", above_random(rows[("HRL-GRG", sc, sp)], rows[("Random", sc, sp)], "SR"))
