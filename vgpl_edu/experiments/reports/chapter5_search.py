@@ -10,9 +10,9 @@ from __future__ import annotations
 import functools
 import glob
 import json
+from pathlib import Path
 
 import numpy as np
-from pathlib import Path
 
 from .. import grg_search as G
 from ..grg_search.tables import above_random, drops
