@@ -35,3 +35,25 @@ def best_run(scores: Sequence[float | None]) -> int:
         raise ValueError("a sweep needs at least one run")
     ranked = [-1.0 if s is None else float(s) for s in scores]
     return ranked.index(max(ranked))
+
+
+def mark_chosen(runs: Sequence[dict], choice: dict) -> list[dict]:
+    """The runs of one baseline's sweep, each with "chosen": whether its parameters are `choice`'s."""
+    return [dict(r) | {"chosen": all(r.get(k) == v for k, v in choice.items())} for r in runs]
+
+
+def sweep_text(runs: Sequence[dict]) -> str:
+    """A table's sweeps as its `format` prints them (the runs of its JSON's "sweeps"): each run's parameters,
+    steps and training success over the last tenth, the chosen one marked; "" where there were none."""
+    if not runs:
+        return ""
+    lines = []
+    for r in runs:
+        where = f" in {r['setting']}" if r.get("setting") else ""
+        params = f"lr {r['lr']:g}" + (f", entropy weight {r['entropy_weight']:g}" if "entropy_weight" in r else "")
+        score = ("no training episode ended" if r["train_SR_last"] is None
+                 else f"training success over the last tenth {r['train_SR_last']:.2f}")
+        lines.append(f"  {'*' if r.get('chosen') else ' '} {r['method']}{where}: {params} ({r['steps']:,} steps): {score}")
+    seeds = sorted({r["seed"] for r in runs})
+    return (f"Sweep (each run a quarter of its baseline's steps, training seed {', '.join(map(str, seeds))}; * the "
+            "run chosen, the highest training success):\n" + "\n".join(lines))

@@ -16,7 +16,7 @@ from ...evaluation import evaluate, spl, success_rate
 from ...utils import TorchThreads
 from ...utils.stats import Comparison, against_learned, compare, defined, interval_text, seed_fields
 from ...utils.training import training_fields
-from .. import side_by_side
+from .. import side_by_side, sweeps
 from ..base import Table, claim, format_claims
 from .methods import HIERARCHICAL, METHODS_5_5, METHODS_5_6
 from .models import (CHAPTER, EQUAL_BUDGET, SWEEP, chosen_params, env_steps, hierarchical_bound, learned,
@@ -75,8 +75,7 @@ class GRGSearchTable(Table):
         out = []
         for st in self.settings:
             for m in (m for m in learned(self.methods) if st in EQUAL_BUDGET and m in SWEEP):
-                choice = chosen_params(m, st, budget)
-                out += [r | {"chosen": all(r[k] == v for k, v in choice.items())} for r in sweep_results(m, st, budget)]
+                out += sweeps.mark_chosen(sweep_results(m, st, budget), chosen_params(m, st, budget))
         return out
 
     def test_jobs(self, budget: str, seeds: Sequence[int]) -> list[tuple]:
@@ -202,18 +201,9 @@ def budget_text(result: Mapping) -> str:
 
 
 def sweep_text(result: Mapping) -> str:
-    """The flat baselines' sweep (`models.SWEEP`): each run's parameters and training success over the last
-    tenth, the chosen one marked; "" where the table had none."""
-    runs = result.get("sweeps") or []
-    if not runs:
-        return ""
-    lines = [f"  {'*' if r['chosen'] else ' '} {r['method']} in {r['setting']}: lr {r['lr']:g}"
-             + (f", entropy weight {r['entropy_weight']:g}" if "entropy_weight" in r else "")
-             + f": training success over the last tenth {r['train_SR_last']:.2f}" if r["train_SR_last"] is not None
-             else f"  {r['method']}: no training episode ended" for r in runs]
-    r0 = runs[0]
-    return (f"Sweep ({r0['steps']:,} atomic steps per run, a quarter of the baseline's, training seed {r0['seed']}; "
-            "* the run chosen, the highest training success):\n" + "\n".join(lines))
+    """The flat baselines' sweep (`models.SWEEP`), as `experiments.sweeps.sweep_text` prints it; "" where the
+    table had none."""
+    return sweeps.sweep_text(result.get("sweeps") or [])
 
 
 # ---------------------------------------------------------------- the claims
