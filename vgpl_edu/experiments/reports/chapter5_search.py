@@ -220,8 +220,8 @@ def readme_section(data: Path | str, *args: str) -> str:
         tenths_mean = {m: [None if any(c[k] is None for c in cs) else float(np.mean([c[k] for c in cs]))
                            for k in range(10)] for m, cs in curves.items()}
         w("Their training success at each tenth of training, the mean over the seeds "
-          "(`grg_search.models.training_curve`; SCENE PRIORS' points average its last 100 episodes, so its first "
-          "tenth reads high, and HRL-GRG's curriculum starts its episodes near the goal): "
+          "(`grg_search.models.training_curve`; SCENE PRIORS' points average its last 100 episodes; both trained "
+          "with HRL-GRG's curriculum, whose first episodes start near the goal): "
           + "; ".join(f"{m} " + " ".join("-" if v is None else f"{v:.2f}" for v in vs) for m, vs in tenths_mean.items())
           + ".\n")
 
