@@ -237,17 +237,19 @@ def test_random_walk_success_grows_with_the_goal_region_and_uses_the_envs_goal_p
 
 
 def test_the_full_estimate_scales_each_shipped_paper_model_by_its_training_length():
-    shipped = {p.stem: json.loads(p.read_text()) for p in (G.CHAPTER.shipped_root / "paper").glob("rooms-*.json")}
+    shipped = {p.stem: json.loads(p.read_text()) for p in (G.CHAPTER.shipped_root / "paper").glob("rooms-*.json")
+               if "-sweep" not in p.stem}  # the sweep's runs choose a learning rate: not the table's trainings
     if not shipped:
         pytest.skip("no shipped paper models of Table 5.5")
     paper, full = G.RoomScale.at("paper"), G.RoomScale.at("full")
-    field = {"low": "low_steps", "SCENE_PRIORS": "flat_steps", "HRL-GRG": "hier_episodes"}
+    bound = G.models.hierarchical_bound("rooms", "full") / G.models.hierarchical_bound("rooms", "paper")
+    ratio = {"low": full.low_steps / paper.low_steps, "SCENE_PRIORS": bound,  # HRL-GRG's budget, by its bounds
+             "HRL-GRG": full.hier_episodes / paper.hier_episodes}
     method = {name: name.removeprefix("rooms-").rsplit("-seed", 1)[0] for name in shipped}  # rooms-low-seed1 -> low
-    by_hand = sum(m["train_seconds"] * getattr(full, field[method[name]]) / getattr(paper, field[method[name]])
-                  for name, m in shipped.items())
+    by_hand = sum(m["train_seconds"] * ratio[method[name]] for name, m in shipped.items())
     est = G.TABLE_5_5.full_estimate()
     n_full, n_paper = len(full.train_seeds), len(paper.train_seeds)
-    assert est["trainings"] == len(shipped) * n_full // n_paper == 15
+    assert est["trainings"] == len(shipped) * n_full // n_paper == 15  # 5 seeds x (low, SCENE PRIORS, HRL-GRG)
     assert est["paper_core_hours"] == round(sum(m["train_seconds"] for m in shipped.values()) / 3600, 2)
     assert est["full_core_hours"] == round(by_hand * n_full / n_paper / 3600, 1)
 
