@@ -290,3 +290,14 @@ def test_the_sweep_chooses_the_best_training_success_and_the_first_on_a_tie(monk
     # the house settings (Table 5.6) keep their budget and keys until they are retrained the same way
     assert M.baseline_setup("DQN", "house", "paper", 1) == (M.flat_config("paper", 1), {})
     assert M.rollout_steps(2120, 8, 10) == 2160 and M.rollout_steps(160, 16) == 160
+
+
+def test_a_sweep_runs_manifest_is_of_its_methods_trainer_family():
+    """`validity --stamp` reads each shipped manifest's family from its name: a sweep run's is its method's."""
+    from vgpl_edu.experiments.grg_search.probes import family, manifest_family
+    meta = {"config": {"setting": "rooms"}}
+    assert manifest_family(meta | {"name": "rooms-SCENE_PRIORS-sweep3-seed1"}) == family("SCENE PRIORS")
+    assert manifest_family(meta | {"name": "rooms-SCENE_PRIORS-seed5"}) == family("SCENE PRIORS")
+    for bad in ("rooms-SCENE_PRIORS-sweepX-seed1", "rooms-PPO-sweep1-seed1", "house-HRL-GRG-seed1"):
+        with pytest.raises(ValueError, match="not a model of grg_search's methods"):
+            manifest_family(meta | {"name": bad})

@@ -10,6 +10,7 @@ no training episode ended counts below every other.
 """
 from __future__ import annotations
 
+import re
 from collections.abc import Sequence
 
 LEARNING_RATES = (3e-4, 1e-3, 3e-3)
@@ -19,6 +20,13 @@ ENTROPY_WEIGHTS = (0.01, 0.05)
 SHARE = 4
 """a sweep run trains a quarter of the baseline's steps (its curriculum, where it has one, a quarter as long) on
 the table's first training seed"""
+
+
+def unswept(method_part: str) -> str:
+    """A model name's method part without a sweep run's index (`sweep_entry`'s names): "SCENE_PRIORS-sweep3" ->
+    "SCENE_PRIORS"; a table's own model's part unchanged. A sweep run trains with its method's trainer, so it is
+    of its method's trainer family (`validity`)."""
+    return re.sub(r"-sweep\d+$", "", method_part)
 
 
 def grid(actor_critic: bool) -> tuple[dict, ...]:

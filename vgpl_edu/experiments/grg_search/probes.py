@@ -11,6 +11,7 @@ from ...agents.gaple import ApproachConfig
 from ...agents.grg_search import GRGSearchConfig
 from ...agents.search import MultiSearchTask
 from ...utils.validity import ChapterFamilies, Family
+from ..sweeps import unswept
 from .methods import HIERARCHICAL, corpus_of, flat_net
 from .tasks import ROOM_SEED_BASE, room, search_task
 
@@ -90,10 +91,11 @@ families = family.all
 
 
 def manifest_family(meta: dict) -> Family:
-    """The trainer family of a shipped model, from its manifest's name (`model_name`: setting, method, seed)."""
+    """The trainer family of a shipped model, from its manifest's name (`model_name`: setting, method, seed; a
+    sweep run's, `sweep_entry`'s, is its method's)."""
     name, setting = meta["name"], meta["config"]["setting"]
     by_name = {m.replace(" ", "_"): m for m in METHOD_KEYS}
-    middle = name[len(setting) + 1:name.rfind("-seed")] if name.startswith(f"{setting}-") else None
+    middle = unswept(name[len(setting) + 1:name.rfind("-seed")]) if name.startswith(f"{setting}-") else None
     if middle not in by_name:
         raise ValueError(f"manifest {name!r}: not a model of grg_search's methods ({', '.join(METHOD_KEYS)})")
     return family(by_name[middle])
