@@ -3,7 +3,8 @@ the shipped `paper` manifests and models of data/models/grg_search/paper/ (a mai
 no number by hand, and every sentence that states a result is chosen by the verdicts and numbers of the JSON).
 
 usage: python .ci/readme/chapter5_search.py . [table5.5=SECONDS] [table5.6=SECONDS]
-SECONDS: the wall time of the training `reproduce <table> --budget paper --ship`, if it was measured.
+SECONDS: the wall time of the training `reproduce <table> --budget paper --ship`, if it was measured; SECONDS+SECONDS
+for a table trained across runs (the cache keeps the models a cut-short run finished).
 """
 import sys
 from pathlib import Path

@@ -48,7 +48,8 @@ def readme_section(data: Path | str, *args: str) -> str:
     after the repository)."""
     data = Path(data)
     argv = ["", str(data.parent), *args]  # the printer's command line
-    command_s = dict((a.split("=")[0], float(a.split("=")[1])) for a in argv[2:])
+    # table=SECONDS, or SECONDS+SECONDS for a table trained across runs (the cache keeps what a run finished)
+    command_s = {a.split("=")[0]: [float(x) for x in a.split("=")[1].split("+")] for a in argv[2:]}
 
     # the random walk runs once per (cell, goal_k): `random_walk_table` and the sentences below read the same runs
     G.figure.random_walk_success = functools.lru_cache(maxsize=None)(G.figure.random_walk_success)
@@ -82,7 +83,9 @@ def readme_section(data: Path | str, *args: str) -> str:
                 f"{what}, then tests every (method, seed) on the same fixed tasks ({scale['tests']} per house in each "
                 f"test cell). The {len(models)} models took {train_s:,.0f} s of training, two at a time on the 2-core "
                 f"machine (each model's time is in its manifest)"
-                + (f"; the command took {seconds / 60:.0f} minutes" if seconds else "")
+                + (f"; the command took {sum(seconds) / 60:.0f} minutes" if seconds else "")
+                + (f" in {len(seconds)} runs ({' + '.join(f'{x / 60:.0f}' for x in seconds)} minutes: a run cut short "
+                   "went on from the models the cache kept)" if seconds and len(seconds) > 1 else "")
                 + f". The table was tested at commit {prov['commit'][:7]} with `--models {how}`"
                 + (" (from the shipped files)" if how == "shipped" else "")
                 + f" in {prov['wall_time_s']:.0f} s (`provenance` of `data/results/{table}.json`). Means over the "
@@ -137,13 +140,17 @@ def readme_section(data: Path | str, *args: str) -> str:
         return against_reference(row[f"{key}_seeds"], theirs, trials=trials)
 
 
-    def gate_table(rows: dict, methods: tuple, cells: list) -> list[str]:
-        """A markdown table: each learned method's SR above the same cell's Random's (the gate of every claim
-        against it, `experiments.grg_search.tables.above_random`), verdict and effect."""
-        out = ["| method | " + " | ".join(f"{sc}, {sp}" for sc, sp in cells) + " |", "|---|" + "---|" * len(cells)]
+    def gate_table(rows: dict, methods: tuple, cells: list, keys: tuple = ("SR",)) -> list[str]:
+        """A markdown table: each learned method's metric (each of `keys`) above the same cell's Random's (the
+        gate of every claim about that metric against it, `experiments.grg_search.tables.above_random`), verdict
+        and effect; a row per (method, metric) when there are several metrics."""
+        label = "method" if len(keys) == 1 else "method, metric"
+        out = [f"| {label} | " + " | ".join(f"{sc}, {sp}" for sc, sp in cells) + " |", "|---|" + "---|" * len(cells)]
         for m in methods:
-            found = [above_random(rows[(m, *cell)], rows[("Random", *cell)], "SR") for cell in cells]
-            out.append(f"| {m} | " + " | ".join(f"{c.verdict}{effect(c)}" for c in found) + " |")
+            for k in keys:
+                found = [above_random(rows[(m, *cell)], rows[("Random", *cell)], k) for cell in cells]
+                name = m if len(keys) == 1 else f"{m}, {k}"
+                out.append(f"| {name} | " + " | ".join(f"{c.verdict}{effect(c)}" for c in found) + " |")
         return out
 
 
@@ -195,16 +202,16 @@ def readme_section(data: Path | str, *args: str) -> str:
         claims = G.TABLE_5_5.claims(d)
         w("\nThe claims, recomputed from the rows' per-seed values (`experiments.grg_search.TABLE_5_5.claims`: "
           "`utils.stats.compare` of the per-seed values, each with its effect and the effect's 95% interval; a claim "
-          "against SCENE PRIORS counts only where SCENE PRIORS' SR is above Random's in the cell, else \"baseline did "
-          "not learn\"):\n")
+          "against SCENE PRIORS counts only where SCENE PRIORS' score in the claim's metric is above Random's in the "
+          "cell, its SR for an SR claim and its SPL for an SPL claim, else \"baseline did not learn\"):\n")
         family = [c for c in claims if "_gain_above/" in c["id"]]
         w(f"- HRL-GRG improves SR / SPL over Random more than SCENE PRIORS, {len(family)} cells and metrics: "
           f"{counts([c['verdict'] for c in family])}")
         out += bullets(claims)
 
-        w(f"\nWhich methods learned: each one's SR above the same cell's Random's (`compare`, unpaired; the gate "
-          f"of the claims above):\n")
-        out += gate_table(rows, ("SCENE PRIORS", "HRL-GRG"), cells)
+        w(f"\nWhich methods learned: each one's SR and SPL above the same cell's Random's (`compare`, unpaired; "
+          f"the gates of the claims above):\n")
+        out += gate_table(rows, ("SCENE PRIORS", "HRL-GRG"), cells, ("SR", "SPL"))
         rnd_sr = [rows[("Random", *c)]["SR"] for c in cells]
         tail = {m: [G.final_training_success(m, "rooms", s) for s in seeds] for m in ("SCENE PRIORS", "HRL-GRG", "low")}
         for block in (G.tables.budget_text(d), G.tables.sweep_text(d)):
@@ -237,9 +244,9 @@ def readme_section(data: Path | str, *args: str) -> str:
           f"Random's: {by_verdict(sp_vs_random)}.")
         gated = [c for c in claims if c["verdict"] == BASELINE_DID_NOT_LEARN]
         if gated:
-            w(f"So {len(gated)} of the table's {len(claims)} claims are \"{BASELINE_DID_NOT_LEARN}\": SCENE PRIORS' SR "
-              "is not above Random's in the cell that gates them (the cell itself, or its seen goals for the two "
-              "seen-to-unseen claims), whatever HRL-GRG's effect"
+            w(f"So {len(gated)} of the table's {len(claims)} claims are \"{BASELINE_DID_NOT_LEARN}\": SCENE PRIORS' "
+              "score in the claim's metric is not above Random's in the cell that gates it (the cell itself, or its "
+              "seen goals for the two seen-to-unseen SR claims), whatever HRL-GRG's effect"
               + (": at this budget the table compares HRL-GRG with Random, not with SCENE PRIORS."
                  if len(gated) == len(claims) else "."))
         # the dissertation's second observation: the lead on unseen goals against the lead on seen
@@ -258,9 +265,25 @@ def readme_section(data: Path | str, *args: str) -> str:
           + "; ".join(f"{c['id'].rsplit('/', 1)[1].replace('_', ' ')} **{c['verdict']}**{effect(c)}"
                       for c in claims if "/sr_drops_unseen/" in c["id"]) + ".")
         cap = G.limits("rooms", "paper")["max_steps"]
-        if equal and not any(c.verdict == HOLDS for _, c in sp_vs_random):
+        learned = [label for label, c in sp_vs_random if c.verdict == HOLDS]
+        if equal and len(learned) < len(sp_vs_random):
             tried = sorted({(r["lr"], r["entropy_weight"]) for r in d.get("sweeps", [])})
-            w(f"\nSCENE PRIORS is above Random in none of the four cells: \"{BASELINE_DID_NOT_LEARN}\". What was tried: "
+            first_cell = cells[0]
+            gain, their_gain = rows[("SCENE PRIORS", *first_cell)], theirs[("SCENE PRIORS", *first_cell)]["SR_gain"]
+            sp_curve = tenths_mean["SCENE PRIORS"]
+            spl_learned = [f"{sc}, {sp}" for sc, sp in cells if above_random(
+                rows[("SCENE PRIORS", sc, sp)], rows[("Random", sc, sp)], "SPL").verdict == HOLDS]
+
+            def where(found: list[str]) -> str:
+                return "none of the four cells" if not found else f"{len(found)} of the four cells ({words(found)})"
+            w(f"\nSCENE PRIORS' SR is above Random's in {where(learned)} and its SPL in {where(spl_learned)} (the gates "
+              f"above). "
+              f"Its SR gain in {', '.join(first_cell)} is {text(gain, 'SR_gain')} (the dissertation's "
+              f"{their_gain:.2f}). Its training success "
+              + (f"goes from {sp_curve[0]:.2f} in the first tenth of training, when the curriculum starts its "
+                 f"episodes near the goal, to {sp_curve[-1]:.2f} in the last, when they start anywhere (the curve "
+                 "above). " if None not in (sp_curve[0], sp_curve[-1]) else "is in the curve above. ")
+              + f"What was tried: "
               f"HRL-GRG's whole budget ({sp['steps']:,} atomic steps, the most of its seeds, its pre-training "
               f"included) with its curriculum, "
               f"and the sweep's {len(tried)} settings of learning rate and entropy weight ("
