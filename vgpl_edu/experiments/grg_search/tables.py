@@ -160,10 +160,14 @@ class GRGSearchTable(Table):
         full = RoomScale.at("full")
         n_full, n_paper = len(full.train_seeds), len(self.seeds("paper"))
         est = super().full_estimate(result)
+        equal = [st for st in self.settings if st in EQUAL_BUDGET]
+        flat = ("the flat baselines at HRL-GRG's bound, " + ", ".join(
+            f"{hierarchical_bound(st, 'full'):,} atomic steps in {st}" for st in equal)
+            + " (the sweep's runs not counted)") if equal else f"{full.flat_steps:,} flat atomic steps"
         return est | {"trainings": est["trainings"] * n_full // n_paper,
                       "basis": f"paper training times x the ratio of the training lengths ({full.low_steps:,} "
-                               f"low-level and {full.flat_steps:,} flat atomic steps, {full.hier_episodes:,} "
-                               f"hierarchical episodes at full), {n_full} seeds"}
+                               f"low-level atomic steps, {flat}, {full.hier_episodes:,} hierarchical episodes at "
+                               f"full), {n_full} seeds"}
 
     def format(self, result: dict) -> str:
         metrics = ("SR_gain", "SPL_gain") if self.gains else ("SR", "SPL")
