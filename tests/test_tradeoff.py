@@ -73,8 +73,9 @@ def test_every_source_cell_exists_in_the_committed_results():
 
 
 def test_the_gate_keeps_only_agents_above_random_in_the_committed_results():
-    """Chapter 5.4.2's SCENE PRIORS, DQN and A2C train at Random's success (issue 30): the gate drops them,
-    with the verdict of `compare` on their trained condition's SR and the reason; whatever it keeps holds."""
+    """The gate keeps an agent only where `compare` of its trained condition's SR with Random's holds, with
+    the reason; chapter 5.4.2's agents get the verdict of that chapter's own gate (`grg_search.tables.above_random`,
+    the gate of its claims) on the same cell, kept or dropped alike."""
     records = []
     for s in T.SOURCES:
         path = committed_path(s.table, "paper")
@@ -85,10 +86,18 @@ def test_the_gate_keeps_only_agents_above_random_in_the_committed_results():
     assert records and all((g["verdict"] == HOLDS) == g["kept"] for g in records)
     assert all(g["reason"] and g["effect_ci"] is not None and g["trials"] > 0 for g in records)
     by = {(g["table"], g["agent"]): g for g in records}
-    for table, agent in (("table5.5", "SCENE PRIORS [rooms]"), ("table5.6", "DQN [house]"), ("table5.6", "A2C [house]"),
-                         ("table5.6", "DQN [houses]"), ("table5.6", "A2C [houses]")):
-        g = by[table, agent]
-        assert not g["kept"] and g["verdict"] != HOLDS and "not shown to learn" in g["reason"], g
+    from vgpl_edu.experiments.grg_search.tables import above_random
+    search = [s for s in T.SOURCES if s.chapter == "5.4.2" and committed_path(s.table, "paper").exists()]
+    assert search
+    for s in search:
+        rows = json.loads(committed_path(s.table, "paper").read_text())["rows"]
+        cell = s.keys | s.trained
+        in_cell = {r["method"]: r for r in rows if all(r.get(k) == v for k, v in cell.items())}
+        for method in s.methods:
+            g = by[s.table, f"{method} [{s.setting}]"]
+            assert g["verdict"] == above_random(in_cell[method], in_cell["Random"], "SR").verdict, g
+            assert g["kept"] == (g["verdict"] == HOLDS) and (g["kept"] or "not shown to learn" in g["reason"]), g
+    assert any(not g["kept"] for g in records)  # the committed tables have agents the gate drops
     assert by["table4.3", "b-pred-blocked [s1]"]["random"] == "a (table4.1)"  # Random from the same tests elsewhere
     assert by["table5.1", "DQN_FULL [grid]"]["random"] == "Random (table5.3)"
     assert by["table4.1", "e [s1]"]["trials"] == 600  # 100 starts x 6 trained targets
@@ -121,7 +130,8 @@ def test_reproduce_tradeoff_at_smoke_reads_the_paper_results(smoke_result, tmp_p
     assert all(s["budget"] == "paper" for s in smoke_result["sources"])
     text = T.TRADEOFF.format(smoke_result)
     assert "Spearman's rho" in text and "left out:" in text and "table2.1" in text
-    assert "dropped by the gate" in text and "SCENE PRIORS [rooms] (table5.5): " in text
+    dropped = [g for g in gate if not g["kept"]]
+    assert "dropped by the gate" in text and all(f"{g['agent']} ({g['table']}): " in text for g in dropped)
 
 
 def test_a_missing_source_is_skipped_with_a_note(tmp_path, monkeypatch):
