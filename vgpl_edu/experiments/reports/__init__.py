@@ -87,6 +87,29 @@ def tally(claims: Iterable[Mapping]) -> dict[str, int]:
                                                                  BASELINE_DID_NOT_LEARN)}
 
 
+def command_seconds(arg: str | None) -> list[float]:
+    """A printer's measured wall time of a training command: "2820" -> [2820.0]; "4776+1487" -> both runs of a
+    table trained across runs (the cache keeps the models a cut-short or earlier run finished); None -> []."""
+    if not arg:
+        return []
+    try:
+        return [float(x) for x in arg.split("+")]
+    except ValueError:
+        raise ValueError(f"a command's wall time is SECONDS or SECONDS+SECONDS, not {arg!r}") from None
+
+
+def took_text(seconds: list[float]) -> str:
+    """"; the command took 47 minutes", or across runs "; the command took 104 minutes in 2 runs (80 + 25 minutes:
+    each run went on from the models the cache kept)"; "" when unmeasured."""
+    if not seconds:
+        return ""
+    text = f"; the command took {sum(seconds) / 60:.0f} minutes"
+    if len(seconds) > 1:
+        text += (f" in {len(seconds)} runs ({' + '.join(f'{x / 60:.0f}' for x in seconds)} minutes: each run went on "
+                 "from the models the cache kept)")
+    return text
+
+
 def budget_note(result: Mapping) -> str:
     """Which run a text describes: its budget and training seeds, and what two seeds can show."""
     prov = result.get("provenance", {})

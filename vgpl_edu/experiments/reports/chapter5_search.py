@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import command_seconds, took_text
 from .. import grg_search as G
 from ..grg_search.tables import above_random, drops
 from ...utils.stats import (BASELINE_DID_NOT_LEARN, DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, VERDICTS,
@@ -48,8 +49,8 @@ def readme_section(data: Path | str, *args: str) -> str:
     after the repository)."""
     data = Path(data)
     argv = ["", str(data.parent), *args]  # the printer's command line
-    # table=SECONDS, or SECONDS+SECONDS for a table trained across runs (the cache keeps what a run finished)
-    command_s = {a.split("=")[0]: [float(x) for x in a.split("=")[1].split("+")] for a in argv[2:]}
+    # table=SECONDS, or SECONDS+SECONDS for a table trained across runs (`reports.command_seconds`)
+    command_s = {a.split("=")[0]: command_seconds(a.split("=")[1]) for a in argv[2:]}
 
     # the random walk runs once per (cell, goal_k): `random_walk_table` and the sentences below read the same runs
     G.figure.random_walk_success = functools.lru_cache(maxsize=None)(G.figure.random_walk_success)
@@ -83,9 +84,7 @@ def readme_section(data: Path | str, *args: str) -> str:
                 f"{what}, then tests every (method, seed) on the same fixed tasks ({scale['tests']} per house in each "
                 f"test cell). The {len(models)} models took {train_s:,.0f} s of training, two at a time on the 2-core "
                 f"machine (each model's time is in its manifest)"
-                + (f"; the command took {sum(seconds) / 60:.0f} minutes" if seconds else "")
-                + (f" in {len(seconds)} runs ({' + '.join(f'{x / 60:.0f}' for x in seconds)} minutes: a run cut short "
-                   "went on from the models the cache kept)" if seconds and len(seconds) > 1 else "")
+                + took_text(seconds or [])
                 + f". The table was tested at commit {prov['commit'][:7]} with `--models {how}`"
                 + (" (from the shipped files)" if how == "shipped" else "")
                 + f" in {prov['wall_time_s']:.0f} s (`provenance` of `data/results/{table}.json`). Means over the "
