@@ -11,6 +11,7 @@ import glob
 import json
 from pathlib import Path
 
+from . import command_seconds, took_text
 from ...envs.vln import SUCCESS_RADIUS
 from .. import vln as V
 from ...utils.stats import HOLDS, compare, interval_text
@@ -37,7 +38,7 @@ def readme_section(data: Path | str, *args: str) -> str:
     after the repository)."""
     data = Path(data)
     argv = ["", str(data.parent), *args]  # the printer's command line
-    seconds = float(argv[2]) if len(argv) > 2 else None
+    seconds = command_seconds(argv[2] if len(argv) > 2 else None)  # SECONDS, or SECONDS+SECONDS across runs
 
     d = json.loads((data / "results/table6.1.json").read_text())
     models = [json.loads(Path(p).read_text()) for p in sorted(glob.glob(str(data / "models/vln/paper/*.json")))]
@@ -89,7 +90,7 @@ def readme_section(data: Path | str, *args: str) -> str:
            f"{train['student_iterations']:,} with student forcing, on the {data['train_houses']} training houses' routes "
            f"({data['train_routes']} per house, {data['instructions']} instructions each; `{data['folder']}/`). "
            f"The {len(models)} models took {train_s:,.0f} s of training, two at a time on the 2-core machine"
-           + (f"; the command took {seconds / 60:.0f} minutes" if seconds else "") + ". Each is tested on every "
+           + took_text(seconds) + ". Each is tested on every "
            f"(route, instruction) of val seen ({data['val_seen_routes']} new routes per training house, "
            f"{at[FOLLOW, 'val seen']['episodes']} episodes) and val unseen ({data['unseen_houses']} houses never trained "
            f"in, {data['val_unseen_routes']} routes each, {at[FOLLOW, 'val unseen']['episodes']} episodes). The random walk "
@@ -105,10 +106,13 @@ def readme_section(data: Path | str, *args: str) -> str:
             "(`experiments.vln.TABLE_6_1.claims`; a method's own drop paired by seed, two methods unpaired; the effect is "
             "the difference of SR, or of drops in SR, with its 95% interval):", ""]
     out += [bullet(c) for c in claims.values()]
-    out += ["", "The first command trained the nine models"
-            + (f" in {seconds / 60:.0f} minutes" if seconds else "") + " but shipped none: its trainings ran in worker "
-            "processes, which `reproduce --ship` did not see (fixed in bba4353). A second run of the same command found "
-            "them in the local cache and shipped them. The committed table was tested from "
+    by_commit: dict[str, list[int]] = {}
+    for m in models:
+        by_commit.setdefault(m["commit"][:7], []).append(m["seed"])
+    out += ["", ("The models were trained " + ("in one run" if len(by_commit) == 1 else f"in {len(by_commit)} runs")
+                 + " (" + "; ".join(f"at commit {c}: training seeds {', '.join(map(str, sorted(set(ss))))}"
+                                    for c, ss in sorted(by_commit.items(), key=lambda kv: min(kv[1]))) + "). "
+                 "The committed table was tested from ")
             + ("the shipped files (`--models shipped`)" if prov.get("models") == "shipped"
                else f"models {prov.get('models')!r}")
             + f" at commit {str(prov['commit'])[:7]} in {prov['wall_time_s']:.0f} s.", ""]
