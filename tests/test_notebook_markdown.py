@@ -88,3 +88,12 @@ def test_the_control_check_finds_a_tab_and_a_form_feed(tmp_path):
     path.write_text(json.dumps({"cells": [{"cell_type": "markdown", "source": ["$k\times$ and $\frac{1}{N}$"]}]}))
     with pytest.raises(AssertionError, match=r"\(0, '0x9'\), \(0, '0xc'\)"):
         test_no_control_characters(path)
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
+def test_only_checked_cells_keep_their_outputs(path):
+    """The notebooks are committed without outputs, except the cells marked `# NBVAL_CHECK_OUTPUT`, whose stored
+    outputs nbval compares (a cell whose mark was taken away keeps none)."""
+    kept = [i for i, c in enumerate(cells(path)) if c["cell_type"] == "code" and c.get("outputs")
+            and not "".join(c["source"]).startswith("# NBVAL_CHECK_OUTPUT")]
+    assert not kept, f"{path.name}: cells {kept} keep outputs without # NBVAL_CHECK_OUTPUT"
