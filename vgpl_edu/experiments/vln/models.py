@@ -68,7 +68,7 @@ class VLNTrainScale(Scale):
     BUDGETS = {"smoke": {"teacher_iterations": 3, "student_iterations": 3, "batch": 8, "train_seeds": (1,)},
                "lesson": {"teacher_iterations": 500, "student_iterations": 500, "batch": 32, "train_seeds": (1, 5)},
                "paper": {"teacher_iterations": 1500, "student_iterations": 1500, "batch": 32,
-                         "train_seeds": (1, 5, 13)},
+                         "train_seeds": DISSERTATION_SEEDS},
                "full": {"teacher_iterations": 5000, "student_iterations": 5000, "batch": 64,
                         "train_seeds": DISSERTATION_SEEDS}}
 
