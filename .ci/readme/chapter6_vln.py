@@ -3,7 +3,8 @@ the shipped `paper` manifests of data/models/vln/paper/ (a maintainer's tool: th
 and every sentence that states a result is printed from the claims, as `TABLE_6_1.claims` judges the rows now).
 
 usage: python .ci/readme/chapter6_vln.py . [SECONDS]
-SECONDS: the wall time of `reproduce table6.1 --budget paper --ship`, if it was measured (the README's: 2820).
+SECONDS: the wall time of `reproduce table6.1 --budget paper --ship`, if it was measured; SECONDS+SECONDS for a table
+trained across runs (the README's: 2820+1977, seeds 1, 5, 13 then 45, 99).
 """
 import sys
 from pathlib import Path

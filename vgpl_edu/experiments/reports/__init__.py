@@ -105,8 +105,8 @@ def took_text(seconds: list[float]) -> str:
         return ""
     text = f"; the command took {sum(seconds) / 60:.0f} minutes"
     if len(seconds) > 1:
-        text += (f" in {len(seconds)} runs ({' + '.join(f'{x / 60:.0f}' for x in seconds)} minutes: each run went on "
-                 "from the models the cache kept)")
+        text += (f" in {len(seconds)} runs ({' + '.join(f'{x / 60:.0f}' for x in seconds)} minutes: each run trained "
+                 "only the models no earlier run had left, cached or shipped)")
     return text
 
 
