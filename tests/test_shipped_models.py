@@ -21,8 +21,10 @@ def test_the_shipped_models_stay_within_the_size_limits():
     # every table's models, lesson and paper: 192 MiB in all (raised from 40 for chapter 3's 3 x ~45 small models,
     # then to 128 for chapter 4's paper policies: Figure 4.3's 1600 -> 512 layer makes each 1.7 MB at float16,
     # and only the paper models of chapter 4 are shipped, the notebook's lesson runs use them too; then to 192
-    # for chapter 5.4.2: a room's low level reads 30 x 30 x 2 x 8 inputs, 3.7 MB each at float16)
-    assert sum(p.stat().st_size for p in SHIPPED_DIR.rglob("*") if p.is_file()) <= 192 * 2**20
+    # for chapter 5.4.2: a room's low level reads 30 x 30 x 2 x 8 inputs, 3.7 MB each at float16; then to 256 for
+    # issue 33's five training seeds in every table and the baselines' sweep runs shipped with their tables: 197 MiB
+    # with Table 5.5's and 6.1's, Table 5.6's and chapters 3's and 4's still to come)
+    assert sum(p.stat().st_size for p in SHIPPED_DIR.rglob("*") if p.is_file()) <= 256 * 2**20
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=[str(p.relative_to(SHIPPED_DIR)) for p in SHIPPED])
