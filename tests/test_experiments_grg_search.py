@@ -32,7 +32,21 @@ def test_table_5_5_at_smoke_ships_and_retests_from_the_shipped_models(sandbox, m
                           and x["split"] == r["split"])
             assert r["SR_gain"] == pytest.approx(r["SR"] - random["SR"], abs=1e-3)
     shipped = {p.name for p in (sandbox / "models" / "grg_search" / "smoke").glob("*.pt")}
-    assert shipped == {"rooms-low-seed1.pt", "rooms-SCENE_PRIORS-seed1.pt", "rooms-HRL-GRG-seed1.pt"}
+    sweeps = {f"rooms-SCENE_PRIORS-sweep{i}-seed1.pt" for i in range(len(G.models.SWEEP["SCENE PRIORS"]))}
+    assert shipped == {"rooms-low-seed1.pt", "rooms-SCENE_PRIORS-seed1.pt", "rooms-HRL-GRG-seed1.pt"} | sweeps
+    # equal budgets: SCENE PRIORS trains at least HRL-GRG's steps, its pre-training included, with its curriculum
+    sp, ours = (next(r for r in result["rows"] if r["method"] == m) for m in ("SCENE PRIORS", "HRL-GRG"))
+    assert sp["total_env_steps"] >= G.models.method_budget("rooms", "smoke") == ours["total_env_steps"] > 0
+    assert ours["total_env_steps"] <= G.models.hierarchical_bound("rooms", "smoke")
+    assert "every baseline's seeds at least HRL-GRG's most" in G.TABLE_5_5.format(result)
+    # the sweep: its six runs in the JSON, one chosen (the highest training success), its parameters the model's
+    assert len(result["sweeps"]) == len(sweeps) and sum(r["chosen"] for r in result["sweeps"]) == 1
+    best = next(r for r in result["sweeps"] if r["chosen"])
+    score = [-1.0 if r["train_SR_last"] is None else r["train_SR_last"] for r in result["sweeps"]]  # None: none ended
+    assert best["index"] == score.index(max(score))  # the first of the best
+    cfg = G.models.model_key("SCENE PRIORS", "rooms", "smoke", 1)[1]
+    assert (cfg["train"]["lr"], cfg["entropy_weight"]) == (best["lr"], best["entropy_weight"])
+    assert cfg["curriculum_episodes"] == G.models.hier_config("HRL-GRG", "rooms", "smoke", 1).curriculum_episodes
     assert {c["verdict"] for c in result["claims"]} <= set(VERDICTS)
     # one seed: no interval, so SCENE PRIORS is not shown above Random and every claim against it is gated
     assert all(c["verdict"] == BASELINE_DID_NOT_LEARN and c["effect_ci"] is None for c in result["claims"])
@@ -223,17 +237,19 @@ def test_random_walk_success_grows_with_the_goal_region_and_uses_the_envs_goal_p
 
 
 def test_the_full_estimate_scales_each_shipped_paper_model_by_its_training_length():
-    shipped = {p.stem: json.loads(p.read_text()) for p in (G.CHAPTER.shipped_root / "paper").glob("rooms-*.json")}
+    shipped = {p.stem: json.loads(p.read_text()) for p in (G.CHAPTER.shipped_root / "paper").glob("rooms-*.json")
+               if "-sweep" not in p.stem}  # the sweep's runs choose a learning rate: not the table's trainings
     if not shipped:
         pytest.skip("no shipped paper models of Table 5.5")
     paper, full = G.RoomScale.at("paper"), G.RoomScale.at("full")
-    field = {"low": "low_steps", "SCENE_PRIORS": "flat_steps", "HRL-GRG": "hier_episodes"}
+    bound = G.models.hierarchical_bound("rooms", "full") / G.models.hierarchical_bound("rooms", "paper")
+    ratio = {"low": full.low_steps / paper.low_steps, "SCENE_PRIORS": bound,  # HRL-GRG's budget, by its bounds
+             "HRL-GRG": full.hier_episodes / paper.hier_episodes}
     method = {name: name.removeprefix("rooms-").rsplit("-seed", 1)[0] for name in shipped}  # rooms-low-seed1 -> low
-    by_hand = sum(m["train_seconds"] * getattr(full, field[method[name]]) / getattr(paper, field[method[name]])
-                  for name, m in shipped.items())
+    by_hand = sum(m["train_seconds"] * ratio[method[name]] for name, m in shipped.items())
     est = G.TABLE_5_5.full_estimate()
     n_full, n_paper = len(full.train_seeds), len(paper.train_seeds)
-    assert est["trainings"] == len(shipped) * n_full // n_paper == 15
+    assert est["trainings"] == len(shipped) * n_full // n_paper == 15  # 5 seeds x (low, SCENE PRIORS, HRL-GRG)
     assert est["paper_core_hours"] == round(sum(m["train_seconds"] for m in shipped.values()) / 3600, 2)
     assert est["full_core_hours"] == round(by_hand * n_full / n_paper / 3600, 1)
 
@@ -249,3 +265,39 @@ def test_final_training_success_reads_the_last_share_of_a_shipped_record(sandbox
     assert G.final_training_success("SCENE PRIORS", "rooms", 1, share=0.5) == 0.5
     with pytest.raises(FileNotFoundError, match="rooms-DQN-seed1.pt"):
         G.final_training_success("DQN", "rooms", 1)
+
+
+def test_the_sweep_chooses_the_best_training_success_and_the_first_on_a_tie(monkeypatch):
+    M = G.models
+    grid = M.SWEEP["SCENE PRIORS"]
+    scores = [0.2, None, 0.5, 0.5, 0.1, 0.4]  # None: no training episode ended in that run
+    runs = [{"index": i, "train_SR_last": s} for i, s in enumerate(scores)]
+    monkeypatch.setattr(M, "sweep_results", lambda method, setting, budget: runs)
+    monkeypatch.setattr(M, "env_steps", lambda method, setting, budget, seed: 400_000 + seed)  # HRL-GRG's, measured
+    assert M.chosen_params("SCENE PRIORS", "rooms", "paper") == grid[2]
+    train, extra = M.baseline_setup("SCENE PRIORS", "rooms", "paper", 5)
+    assert (train.lr, extra["entropy_weight"]) == (grid[2]["lr"], grid[2]["entropy_weight"])
+    # equal budgets: the most HRL-GRG took in any default seed (99 here), pre-training included; its curriculum
+    assert train.steps == M.method_budget("rooms", "paper") == 400_099
+    assert extra["curriculum_episodes"] == M.hier_config("HRL-GRG", "rooms", "paper", 5).curriculum_episodes
+    short, short_extra = M.baseline_setup("SCENE PRIORS", "rooms", "paper", 1, grid[0], M.SWEEP_SHARE)
+    assert short.steps == 100_025 and short_extra["curriculum_episodes"] == extra["curriculum_episodes"] // 4
+    s = G.RoomScale.at("paper")
+    assert M.hierarchical_bound("rooms", "paper") == s.low_steps + s.hier_episodes * 200  # the bound of it
+    monkeypatch.setattr(M, "env_steps", lambda method, setting, budget, seed: None if seed == 5 else 1)
+    with pytest.raises(ValueError, match="seeds \\[5\\] at paper recorded no steps"):
+        M.method_budget("rooms", "paper")
+    # the house settings (Table 5.6) keep their budget and keys until they are retrained the same way
+    assert M.baseline_setup("DQN", "house", "paper", 1) == (M.flat_config("paper", 1), {})
+    assert M.rollout_steps(2120, 8, 10) == 2160 and M.rollout_steps(160, 16) == 160
+
+
+def test_a_sweep_runs_manifest_is_of_its_methods_trainer_family():
+    """`validity --stamp` reads each shipped manifest's family from its name: a sweep run's is its method's."""
+    from vgpl_edu.experiments.grg_search.probes import family, manifest_family
+    meta = {"config": {"setting": "rooms"}}
+    assert manifest_family(meta | {"name": "rooms-SCENE_PRIORS-sweep3-seed1"}) == family("SCENE PRIORS")
+    assert manifest_family(meta | {"name": "rooms-SCENE_PRIORS-seed5"}) == family("SCENE PRIORS")
+    for bad in ("rooms-SCENE_PRIORS-sweepX-seed1", "rooms-PPO-sweep1-seed1", "house-HRL-GRG-seed1"):
+        with pytest.raises(ValueError, match="not a model of grg_search's methods"):
+            manifest_family(meta | {"name": bad})

@@ -12,6 +12,9 @@ import glob
 import json
 from pathlib import Path
 
+import numpy as np
+
+from . import command_seconds, took_text
 from .. import grg_search as G
 from ..grg_search.tables import above_random, drops
 from ...utils.stats import (BASELINE_DID_NOT_LEARN, DOES_NOT_HOLD, HOLDS, NOT_SEPARATED, VERDICTS,
@@ -46,7 +49,8 @@ def readme_section(data: Path | str, *args: str) -> str:
     after the repository)."""
     data = Path(data)
     argv = ["", str(data.parent), *args]  # the printer's command line
-    command_s = dict((a.split("=")[0], float(a.split("=")[1])) for a in argv[2:])
+    # table=SECONDS, or SECONDS+SECONDS for a table trained across runs (`reports.command_seconds`)
+    command_s = {a.split("=")[0]: command_seconds(a.split("=")[1]) for a in argv[2:]}
 
     # the random walk runs once per (cell, goal_k): `random_walk_table` and the sentences below read the same runs
     G.figure.random_walk_success = functools.lru_cache(maxsize=None)(G.figure.random_walk_success)
@@ -80,7 +84,7 @@ def readme_section(data: Path | str, *args: str) -> str:
                 f"{what}, then tests every (method, seed) on the same fixed tasks ({scale['tests']} per house in each "
                 f"test cell). The {len(models)} models took {train_s:,.0f} s of training, two at a time on the 2-core "
                 f"machine (each model's time is in its manifest)"
-                + (f"; the command took {seconds / 60:.0f} minutes" if seconds else "")
+                + took_text(seconds or [])
                 + f". The table was tested at commit {prov['commit'][:7]} with `--models {how}`"
                 + (" (from the shipped files)" if how == "shipped" else "")
                 + f" in {prov['wall_time_s']:.0f} s (`provenance` of `data/results/{table}.json`). Means over the "
@@ -135,13 +139,17 @@ def readme_section(data: Path | str, *args: str) -> str:
         return against_reference(row[f"{key}_seeds"], theirs, trials=trials)
 
 
-    def gate_table(rows: dict, methods: tuple, cells: list) -> list[str]:
-        """A markdown table: each learned method's SR above the same cell's Random's (the gate of every claim
-        against it, `experiments.grg_search.tables.above_random`), verdict and effect."""
-        out = ["| method | " + " | ".join(f"{sc}, {sp}" for sc, sp in cells) + " |", "|---|" + "---|" * len(cells)]
+    def gate_table(rows: dict, methods: tuple, cells: list, keys: tuple = ("SR",)) -> list[str]:
+        """A markdown table: each learned method's metric (each of `keys`) above the same cell's Random's (the
+        gate of every claim about that metric against it, `experiments.grg_search.tables.above_random`), verdict
+        and effect; a row per (method, metric) when there are several metrics."""
+        label = "method" if len(keys) == 1 else "method, metric"
+        out = [f"| {label} | " + " | ".join(f"{sc}, {sp}" for sc, sp in cells) + " |", "|---|" + "---|" * len(cells)]
         for m in methods:
-            found = [above_random(rows[(m, *cell)], rows[("Random", *cell)], "SR") for cell in cells]
-            out.append(f"| {m} | " + " | ".join(f"{c.verdict}{effect(c)}" for c in found) + " |")
+            for k in keys:
+                found = [above_random(rows[(m, *cell)], rows[("Random", *cell)], k) for cell in cells]
+                name = m if len(keys) == 1 else f"{m}, {k}"
+                out.append(f"| {name} | " + " | ".join(f"{c.verdict}{effect(c)}" for c in found) + " |")
         return out
 
 
@@ -163,13 +171,22 @@ def readme_section(data: Path | str, *args: str) -> str:
     if path55.exists():
         d = json.loads(path55.read_text())
         models = manifests("table5.5")
-        sp, hg = config_of(models, "SCENE PRIORS")["train"], config_of(models, "HRL-GRG")["grg"]
+        sp_cfg = config_of(models, "SCENE PRIORS")
+        sp, hg = sp_cfg["train"], config_of(models, "HRL-GRG")["grg"]
         rooms = d["scale"]["train_rooms"]
         seeds = d["provenance"]["seeds"]
         cells = list(G.SETTINGS["rooms"]["cells"])
-        w(intro("table5.5", d, f"trains SCENE PRIORS ({sp['steps']:,} atomic steps) and HRL-GRG ({hg['episodes']:,} "
-                                f"episodes) on the seen goals of {rooms} training rooms of each of the four kinds "
-                                f"({d['scale']['test_rooms']} unseen rooms per kind for testing)"))
+        equal = "rooms" in d.get("equal_budget", [])
+        sp_what = (f"SCENE PRIORS ({sp['steps']:,} atomic steps, the most HRL-GRG took in any training seed with its "
+                   f"low level's pre-training (`models.method_budget`), with HRL-GRG's curriculum over "
+                   f"{sp_cfg['curriculum_episodes']:,} episodes, learning rate {sp['lr']:g} and entropy weight "
+                   f"{sp_cfg['entropy_weight']:g} from the sweep below)" if equal else
+                   f"SCENE PRIORS ({sp['steps']:,} atomic steps)")
+        sweeps = [m for m in models if "-sweep" in m["name"]]
+        w(intro("table5.5", d, (f"sweeps SCENE PRIORS' learning rate and entropy weight ({len(sweeps)} runs), "
+                                if sweeps else "") +
+                f"trains {sp_what} and HRL-GRG ({hg['episodes']:,} episodes) on the seen goals of {rooms} training "
+                f"rooms of each of the four kinds ({d['scale']['test_rooms']} unseen rooms per kind for testing)"))
         w("Table 5.5, the improvement over Random (the same seed's Random on the same tasks):\n")
         w("| cell | Random SR | method | SR gain ours | SPL gain ours | SR / SPL gain dissertation |")
         w("|---|---|---|---|---|---|")
@@ -184,23 +201,35 @@ def readme_section(data: Path | str, *args: str) -> str:
         claims = G.TABLE_5_5.claims(d)
         w("\nThe claims, recomputed from the rows' per-seed values (`experiments.grg_search.TABLE_5_5.claims`: "
           "`utils.stats.compare` of the per-seed values, each with its effect and the effect's 95% interval; a claim "
-          "against SCENE PRIORS counts only where SCENE PRIORS' SR is above Random's in the cell, else \"baseline did "
-          "not learn\"):\n")
+          "against SCENE PRIORS counts only where SCENE PRIORS' score in the claim's metric is above Random's in the "
+          "cell, its SR for an SR claim and its SPL for an SPL claim, else \"baseline did not learn\"):\n")
         family = [c for c in claims if "_gain_above/" in c["id"]]
         w(f"- HRL-GRG improves SR / SPL over Random more than SCENE PRIORS, {len(family)} cells and metrics: "
           f"{counts([c['verdict'] for c in family])}")
         out += bullets(claims)
 
-        w(f"\nWhich methods learned: each one's SR above the same cell's Random's (`compare`, unpaired; the gate "
-          f"of the claims above):\n")
-        out += gate_table(rows, ("SCENE PRIORS", "HRL-GRG"), cells)
+        w(f"\nWhich methods learned: each one's SR and SPL above the same cell's Random's (`compare`, unpaired; "
+          f"the gates of the claims above):\n")
+        out += gate_table(rows, ("SCENE PRIORS", "HRL-GRG"), cells, ("SR", "SPL"))
         rnd_sr = [rows[("Random", *c)]["SR"] for c in cells]
         tail = {m: [G.final_training_success(m, "rooms", s) for s in seeds] for m in ("SCENE PRIORS", "HRL-GRG", "low")}
+        for block in (G.tables.budget_text(d), G.tables.sweep_text(d)):
+            if block:  # printed by `TABLE_5_5.format` from the JSON (`total_env_steps`, `sweeps`)
+                w("\n" + block.replace("\n  ", "\n- ").replace(":\n", ":\n\n", 1))
         w(f"\nIn the last tenth of its training (`experiments.grg_search.final_training_success`, from the shipped "
           f"models) SCENE PRIORS succeeded in {fmt(tail['SCENE PRIORS'])} of its episodes and HRL-GRG in "
           f"{fmt(tail['HRL-GRG'])} (training seeds {', '.join(map(str, seeds))}), against Random's test SR of "
           f"{min(rnd_sr):.2f}-{max(rnd_sr):.2f} in the four cells; the low level HRL-GRG stands on reached its visible "
           f"object in {fmt(tail['low'])} of its last tenth of pre-training episodes.\n")
+
+        curves = {m: [G.models.training_curve(m, "rooms", s) for s in seeds] for m in ("SCENE PRIORS", "HRL-GRG")}
+        tenths_mean = {m: [None if any(c[k] is None for c in cs) else float(np.mean([c[k] for c in cs]))
+                           for k in range(10)] for m, cs in curves.items()}
+        w("Their training success at each tenth of training, the mean over the seeds "
+          "(`grg_search.models.training_curve`; SCENE PRIORS' points average its last 100 episodes; both trained "
+          "with HRL-GRG's curriculum, whose first episodes start near the goal): "
+          + "; ".join(f"{m} " + " ".join("-" if v is None else f"{v:.2f}" for v in vs) for m, vs in tenths_mean.items())
+          + ".\n")
 
         # HRL-GRG against Random, and against the dissertation's improvement
         hrl_vs_random = [(f"{sc}, {sp}", above_random(rows[("HRL-GRG", sc, sp)], rows[("Random", sc, sp)], "SR"))
@@ -214,9 +243,9 @@ def readme_section(data: Path | str, *args: str) -> str:
           f"Random's: {by_verdict(sp_vs_random)}.")
         gated = [c for c in claims if c["verdict"] == BASELINE_DID_NOT_LEARN]
         if gated:
-            w(f"So {len(gated)} of the table's {len(claims)} claims are \"{BASELINE_DID_NOT_LEARN}\": SCENE PRIORS' SR "
-              "is not above Random's in the cell that gates them (the cell itself, or its seen goals for the two "
-              "seen-to-unseen claims), whatever HRL-GRG's effect"
+            w(f"So {len(gated)} of the table's {len(claims)} claims are \"{BASELINE_DID_NOT_LEARN}\": SCENE PRIORS' "
+              "score in the claim's metric is not above Random's in the cell that gates it (the cell itself, or its "
+              "seen goals for the two seen-to-unseen SR claims), whatever HRL-GRG's effect"
               + (": at this budget the table compares HRL-GRG with Random, not with SCENE PRIORS."
                  if len(gated) == len(claims) else "."))
         # the dissertation's second observation: the lead on unseen goals against the lead on seen
@@ -235,7 +264,33 @@ def readme_section(data: Path | str, *args: str) -> str:
           + "; ".join(f"{c['id'].rsplit('/', 1)[1].replace('_', ' ')} **{c['verdict']}**{effect(c)}"
                       for c in claims if "/sr_drops_unseen/" in c["id"]) + ".")
         cap = G.limits("rooms", "paper")["max_steps"]
-        if not any(c.verdict == HOLDS for _, c in sp_vs_random):
+        learned = [label for label, c in sp_vs_random if c.verdict == HOLDS]
+        if equal and len(learned) < len(sp_vs_random):
+            tried = sorted({(r["lr"], r["entropy_weight"]) for r in d.get("sweeps", [])})
+            first_cell = cells[0]
+            gain, their_gain = rows[("SCENE PRIORS", *first_cell)], theirs[("SCENE PRIORS", *first_cell)]["SR_gain"]
+            sp_curve = tenths_mean["SCENE PRIORS"]
+            spl_learned = [f"{sc}, {sp}" for sc, sp in cells if above_random(
+                rows[("SCENE PRIORS", sc, sp)], rows[("Random", sc, sp)], "SPL").verdict == HOLDS]
+
+            def where(found: list[str]) -> str:
+                return "none of the four cells" if not found else f"{len(found)} of the four cells ({words(found)})"
+            w(f"\nSCENE PRIORS' SR is above Random's in {where(learned)} and its SPL in {where(spl_learned)} (the gates "
+              f"above). "
+              f"Its SR gain in {', '.join(first_cell)} is {text(gain, 'SR_gain')} (the dissertation's "
+              f"{their_gain:.2f}). Its training success "
+              + (f"goes from {sp_curve[0]:.2f} in the first tenth of training, when the curriculum starts its "
+                 f"episodes near the goal, to {sp_curve[-1]:.2f} in the last, when they start anywhere (the curve "
+                 "above). " if None not in (sp_curve[0], sp_curve[-1]) else "is in the curve above. ")
+              + f"What was tried: "
+              f"HRL-GRG's whole budget ({sp['steps']:,} atomic steps, the most of its seeds, its pre-training "
+              f"included) with its curriculum, "
+              f"and the sweep's {len(tried)} settings of learning rate and entropy weight ("
+              + ", ".join(f"{lr:g} / {e:g}" for lr, e in tried) + ") on a quarter of those steps, the best kept. "
+              f"Hypothesis (not measured; the run that would test it: `{FULL.format(table='table5.5')}`): a flat "
+              f"actor-critic on the sparse success reward of {cap}-step episodes needs more steps than the hierarchy "
+              "whose low level is pre-trained to approach what it sees.")
+        elif not any(c.verdict == HOLDS for _, c in sp_vs_random):
             w(f"\nSCENE PRIORS is above Random in none of the four cells. Hypothesis (not measured; the run that would test it: `{FULL.format(table='table5.5')}`, SCENE PRIORS at "
           f"the dissertation's training length): SCENE PRIORS, a flat actor-critic on the sparse success reward of "
           f"{cap}-step episodes, has not started to learn in {sp['steps']:,} atomic steps, while HRL-GRG's high level "
