@@ -7,6 +7,7 @@ Its printer: python .ci/readme/budgets.py .
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 from .. import EXPERIMENTS, full_estimate
@@ -41,16 +42,16 @@ table runs the fixed baselines (its seeds are the episodes' draws, not training 
 
 
 def _order(table: str) -> tuple:
-    kind = 0 if table.startswith("table") else 1 if table.startswith("fig") else 2
-    digits = table.lstrip("tablefig").split("-")[0]
-    try:
-        number = tuple(int(x) for x in digits.split("."))
-    except ValueError:
-        number = (99,)
-    return (number, kind, table)
+    """The README's order: by the dissertation's number ("table3.2" -> (3, 2)), a table before a figure of the same
+    number, the unnumbered ones ("demo-graph", "tradeoff") last."""
+    found = re.match(r"(table|fig)(\d+(?:\.\d+)*)", table)
+    if found is None:
+        return ((99,), 2, table)
+    return (tuple(int(x) for x in found[2].split(".")), 0 if found[1] == "table" else 1, table)
 
 
 def readme_section(data: Path | str) -> str:
+    """The Budgets block: the training seeds of each committed `paper` table, then the `--estimate` table."""
     data = Path(data)
     out = []
     groups = seeds_by_table(data)
